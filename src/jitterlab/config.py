@@ -1,0 +1,428 @@
+"""Scenario configuration: TOML -> frozen, validated dataclasses in SI.
+
+A scenario is a TOML file with a few top-level keys (``name``, ``description``, optionally
+``extends`` naming another scenario to start from) and one table per stage of the chain
+(``[orbit]``, ``[thermal]``, ``[structure]``, ``[loads]``, ``[control]``, ``[pointing]``,
+``[telemetry]``). Each stage declares its table as a frozen dataclass in its own module, with
+fields made by `param`, which records the SI unit, the allowed range and the documentation.
+`parse_section` validates a table against such a dataclass generically:
+
+- unknown keys are errors that list the allowed ones;
+- any quantity may be a plain number (SI) or a string with units, converted by pint here only;
+- wrong dimensions and out-of-range values are errors naming the file, table and key.
+
+Offers
+------
+param(default, unit=..., gt/ge/lt/le=..., choices=..., doc=..., source=...)  a validated field
+parse_section(cls, table, where)        validate one table into a dataclass instance
+Scenario                                the whole scenario: one field per stage
+load_scenario(name_or_path, overrides)  built-in name or a user's TOML path -> Scenario
+builtin_scenarios()                     names and one-line descriptions of the built-ins
+SECTIONS                                table name -> "module:Class" of its dataclass
+
+Scenario inheritance
+--------------------
+``extends = "hst-1990"`` deep-merges this file's tables over the named scenario's (tables merge
+key by key; arrays and values replace). Parameter sweeps use the same mechanism through
+``overrides={"orbit.beta": "10 deg"}``.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import importlib
+import importlib.resources
+import tomllib
+import types
+import typing
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from jitterlab.errors import InputError
+from jitterlab.units import to_si, to_si_array
+
+__all__ = [
+    "param",
+    "parse_section",
+    "Scenario",
+    "load_scenario",
+    "builtin_scenarios",
+    "SECTIONS",
+    "apply_overrides",
+]
+
+#: Table name -> "module:Class" of the dataclass that validates it. A stage adds its entry here
+#: when it lands; a table whose module is not importable is reported as unsupported.
+SECTIONS: dict[str, str] = {
+    "orbit": "jitterlab.orbit:OrbitConfig",
+    "thermal": "jitterlab.thermal.config:ThermalConfig",
+    "structure": "jitterlab.structure.config:StructureConfig",
+    "loads": "jitterlab.loads.config:LoadsConfig",
+    "control": "jitterlab.control.config:ControlConfig",
+    "pointing": "jitterlab.pointing:PointingConfig",
+    "telemetry": "jitterlab.telemetry.config:TelemetryConfig",
+}
+
+_TOP_LEVEL_KEYS = {"name", "description", "extends"}
+
+
+def param(
+    default: Any = dataclasses.MISSING,
+    *,
+    unit: str | None = None,
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+    choices: tuple | None = None,
+    doc: str = "",
+    source: str = "",
+    estimate: bool = False,
+):
+    """A dataclass field with the metadata `parse_section` validates against.
+
+    Parameters
+    ----------
+    default : object
+        Default value, in SI (tuples for sequences). Omit for a required key.
+    unit : str, optional
+        SI unit of a float or tuple-of-float field ("m", "rad", "W/(m**2*K)"). Users may write
+        any compatible unit as a string; a plain number means this unit. ``None`` means a
+        dimensionless number (or a non-numeric field).
+    gt, ge, lt, le : float, optional
+        Allowed range, in SI, checked after conversion (for tuples, on every element).
+    choices : tuple, optional
+        Allowed values of a string field.
+    doc : str
+        What the parameter is.
+    source : str
+        Where the default comes from (a reference, or the reasoning of an estimate).
+    estimate : bool
+        True when the default is an engineering estimate (EST in hst-parameters.md).
+    """
+    meta = {
+        "unit": unit,
+        "gt": gt,
+        "ge": ge,
+        "lt": lt,
+        "le": le,
+        "choices": choices,
+        "doc": doc,
+        "source": source,
+        "estimate": estimate,
+    }
+    if isinstance(default, (list, dict)):
+        raise TypeError("use a tuple or default_factory-free immutable default")
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def _origin_args(tp):
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin in (typing.Union, types.UnionType):
+        non_none = [a for a in args if a is not type(None)]
+        if len(non_none) == 1:
+            return _origin_args(non_none[0])
+    return origin, args, tp
+
+
+def _check_range(val, meta, what):
+    unit = meta.get("unit") or ""
+    u = f" {unit}" if unit else ""
+    arr = np.atleast_1d(np.asarray(val, dtype=float))
+    for bound, op, word in (
+        ("gt", np.greater, ">"),
+        ("ge", np.greater_equal, ">="),
+        ("lt", np.less, "<"),
+        ("le", np.less_equal, "<="),
+    ):
+        b = meta.get(bound)
+        if b is not None and not np.all(op(arr, b)):
+            bad = arr[~op(arr, b)][0]
+            raise InputError(f"{what}: expected a value {word} {b:g}{u}, got {bad:g}{u}")
+
+
+def _convert(value, tp, meta, what):
+    origin, args, tp = _origin_args(tp)
+    unit = meta.get("unit")
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, Mapping):
+            raise InputError(f"{what}: expected a table, got {value!r}")
+        return parse_section(tp, value, what)
+    if origin is dict:
+        if not isinstance(value, Mapping):
+            raise InputError(f"{what}: expected a table of named entries, got {value!r}")
+        vtp = args[1] if len(args) == 2 else Any
+        return types.MappingProxyType(
+            {str(k): _convert(v, vtp, meta, f"{what}.{k}") for k, v in value.items()}
+        )
+    if origin is tuple:
+        item_tp = args[0] if args else Any
+        if not isinstance(value, (list, tuple)):
+            raise InputError(f"{what}: expected a list, got {value!r}")
+        if dataclasses.is_dataclass(item_tp):
+            return tuple(_convert(v, item_tp, meta, f"{what}[{i}]") for i, v in enumerate(value))
+        if item_tp is str:
+            out = []
+            for i, v in enumerate(value):
+                if not isinstance(v, str):
+                    raise InputError(f"{what}[{i}]: expected a string, got {v!r}")
+                out.append(v)
+            return tuple(out)
+        if item_tp is int:
+            return tuple(_convert(v, int, meta, f"{what}[{i}]") for i, v in enumerate(value))
+        arr = to_si_array(list(value), unit or "", what)
+        _check_range(arr, meta, what)
+        return tuple(float(x) for x in arr)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise InputError(f"{what}: expected true or false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise InputError(f"{what}: expected an integer, got {value!r}")
+        _check_range(value, meta, what)
+        return value
+    if tp is float:
+        out = to_si(value, unit or "", what)
+        _check_range(out, meta, what)
+        return out
+    if tp is str:
+        if not isinstance(value, str):
+            raise InputError(f"{what}: expected a string, got {value!r}")
+        choices = meta.get("choices")
+        if choices and value not in choices:
+            raise InputError(f"{what}: expected one of {', '.join(map(repr, choices))}, got {value!r}")
+        return value
+    return value
+
+
+def parse_section(cls, table: Mapping, where: str):
+    """Validate one TOML table into an instance of the frozen dataclass `cls`.
+
+    Parameters
+    ----------
+    cls : type
+        A dataclass whose fields were made with `param`.
+    table : Mapping
+        The TOML table.
+    where : str
+        Location prefix for messages, e.g. ``"my.toml: [orbit]"``.
+
+    Raises
+    ------
+    InputError
+        Unknown key, missing required key, wrong type or dimension, value out of range, or a
+        cross-field check of the dataclass (its ``__post_init__`` raising `InputError`).
+    """
+    if not isinstance(table, Mapping):
+        raise InputError(f"{where}: expected a table, got {table!r}")
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+    unknown = [k for k in table if k not in fields]
+    if unknown:
+        raise InputError(
+            f"{where}: unknown key {unknown[0]!r}; allowed keys: {', '.join(sorted(fields))}"
+        )
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for name, f in fields.items():
+        what = f"{where} {name}"
+        if name in table:
+            kwargs[name] = _convert(table[name], hints[name], f.metadata, what)
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise InputError(f"{what}: required key is missing")
+    try:
+        return cls(**kwargs)
+    except InputError as exc:
+        raise InputError(f"{where}: {exc}") from None
+
+
+def _deep_merge(base: dict, over: Mapping) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
+            out[k] = _deep_merge(dict(out[k]), v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def apply_overrides(raw: Mapping, overrides: Mapping[str, Any], where: str = "overrides") -> dict:
+    """Return a copy of a raw scenario dict with dotted-key overrides applied.
+
+    ``{"orbit.beta": "10 deg"}`` sets ``raw["orbit"]["beta"]``. Unknown keys are caught later by
+    `parse_section`, so a typo still fails loudly.
+
+    Examples
+    --------
+    >>> apply_overrides({"orbit": {"altitude": 1.0}}, {"orbit.beta": 0.1})
+    {'orbit': {'altitude': 1.0, 'beta': 0.1}}
+    """
+    out = copy.deepcopy(dict(raw))
+    for key, value in overrides.items():
+        parts = key.split(".")
+        node = out
+        for p in parts[:-1]:
+            nxt = node.setdefault(p, {})
+            if not isinstance(nxt, dict):
+                raise InputError(f"{where}: {key!r}: {p!r} is a value, not a table")
+            node = nxt
+        node[parts[-1]] = value
+    return out
+
+
+def _builtin_dir():
+    return importlib.resources.files("jitterlab") / "scenarios"
+
+
+def builtin_scenarios() -> dict[str, str]:
+    """Names of the built-in scenarios with their one-line descriptions, sorted by name."""
+    out = {}
+    for entry in sorted(_builtin_dir().iterdir(), key=lambda e: e.name):
+        if entry.name.endswith(".toml"):
+            data = tomllib.loads(entry.read_text(encoding="utf-8"))
+            out[entry.name[: -len(".toml")]] = str(data.get("description", "")).strip().splitlines()[0] if data.get("description") else ""
+    return out
+
+
+def _read_raw(name_or_path: str | Path, _seen: tuple = ()) -> tuple[dict, str]:
+    text_name = str(name_or_path)
+    builtin = _builtin_dir() / f"{text_name}.toml"
+    if not text_name.endswith(".toml") and builtin.is_file():
+        source = f"builtin:{text_name}"
+        text = builtin.read_text(encoding="utf-8")
+        base_dir = None
+    else:
+        path = Path(text_name)
+        if not path.is_file():
+            names = ", ".join(builtin_scenarios())
+            raise InputError(
+                f"unknown scenario {text_name!r}: expected a built-in name ({names}) or the path of a TOML file"
+            )
+        source = str(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"{source}: cannot read the file ({exc})") from None
+        base_dir = path.parent
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{source}: not valid TOML ({exc})") from None
+    if source in _seen:
+        raise InputError(f"{source}: 'extends' forms a cycle ({' -> '.join(_seen + (source,))})")
+    parent = data.get("extends")
+    if parent is not None:
+        if not isinstance(parent, str):
+            raise InputError(f"{source}: extends: expected a scenario name or path, got {parent!r}")
+        parent_ref = parent
+        if base_dir is not None and parent.endswith(".toml") and not Path(parent).is_absolute():
+            parent_ref = str(base_dir / parent)
+        base, _ = _read_raw(parent_ref, _seen + (source,))
+        base.pop("name", None)
+        base.pop("description", None)
+        data = _deep_merge(base, {k: v for k, v in data.items() if k != "extends"})
+    return data, source
+
+
+def _section_class(name: str):
+    target = SECTIONS[name]
+    mod_name, cls_name = target.split(":")
+    try:
+        mod = importlib.import_module(mod_name)
+    except ModuleNotFoundError as exc:
+        if exc.name and mod_name.startswith(exc.name):
+            return None
+        raise
+    return getattr(mod, cls_name, None)
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: one field per stage of the chain, all values in SI.
+
+    Attributes
+    ----------
+    name : str
+        Scenario name (the file's ``name`` key, else the built-in name or file stem).
+    description : str
+        Free text, first line used in listings.
+    source : str
+        ``"builtin:NAME"`` or the path it was read from.
+    raw : Mapping
+        The merged TOML document (after ``extends`` and overrides), for sweeps and provenance.
+    orbit, thermal, structure, loads, control, pointing, telemetry : dataclass or None
+        Each stage's validated table, ``None`` when the scenario has no such table.
+    """
+
+    name: str
+    description: str
+    source: str
+    raw: Mapping = dataclasses.field(repr=False)
+    orbit: Any = None
+    thermal: Any = None
+    structure: Any = None
+    loads: Any = None
+    control: Any = None
+    pointing: Any = None
+    telemetry: Any = None
+
+    def require(self, section: str):
+        """The validated table `section`, or an `InputError` naming the scenario if absent."""
+        value = getattr(self, section)
+        if value is None:
+            raise InputError(f"{self.source}: scenario {self.name!r} has no [{section}] table")
+        return value
+
+
+def scenario_from_raw(data: Mapping, source: str, default_name: str = "scenario") -> Scenario:
+    """Validate a raw (already merged) scenario mapping into a `Scenario`."""
+    for key in data:
+        if key not in _TOP_LEVEL_KEYS and key not in SECTIONS:
+            allowed = ", ".join(sorted(_TOP_LEVEL_KEYS | set(SECTIONS)))
+            raise InputError(f"{source}: unknown key or table {key!r}; allowed: {allowed}")
+    kwargs = {}
+    for sec in SECTIONS:
+        if sec in data:
+            cls = _section_class(sec)
+            if cls is None:
+                raise InputError(f"{source}: table [{sec}] is not supported by this version of jitterlab")
+            kwargs[sec] = parse_section(cls, data[sec], f"{source}: [{sec}]")
+    name = data.get("name", default_name)
+    desc = data.get("description", "")
+    if not isinstance(name, str) or not isinstance(desc, str):
+        raise InputError(f"{source}: name and description must be strings")
+    return Scenario(name=name, description=desc, source=source, raw=types.MappingProxyType(dict(data)), **kwargs)
+
+
+def load_scenario(name_or_path: str | Path = "hst-1990", overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """Load a built-in scenario by name, or a user's TOML file by path, and validate it.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A built-in name (see `builtin_scenarios`) or a path to a ``.toml`` file.
+    overrides : Mapping, optional
+        Dotted keys to set before validation (``{"orbit.beta": "10 deg"}``).
+
+    Raises
+    ------
+    InputError
+        Unknown scenario, unreadable file, invalid TOML, or any validation error; the message
+        names the file, the table and the key.
+
+    Examples
+    --------
+    >>> sc = load_scenario("hst-1990")
+    >>> round(sc.orbit.altitude / 1852.0)   # n mi
+    330
+    """
+    data, source = _read_raw(name_or_path)
+    if overrides:
+        data = apply_overrides(data, overrides, where=f"{source} (overrides)")
+    default_name = str(name_or_path) if source.startswith("builtin:") else Path(str(name_or_path)).stem
+    return scenario_from_raw(data, source, default_name)
