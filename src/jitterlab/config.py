@@ -322,7 +322,12 @@ def _read_raw(name_or_path: str | Path, _seen: tuple = ()) -> tuple[dict, str]:
         parent_ref = parent
         if base_dir is not None and parent.endswith(".toml") and not Path(parent).is_absolute():
             parent_ref = str(base_dir / parent)
-        base, _ = _read_raw(parent_ref, _seen + (source,))
+        try:
+            base, _ = _read_raw(parent_ref, _seen + (source,))
+        except InputError as exc:
+            if "cycle" in str(exc):
+                raise
+            raise InputError(f"{source}: extends: {exc}") from None
         base.pop("name", None)
         base.pop("description", None)
         data = _deep_merge(base, {k: v for k, v in data.items() if k != "extends"})

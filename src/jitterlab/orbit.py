@@ -120,7 +120,7 @@ def mean_motion(altitude, mu: float = MU_EARTH, r_earth: float = R_EARTH):
 
     Examples
     --------
-    >>> round(mean_motion(611.16e3), 7)
+    >>> round(float(mean_motion(611.16e3)), 7)
     0.0010805
     """
     a = r_earth + np.asarray(altitude, dtype=float)
@@ -132,7 +132,7 @@ def orbital_period(altitude, mu: float = MU_EARTH, r_earth: float = R_EARTH):
 
     Examples
     --------
-    >>> round(orbital_period(611.16e3) / 60.0, 2)   # 330 n mi
+    >>> round(float(orbital_period(611.16e3)) / 60.0, 2)   # 330 n mi
     96.92
     """
     return 2.0 * np.pi / mean_motion(altitude, mu, r_earth)

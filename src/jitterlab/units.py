@@ -63,13 +63,21 @@ def _registry():
     return ureg
 
 
+_NUMBER_THEN_UNIT = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+
+
 def _parse(text: str, what: str):
     ureg = _registry()
-    expr = text.strip()
-    if ("/" in expr or "*" in expr) and _OFFSET_IN_COMPOUND.search(expr):
-        expr = _OFFSET_IN_COMPOUND.sub(lambda m: "delta_deg" + m.group(1), expr)
+    m = _NUMBER_THEN_UNIT.match(text)
+    if m is None:
+        raise InputError(f"{what}: cannot read {text!r} as a number followed by a unit (e.g. '611 km')")
+    number, unit = float(m.group(1)), m.group(2) or "dimensionless"
+    if ("/" in unit or "*" in unit) and _OFFSET_IN_COMPOUND.search(unit):
+        unit = _OFFSET_IN_COMPOUND.sub(lambda mm: "delta_deg" + mm.group(1), unit)
     try:
-        return ureg.Quantity(expr)
+        # Quantity(number, unit) rather than parsing "20 degC" as a product, which pint refuses
+        # for offset units
+        return ureg.Quantity(number, unit)
     except Exception as exc:  # pint raises several unrelated types for bad text
         raise InputError(f"{what}: cannot read {text!r} as a number with units ({exc})") from None
 
