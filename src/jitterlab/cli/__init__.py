@@ -63,25 +63,44 @@ def build_app() -> typer.Typer:
 app = build_app()
 
 
+def _click_flavours():
+    """click's exception classes, from click itself and from the copy newer Typer vendors."""
+    mods = [click]
+    try:
+        import typer._click as vendored
+
+        mods.append(vendored)
+    except ImportError:
+        pass
+
+    def collect(name):
+        return tuple(getattr(m.exceptions, name) for m in mods if hasattr(m.exceptions, name))
+
+    return collect("NoArgsIsHelpError"), collect("ClickException"), collect("Abort"), collect("Exit")
+
+
+_NO_ARGS, _CLICK_ERROR, _ABORT, _EXIT = _click_flavours()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``jitterlab`` script; returns (and exits with) the exit code."""
     cmd = typer.main.get_command(app)
     try:
         rc = cmd.main(args=argv if argv is not None else sys.argv[1:], prog_name="jitterlab",
                       standalone_mode=False)
-    except click.exceptions.NoArgsIsHelpError as exc:  # bare `jitterlab`
+    except _NO_ARGS as exc:  # bare `jitterlab`
         click.echo(exc.ctx.get_help() if exc.ctx else str(exc))
         rc = 0
-    except click.ClickException as exc:
+    except _CLICK_ERROR as exc:
         exc.show(file=sys.stderr)
         rc = 2
-    except click.exceptions.Abort:
+    except _ABORT:
         click.echo("jitterlab: aborted", err=True)
         rc = 1
     except (InputError, ConvergenceError) as exc:
         click.echo(f"jitterlab: error: {exc}", err=True)
         rc = 2
-    except click.exceptions.Exit as exc:
+    except _EXIT as exc:
         rc = exc.exit_code
     if isinstance(rc, int):
         return rc
