@@ -1,20 +1,27 @@
 """The orchestrator: runs the stages of the chain in order for one scenario.
 
-Only sequencing lives here, no physics: each stage is a function from the scenario and the
-upstream results to that stage's result object, defined in the stage's own module. A stage
-whose module has not landed yet is listed in `ChainResult.missing` and skipped, so that
-``jitterlab run`` always does what exists and says what does not.
+Only sequencing lives here, no physics: each stage is a function ``run_stage(scenario,
+upstream) -> result`` defined in the stage's own module (``jitterlab.<stage>``), where
+`upstream` maps the names of the stages already run to their results. A stage whose module has
+not landed yet (or does not import), or whose upstream stages did not run, is listed in
+`ChainResult.missing` and skipped, so that ``jitterlab run`` always does what exists and says
+what does not.
 
 Offers
 ------
 STAGES          the stage names, in order
+REQUIRES        stage -> the upstream stages it needs
+RUNNERS         stage -> runner, for the stages that are available in this installation
 ChainResult     one documented field per stage
-run_chain       run every available stage for a scenario
+run_chain       run every available stage for a scenario (optionally up to a given stage)
+available_runners   stage -> runner, discovered now (``jitterlab.<stage>.run_stage``)
 """
 
 from __future__ import annotations
 
 import dataclasses
+import importlib
+import types
 from collections.abc import Callable
 from typing import Any
 
@@ -22,10 +29,22 @@ import numpy as np
 import xarray as xr
 
 from jitterlab.config import Scenario
+from jitterlab.errors import InputError
 
-__all__ = ["STAGES", "ChainResult", "run_chain", "OrbitStage"]
+__all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners",
+           "IMPORT_ERRORS"]
 
 STAGES = ("orbit", "thermal", "loads", "structure", "control", "pointing")
+
+#: Upstream stages each stage needs; a stage is skipped (reported missing) without them.
+REQUIRES: dict[str, tuple[str, ...]] = {
+    "orbit": (),
+    "thermal": ("orbit",),
+    "loads": ("orbit", "thermal"),
+    "structure": (),
+    "control": ("structure",),
+    "pointing": ("control",),
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -46,6 +65,11 @@ class OrbitStage:
     illumination: xr.Dataset
     summary: dict
 
+    @property
+    def dataset(self) -> xr.Dataset:
+        """The illumination history (the common ``dataset`` name of every stage result)."""
+        return self.illumination
+
 
 def _run_orbit(scenario: Scenario, upstream: dict) -> OrbitStage:
     from jitterlab.orbit import orbit_geometry, orbit_summary, sun_earth_angle, time_grid
@@ -63,8 +87,42 @@ def _run_orbit(scenario: Scenario, upstream: dict) -> OrbitStage:
     return OrbitStage(geometry=geom, illumination=ds, summary=orbit_summary(geom))
 
 
-#: Stage name -> runner. Stages that have not landed are absent and reported as missing.
-RUNNERS: dict[str, Callable[[Scenario, dict], Any]] = {"orbit": _run_orbit}
+def available_runners() -> tuple[dict[str, Callable[[Scenario, dict], Any]], dict[str, str]]:
+    """Discover the stages: ``jitterlab.<stage>.run_stage`` for every stage module that imports.
+
+    Returns
+    -------
+    runners : dict
+        Stage name -> runner; the orbit stage is this module's `_run_orbit`.
+    import_errors : dict
+        Stage name -> why its module exists but failed to import (a stage being written must
+        not break ``jitterlab run``; the CLI shows these). Absent modules are not errors.
+    """
+    out: dict[str, Callable[[Scenario, dict], Any]] = {"orbit": _run_orbit}
+    errors: dict[str, str] = {}
+    for name in STAGES[1:]:
+        try:
+            mod = importlib.import_module(f"jitterlab.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name and f"jitterlab.{name}".startswith(exc.name):
+                continue  # the stage has not landed
+            errors[name] = f"{type(exc).__name__}: {exc}"
+            continue
+        except Exception as exc:  # a stage module being written must not break `jitterlab run`
+            errors[name] = f"{type(exc).__name__}: {exc}"
+            continue
+        fn = getattr(mod, "run_stage", None)
+        if callable(fn):
+            out[name] = fn
+    return out, errors
+
+
+_runners, _errors = available_runners()
+#: Stage name -> runner, discovered at import (read-only). Stages that have not landed are absent.
+RUNNERS = types.MappingProxyType(_runners)
+#: Stage name -> import error of a stage module that exists but does not import (read-only).
+IMPORT_ERRORS = types.MappingProxyType(_errors)
+del _runners, _errors
 
 
 @dataclasses.dataclass(frozen=True)
@@ -74,10 +132,22 @@ class ChainResult:
     Attributes
     ----------
     scenario : Scenario
+        The validated scenario the chain ran.
     orbit : OrbitStage or None
-    thermal, loads, structure, control, pointing : stage results or None
+        Orbit geometry, eclipse times and the illumination history.
+    thermal : jitterlab.thermal result or None
+        Boom temperatures and gradients over the orbit (``summary``: ``max_gradient_K`` ...).
+    loads : jitterlab.loads result or None
+        Thermal tip forces and stick-slip loads on the modal model's load DOFs.
+    structure : jitterlab.structure result or None
+        Coupled free-free modes (``.model``: a `jitterlab.modal.ModalModel`).
+    control : jitterlab.control result or None
+        Controller margins and the closed-loop attitude/rate/torque histories.
+    pointing : jitterlab.pointing.PointingStage or None
+        Jitter metrics of the closed-loop attitude against the requirement.
     missing : tuple of str
-        Stages of `STAGES` that this version could not run (not implemented yet).
+        Stages of `STAGES` that were not run: not available in this installation, beyond
+        ``until``, or lacking an upstream stage.
     """
 
     scenario: Scenario
@@ -90,31 +160,47 @@ class ChainResult:
     missing: tuple[str, ...] = ()
 
     def summary(self) -> dict:
-        """The ``summary.json`` document (``run --json``)."""
+        """The ``summary.json`` document (``run --json``).
+
+        Keys: ``scenario``; one key per stage that ran with that stage's ``summary`` (the
+        structure stage's modes also as top-level ``modes``, per DESIGN.md); the pointing
+        stage's ``dominant_frequencies_hz`` lifted to the top level; ``stages_missing``.
+        """
         out: dict = {"scenario": self.scenario.name}
         for name in STAGES:
             res = getattr(self, name)
-            if res is not None:
-                out[name] = res.summary
+            if res is None:
+                continue
+            summ = dict(res.summary)
+            out[name] = summ
+            if name == "structure" and "modes" in summ:
+                out["modes"] = summ["modes"]
+            if "dominant_frequencies_hz" in summ and "dominant_frequencies_hz" not in out:
+                out["dominant_frequencies_hz"] = summ["dominant_frequencies_hz"]
         out["stages_missing"] = list(self.missing)
         return out
 
     def dataset(self) -> xr.Dataset:
-        """All time histories of the run as one Dataset (``results.nc``), prefixed by stage."""
+        """All time histories of the run as one Dataset (``results.nc``), prefixed by stage.
+
+        Variables and dimensions of stage ``s`` are renamed ``s_<name>`` so that stages with
+        different time grids coexist.
+        """
         parts = []
         for name in STAGES:
-            res = getattr(self, name)
-            ds = getattr(res, "illumination", None) if name == "orbit" else getattr(res, "dataset", None)
+            ds = getattr(getattr(self, name), "dataset", None)
             if isinstance(ds, xr.Dataset):
-                parts.append(ds.rename({v: f"{name}_{v}" for v in ds.data_vars})
-                             .rename({d: f"{name}_{d}" for d in ds.dims}))
+                ds = ds.drop_vars([v for v in ds.data_vars if ds[v].dtype.kind in "OU"] or [])
+                renames = {v: f"{name}_{v}" for v in ds.variables}
+                parts.append(ds.rename(renames))
         merged = xr.merge(parts, compat="no_conflicts", join="outer") if parts else xr.Dataset()
         merged.attrs.update({"scenario": self.scenario.name, "source": self.scenario.source,
                              "stages_missing": ",".join(self.missing) or "none"})
         return merged
 
 
-def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None) -> ChainResult:
+def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None, *,
+              until: str | None = None, runners: dict | None = None) -> ChainResult:
     """Run every available stage of the chain for `scenario`, in the order of `STAGES`.
 
     Parameters
@@ -122,17 +208,36 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None)
     scenario : Scenario
     on_stage : callable, optional
         Called with each stage name as it starts (progress reporting).
+    until : str, optional
+        Last stage to run (e.g. ``"thermal"`` for a sweep over thermal parameters).
+    runners : dict, optional
+        Stage -> runner (default `RUNNERS`); lets a caller substitute a stage.
+
+    Returns
+    -------
+    ChainResult
+
+    Examples
+    --------
+    >>> from jitterlab.config import load_scenario
+    >>> r = run_chain(load_scenario("hst-1990"), until="orbit")
+    >>> round(r.summary()["orbit"]["period_s"] / 60, 1), r.missing[:1]
+    (96.9, ('thermal',))
     """
+    if until is not None and until not in STAGES:
+        raise InputError(f"until: expected one of {', '.join(STAGES)}, got {until!r}")
+    runners = RUNNERS if runners is None else runners
+    last = STAGES.index(until) if until is not None else len(STAGES) - 1
     results: dict[str, Any] = {}
     missing = []
-    for name in STAGES:
-        runner = RUNNERS.get(name)
-        if runner is None:
+    for k, name in enumerate(STAGES):
+        runner = runners.get(name)
+        if k > last or runner is None or any(r not in results for r in REQUIRES.get(name, ())):
             missing.append(name)
             continue
         if on_stage is not None:
             on_stage(name)
-        results[name] = runner(scenario, results)
+        results[name] = runner(scenario, dict(results))
     return ChainResult(scenario=scenario, missing=tuple(missing), **results)
 
 

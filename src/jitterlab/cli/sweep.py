@@ -1,0 +1,46 @@
+"""``jitterlab sweep``: grids and Monte Carlo over scenario parameters on Dask distributed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from jitterlab.cli._common import emit_json, progress, stderr_console
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("sweep")
+    def sweep_cmd(
+        spec_file: Path = typer.Argument(..., help="Sweep spec (TOML): scenario, grid, monte_carlo, compute."),
+        scheduler: str = typer.Option(None, "--scheduler",
+                                      help="Address of a running Dask scheduler (tcp://HOST:PORT); "
+                                      "default: a local cluster."),
+        workers: int = typer.Option(2, "--workers", help="Worker processes of the local cluster (>= 1)."),
+        out: Path = typer.Option(None, "--out", help="Result store (directory of per-case Parquet files); "
+                                 "default: <spec name>.sweep beside the working directory."),
+        resume: bool = typer.Option(False, "--resume", help="Skip the cases already in the store."),
+        json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
+    ):
+        """Run a parameter sweep / Monte Carlo; every case is stored as soon as it finishes."""
+        from jitterlab.errors import InputError
+        from jitterlab.sweep import load_spec, run_sweep
+
+        spec = load_spec(spec_file, where=str(spec_file))
+        if workers < 1:
+            raise InputError(f"--workers: expected a positive integer, got {workers}")
+        if scheduler is not None and "://" not in scheduler:
+            raise InputError(f"--scheduler: expected an address such as tcp://127.0.0.1:8786, got {scheduler!r}")
+        store = out if out is not None else Path(f"{spec.name}.sweep")
+        with progress(f"sweep {spec.name}: {spec.n_cases} cases", total=spec.n_cases) as advance:
+            def on_case(rec):
+                advance(1)
+
+            rep = run_sweep(spec, store, scheduler=scheduler, workers=workers, resume=resume, on_case=on_case)
+        if rep.n_errors:
+            stderr_console.print(f"{rep.n_errors} case(s) failed validation; see the 'error' field of their records")
+        if json_out:
+            emit_json(rep.summary)
+        else:
+            typer.echo(f"sweep {spec.name}: {rep.n_run} cases run, {rep.n_skipped} already stored, "
+                       f"{rep.n_errors} with errors -> {store}")

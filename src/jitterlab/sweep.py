@@ -1,0 +1,605 @@
+"""Parameter sweeps and Monte Carlo over any scenario parameter, as tasks on Dask distributed.
+
+A sweep spec (TOML) names a base scenario, the cases (a grid over dotted scenario keys and/or
+Monte Carlo samples drawn from distributions), and what each case computes. Every case is one
+call of `run_case`, a pure function of the spec and the case index: it builds the scenario with
+`jitterlab.config.load_scenario(..., overrides=...)`, runs the requested part of the chain and
+returns one flat record. The client stores each record as soon as its task finishes, one
+Parquet file per case written atomically, so an interrupted sweep keeps what it finished and
+``--resume`` runs only the rest. Each case draws its random numbers from its own seed (derived
+from the spec's seed and the case index by `numpy.random.SeedSequence`), so a case's record does
+not depend on which worker ran it, on the order the cases ran, or on retries after a lost worker.
+
+Offers
+------
+SweepSpec           validated sweep spec (frozen)
+load_spec           TOML path or mapping -> SweepSpec
+case_overrides      the dotted-key overrides of one case (grid point + Monte Carlo draw)
+case_seed           per-case integer seed
+run_case            compute one case's record (runs anywhere: client, worker, serial)
+run_serial          all cases in this process (the reference for a distributed run)
+run_sweep           all cases on Dask (LocalCluster or a scheduler address), stored as they finish
+read_store          the store as one pandas DataFrame, sorted by case id
+flatten             nested summary dict -> flat {"a.b": scalar} record
+
+Spec format
+-----------
+::
+
+    scenario = "hst-1990"          # built-in name or TOML path (relative to the spec file)
+    seed = 1                        # base seed of the per-case seeds
+    compute = "orbit"               # last chain stage to run: orbit, thermal, loads, ...
+                                    # or "module:function" taking (scenario, seed) -> dict
+    outputs = ["orbit.eclipse_s"]   # optional: keep only these record fields
+
+    [grid]                          # cartesian product over dotted scenario keys
+    "orbit.beta" = ["0 deg", "20 deg", "40 deg"]
+
+    [monte_carlo]                   # optional: `samples` random draws per grid point
+    samples = 50
+    [monte_carlo.params."orbit.altitude"]
+    dist = "uniform"                # uniform(low, high), normal(mean, std), lognormal(mean, sigma)
+    low = 550
+    high = 650
+    unit = "km"                     # the drawn number is passed as "<x> km"
+
+Case ``i`` enumerates the grid point ``i // samples`` and the sample ``i % samples``.
+References
+----------
+- Dask distributed documentation, "Futures" and ``as_completed`` (tasks lost with a worker are
+  recomputed on the remaining workers).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib
+import itertools
+import json
+import math
+import tomllib
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from jitterlab.errors import InputError
+
+__all__ = [
+    "SweepSpec",
+    "load_spec",
+    "case_overrides",
+    "case_seed",
+    "run_case",
+    "run_serial",
+    "run_sweep",
+    "read_store",
+    "flatten",
+    "DISTRIBUTIONS",
+]
+
+#: Monte Carlo distributions and their required parameters.
+DISTRIBUTIONS: dict[str, tuple[str, ...]] = {
+    "uniform": ("low", "high"),
+    "normal": ("mean", "std"),
+    "lognormal": ("mean", "sigma"),
+}
+
+_SPEC_KEYS = {"scenario", "seed", "compute", "outputs", "grid", "monte_carlo", "name"}
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep specification.
+
+    Attributes
+    ----------
+    name : str
+        Sweep name (spec ``name`` or the file stem).
+    scenario : str
+        Base scenario: built-in name or TOML path.
+    seed : int
+        Base seed; case ``i`` uses `case_seed` (seed, i).
+    compute : str
+        Last chain stage to run (one of `jitterlab.chain.STAGES`) or ``"module:function"``.
+    outputs : tuple of str
+        Record fields to keep (empty: all).
+    grid : tuple of (str, tuple)
+        Dotted scenario key and its values, in spec order.
+    samples : int
+        Monte Carlo draws per grid point (1 and no draws when there is no ``[monte_carlo]``).
+    distributions : tuple of (str, Mapping)
+        Dotted key -> distribution table (``dist``, its parameters, optional ``unit``).
+    """
+
+    name: str
+    scenario: str
+    seed: int = 0
+    compute: str = "orbit"
+    outputs: tuple = ()
+    grid: tuple = ()
+    samples: int = 1
+    distributions: tuple = ()
+
+    @property
+    def n_grid(self) -> int:
+        """Number of grid points (1 without a grid)."""
+        return int(np.prod([len(v) for _, v in self.grid])) if self.grid else 1
+
+    @property
+    def n_cases(self) -> int:
+        """Total number of cases: grid points × Monte Carlo samples."""
+        return self.n_grid * self.samples
+
+    def to_dict(self) -> dict:
+        """Plain JSON-ready form (sent to workers, stored beside the results)."""
+        return {
+            "name": self.name,
+            "scenario": self.scenario,
+            "seed": self.seed,
+            "compute": self.compute,
+            "outputs": list(self.outputs),
+            "grid": [[k, list(v)] for k, v in self.grid],
+            "samples": self.samples,
+            "distributions": [[k, dict(v)] for k, v in self.distributions],
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> "SweepSpec":
+        """Inverse of `to_dict`."""
+        return cls(
+            name=d["name"], scenario=d["scenario"], seed=int(d["seed"]), compute=d["compute"],
+            outputs=tuple(d["outputs"]), grid=tuple((k, tuple(v)) for k, v in d["grid"]),
+            samples=int(d["samples"]), distributions=tuple((k, dict(v)) for k, v in d["distributions"]),
+        )
+
+    def fingerprint(self) -> str:
+        """Hash of the spec: a store may only be resumed by the spec that started it."""
+        return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _check_value(v, what):
+    if isinstance(v, bool) or isinstance(v, (int, float, str)):
+        return v
+    raise InputError(f"{what}: expected a number or a string with units, got {v!r}")
+
+
+def load_spec(spec: str | Path | Mapping, where: str | None = None) -> SweepSpec:
+    """Read and validate a sweep spec (TOML path or an already parsed mapping).
+
+    Raises
+    ------
+    InputError
+        Unreadable file, invalid TOML, unknown key, bad grid, unknown distribution, or a bad
+        distribution parameter; the message names the key.
+
+    Examples
+    --------
+    >>> s = load_spec({"scenario": "hst-1990", "grid": {"orbit.beta": ["0 deg", "10 deg"]},
+    ...                "monte_carlo": {"samples": 3, "params": {"orbit.albedo":
+    ...                    {"dist": "uniform", "low": 0.25, "high": 0.35}}}})
+    >>> s.n_cases
+    6
+    """
+    base_dir = None
+    if isinstance(spec, Mapping):
+        data = dict(spec)
+        where = where or "sweep spec"
+        default_name = "sweep"
+    else:
+        path = Path(spec)
+        where = where or str(path)
+        if not path.is_file():
+            raise InputError(f"{where}: sweep spec not found (expected a TOML file)")
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError) as exc:
+            raise InputError(f"{where}: cannot read the file ({exc})") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise InputError(f"{where}: not valid TOML ({exc})") from None
+        base_dir = path.parent
+        default_name = path.stem
+    unknown = [k for k in data if k not in _SPEC_KEYS]
+    if unknown:
+        raise InputError(f"{where}: unknown key {unknown[0]!r}; allowed keys: {', '.join(sorted(_SPEC_KEYS))}")
+    scenario = data.get("scenario", "hst-1990")
+    if not isinstance(scenario, str):
+        raise InputError(f"{where}: scenario: expected a built-in name or a TOML path, got {scenario!r}")
+    if scenario.endswith(".toml") and base_dir is not None and not Path(scenario).is_absolute():
+        scenario = str((base_dir / scenario).resolve())
+    seed = data.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise InputError(f"{where}: seed: expected a non-negative integer, got {seed!r}")
+    compute = data.get("compute", "orbit")
+    from jitterlab.chain import STAGES
+
+    if not isinstance(compute, str) or (compute not in STAGES and ":" not in compute):
+        raise InputError(f"{where}: compute: expected one of {', '.join(STAGES)} or 'module:function', got {compute!r}")
+    outputs = data.get("outputs", [])
+    if not isinstance(outputs, list) or not all(isinstance(o, str) for o in outputs):
+        raise InputError(f"{where}: outputs: expected a list of record field names, got {outputs!r}")
+    grid_tbl = data.get("grid", {})
+    if not isinstance(grid_tbl, Mapping):
+        raise InputError(f"{where}: [grid]: expected a table of dotted scenario keys")
+    grid = []
+    for key, values in grid_tbl.items():
+        if isinstance(values, Mapping):
+            raise InputError(f"{where}: [grid] {key!r}: quote dotted keys (\"orbit.beta\" = [...]), "
+                             f"expected a list of values")
+        if not isinstance(values, list) or not values:
+            raise InputError(f"{where}: [grid] {key!r}: expected a non-empty list of values, got {values!r}")
+        grid.append((key, tuple(_check_value(v, f"{where}: [grid] {key!r}") for v in values)))
+    mc = data.get("monte_carlo")
+    samples, dists = 1, []
+    if mc is not None:
+        if not isinstance(mc, Mapping):
+            raise InputError(f"{where}: [monte_carlo]: expected a table")
+        bad = [k for k in mc if k not in ("samples", "params")]
+        if bad:
+            raise InputError(f"{where}: [monte_carlo]: unknown key {bad[0]!r}; allowed keys: params, samples")
+        samples = mc.get("samples")
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+            raise InputError(f"{where}: [monte_carlo] samples: expected a positive integer, got {samples!r}")
+        params = mc.get("params", {})
+        if not isinstance(params, Mapping) or not params:
+            raise InputError(f"{where}: [monte_carlo.params]: expected a table of dotted keys -> distributions")
+        for key, tbl in params.items():
+            w = f"{where}: [monte_carlo.params] {key!r}"
+            if not isinstance(tbl, Mapping) or "dist" not in tbl:
+                raise InputError(f"{w}: expected a table with 'dist' ({', '.join(DISTRIBUTIONS)})")
+            dist = tbl["dist"]
+            if dist not in DISTRIBUTIONS:
+                raise InputError(f"{w}: dist: expected one of {', '.join(DISTRIBUTIONS)}, got {dist!r}")
+            need = DISTRIBUTIONS[dist]
+            extra = [k for k in tbl if k not in need and k not in ("dist", "unit")]
+            if extra:
+                raise InputError(f"{w}: unknown key {extra[0]!r} for {dist}; expected {', '.join(need)} and optional unit")
+            for k in need:
+                v = tbl.get(k)
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                    raise InputError(f"{w}: {k}: expected a number, got {v!r}")
+            if dist == "uniform" and not tbl["high"] > tbl["low"]:
+                raise InputError(f"{w}: expected high > low, got low={tbl['low']}, high={tbl['high']}")
+            if dist == "normal" and not tbl["std"] >= 0:
+                raise InputError(f"{w}: std: expected a value >= 0, got {tbl['std']}")
+            if dist == "lognormal" and not tbl["sigma"] >= 0:
+                raise InputError(f"{w}: sigma: expected a value >= 0, got {tbl['sigma']}")
+            if "unit" in tbl and not isinstance(tbl["unit"], str):
+                raise InputError(f"{w}: unit: expected a unit string such as 'km', got {tbl['unit']!r}")
+            if any(key == g for g, _ in grid):
+                raise InputError(f"{w}: the key is also in [grid]; sweep it in one of the two")
+            dists.append((key, dict(tbl)))
+    return SweepSpec(name=str(data.get("name", default_name)), scenario=scenario, seed=seed, compute=compute,
+                     outputs=tuple(outputs), grid=tuple(grid), samples=samples, distributions=tuple(dists))
+
+
+def case_seed(base_seed: int, case_id: int) -> int:
+    """The integer seed of case `case_id`: independent streams from one base seed.
+
+    Examples
+    --------
+    >>> case_seed(1, 0) == case_seed(1, 0) != case_seed(1, 1)
+    True
+    """
+    ss = np.random.SeedSequence(entropy=int(base_seed), spawn_key=(int(case_id),))
+    return int(ss.generate_state(1, dtype=np.uint32)[0])
+
+
+def _draw(rng: np.random.Generator, tbl: Mapping) -> float:
+    d = tbl["dist"]
+    if d == "uniform":
+        return float(rng.uniform(tbl["low"], tbl["high"]))
+    if d == "normal":
+        return float(rng.normal(tbl["mean"], tbl["std"]))
+    return float(rng.lognormal(tbl["mean"], tbl["sigma"]))
+
+
+def case_overrides(spec: SweepSpec, case_id: int) -> dict[str, Any]:
+    """The dotted-key scenario overrides of case `case_id` (grid point and Monte Carlo draw).
+
+    Examples
+    --------
+    >>> s = load_spec({"grid": {"orbit.beta": ["0 deg", "10 deg"], "orbit.albedo": [0.2, 0.3]}})
+    >>> [case_overrides(s, i) for i in (0, 3)]
+    [{'orbit.beta': '0 deg', 'orbit.albedo': 0.2}, {'orbit.beta': '10 deg', 'orbit.albedo': 0.3}]
+    """
+    if not 0 <= case_id < spec.n_cases:
+        raise InputError(f"case id {case_id} out of range 0..{spec.n_cases - 1}")
+    g, _ = divmod(case_id, spec.samples)
+    out: dict[str, Any] = {}
+    if spec.grid:
+        point = next(itertools.islice(itertools.product(*[v for _, v in spec.grid]), g, None))
+        out.update({k: v for (k, _), v in zip(spec.grid, point)})
+    if spec.distributions:
+        rng = np.random.default_rng(case_seed(spec.seed, case_id))
+        for key, tbl in spec.distributions:
+            x = _draw(rng, tbl)
+            out[key] = f"{x!r} {tbl['unit']}" if tbl.get("unit") else x
+    return out
+
+
+def flatten(obj, prefix: str = "") -> dict[str, Any]:
+    """Flatten a nested summary into ``{"a.b": scalar}``; lists become JSON text.
+
+    Examples
+    --------
+    >>> flatten({"orbit": {"period_s": 5.0, "events_s": {"a": None}}, "modes": [1, 2]})
+    {'orbit.period_s': 5.0, 'orbit.events_s.a': nan, 'modes': '[1, 2]'}
+    """
+    from jitterlab.io import to_jsonable
+
+    out: dict[str, Any] = {}
+    if isinstance(obj, Mapping):
+        for k, v in obj.items():
+            out.update(flatten(v, f"{prefix}{k}."))
+        return out
+    key = prefix[:-1]
+    if obj is None:
+        out[key] = math.nan
+    elif isinstance(obj, (list, tuple, np.ndarray)):
+        out[key] = json.dumps(to_jsonable(obj))
+    elif isinstance(obj, (bool, np.bool_)):
+        out[key] = bool(obj)
+    elif isinstance(obj, (int, np.integer)):
+        out[key] = int(obj)
+    elif isinstance(obj, (float, np.floating)):
+        out[key] = float(obj)
+    else:
+        out[key] = str(obj)
+    return out
+
+
+def _case_function(compute: str) -> Callable[[Any, int], dict]:
+    from jitterlab.chain import STAGES
+
+    if compute in STAGES:
+        def run_until(scenario, seed):
+            from jitterlab.chain import run_chain
+
+            res = run_chain(scenario, until=compute)
+            summ = res.summary()
+            summ.pop("scenario", None)
+            return summ
+
+        return run_until
+    mod_name, _, fn_name = compute.partition(":")
+    try:
+        fn = getattr(importlib.import_module(mod_name), fn_name)
+    except (ImportError, AttributeError) as exc:
+        raise InputError(f"compute: cannot import {compute!r} ({exc})") from None
+    return fn
+
+
+def run_case(spec: SweepSpec | Mapping, case_id: int) -> dict[str, Any]:
+    """Compute the record of one case: ``case_id``, ``seed``, ``param.<key>`` and results.
+
+    Pure in the sense that matters: the record depends only on the spec and `case_id`.
+
+    Parameters
+    ----------
+    spec : SweepSpec or its `SweepSpec.to_dict` form
+    case_id : int
+
+    Returns
+    -------
+    dict
+        Flat record: ``case_id`` [-], ``seed`` [-], ``param.<dotted key>`` (the override as given
+        or drawn, as text), and the flattened results (``orbit.eclipse_s`` ...). A case whose
+        scenario is invalid gets ``error`` (the message) instead of results, so one bad corner
+        of a grid does not lose the sweep.
+
+    Examples
+    --------
+    >>> s = load_spec({"grid": {"orbit.beta": ["0 deg", "80 deg"]}, "outputs": ["orbit.eclipse_s"]})
+    >>> r = run_case(s, 1)
+    >>> r["param.orbit.beta"], r["orbit.eclipse_s"]
+    ('80 deg', 0.0)
+    """
+    from jitterlab.config import load_scenario
+
+    if isinstance(spec, Mapping):
+        spec = SweepSpec.from_dict(spec)
+    over = case_overrides(spec, case_id)
+    seed = case_seed(spec.seed, case_id)
+    rec: dict[str, Any] = {"case_id": int(case_id), "seed": seed}
+    rec.update({f"param.{k}": str(v) for k, v in over.items()})
+    fn = _case_function(spec.compute)
+    try:
+        sc = load_scenario(spec.scenario, overrides=over)
+        res = flatten(fn(sc, seed))
+        if spec.outputs:
+            missing = [o for o in spec.outputs if o not in res]
+            if missing:
+                raise InputError(f"outputs: {missing[0]!r} is not a result field; fields: {', '.join(sorted(res))}")
+            res = {o: res[o] for o in spec.outputs}
+        rec.update(res)
+        rec["error"] = ""
+    except InputError as exc:
+        if "outputs:" in str(exc) or "compute:" in str(exc):
+            raise
+        rec["error"] = str(exc)
+    return rec
+
+
+# ----------------------------------------------------------------------------------- store
+_STORE_META = "sweep.json"
+
+
+def _case_path(store: Path, case_id: int) -> Path:
+    return store / f"case-{case_id:06d}.parquet"
+
+
+def _open_store(store: Path, spec: SweepSpec, resume: bool) -> set[int]:
+    """Prepare `store`; return the case ids already stored (only when resuming)."""
+    from jitterlab.io import write_json
+
+    meta_path = store / _STORE_META
+    if store.exists() and not store.is_dir():
+        raise InputError(f"--out: {store} exists and is not a directory")
+    if store.is_dir() and meta_path.is_file():
+        try:
+            meta = json.loads(meta_path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise InputError(f"--out: {meta_path} is unreadable ({exc})") from None
+        if meta.get("fingerprint") != spec.fingerprint():
+            raise InputError(f"--out: {store} holds a different sweep ({meta.get('name')!r}); "
+                             "use another --out or the spec that started it")
+        done = {int(p.stem.split("-")[1]) for p in store.glob("case-*.parquet")}
+        if done and not resume:
+            raise InputError(f"--out: {store} already holds {len(done)} finished cases; "
+                             "pass --resume to continue it or choose another --out")
+        return done
+    if store.is_dir() and any(store.glob("case-*.parquet")):
+        raise InputError(f"--out: {store} holds case files but no {_STORE_META}; choose another --out")
+    write_json(meta_path, {"name": spec.name, "fingerprint": spec.fingerprint(), "n_cases": spec.n_cases,
+                           "spec": spec.to_dict()})
+    return set()
+
+
+def _store_record(store: Path, rec: Mapping) -> None:
+    import pandas as pd
+
+    from jitterlab.io import atomic_path
+
+    df = pd.DataFrame([dict(rec)])
+    with atomic_path(_case_path(store, int(rec["case_id"])), suffix=".tmp") as tmp:
+        df.to_parquet(tmp, index=False)
+
+
+def read_store(store: str | Path):
+    """All stored case records as a pandas DataFrame sorted by ``case_id``.
+
+    Raises
+    ------
+    InputError
+        `store` is not a sweep store.
+    """
+    import pandas as pd
+
+    store = Path(store)
+    if not (store / _STORE_META).is_file():
+        raise InputError(f"{store}: not a sweep store (no {_STORE_META})")
+    files = sorted(store.glob("case-*.parquet"))
+    if not files:
+        return pd.DataFrame(columns=["case_id", "seed"])
+    df = pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
+    return df.sort_values("case_id", kind="stable").reset_index(drop=True)
+
+
+# ------------------------------------------------------------------------------ execution
+def run_serial(spec: SweepSpec, case_ids=None) -> list[dict]:
+    """Every case (or `case_ids`) computed in this process, in order; nothing stored."""
+    ids = range(spec.n_cases) if case_ids is None else case_ids
+    return [run_case(spec, i) for i in ids]
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepReport:
+    """What `run_sweep` did.
+
+    Attributes
+    ----------
+    store : Path
+    n_cases, n_skipped, n_run, n_errors : int
+        All cases; already stored (resume); computed now; with an ``error`` message.
+    scheduler : str
+        Scheduler address used ("local" for the LocalCluster).
+    """
+
+    store: Path
+    n_cases: int
+    n_skipped: int
+    n_run: int
+    n_errors: int
+    scheduler: str
+
+    @property
+    def summary(self) -> dict:
+        return {"store": str(self.store), "n_cases": self.n_cases, "n_skipped": self.n_skipped,
+                "n_run": self.n_run, "n_errors": self.n_errors, "scheduler": self.scheduler}
+
+
+def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = None, workers: int = 2,
+              resume: bool = False, on_case: Callable[[dict], None] | None = None,
+              max_in_flight: int | None = None) -> SweepReport:
+    """Run every case not yet stored on Dask and store each record as soon as it finishes.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    store : path
+        Directory: ``sweep.json`` (the spec and its fingerprint) and one ``case-NNNNNN.parquet``
+        per finished case, each written atomically by this client process.
+    scheduler : str, optional
+        Address of an existing Dask scheduler (``tcp://host:port``); default: a LocalCluster of
+        `workers` single-threaded worker processes, closed at the end.
+    workers : int
+        LocalCluster size (ignored with `scheduler`).
+    resume : bool
+        Skip the cases already in `store` (otherwise a non-empty store is an error).
+    on_case : callable, optional
+        Called with each stored record (progress).
+    max_in_flight : int, optional
+        Cases submitted ahead of completion (default 4 per worker): bounds memory on the
+        scheduler for large sweeps.
+
+    Notes
+    -----
+    A worker that dies takes its running tasks with it; the scheduler recomputes them on the
+    remaining workers. Because records are stored by the client, keyed by case id and
+    deterministic, every case is stored exactly once whatever the failures.
+    """
+    from distributed import Client, LocalCluster, as_completed
+
+    store = Path(store)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"--workers: expected a positive integer, got {workers!r}")
+    _case_function(spec.compute)  # fail fast on an unimportable compute function
+    done = _open_store(store, spec, resume)
+    todo = [i for i in range(spec.n_cases) if i not in done]
+    cluster = None
+    if scheduler is None:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None,
+                               # no dashboard, and its HTTP server on a free port, not 8787
+                               scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
+        client = Client(cluster)
+        address = "local"
+    else:
+        try:
+            client = Client(scheduler, timeout=20)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(f"--scheduler: cannot connect to {scheduler!r} ({exc})") from None
+        address = scheduler
+    n_err = 0
+    stored: set[int] = set()
+    try:
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})) or workers)
+        limit = max_in_flight or 4 * n_workers
+        spec_d = spec.to_dict()
+        pending = iter(todo)
+        ac = as_completed()
+        for i in itertools.islice(pending, limit):
+            ac.add(client.submit(run_case, spec_d, i, key=f"jitterlab-case-{spec.fingerprint()}-{i}", pure=False))
+        for fut in ac:
+            rec = fut.result()
+            fut.release()
+            cid = int(rec["case_id"])
+            if cid not in stored:  # a case is stored once even if a retry reported it twice
+                _store_record(store, rec)
+                stored.add(cid)
+                n_err += bool(rec.get("error"))
+                if on_case is not None:
+                    on_case(rec)
+            nxt = next(pending, None)
+            if nxt is not None:
+                ac.add(client.submit(run_case, spec_d, nxt, key=f"jitterlab-case-{spec.fingerprint()}-{nxt}",
+                                     pure=False))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return SweepReport(store=store, n_cases=spec.n_cases, n_skipped=len(done), n_run=len(stored),
+                       n_errors=n_err, scheduler=address)
