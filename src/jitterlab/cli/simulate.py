@@ -1,0 +1,56 @@
+"""``jitterlab simulate-telemetry``: gyro telemetry of a simulated orbit, in the telemetry schema."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from jitterlab.cli._common import emit_json, progress, stderr_console
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("simulate-telemetry")
+    def simulate_cmd(
+        scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or path to a TOML file."),
+        out: Path = typer.Option(..., "--out", help="Telemetry file: .csv, .parquet, .h5 or .nc."),
+        duration_s: float = typer.Option(None, "--duration-s", help="Record length [s] (default: the whole simulation)."),
+        rate_hz: float = typer.Option(10.0, "--rate-hz", help="Sample rate [Hz], at most the control rate."),
+        seed: int = typer.Option(0, "--seed", help="Seed of the sensor noise."),
+        gyros: bool = typer.Option(False, "--gyros", help="Write six skewed gyro channels g1..g6 and an axes file "
+                                   "(<out>.axes.csv) instead of body rates v1..v3."),
+        arw_deg_rt_h: float = typer.Option(1e-5, "--arw-deg-rt-h",
+                                           help="Gyro angle random walk [deg/sqrt(h)] (EST default); 0: noise-free."),
+        json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
+    ):
+        """Simulate an orbit with the whole chain and write its gyro telemetry."""
+        from jitterlab.chain import STAGES, run_chain
+        from jitterlab.config import load_scenario
+        from jitterlab.errors import InputError
+        from jitterlab.simulate import WRITERS, TelemetryNoise, telemetry_from_chain, write_telemetry
+
+        if out.suffix.lower() not in WRITERS:
+            raise InputError(f"--out: unknown telemetry file type {out.suffix!r}; expected one of "
+                             f"{', '.join(sorted(WRITERS))}")
+        if duration_s is not None and not duration_s > 0:
+            raise InputError(f"--duration-s: expected a positive duration, got {duration_s:g}")
+        if not rate_hz > 0:
+            raise InputError(f"--rate-hz: expected a positive rate, got {rate_hz:g}")
+        if seed < 0:
+            raise InputError(f"--seed: expected a non-negative integer, got {seed}")
+        noise = TelemetryNoise(arw_deg_rt_h) if arw_deg_rt_h != 0 else None
+        sc = load_scenario(scenario)
+        with progress(f"simulate {sc.name}", total=len(STAGES)) as advance:
+            result = run_chain(sc, on_stage=lambda name: advance(1, description=f"stage: {name}"),
+                               until="control")
+        frame, axes = telemetry_from_chain(result, duration_s=duration_s, rate_hz=rate_hz, seed=seed,
+                                           gyros=gyros, noise=noise)
+        written = write_telemetry(frame, out, axes=axes)
+        doc = {"scenario": sc.name, "files": [str(p) for p in written], "n_samples": len(frame),
+               "sample_rate_hz": rate_hz, "duration_s": float(frame["t"].iloc[-1]),
+               "columns": list(frame.columns), "t0_from_noon_s": frame.attrs.get("t0_from_noon_s"),
+               "gyro_noise_arw_deg_rt_h": arw_deg_rt_h}
+        if json_out:
+            emit_json(doc)
+        else:
+            stderr_console.print(f"wrote {', '.join(doc['files'])}: {doc['n_samples']} samples at {rate_hz:g} Hz")
