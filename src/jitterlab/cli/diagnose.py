@@ -1,0 +1,78 @@
+"""``jitterlab diagnose FILE``: ranked candidate disturbance sources with their evidence."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+
+from jitterlab.cli._common import emit_json, stderr_console
+from jitterlab.errors import InputError
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("diagnose")
+    def diagnose_cmd(
+        file: Path = typer.Argument(..., help="Telemetry file (CSV, Parquet, HDF5, NetCDF) in the telemetry "
+                                    "schema, or an 'analyze --json' document (.json)."),
+        catalog: str = typer.Option("hst", "--catalog", help="Built-in catalog name or path of a catalog TOML file."),
+        telemetry: Path = typer.Option(None, "--telemetry", help="With a .json analyze document: the telemetry "
+                                       "file it came from, for the time-domain tests."),
+        rate_unit: str = typer.Option("rad/s", "--rate-unit", help="Unit of v1..v3 (e.g. deg/s)."),
+        gyro_axes: Path = typer.Option(None, "--gyro-axes", help="Gyro input axes file for g1..gN columns."),
+        json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
+    ):
+        """Weigh every candidate source of the catalog against the telemetry evidence.
+
+        Verdicts: consistent, eliminated or undetermined (missing data never passes a test).
+        """
+        from jitterlab.diagnose import (
+            diagnose,
+            evidence_from_analysis,
+            evidence_from_series,
+            load_catalog,
+            read_series,
+        )
+
+        cat = load_catalog(catalog)
+        axes = str(gyro_axes) if gyro_axes is not None else None
+        if file.suffix.lower() == ".json":
+            if not file.is_file():
+                raise InputError(f"{file}: no such analyze document")
+            try:
+                doc = json.loads(file.read_text(encoding="utf-8"))
+            except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+                raise InputError(f"{file}: not a readable JSON document ({exc})") from None
+            series, warnings = (read_series(telemetry, rate_unit=rate_unit, gyro_axes=axes)
+                                if telemetry is not None else (None, ()))
+            ev = evidence_from_analysis(doc, series, where=str(file))
+            if warnings:
+                import dataclasses
+
+                ev = dataclasses.replace(ev, warnings=ev.warnings + tuple(warnings))
+        else:
+            if telemetry is not None:
+                raise InputError("--telemetry: only used with an analyze document (.json) as FILE")
+            series, warnings = read_series(file, rate_unit=rate_unit, gyro_axes=axes)
+            ev = evidence_from_series(series, warnings)
+        result = diagnose(ev, cat)
+        if json_out:
+            emit_json(result.to_dict())
+            return
+        from rich.console import Console
+        from rich.table import Table
+
+        table = Table(title=f"Diagnosis of {file.name} (catalog {cat.name})")
+        for col in ("#", "source", "verdict", "score", "in its bands"):
+            table.add_column(col, justify="right" if col in ("#", "score", "in its bands") else "left")
+        for i, v in enumerate(result.ranking, 1):
+            table.add_row(str(i), v.name, v.verdict, f"{v.score:.3f}", f"{100 * v.explained_fraction:.1f} %")
+        out = Console(highlight=False)
+        out.print(table)
+        for v in result.ranking:
+            out.print(f"\n[bold]{v.name}[/bold]: {v.verdict}", highlight=False)
+            for line in v.evidence:
+                out.print(f"  {line}", markup=False, highlight=False)
+        for w in result.warnings:
+            stderr_console.print(f"warning: {w}", markup=False)

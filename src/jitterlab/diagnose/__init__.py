@@ -1,0 +1,152 @@
+"""Diagnosis: which candidate source caused a disturbance seen in gyro telemetry.
+
+The paper's "Determination of Disturbance Source" as software: a catalog of candidate sources
+(what each could and could not produce), evidence from the telemetry, and a ranked, explained
+verdict per source (``consistent``, ``eliminated`` or ``undetermined``).
+
+Modules
+-------
+catalog    TOML catalog format, validation, built-in catalogs (``hst``)
+evidence   evidence from a telemetry record and/or the ``analyze --json`` document
+engine     the tests, verdicts and ranking (`diagnose`)
+report     the diagnosis as an HTML fragment (`render_html`)
+
+Offers
+------
+load_catalog, builtin_catalogs, Catalog, Source
+Series, Evidence, read_series, series_from_arrays, evidence_from_series, evidence_from_analysis
+diagnose, Diagnosis, SourceVerdict, Check
+render_html
+diagnose_file(path, catalog="hst")     read + evidence + diagnose, one call
+run_stage(scenario, upstream)          the chain's entry point -> `DiagnoseStage`
+
+References
+----------
+Foster, Tinker, Nurre & Till, "Solar-Array-Induced Disturbance of the Hubble Space Telescope
+Pointing System", J. Spacecraft and Rockets 32(4), 1995 (NASA TP-3556).
+
+Examples
+--------
+>>> import numpy as np
+>>> t = np.arange(0.0, 2000.0, 0.2)
+>>> rate = 1e-9 * np.random.default_rng(2).standard_normal((3, t.size))
+>>> rate[0] += 2e-7 * np.sin(2 * np.pi * 1.4 * t)
+>>> d = diagnose(evidence_from_series(series_from_arrays(t, rate)), load_catalog("hst"))
+>>> d.verdict("data_recorders").verdict, d.verdict("solar_arrays").verdict
+('consistent', 'eliminated')
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from jitterlab.diagnose.catalog import Catalog, Source, builtin_catalogs, load_catalog
+from jitterlab.diagnose.engine import Check, Diagnosis, SourceVerdict, diagnose
+from jitterlab.diagnose.evidence import (
+    Evidence,
+    Series,
+    evidence_from_analysis,
+    evidence_from_series,
+    read_series,
+    series_from_arrays,
+)
+from jitterlab.diagnose.report import render_html
+from jitterlab.errors import InputError
+
+__all__ = [
+    "Catalog",
+    "Source",
+    "load_catalog",
+    "builtin_catalogs",
+    "Series",
+    "Evidence",
+    "read_series",
+    "series_from_arrays",
+    "evidence_from_series",
+    "evidence_from_analysis",
+    "diagnose",
+    "Diagnosis",
+    "SourceVerdict",
+    "Check",
+    "render_html",
+    "diagnose_file",
+    "DiagnoseStage",
+    "run_stage",
+]
+
+
+def diagnose_file(path, catalog: str | Catalog = "hst", rate_unit: str = "rad/s", gyro_axes=None) -> Diagnosis:
+    """Read a telemetry file, gather the evidence and diagnose it against `catalog`.
+
+    Raises
+    ------
+    InputError
+        Unreadable or invalid telemetry, unknown or invalid catalog.
+    """
+    cat = catalog if isinstance(catalog, Catalog) else load_catalog(catalog)
+    series, warnings = read_series(path, rate_unit=rate_unit, gyro_axes=gyro_axes)
+    return diagnose(evidence_from_series(series, warnings), cat)
+
+
+@dataclasses.dataclass(frozen=True)
+class DiagnoseStage:
+    """Result of the diagnosis stage of the chain.
+
+    Attributes
+    ----------
+    diagnosis : Diagnosis
+    summary : dict
+        ``Diagnosis.to_dict()``: the ``diagnose`` part of ``summary.json``.
+    html : str
+        `render_html` fragment for the report.
+    dataset : None
+        The diagnosis has no time history of its own.
+    """
+
+    diagnosis: Diagnosis
+    summary: dict
+    html: str
+    dataset: Any = None
+
+
+def _series_from_dataset(ds) -> Series:
+    import numpy as np
+
+    tname = "t" if "t" in ds.coords or "t" in ds else ("time" if "time" in ds.coords else None)
+    if tname is None or not all(v in ds for v in ("v1", "v2", "v3")):
+        raise InputError("diagnose: the upstream telemetry dataset needs a 't' (or 'time') coordinate and v1, v2, v3")
+    t = np.asarray(ds[tname].values, dtype=float)
+    rate = np.vstack([np.asarray(ds[v].values, float) for v in ("v1", "v2", "v3")])
+    sun = np.asarray(ds["sun"].values, float) if "sun" in ds else None
+    tq = (np.vstack([np.asarray(ds[f"torque_v{i}"].values, float) for i in (1, 2, 3)])
+          if all(f"torque_v{i}" in ds for i in (1, 2, 3)) else None)
+    skip = {"v1", "v2", "v3", "sun", "torque_v1", "torque_v2", "torque_v3", tname}
+    ctx = {str(k): np.asarray(ds[k].values, float) for k in ds.data_vars
+           if k not in skip and ds[k].dims == ds["v1"].dims}
+    return series_from_arrays(t, rate, sun=sun, torque_B=tq, context=ctx, where="upstream telemetry")
+
+
+def run_stage(scenario, upstream: dict) -> DiagnoseStage:
+    """The chain's diagnosis stage: diagnose the simulated telemetry of an upstream stage.
+
+    Parameters
+    ----------
+    scenario : jitterlab.config.Scenario
+        Unused beyond provenance (the catalog is the built-in ``hst``; HST is the reference).
+    upstream : dict
+        Stage name -> result; the first result whose ``dataset`` has ``v1, v2, v3`` on a time
+        coordinate (the telemetry schema) is diagnosed.
+
+    Raises
+    ------
+    InputError
+        No upstream result carries telemetry.
+    """
+    for name in ("telemetry", "simulate", "pointing", "control"):
+        res = upstream.get(name)
+        ds = getattr(res, "dataset", None)
+        if ds is not None and all(v in ds for v in ("v1", "v2", "v3")):
+            d = diagnose(evidence_from_series(_series_from_dataset(ds)), load_catalog("hst"))
+            return DiagnoseStage(diagnosis=d, summary=d.to_dict(), html=render_html(d))
+    raise InputError("diagnose: no upstream stage produced telemetry (v1, v2, v3 on a time axis)")
