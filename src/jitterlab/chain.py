@@ -46,6 +46,9 @@ REQUIRES: dict[str, tuple[str, ...]] = {
     "pointing": ("control",),
 }
 
+#: Stages that cannot run without their scenario table (the others have usable defaults).
+_NEEDS_TABLE = ("orbit", "thermal", "loads", "structure", "control")
+
 
 @dataclasses.dataclass(frozen=True)
 class OrbitStage:
@@ -147,7 +150,9 @@ class ChainResult:
         Jitter metrics of the closed-loop attitude against the requirement.
     missing : tuple of str
         Stages of `STAGES` that were not run: not available in this installation, beyond
-        ``until``, or lacking an upstream stage.
+        ``until``, lacking an upstream stage, or lacking their scenario table.
+    why_missing : Mapping
+        Stage -> why it was not run (``summary.json`` key ``stages_missing_reasons``).
     """
 
     scenario: Scenario
@@ -158,13 +163,15 @@ class ChainResult:
     control: Any = None
     pointing: Any = None
     missing: tuple[str, ...] = ()
+    why_missing: Any = dataclasses.field(default_factory=dict)
 
     def summary(self) -> dict:
         """The ``summary.json`` document (``run --json``).
 
         Keys: ``scenario``; one key per stage that ran with that stage's ``summary`` (the
         structure stage's modes also as top-level ``modes``, per DESIGN.md); the pointing
-        stage's ``dominant_frequencies_hz`` lifted to the top level; ``stages_missing``.
+        stage's ``dominant_frequencies_hz`` lifted to the top level; ``stages_missing`` and
+        ``stages_missing_reasons``.
         """
         out: dict = {"scenario": self.scenario.name}
         for name in STAGES:
@@ -178,6 +185,7 @@ class ChainResult:
             if "dominant_frequencies_hz" in summ and "dominant_frequencies_hz" not in out:
                 out["dominant_frequencies_hz"] = summ["dominant_frequencies_hz"]
         out["stages_missing"] = list(self.missing)
+        out["stages_missing_reasons"] = dict(self.why_missing)
         return out
 
     def dataset(self) -> xr.Dataset:
@@ -229,16 +237,23 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
     runners = RUNNERS if runners is None else runners
     last = STAGES.index(until) if until is not None else len(STAGES) - 1
     results: dict[str, Any] = {}
-    missing = []
+    why: dict[str, str] = {}
     for k, name in enumerate(STAGES):
         runner = runners.get(name)
-        if k > last or runner is None or any(r not in results for r in REQUIRES.get(name, ())):
-            missing.append(name)
-            continue
-        if on_stage is not None:
-            on_stage(name)
-        results[name] = runner(scenario, dict(results))
-    return ChainResult(scenario=scenario, missing=tuple(missing), **results)
+        lacking = [r for r in REQUIRES.get(name, ()) if r not in results]
+        if k > last:
+            why[name] = f"after until={until!r}"
+        elif runner is None:
+            why[name] = "not available in this version" + (f" ({IMPORT_ERRORS[name]})" if name in IMPORT_ERRORS else "")
+        elif lacking:
+            why[name] = f"needs {', '.join(lacking)}"
+        elif name in _NEEDS_TABLE and getattr(scenario, name, None) is None:
+            why[name] = f"the scenario has no [{name}] table"
+        else:
+            if on_stage is not None:
+                on_stage(name)
+            results[name] = runner(scenario, dict(results))
+    return ChainResult(scenario=scenario, missing=tuple(why), why_missing=types.MappingProxyType(why), **results)
 
 
 def _finite(x) -> bool:

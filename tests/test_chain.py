@@ -1,0 +1,126 @@
+"""The orchestrator: sequencing, skipping what is missing, one result field per stage.
+
+Stand-in stages (runners passed to `run_chain`) make the sequencing testable independently of
+the physics stages, which have their own tests.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from jitterlab import chain
+from jitterlab.chain import REQUIRES, RUNNERS, STAGES, ChainResult, run_chain
+from jitterlab.config import load_scenario
+from jitterlab.errors import InputError
+
+
+@dataclasses.dataclass(frozen=True)
+class _R:
+    summary: dict
+    dataset: xr.Dataset | None = None
+
+
+def _recorder(name, log, dataset=None):
+    def run(scenario, upstream):
+        log.append((name, tuple(upstream)))
+        return _R({"ran": name}, dataset)
+
+    return run
+
+
+@pytest.fixture(scope="module")
+def hst():
+    return load_scenario("hst-1990")
+
+
+def _all_tables(sc):
+    return dataclasses.replace(sc, **{n: (getattr(sc, n) or object()) for n in chain._NEEDS_TABLE})
+
+
+def test_stages_run_in_order_with_their_upstream(hst):
+    log, started = [], []
+    runners = {n: _recorder(n, log) for n in STAGES}
+    res = run_chain(_all_tables(hst), runners=runners, on_stage=started.append)
+    assert [n for n, _ in log] == list(STAGES) == started
+    for k, (name, upstream) in enumerate(log):
+        assert upstream == STAGES[:k]  # each stage sees exactly the stages before it
+        assert getattr(res, name).summary == {"ran": name}
+    assert res.missing == ()
+
+
+def test_missing_stage_skips_its_dependents(hst):
+    log = []
+    runners = {n: _recorder(n, log) for n in STAGES if n != "structure"}
+    res = run_chain(_all_tables(hst), runners=runners)
+    # control needs structure, pointing needs control: neither can run.
+    assert {"structure", "control", "pointing"} <= set(res.missing)
+    assert res.why_missing["control"] == "needs structure"
+    assert res.why_missing["structure"].startswith("not available")
+    assert res.control is None and res.pointing is None
+    s = res.summary()
+    assert s["stages_missing_reasons"]["pointing"] == "needs control"
+    assert s["thermal"] == {"ran": "thermal"}
+
+
+def test_until_stops_after_the_named_stage(hst):
+    res = run_chain(hst, until="orbit")
+    assert res.orbit is not None and res.missing == STAGES[1:]
+    assert res.why_missing["thermal"] == "after until='orbit'"
+    with pytest.raises(InputError, match="until"):
+        run_chain(hst, until="telemetry")
+
+
+def test_stage_without_its_table_is_reported_not_run(hst):
+    sc = dataclasses.replace(hst, orbit=None)
+    res = run_chain(sc, runners=dict(RUNNERS))
+    assert res.orbit is None and res.why_missing["orbit"] == "the scenario has no [orbit] table"
+
+
+def test_summary_keys_follow_design(hst):
+    pt = _R({"requirement_arcsec": 0.007, "dominant_frequencies_hz": {"V1": 0.1, "V2": 0.1, "V3": 0.6}})
+    st = _R({"modes": [{"frequency_hz": 0.1, "damping_ratio": 0.005, "label": "wing"}]})
+    res = ChainResult(scenario=hst, orbit=RUNNERS["orbit"](hst, {}), structure=st, pointing=pt,
+                      missing=("thermal", "loads", "control"))
+    s = res.summary()
+    assert s["scenario"] == "hst-1990"
+    assert s["modes"] == st.summary["modes"]
+    assert s["dominant_frequencies_hz"] == {"V1": 0.1, "V2": 0.1, "V3": 0.6}
+    assert s["stages_missing"] == ["thermal", "loads", "control"]
+    # The orbit stage's summary is the orbit module's (no re-computation in the chain).
+    from jitterlab.orbit import orbit_geometry, orbit_summary
+
+    assert s["orbit"] == orbit_summary(orbit_geometry(hst.orbit))
+
+
+def test_dataset_prefixes_each_stage(hst):
+    t1, t2 = np.arange(3.0), np.arange(5.0)
+    th = _R({}, xr.Dataset({"gradient": ("time", t1 * 2, {"units": "K"})}, coords={"time": t1}))
+    ct = _R({}, xr.Dataset({"attitude_V2": ("time", t2, {"units": "rad"}),
+                            "phase": ("time", np.array(["day"] * 5))}, coords={"time": t2}))
+    res = ChainResult(scenario=hst, orbit=RUNNERS["orbit"](hst, {}), thermal=th, control=ct)
+    ds = res.dataset()
+    assert ds["thermal_gradient"].dims == ("thermal_time",) and ds["thermal_gradient"].attrs["units"] == "K"
+    assert ds.sizes["control_time"] == 5 and ds.sizes["thermal_time"] == 3
+    assert "orbit_f" in ds and ds.attrs["scenario"] == "hst-1990"
+    assert "control_phase" not in ds  # text labels are not written to NetCDF
+
+
+def test_broken_stage_module_is_reported_not_fatal(monkeypatch):
+    real = chain.importlib.import_module
+
+    def fake(name):
+        if name == "jitterlab.thermal":
+            raise SyntaxError("half-written file")
+        if name == "jitterlab.loads":
+            raise ModuleNotFoundError("No module named 'jitterlab.loads'", name="jitterlab.loads")
+        return real(name)
+
+    monkeypatch.setattr(chain.importlib, "import_module", fake)
+    runners, errors = chain.available_runners()
+    assert "thermal" not in runners and "SyntaxError" in errors["thermal"]
+    assert "loads" not in runners and "loads" not in errors  # absent is not an error
+    assert runners["orbit"] is RUNNERS["orbit"]

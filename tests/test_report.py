@@ -1,0 +1,144 @@
+"""The HTML report: renders in headless Chromium with every figure decoded and no script error;
+the results-against-the-paper table gives the right verdicts.
+
+The report smoke test (the one plotting test of the suite) uses a synthetic chain result: the
+real orbit stage of hst-1990, stand-ins for the thermal, loads, structure and control stages
+with datasets of the documented variable names, and the real pointing stage on the stand-in
+control history.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from jitterlab.chain import run_chain
+from jitterlab.config import load_scenario
+from jitterlab.constants import ARCSEC
+from jitterlab.report import FIGURES, paper_checks, render_html, write_report
+from jitterlab.report.figures import render_figures
+
+CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                  "--disable-component-update", "--no-first-run"]
+
+
+@dataclasses.dataclass(frozen=True)
+class _Stage:
+    dataset: xr.Dataset
+    summary: dict = dataclasses.field(default_factory=dict)
+
+
+def _t(ds_t):
+    return {"time": ("time", ds_t, {"units": "s"})}
+
+
+@pytest.fixture(scope="module")
+def full_result():
+    from jitterlab.pointing import run_stage as pointing_stage
+
+    sc = load_scenario("hst-1990")
+    res = run_chain(sc, until="orbit")
+    e = res.orbit.geometry.eclipse
+    t = np.arange(0.0, e.period, 0.5)
+    # Disturbance after sunrise: 0.1/0.12 Hz beating in V2, 0.6 Hz in V3, decaying over ~3 min.
+    since = (t - e.umbra_end) % e.period
+    env = np.exp(-since / 180.0)
+    att = {"V1": 0.002 * env * np.sin(2 * np.pi * 0.1 * t),
+           "V2": 0.1 * env * (np.sin(2 * np.pi * 0.10 * t) + np.sin(2 * np.pi * 0.12 * t)),
+           "V3": 0.05 * env * np.sin(2 * np.pi * 0.6 * t)}
+    ctrl_ds = xr.Dataset({f"attitude_{a}": ("time", att[a] * ARCSEC, {"units": "rad"}) for a in att}
+                         | {"sensitivity_db": (("frequency", "controller"),
+                                               np.column_stack([np.linspace(-20, 5, 50), np.linspace(-30, 3, 50)]),
+                                               {"units": "dB"})},
+                         coords=_t(t) | {"frequency": ("frequency", np.logspace(-2, 1, 50), {"units": "Hz"}),
+                                         "controller": ("controller", ["baseline", "phase3"])})
+    grad = 30.0 * np.clip(since / 60.0, 0, 1) * (since < 2000)
+    thermal = _Stage(xr.Dataset({"max_gradient": ("time", grad, {"units": "K"})}, coords=_t(t)))
+    loads = _Stage(xr.Dataset({"tip_force_V1": ("time", 0.5 * np.sin(np.pi * np.clip(since / 120, 0, 1)),
+                                                {"units": "N"})}, coords=_t(t)))
+    structure = _Stage(xr.Dataset({"cg_rot_V2": ("time", att["V2"] * ARCSEC * 3, {"units": "rad"})}, coords=_t(t)))
+    control = _Stage(ctrl_ds)
+    res = dataclasses.replace(res, thermal=thermal, loads=loads, structure=structure, control=control)
+    return dataclasses.replace(res, pointing=pointing_stage(sc, {"control": control}), missing=())
+
+
+def _chromium():
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    if exe is None:
+        pytest.skip("chromium not installed (.ci/run installs Debian's chromium package)")
+    return exe
+
+
+def test_every_figure_renders_from_the_synthetic_run(full_result):
+    figs = render_figures(full_result, dpi=40)
+    assert set(figs) == {name for name, _, _ in FIGURES}
+    for name, (_, _, png) in figs.items():
+        assert png[:8] == b"\x89PNG\r\n\x1a\n", name
+
+
+def test_report_renders_in_headless_chromium(full_result, tmp_path):
+    exe = _chromium()
+    written = write_report(full_result, tmp_path, dpi=50, diagnosis_html="<p id='diag'>solar arrays</p>")
+    page = tmp_path / "report.html"
+    assert page in written and len(list((tmp_path / "figures").glob("*.png"))) == len(FIGURES)
+    text = page.read_text()
+    assert "src='http" not in text and "href='http" not in text  # self-contained
+    profile = tmp_path / "profile"
+    proc = subprocess.run([exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--virtual-time-budget=10000",
+                           "--dump-dom", page.as_uri()], capture_output=True, text=True, timeout=120)
+    body = re.search(r"<body([^>]*)>", proc.stdout)
+    assert body, proc.stderr[-2000:]
+    attrs = dict(re.findall(r'data-([a-z-]+)="([^"]*)"', body.group(1)))
+    # The page's own script counted the decoded images (naturalWidth > 0) and script errors.
+    assert attrs.get("figures-total") == str(len(FIGURES))
+    assert attrs.get("figures-loaded") == str(len(FIGURES))
+    assert attrs.get("errors") == "0"
+    assert "id=\"diag\"" in proc.stdout
+    shot = tmp_path / "shot.png"
+    subprocess.run([exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--window-size=1000,3000",
+                    f"--screenshot={shot}", page.as_uri()], capture_output=True, timeout=120)
+    assert shot.is_file() and shot.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_html_escapes_scenario_text():
+    page = render_html({"scenario": "<script>alert(1)</script>", "orbit": {"note": "a<b"}})
+    assert "<script>alert(1)</script>" not in page and "&lt;script&gt;" in page and "a&lt;b" in page
+
+
+def _rows(doc):
+    return {r.quantity: r for r in paper_checks(doc)}
+
+
+def test_paper_checks_hst_1990_verdicts():
+    doc = {"scenario": "hst-1990", "orbit": {"period_s": 5815.2, "penumbra_s": 8.61},
+           "thermal": {"max_gradient_K": 29.0},
+           "pointing": {"peak_arcsec": {"V1": 0.001, "V2": 0.15, "V3": 0.08}},
+           "dominant_frequencies_hz": {"V1": 0.1, "V2": 0.11, "V3": 0.45},
+           "loads": {"transition": {"beat_period_s": 50.0}}}
+    r = _rows(doc)
+    assert r["transition disturbance, peak V2/V3"].status == "pass"
+    assert r["transition disturbance, peak V2/V3"].ours == "0.15 arcsec"
+    assert r["dominant frequency V2"].status == "pass"
+    assert r["dominant frequency V3"].status == "fail"   # 0.45 Hz is not the paper's 0.6 Hz
+    assert r["beat period"].status == "pass" and r["largest boom gradient"].status == "pass"
+    assert r["orbital period"].status == "pass"
+
+
+def test_paper_checks_missing_numbers_are_not_passes():
+    rows = paper_checks({"scenario": "hst-1990"})
+    assert rows and all(r.status == "n/a" and r.ours == "n/a" for r in rows)
+
+
+def test_paper_checks_hst_1993_limits():
+    ok = _rows({"scenario": "hst-1993", "pointing": {"fraction_within_requirement": 0.96,
+                                                      "worst_window_rms_arcsec": 0.011}})
+    assert {r.status for r in ok.values()} == {"pass"}
+    bad = _rows({"scenario": "hst-1993", "pointing": {"fraction_within_requirement": 0.94,
+                                                       "worst_window_rms_arcsec": 0.0121}})
+    assert {r.status for r in bad.values()} == {"fail"}
