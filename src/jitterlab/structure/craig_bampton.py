@@ -1,0 +1,311 @@
+"""Craig–Bampton reduction (paper Eq. 1) with sparse shift-invert Lanczos; Guyan as N = 0.
+
+The component's DOFs split into boundary b and interior i. The reduction basis is
+
+    x = [x_b; x_i] = T [x_b; q],    T = [[I, 0], [Ψ, Φ]],    Ψ = −K_ii⁻¹ K_ib,
+
+with Ψ the static constraint modes and Φ the N lowest fixed-interface normal modes
+(K_ii Φ = M_ii Φ Ω², ΦᵀM_iiΦ = I). K_ii is factorised once (sparse LU); the same factor gives Ψ
+and drives ARPACK's shift-invert Lanczos at σ = 0, so models of 10⁵–10⁶ DOFs reduce in seconds
+to minutes. The reduced stiffness is block-diagonal, ``K_r = diag(K_bb + K_bi Ψ, Ω²)``.
+
+Offers
+------
+CraigBamptonModel     reduced K, M, the basis blocks, fixed-interface frequencies, checks
+craig_bampton         reduce sparse or dense K, M for a boundary set and N modes
+validate_matrices     the input checks (size, symmetry, definiteness, boundary indices)
+free_frequencies_hz   eigen-frequencies of a (small, dense) K, M pair, ascending, ≥ 0
+
+References
+----------
+- R. R. Craig, M. C. C. Bampton, "Coupling of substructures for dynamic analyses", AIAA J.
+  6(7) 1968 1313–1319 (the paper's Ref. 12).
+- R. J. Guyan, "Reduction of stiffness and mass matrices", AIAA J. 3(2) 1965 380.
+- R. B. Lehoucq, D. C. Sorensen, C. Yang, *ARPACK Users' Guide*, SIAM 1998, §3.2 (shift-invert).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from jitterlab.errors import InputError
+
+__all__ = ["CraigBamptonModel", "craig_bampton", "validate_matrices", "free_frequencies_hz"]
+
+_DENSE_LIMIT = 600  # interior size below which dense LAPACK eigh is used (exact, robust)
+
+
+@dataclasses.dataclass(frozen=True)
+class CraigBamptonModel:
+    """A Craig–Bampton-reduced component.
+
+    Attributes
+    ----------
+    boundary : ndarray (nb,) int
+        Boundary DOF indices in the original model, in the order of the reduced coordinates.
+    interior : ndarray (ni,) int
+        Interior DOF indices, in the row order of `psi` and `phi`.
+    K, M : ndarray (nb+N, nb+N)
+        Reduced stiffness and mass, coordinates ``[x_b; q]``.
+    psi : ndarray (ni, nb)
+        Constraint modes (interior response to unit boundary displacements).
+    phi : ndarray (ni, N)
+        Mass-normalised fixed-interface modes.
+    fixed_interface_frequencies_hz : ndarray (N,)
+    orthogonality_error : float
+        max |ΦᵀM_iiΦ − I|, the M-orthonormality check of the normal modes.
+    n_dof : int
+        Size of the original model.
+    """
+
+    boundary: np.ndarray
+    interior: np.ndarray
+    K: np.ndarray
+    M: np.ndarray
+    psi: np.ndarray
+    phi: np.ndarray
+    fixed_interface_frequencies_hz: np.ndarray
+    orthogonality_error: float
+    n_dof: int
+
+    @property
+    def n_boundary(self) -> int:
+        return len(self.boundary)
+
+    @property
+    def n_modes(self) -> int:
+        return self.phi.shape[1]
+
+    def recovery(self, dofs) -> np.ndarray:
+        """Rows of the basis T for original DOF indices `dofs`: x[dofs] = T[dofs] @ [x_b; q]."""
+        dofs = np.atleast_1d(np.asarray(dofs, dtype=int))
+        pos_b = {int(d): k for k, d in enumerate(self.boundary)}
+        pos_i = np.full(self.n_dof, -1)
+        pos_i[self.interior] = np.arange(len(self.interior))
+        out = np.zeros((len(dofs), self.n_boundary + self.n_modes))
+        for r, d in enumerate(dofs):
+            if int(d) in pos_b:
+                out[r, pos_b[int(d)]] = 1.0
+            else:
+                k = pos_i[d]
+                out[r, :self.n_boundary] = self.psi[k]
+                out[r, self.n_boundary:] = self.phi[k]
+        return out
+
+    def free_frequencies_hz(self) -> np.ndarray:
+        """Frequencies of the reduced model with the boundary free (rigid-body modes ≈ 0), ascending."""
+        return free_frequencies_hz(self.K, self.M)
+
+
+def free_frequencies_hz(K, M) -> np.ndarray:
+    """Natural frequencies [Hz] of a dense symmetric pair (K, M), ascending; tiny negatives -> 0.
+
+    Examples
+    --------
+    >>> free_frequencies_hz(np.diag([0.0, (2 * np.pi) ** 2]), np.eye(2)).round(12)
+    array([0., 1.])
+    """
+    lam = scipy.linalg.eigh(np.asarray(K, dtype=float), np.asarray(M, dtype=float), eigvals_only=True)
+    return np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * np.pi)
+
+
+def _as_sparse(A, name):
+    if sp.issparse(A):
+        A = A.tocsc().astype(float)
+    else:
+        A = np.asarray(A, dtype=float)
+        if A.ndim != 2:
+            raise InputError(f"{name}: expected a 2-D matrix, got shape {A.shape}")
+        A = sp.csc_matrix(A)
+    if A.shape[0] != A.shape[1]:
+        raise InputError(f"{name}: expected a square matrix, got shape {A.shape}")
+    if not np.all(np.isfinite(A.data)):
+        raise InputError(f"{name}: contains NaN or infinite entries")
+    return A
+
+
+def validate_matrices(K, M, boundary, names=("stiffness", "mass", "boundary")):
+    """Check K and M (square, same size, symmetric, M > 0 on its diagonal, K and M not
+    indefinite where it can be checked) and the boundary indices (integers, in range, unique).
+
+    Returns
+    -------
+    K, M : scipy.sparse.csc_matrix
+    boundary : ndarray int
+
+    Raises
+    ------
+    InputError
+        Naming the matrix or the index and what was expected.
+    """
+    kn, mn, bn = names
+    K = _as_sparse(K, kn)
+    M = _as_sparse(M, mn)
+    if K.shape != M.shape:
+        raise InputError(f"{kn}: expected the same size as {mn} {M.shape}, got {K.shape}")
+    n = K.shape[0]
+    for A, nm in ((K, kn), (M, mn)):
+        scale = abs(A).max() if A.nnz else 0.0
+        if scale == 0.0:
+            raise InputError(f"{nm}: matrix is all zero")
+        asym = abs(A - A.T).max() if A.nnz else 0.0
+        if asym > 1e-9 * scale:
+            raise InputError(f"{nm}: not symmetric (max |A - Aᵀ| = {asym:.3g}, {asym / scale:.1e} of max |A|)")
+    dK, dM = K.diagonal(), M.diagonal()
+    if np.any(dM < 0):
+        raise InputError(f"{mn}: indefinite (negative diagonal entry at DOF {int(np.argmin(dM))})")
+    if np.any(dK < 0):
+        raise InputError(f"{kn}: indefinite (negative diagonal entry at DOF {int(np.argmin(dK))})")
+    if n <= 3000:
+        for A, nm in ((K, kn), (M, mn)):
+            lo = scipy.linalg.eigvalsh(A.toarray(), subset_by_index=[0, 0])[0]
+            hi = abs(A).max() * n
+            if lo < -1e-9 * hi:
+                raise InputError(f"{nm}: indefinite (smallest eigenvalue {lo:.3g} < 0); expected a "
+                                 "positive (semi-)definite matrix")
+    b = np.asarray(boundary)
+    if b.ndim != 1 or (b.size and not np.issubdtype(b.dtype, np.integer)):
+        if b.size and np.all(np.mod(b, 1) == 0):
+            b = b.astype(int)
+        else:
+            raise InputError(f"{bn}: expected a list of zero-based integer DOF indices")
+    b = b.astype(int)
+    if b.size == 0:
+        raise InputError(f"{bn}: expected at least one boundary DOF index")
+    bad = b[(b < 0) | (b >= n)]
+    if bad.size:
+        raise InputError(f"{bn}: index {int(bad[0])} out of range 0..{n - 1}")
+    u, c = np.unique(b, return_counts=True)
+    if np.any(c > 1):
+        raise InputError(f"{bn}: index {int(u[c > 1][0])} repeated")
+    if len(b) >= n:
+        raise InputError(f"{bn}: every DOF is a boundary DOF; nothing left to reduce")
+    return K, M, b
+
+
+def _factor(Kii):
+    try:
+        lu = spla.splu(Kii.tocsc(), permc_spec="COLAMD")
+    except RuntimeError:
+        raise InputError("interior stiffness K_ii is singular: the boundary DOFs do not restrain a "
+                         "mechanism or rigid-body motion of the interior") from None
+    d = np.abs(lu.U.diagonal())
+    if d.min() <= 1e-12 * d.max():
+        raise InputError("interior stiffness K_ii is numerically singular (pivot ratio "
+                         f"{d.min() / d.max():.1e}): the structure has a mechanism not restrained by the boundary")
+    return lu
+
+
+def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True) -> CraigBamptonModel:
+    """Craig–Bampton reduction of (K, M) keeping `boundary` and `n_modes` fixed-interface modes.
+
+    Parameters
+    ----------
+    K, M : array_like or scipy.sparse (n, n)
+        Stiffness and mass, symmetric; M positive definite on the interior.
+    boundary : array_like int (nb,)
+        Zero-based boundary DOF indices (kept physical, in this order).
+    n_modes : int
+        Number N of fixed-interface normal modes; 0 gives the Guyan reduction.
+    check : bool
+        Run `validate_matrices` (skip only for matrices already checked).
+
+    Returns
+    -------
+    CraigBamptonModel
+
+    Raises
+    ------
+    InputError
+        Bad matrices or indices (see `validate_matrices`), a mechanism (singular K_ii), or more
+        modes than interior DOFs.
+
+    References
+    ----------
+    Craig & Bampton (1968); paper Eq. (1).
+
+    Examples
+    --------
+    A free-free 3-spring chain of unit masses; boundary = DOF 0. The reduced model keeps the
+    rigid-body mode (0 Hz) and, with all interior modes, the full model's frequencies:
+
+    >>> K = np.array([[1., -1, 0, 0], [-1, 2, -1, 0], [0, -1, 2, -1], [0, 0, -1, 1]])
+    >>> cb = craig_bampton(K, np.eye(4), [0], 3)
+    >>> np.allclose(cb.free_frequencies_hz(), free_frequencies_hz(K, np.eye(4)))
+    True
+    >>> bool(cb.free_frequencies_hz()[0] < 1e-6)     # rigid-body mode, √(round-off) Hz
+    True
+    """
+    if isinstance(n_modes, bool) or int(n_modes) != n_modes or n_modes < 0:
+        raise InputError(f"modes: expected an integer >= 0, got {n_modes!r}")
+    n_modes = int(n_modes)
+    if check:
+        K, M, b = validate_matrices(K, M, boundary)
+    else:
+        K, M, b = sp.csc_matrix(K), sp.csc_matrix(M), np.asarray(boundary, dtype=int)
+    n = K.shape[0]
+    mask = np.ones(n, bool)
+    mask[b] = False
+    i = np.flatnonzero(mask)
+    ni = len(i)
+    if n_modes > ni:
+        raise InputError(f"modes: expected at most {ni} (the number of interior DOFs), got {n_modes}")
+    Kc, Mc = K.tocsc(), M.tocsc()
+    Kii = Kc[i][:, i]
+    Kib = Kc[i][:, b]
+    Mii = Mc[i][:, i]
+    Mib = Mc[i][:, b]
+    Kbb = Kc[b][:, b].toarray()
+    Mbb = Mc[b][:, b].toarray()
+    lu = _factor(Kii)
+    psi = -lu.solve(np.asarray(Kib.toarray()))
+    if n_modes == 0:
+        phi = np.zeros((ni, 0))
+        lam = np.zeros(0)
+    elif ni <= _DENSE_LIMIT or n_modes >= ni - 1:
+        lam, phi = scipy.linalg.eigh(Kii.toarray(), Mii.toarray(), subset_by_index=[0, n_modes - 1])
+    else:
+        op = spla.LinearOperator((ni, ni), matvec=lu.solve, dtype=float)
+        lam, phi = spla.eigsh(Kii, k=n_modes, M=Mii, sigma=0.0, which="LM", OPinv=op)
+        order = np.argsort(lam)
+        lam, phi = lam[order], phi[:, order]
+    if np.any(lam < 0):
+        raise InputError(f"fixed-interface eigenvalue {lam.min():.3g} < 0: stiffness or mass matrix is indefinite")
+    if n_modes:
+        MPhi = Mii @ phi
+        norms = np.einsum("ij,ij->j", phi, MPhi)
+        if np.any(norms <= 0):
+            raise InputError("mass matrix is indefinite on the interior (a mode has zero or negative modal mass)")
+        phi = phi / np.sqrt(norms)
+        MPhi = MPhi / np.sqrt(norms)
+        ortho = float(np.abs(phi.T @ MPhi - np.eye(n_modes)).max())
+    else:
+        MPhi = np.zeros((ni, 0))
+        ortho = 0.0
+    Mii_psi = Mii @ psi
+    Kr_bb = Kbb + Kib.T @ psi
+    Mr_bb = Mbb + Mib.T @ psi + psi.T @ Mib.toarray() + psi.T @ Mii_psi
+    Mr_bq = (Mib.T @ phi) + psi.T @ MPhi
+    nb = len(b)
+    Kr = np.zeros((nb + n_modes, nb + n_modes))
+    Mr = np.zeros_like(Kr)
+    Kr[:nb, :nb] = Kr_bb
+    Kr[nb:, nb:] = np.diag(lam)
+    Mr[:nb, :nb] = Mr_bb
+    Mr[:nb, nb:] = Mr_bq
+    Mr[nb:, :nb] = Mr_bq.T
+    Mr[nb:, nb:] = np.eye(n_modes)
+    Kr = 0.5 * (Kr + Kr.T)
+    Mr = 0.5 * (Mr + Mr.T)
+    try:
+        np.linalg.cholesky(Mr)
+    except np.linalg.LinAlgError:
+        raise InputError("mass matrix is indefinite: the reduced mass matrix is not positive definite") from None
+    return CraigBamptonModel(boundary=b, interior=i, K=Kr, M=Mr, psi=np.asarray(psi), phi=np.asarray(phi),
+                             fixed_interface_frequencies_hz=np.sqrt(lam) / (2.0 * np.pi),
+                             orthogonality_error=ortho, n_dof=n)

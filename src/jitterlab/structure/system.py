@@ -1,0 +1,204 @@
+"""The coupled telescope + solar-array system from a scenario: the structure stage's model.
+
+`build_coupled_system` builds both wings (`jitterlab.structure.wing`), reduces each by
+Craig–Bampton at its attach node, couples them to the rigid telescope (`coupling`), solves the
+free-free problem and packs the result into a `jitterlab.modal.ModalModel` with:
+
+- six rigid-body modes (0 Hz, labelled ``"rigid x_V1"`` … ``"rigid rot_V3"``) and the flexible
+  modes up to ``max_frequency_hz`` (at most ``max_flexible_modes``), labelled by the wing that
+  carries most of their kinetic energy and its dominant direction, e.g.
+  ``"+V2 wing out-of-plane 1"``, ``"both wings in-plane 2"``;
+- damping ``damping_ratio`` (or ``damping_ratios`` per mode) on the flexible modes, 0 on rigid;
+- ``load_dofs`` (forces [N] / moments [N·m] in body axes; ``phi_loads`` rows are the
+  displacements [m] / rotations [rad] there):
+
+  ``W/B/boom-inboard-tip:V1|V2|V3``, ``W/B/boom-outboard-tip:V1|V2|V3`` (BI-STEM boom tips),
+  ``W/B/spreader-bar-mid:V1|V2|V3`` (spreader-bar centre: compensator stick-slip forces act
+  here, in-plane along the blanket length axis), for W in {+V2, -V2}, B in {fwd, aft}; and
+  ``W/drum:rot_V2`` (moment about the drum axis, drum stick-slip torque).
+
+Offers
+------
+CoupledArraySystem     everything built: wings, CB components, system matrices, modes, model
+build_coupled_system   StructureConfig -> CoupledArraySystem
+load_dof_names         the load DOF names of one wing / blanket
+load_dof_groups        {wing: {"drum": [...], "fwd": [...], "aft": [...]}} for a ModalModel
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+
+import numpy as np
+
+from jitterlab.errors import InputError
+from jitterlab.modal import CG_DOFS, ModalModel
+from jitterlab.structure.coupling import Component, couple, free_free_modes, rigid_body_mass_matrix
+from jitterlab.structure.craig_bampton import craig_bampton
+from jitterlab.structure.fe import COMPONENTS
+from jitterlab.structure.wing import BLANKETS, SIDES, build_wing
+
+__all__ = ["CoupledArraySystem", "build_coupled_system", "load_dof_names", "load_dof_groups"]
+
+_AXES = ("V1", "V2", "V3")
+_POINT_KINDS = ("boom-inboard-tip", "boom-outboard-tip", "spreader-bar-mid")
+
+
+def load_dof_names(side: str, blanket: str | None = None) -> list[str]:
+    """Load DOF names of wing `side` ("+V2"/"-V2"): one blanket's points, or the drum if None.
+
+    Examples
+    --------
+    >>> load_dof_names("+V2")
+    ['+V2/drum:rot_V2']
+    >>> load_dof_names("-V2", "aft")[:2]
+    ['-V2/aft/boom-inboard-tip:V1', '-V2/aft/boom-inboard-tip:V2']
+    """
+    if blanket is None:
+        return [f"{side}/drum:rot_V2"]
+    return [f"{side}/{blanket}/{p}:{a}" for p in _POINT_KINDS for a in _AXES]
+
+
+def load_dof_groups(model: ModalModel) -> dict:
+    """The model's load DOFs grouped ``{wing: {"drum": [...], "fwd": [...], "aft": [...]}}``."""
+    out: dict = {}
+    for name in model.load_dofs:
+        path, _ = name.split(":")
+        parts = path.split("/")
+        wing = parts[0]
+        group = "drum" if parts[1] == "drum" else parts[1]
+        out.setdefault(wing, {}).setdefault(group, []).append(name)
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class CoupledArraySystem:
+    """The coupled HST-type system and how it was built (for plots, checks and tests).
+
+    Attributes
+    ----------
+    config : StructureConfig
+    wings : tuple of WingModel
+    system : CoupledSystem
+    frequencies_hz : ndarray (n_sys,)
+        All free-free frequencies of the coupled system (6 rigid + every flexible).
+    Phi : ndarray (n_sys, n_sys)
+        Mass-normalised system modes.
+    model : ModalModel
+        The retained modes as the stage's output contract.
+    keep : ndarray int
+        Indices of the retained modes in `frequencies_hz`.
+    """
+
+    config: object
+    wings: tuple
+    system: object
+    frequencies_hz: np.ndarray
+    Phi: np.ndarray
+    model: ModalModel
+    keep: np.ndarray
+
+    def physical_shapes(self, k: int, modes=None) -> np.ndarray:
+        """Wing k's full node DOFs (6·nn, m) for system modes `modes` (default: retained)."""
+        modes = self.keep if modes is None else np.asarray(modes)
+        wing = self.wings[k]
+        cb = self.system.components[k].cb
+        z = self.system.T2(k) @ self.Phi[:, modes]
+        indep = cb.recovery(np.arange(cb.n_dof)) @ z
+        return wing.fe.T @ indep
+
+
+def _point_rows(wing, cb, node, comps):
+    """(len(comps), 6+N) CB-coordinate rows of node DOFs (constrained nodes via the FE T map)."""
+    Trows = wing.fe.full_rows(node, comps).tocsr()
+    cols = np.unique(Trows.indices)
+    rec = cb.recovery(cols)
+    return Trows[:, cols].toarray() @ rec
+
+
+def _labels(csys, freqs, Phi, keep, n_rigid=6):
+    counts = collections.Counter()
+    labels = []
+    ener = []
+    for k, wing in enumerate(csys["wings"]):
+        cb = csys["system"].components[k].cb
+        z = csys["system"].T2(k) @ Phi[:, keep]
+        u = cb.recovery(np.arange(cb.n_dof)) @ z
+        Md = wing.fe.M.diagonal()
+        comp = wing.fe.dof_comp
+        e = {}
+        for nm, ax in (("n", wing.normal_axis), ("w", wing.width_axis), ("l", wing.length_axis)):
+            e[nm] = sum((Md[comp == c][:, None] * u[comp == c] ** 2).sum(0) * ax[c] ** 2 for c in range(3))
+        ener.append(e)
+    for j, idx in enumerate(keep):
+        if idx < n_rigid:
+            labels.append(f"rigid {CG_DOFS[idx]}")
+            continue
+        tot = [sum(e[nm][j] for nm in "nwl") for e in ener]
+        share = tot[0] / max(tot[0] + tot[1], 1e-300)
+        wing = "+V2 wing" if share > 0.8 else "-V2 wing" if share < 0.2 else "both wings"
+        dirs = {nm: ener[0][nm][j] + ener[1][nm][j] for nm in "nwl"}
+        s = sum(dirs.values()) or 1.0
+        kind = ("out-of-plane" if dirs["n"] / s > 0.6 else "in-plane" if dirs["w"] / s > 0.6
+                else "axial" if dirs["l"] / s > 0.6 else "mixed")
+        counts[(wing, kind)] += 1
+        labels.append(f"{wing} {kind} {counts[(wing, kind)]}")
+    return tuple(labels)
+
+
+def build_coupled_system(cfg) -> CoupledArraySystem:
+    """Build the coupled rigid-telescope + two-wing system and its `ModalModel`.
+
+    Parameters
+    ----------
+    cfg : jitterlab.structure.config.StructureConfig
+
+    Returns
+    -------
+    CoupledArraySystem
+
+    Raises
+    ------
+    InputError
+        Inconsistent parameters (e.g. the arrays heavier than the vehicle's mass properties allow).
+    """
+    wings = tuple(build_wing(cfg, side) for side in SIDES)
+    comps = []
+    for w in wings:
+        b = [w.fe.dof_index(w.attach_node, c) for c in COMPONENTS]
+        n_int = w.fe.n_dof - 6
+        cb = craig_bampton(w.fe.K, w.fe.M, b, min(cfg.fixed_interface_modes, n_int), check=False)
+        comps.append(Component(name=w.side, cb=cb, attach_point=w.attach_point))
+    M_body = rigid_body_mass_matrix(cfg.telescope_mass, cfg.inertia)
+    if cfg.mass_properties_include_arrays:
+        M_body = M_body - sum(c.rigid_mass_about_cg() for c in comps)
+        if np.linalg.eigvalsh(M_body).min() <= 0:
+            raise InputError("[structure] telescope_mass/telescope_inertia: smaller than the arrays' own rigid-body "
+                             "mass, so the telescope body alone would have non-positive mass properties")
+    system = couple(M_body, comps)
+    freqs, Phi = free_free_modes(system)
+    flex = np.flatnonzero((np.arange(len(freqs)) >= 6) & (freqs <= cfg.max_frequency_hz))
+    if cfg.max_flexible_modes:
+        flex = flex[:cfg.max_flexible_modes]
+    keep = np.concatenate([np.arange(6), flex])
+    zeta = np.zeros(len(keep))
+    zeta[6:] = cfg.damping_ratio
+    nz = min(len(cfg.damping_ratios), len(keep) - 6)
+    zeta[6:6 + nz] = cfg.damping_ratios[:nz]
+    names, rows = [], []
+    for k, w in enumerate(wings):
+        cb = comps[k].cb
+        T2 = system.T2(k)
+        for blk in BLANKETS:
+            for p in _POINT_KINDS:
+                rows.append(_point_rows(w, cb, f"{w.side}/{blk}/{p}", ("ux", "uy", "uz")) @ T2)
+                names += [f"{w.side}/{blk}/{p}:{a}" for a in _AXES]
+        rows.append(_point_rows(w, cb, f"{w.side}/drum", ("ry",)) @ T2)
+        names.append(f"{w.side}/drum:rot_V2")
+    phi_loads = np.vstack(rows) @ Phi[:, keep]
+    labels = _labels({"wings": wings, "system": system}, freqs, Phi, keep)
+    model = ModalModel(frequencies_hz=freqs[keep], damping_ratio=zeta, labels=labels,
+                       phi_cg=Phi[:6, keep].copy(), load_dofs=tuple(names), phi_loads=phi_loads)
+    return CoupledArraySystem(config=cfg, wings=wings, system=system, frequencies_hz=freqs, Phi=Phi,
+                              model=model, keep=keep)

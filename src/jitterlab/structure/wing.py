@@ -1,0 +1,211 @@
+"""Solar-array wing builder: one HST-type double roll-out wing as a beam/truss FE model.
+
+Geometry (body axes V1, V2, V3; ``s = ±1`` for the ±V2 wing; θ = ``array_rotation`` about V2):
+
+- unit axes: width ``w = s·V2`` (along the mast and drum), length ``ℓ = R_V2(θ)·V1`` (along the
+  booms), normal ``n = R_V2(θ)·V3`` (out of the array plane; +V3 at θ = 0, facing the Sun);
+- attach point (the Craig–Bampton boundary node) ``A = (attach_v1, s·attach_radius, 0)``;
+- mast: beam from A along w, ``mast_length`` long, to the drum's inboard end;
+- drum + spar: beam along w, ``drum_length`` long, mass = ``wing_mass`` less every other part,
+  with the two boom actuators as point masses at its ends;
+- two blankets, "fwd" (+ℓ) and "aft" (−ℓ), each ``blanket_length`` long: ``n_strips`` tensioned
+  strips (trusses with pre-tension T/n_strips and the blanket's distributed mass; their string
+  stiffness is the membrane's out-of-plane stiffness), cross-braced by truss diagonals that give
+  the membrane's in-plane shear stiffness G·t;
+- two BI-STEM booms per blanket (inboard and outboard edge), thin-tube beams, offset by
+  ``boom_offset`` toward −n by rigid links at the drum and at the spreader bar; each carries the
+  compression T/2 that reacts the blanket tension (geometric stiffness). Because the same
+  tension acts in the strips, which pull the spreader bar back toward the drum, the pre-load is
+  a *follower* load (hst-parameters.md §5.2): it does not soften the boom–blanket mode the way a
+  dead compressive load would;
+- spreader bar: beam along w across the blanket tip.
+
+Named points (node names) for loads and outputs, per wing ``W`` in {"+V2", "-V2"} and blanket
+``B`` in {"fwd", "aft"}: ``W/attach``, ``W/drum`` (drum centre), ``W/B/boom-inboard-tip``,
+``W/B/boom-outboard-tip``, ``W/B/spreader-bar-mid``.
+
+Offers
+------
+WingModel        the FE model of one wing plus its axes and named points
+build_wing       `StructureConfig` + side -> WingModel
+wing_axes        (length, width, normal) unit vectors of a wing in body axes
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from jitterlab.errors import InputError
+from jitterlab.structure.fe import BeamSection, FEAssembler, FEModel
+
+__all__ = ["WingModel", "build_wing", "wing_axes", "SIDES", "BLANKETS"]
+
+SIDES = ("+V2", "-V2")
+BLANKETS = ("fwd", "aft")
+
+
+def wing_axes(side: str, array_rotation: float):
+    """Unit vectors (length ℓ, width w, normal n) of a wing in body axes.
+
+    Examples
+    --------
+    >>> [v.round(12) + 0.0 for v in wing_axes("-V2", np.pi / 2)]
+    [array([ 0.,  0., -1.]), array([ 0., -1.,  0.]), array([1., 0., 0.])]
+    """
+    s = 1.0 if side == "+V2" else -1.0
+    c, si = np.cos(array_rotation), np.sin(array_rotation)
+    length = np.array([c, 0.0, -si])
+    normal = np.array([si, 0.0, c])
+    width = np.array([0.0, s, 0.0])
+    return length, width, normal
+
+
+@dataclasses.dataclass(frozen=True)
+class WingModel:
+    """One wing's FE model (global axes = body axes V1, V2, V3).
+
+    Attributes
+    ----------
+    side : str
+        "+V2" or "-V2".
+    fe : FEModel
+    attach_node : str
+        The boundary node (mast root) whose 6 DOFs couple to the telescope.
+    attach_point : ndarray (3,) [m]
+    length_axis, width_axis, normal_axis : ndarray (3,)
+    points : tuple of str
+        Named nodes for loads and outputs (see the module docstring).
+    mass : float [kg]
+        Total mass, mast included.
+    """
+
+    side: str
+    fe: FEModel
+    attach_node: str
+    attach_point: np.ndarray
+    length_axis: np.ndarray
+    width_axis: np.ndarray
+    normal_axis: np.ndarray
+    points: tuple
+    mass: float
+
+
+def _stations(W, n_strips):
+    strips = (np.arange(n_strips) + 0.5) * W / n_strips
+    allst = np.unique(np.round(np.concatenate([[0.0, W, W / 2.0], strips]), 12))
+    return allst, strips
+
+
+def build_wing(cfg, side: str) -> WingModel:
+    """Build the FE model of one wing from a `StructureConfig`.
+
+    Parameters
+    ----------
+    cfg : jitterlab.structure.config.StructureConfig
+    side : {"+V2", "-V2"}
+
+    Returns
+    -------
+    WingModel
+
+    Examples
+    --------
+    >>> from jitterlab.structure.config import StructureConfig
+    >>> w = build_wing(StructureConfig(), "+V2")
+    >>> round(w.mass - StructureConfig().mast_mass, 6)        # = wing_mass
+    159.0
+    >>> w.attach_point.tolist()
+    [0.5, 2.1, 0.0]
+    """
+    if side not in SIDES:
+        raise InputError(f"side: expected one of {SIDES}, got {side!r}")
+    scale = cfg.wing_stiffness_scale[SIDES.index(side)]
+    ell, w, n = wing_axes(side, cfg.array_rotation)
+    A = np.array([cfg.attach_v1, (1.0 if side == "+V2" else -1.0) * cfg.attach_radius, 0.0])
+    W, L, ne = cfg.drum_length, cfg.blanket_length, cfg.boom_elements
+    T = cfg.blanket_tension
+    stations, strip_y = _stations(W, cfg.n_strips)
+    k_in, k_out = 0, len(stations) - 1
+    k_mid = int(np.argmin(abs(stations - W / 2.0)))
+    D0 = A + w * cfg.mast_length
+    fe = FEAssembler()
+    p = side
+
+    def tube_section(EI, mass_per_length):
+        return BeamSection(E=EI, G=0.77 * EI, A=1e3, Iy=1.0, Iz=1.0, J=1.0,  # EA huge (stiff members)
+                           mass_per_length=mass_per_length, polar_inertia_per_length=1e-3 * mass_per_length)
+
+    # mast
+    nm = 4
+    mast = fe.add_nodes([f"{p}/attach"] + [f"{p}/mast/{i}" for i in range(1, nm)],
+                        [A + w * cfg.mast_length * i / nm for i in range(nm)])
+    drum = fe.add_nodes([f"{p}/drum" if k == k_mid else f"{p}/drum/{k}" for k in range(len(stations))],
+                        [D0 + w * y for y in stations])
+    mast = np.append(mast, drum[0])
+    fe.add_beams(mast[:-1], mast[1:], tube_section(cfg.mast_bending_stiffness, cfg.mast_mass / cfg.mast_length),
+                 orientation=n, mass=cfg.mass_matrix)
+
+    boom_sec = BeamSection.thin_tube(cfg.boom_modulus * scale, cfg.boom_shear_modulus, cfg.boom_density,
+                                     cfg.boom_diameter, cfg.boom_wall, timoshenko=cfg.timoshenko)
+    boom_sec = dataclasses.replace(boom_sec, J=cfg.boom_torsion_factor * boom_sec.J)
+    m_boom = boom_sec.mass_per_length * L
+    m_blanket = cfg.blanket_areal_mass * W * L
+    m_drum = cfg.wing_mass - 2 * (m_blanket + 2 * m_boom + cfg.spreader_bar_mass) - 2 * cfg.actuator_mass
+    if m_drum <= 0:
+        raise InputError(f"[structure] wing_mass: {cfg.wing_mass:g} kg is less than the blankets, booms, spreader "
+                         f"bars and actuators ({cfg.wing_mass - m_drum:g} kg)")
+    fe.add_beams(drum[:-1], drum[1:], tube_section(cfg.drum_bending_stiffness, m_drum / W),
+                 orientation=n, mass=cfg.mass_matrix)
+    fe.add_point_mass(drum[k_in], cfg.actuator_mass)
+    fe.add_point_mass(drum[k_out], cfg.actuator_mass)
+
+    n_s = cfg.n_strips
+    b = W / n_s
+    EA_strip = cfg.blanket_axial_stiffness * b
+    mpl_strip = m_blanket / (L * n_s)
+    Gt = cfg.blanket_shear_stiffness * scale * (n_s / (n_s - 1) if n_s > 1 else 0.0)
+    a = L / ne
+    d = np.hypot(a, b)
+    EA_diag = Gt * d**3 / (2.0 * a * b)
+    points = [f"{p}/attach", f"{p}/drum"]
+    for blk, sign in zip(BLANKETS, (1.0, -1.0)):
+        dirn = sign * ell
+        q = f"{p}/{blk}"
+        tip = fe.add_nodes([f"{q}/spreader-bar-mid" if k == k_mid else f"{q}/spreader/{k}"
+                            for k in range(len(stations))], [D0 + w * y + dirn * L for y in stations])
+        fe.add_beams(tip[:-1], tip[1:], tube_section(cfg.spreader_bar_bending_stiffness, cfg.spreader_bar_mass / W),
+                     orientation=n, mass=cfg.mass_matrix)
+        # strips: root at the drum station, end at the spreader-bar station
+        grid = []
+        for j, y in enumerate(strip_y):
+            kst = int(np.argmin(abs(stations - y)))
+            mid = fe.add_nodes([f"{q}/strip{j}/{i}" for i in range(1, ne)],
+                               [D0 + w * y + dirn * L * i / ne for i in range(1, ne)])
+            line = np.concatenate([[drum[kst]], mid, [tip[kst]]])
+            fe.add_trusses(line[:-1], line[1:], EA_strip, axial_force=T / n_s, mass_per_length=mpl_strip)
+            grid.append(line)
+        if EA_diag > 0 and n_s > 1:
+            g = np.array(grid)   # (n_s, ne+1)
+            fe.add_trusses(np.concatenate([g[:-1, :-1].ravel(), g[1:, :-1].ravel()]),
+                           np.concatenate([g[1:, 1:].ravel(), g[:-1, 1:].ravel()]), EA_diag)
+        # booms, offset toward -n, rigidly linked to the drum and spreader-bar edge nodes
+        for edge, kst in (("inboard", k_in), ("outboard", k_out)):
+            y = stations[kst]
+            names = [f"{q}/boom-{edge}/{i}" for i in range(ne)] + [f"{q}/boom-{edge}-tip"]
+            nodes = fe.add_nodes(names, [D0 + w * y + dirn * L * i / ne - n * cfg.boom_offset for i in range(ne + 1)])
+            fe.add_beams(nodes[:-1], nodes[1:], boom_sec, orientation=n, axial_force=-T / 2.0, mass=cfg.mass_matrix)
+            if cfg.boom_offset > 0:
+                fe.add_rigid_link(drum[kst], nodes[0])
+                fe.add_rigid_link(tip[kst], nodes[-1])
+            else:
+                raise InputError("[structure] boom_offset: expected a value > 0 m (the booms are offset from the "
+                                 "blanket plane and joined to drum and spreader bar by rigid links)")
+            points.append(f"{q}/boom-{edge}-tip")
+        points.append(f"{q}/spreader-bar-mid")
+    model = fe.build(corotational_node=f"{p}/attach")
+    rb = model.rigid_body_modes(A)
+    mass = float(rb[:, 0] @ (model.M @ rb[:, 0]))
+    return WingModel(side=side, fe=model, attach_node=f"{p}/attach", attach_point=A, length_axis=ell,
+                     width_axis=w, normal_axis=n, points=tuple(points), mass=mass)
