@@ -124,3 +124,28 @@ def test_broken_stage_module_is_reported_not_fatal(monkeypatch):
     assert "thermal" not in runners and "SyntaxError" in errors["thermal"]
     assert "loads" not in runners and "loads" not in errors  # absent is not an error
     assert runners["orbit"] is RUNNERS["orbit"]
+
+
+def test_diagnose_run_blames_the_arrays_for_terminator_modes(hst):
+    """Closed-loop stand-in with the paper's signature: 0.1/0.12 Hz (V2) and 0.6 Hz (V3)
+    transients after each terminator, control torque opposing the rates (so the controller is
+    not the source). The run's own simulated telemetry must be blamed on the solar arrays."""
+    from jitterlab.constants import ARCSEC
+
+    pytest.importorskip("jitterlab.diagnose")
+    res = run_chain(hst, until="orbit")
+    e = res.orbit.geometry.eclipse
+    t = np.arange(0.0, e.period, 0.025)
+    env = np.exp(-((t - e.umbra_end) % e.period) / 120.0) + np.exp(-((t - e.penumbra_start) % e.period) / 120.0)
+    att = {"V1": 0.002 * env * np.sin(2 * np.pi * 0.1 * t),
+           "V2": 0.1 * env * (np.sin(2 * np.pi * 0.10 * t) + np.sin(2 * np.pi * 0.12 * t)),
+           "V3": 0.05 * env * np.sin(2 * np.pi * 0.6 * t)}
+    rate = {a: np.gradient(att[a] * ARCSEC, t) for a in att}
+    ds = xr.Dataset({f"rate_{a}": ("time", rate[a]) for a in att} | {f"torque_{a}": ("time", -50 * rate[a]) for a in att},
+                    coords={"time": t})
+    d = chain.diagnose_run(dataclasses.replace(res, control=_R({}, ds)))
+    assert d.ranking[0].source == "solar_arrays" and d.ranking[0].verdict == "consistent"
+    # The dominant lines of the simulated telemetry are the injected ones, within a Welch bin.
+    assert d.dominant_frequencies_hz["V3"] == pytest.approx(0.6, abs=0.01)
+    assert d.dominant_frequencies_hz["V2"] in (pytest.approx(0.10, abs=0.01), pytest.approx(0.12, abs=0.01))
+    assert chain.diagnose_run(res) is None  # no closed loop: no diagnosis

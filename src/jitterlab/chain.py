@@ -15,6 +15,7 @@ RUNNERS         stage -> runner, for the stages that are available in this insta
 ChainResult     one documented field per stage
 run_chain       run every available stage for a scenario (optionally up to a given stage)
 available_runners   stage -> runner, discovered now (``jitterlab.<stage>.run_stage``)
+diagnose_run    diagnosis of the run's own simulated telemetry (simulate -> diagnose)
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import xarray as xr
 from jitterlab.config import Scenario
 from jitterlab.errors import InputError
 
-__all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners",
+__all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "diagnose_run",
            "IMPORT_ERRORS"]
 
 STAGES = ("orbit", "thermal", "loads", "structure", "control", "pointing")
@@ -254,6 +255,33 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
                 on_stage(name)
             results[name] = runner(scenario, dict(results))
     return ChainResult(scenario=scenario, missing=tuple(why), why_missing=types.MappingProxyType(why), **results)
+
+
+def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, catalog: str = "hst"):
+    """Diagnose a run's own simulated gyro telemetry, as a user would its flight telemetry.
+
+    Sequencing only: `jitterlab.simulate.telemetry_from_chain` (noise included) ->
+    `jitterlab.diagnose` evidence -> verdicts against `catalog`.
+
+    Returns
+    -------
+    jitterlab.diagnose.Diagnosis or None
+        None when the run has no closed-loop history or the diagnose package is unavailable.
+    """
+    try:
+        from jitterlab.diagnose import diagnose, evidence_from_series, load_catalog, series_from_arrays
+    except ImportError:
+        return None
+    from jitterlab.simulate import telemetry_from_chain
+
+    if getattr(result, "control", None) is None:
+        return None
+    frame, _ = telemetry_from_chain(result, rate_hz=rate_hz, seed=seed)
+    rates = frame[["v1", "v2", "v3"]].to_numpy().T
+    torque = frame[["torque_v1", "torque_v2", "torque_v3"]].to_numpy().T if "torque_v1" in frame else None
+    sun = frame["sun"].to_numpy() if "sun" in frame else None
+    series = series_from_arrays(frame["t"].to_numpy(), rates, sun=sun, torque_B=torque, where="simulated telemetry")
+    return diagnose(evidence_from_series(series), load_catalog(catalog))
 
 
 def _finite(x) -> bool:

@@ -18,7 +18,26 @@ import typer
 from jitterlab.cli._common import emit_json, progress, stderr_console
 
 
-def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html: str | None = None) -> list[Path]:
+def _diagnosis_summary(diag) -> dict:
+    """The ``diagnosis`` key of ``summary.json``: top source and the ranking."""
+    doc = diag.to_dict()
+    top = diag.ranking[0] if diag.ranking else None
+    return {"top_source": top.source if top is not None else None,
+            "top_verdict": top.verdict if top is not None else None, **doc}
+
+
+def _diagnosis_html(diag) -> str | None:
+    if diag is None:
+        return None
+    from jitterlab.diagnose import render_html
+
+    return ("<p>Diagnosis of this run's own simulated gyro telemetry (10 Hz, sensor noise, catalog "
+            "<code>hst</code>), as <code>simulate-telemetry</code> + <code>diagnose</code> would give.</p>"
+            + render_html(diag))
+
+
+def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html: str | None = None,
+                  extra: dict | None = None) -> list[Path]:
     """Write the run's files into `out_dir` all-or-nothing; returns their final paths.
 
     Parameters
@@ -30,6 +49,8 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
         Also write ``figures/*.png`` and ``report.html``.
     diagnosis_html : str, optional
         Diagnosis fragment for the report.
+    extra : dict, optional
+        Keys added to ``summary.json`` beyond the chain's (e.g. ``diagnosis``).
     """
     from jitterlab.errors import InputError
     from jitterlab.io import write_json
@@ -41,7 +62,7 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
     parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=parent))
     try:
-        summary = result.summary()
+        summary = result.summary() | dict(extra or {})
         result.dataset().to_netcdf(stage / "results.nc")
         write_json(stage / "summary.json", summary)
         if report:
@@ -59,26 +80,6 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
             shutil.rmtree(stage)
 
 
-def diagnosis_fragment(result) -> str | None:
-    """HTML of the diagnosis of this run's own simulated telemetry, or None if unavailable.
-
-    Simulates an orbit of noise-bearing gyro telemetry (`jitterlab.simulate`), analyses it and
-    diagnoses it with the scenario's catalogue, exactly as a user would with
-    ``simulate-telemetry`` + ``diagnose``. Any stage missing -> None (the report says so).
-    """
-    try:
-        from jitterlab.diagnose import diagnose_series, render_html_fragment  # noqa: F401
-    except ImportError:
-        return None
-    from jitterlab.simulate import telemetry_from_chain
-
-    try:
-        frame, _ = telemetry_from_chain(result, rate_hz=10.0, seed=0)
-    except Exception:  # noqa: BLE001 - no closed-loop history: no diagnosis section
-        return None
-    return render_html_fragment(diagnose_series(frame))
-
-
 def register(app: typer.Typer) -> None:
     @app.command("run")
     def run_cmd(
@@ -88,7 +89,7 @@ def register(app: typer.Typer) -> None:
         no_report: bool = typer.Option(False, "--no-report", help="Skip figures/ and report.html."),
     ):
         """Run the whole chain (orbit -> thermal -> loads -> structure -> control -> pointing)."""
-        from jitterlab.chain import IMPORT_ERRORS, STAGES, run_chain
+        from jitterlab.chain import IMPORT_ERRORS, STAGES, diagnose_run, run_chain
         from jitterlab.config import load_scenario
         from jitterlab.errors import InputError
 
@@ -97,14 +98,16 @@ def register(app: typer.Typer) -> None:
         sc = load_scenario(scenario)
         with progress(f"jitterlab run {sc.name}", total=len(STAGES) + 1) as advance:
             result = run_chain(sc, on_stage=lambda name: advance(1, description=f"stage: {name}"))
-            advance(1, description="writing results and report")
-            diag = None if no_report else diagnosis_fragment(result)
-            written = write_outputs(result, out, report=not no_report, diagnosis_html=diag)
+            advance(1, description="diagnosing simulated telemetry, writing results and report")
+            diag = None if no_report else diagnose_run(result)
+            extra = {"diagnosis": _diagnosis_summary(diag)} if diag is not None else {}
+            written = write_outputs(result, out, report=not no_report, extra=extra,
+                                    diagnosis_html=_diagnosis_html(diag))
         for name, why in IMPORT_ERRORS.items():
             stderr_console.print(f"stage {name} is present but does not import: {why}")
         if result.missing:
             stderr_console.print(f"stages not run: {', '.join(result.missing)}")
-        summary = result.summary()
+        summary = result.summary() | extra
         if json_out:
             emit_json(summary)
         else:

@@ -125,6 +125,15 @@ def _worst_below(limit):
     return check
 
 
+def _blames_arrays(doc):
+    top = _get(doc, "diagnosis.top_source")
+    paper = "source: the solar arrays (thermally driven, with friction in the mechanisms)"
+    if top is None:
+        return PaperCheck("diagnosis of the simulated telemetry", paper, "n/a", "n/a")
+    return PaperCheck("diagnosis of the simulated telemetry", paper, f"{top} ({_get(doc, 'diagnosis.top_verdict')})",
+                      "pass" if top == "solar_arrays" else "fail")
+
+
 _ORBIT = [
     _range_check("orbital period", "~96.9 min at 330 n mi", "orbit.period_s", 96.5 * 60, 97.3 * 60,
                  fmt="{:.1f} s"),
@@ -139,7 +148,7 @@ _THERMAL = [
 #: Scenario name -> the checks that apply to it (other scenarios get the orbit checks only).
 CHECKS: dict[str, list[Callable[[Mapping], PaperCheck]]] = {
     "hst-1990": _ORBIT + _THERMAL + [_peak_transition, _dominant("V1", 0.1, 0.03), _dominant("V2", 0.1, 0.03),
-                                     _dominant("V3", 0.6, 0.1), _beating],
+                                     _dominant("V3", 0.6, 0.1), _beating, _blames_arrays],
     "hst-1990-phase1": _ORBIT + [_within(0.5, "for a larger part of the orbit than the baseline")],
     "hst-1990-phase3": _ORBIT + [_within(0.90, "for ~95 % of the orbit")],
     "hst-1993": [_within(0.95, "for >= 95 % of the orbit"), _worst_below(0.012)],
