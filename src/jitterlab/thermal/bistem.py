@@ -1,0 +1,505 @@
+"""BI-STEM boom cross-section as a thermal network: two nested open sleeves (and a shield).
+
+The paper's model (Foster et al. 1995, "Thermal Analysis of Solar-Array Booms"; Figs. 15-20):
+a finite-difference cross-section of the boom, inner and outer sleeves of 11 nodes of 30° each,
+seams diametrically opposed, seams toward or away from the Sun, temperature-dependent k and c_p,
+contact conductance between the sleeves proportional to an estimated contact pressure (average
+0.074 psi ↔ 2.5 Btu/(h·ft²·°F)) with the linearised inter-sleeve radiation as a lower bound,
+330 n mi, β = 0, solar flux ramped through the penumbra.
+
+Geometry (per metre of boom; the cross-section is 2-D)
+------------------------------------------------------
+Angles φ are measured in the cross-section from the Sun direction (its component normal to the
+boom axis â), positive counter-clockwise looking along +â: the outward normal at φ is
+``cos φ ŝ⊥ + sin φ (ŝ⊥ × â)``. Each sleeve covers 2π − gap; its N nodes have equal arcs
+``(2π − gap)/N`` starting at the seam edge. *seams_away*: the outer seam is centred at φ = π (in
+the shadow side), the inner seam at φ = 0; *seams_toward*: the reverse. The outer sleeve's outer
+face radiates to space and takes the external fluxes; where the outer seam leaves the inner
+sleeve uncovered, the inner sleeve's outer face does instead (the paper's coolest spot for seams
+away). Inside the tube, the inner sleeve's inner faces and the outer sleeve's inner face behind
+the inner seam form one enclosure (crossed-strings view factors, gray exchange). With the shield,
+the boom's outer faces and the shield's inner (aluminium) face form an annular enclosure and the
+shield's Teflon face takes the external fluxes.
+
+Offers
+------
+BoomModel                 network + node metadata + loads for one case
+build_boom(cfg, geom, case)   -> BoomModel
+BoomLoads                 heat loads (direct solar × visible fraction, tabulated albedo + Earth IR)
+visible_fraction(geom, t, mode)   solar-disk visible fraction, "disk" or "linear" penumbra ramp
+arc_cosine_integral(a, b) ∫ max(cos φ, 0) dφ over [a, b] (exact)
+thin_tube(...)            the closed thin tube of verification.md (for tests and benchmarks)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from jitterlab.errors import InputError
+from jitterlab.thermal.config import ThermalConfig
+from jitterlab.thermal.materials import constant_material, ss304, tabulate
+from jitterlab.thermal.network import ThermalNetwork, build_network
+from jitterlab.thermal.viewfactors import arc_view_factors, gray_exchange
+
+__all__ = ["BoomModel", "BoomLoads", "build_boom", "visible_fraction", "arc_cosine_integral",
+           "thin_tube", "CASES"]
+
+CASES = ("seams_away", "seams_toward")
+
+
+def arc_cosine_integral(a, b):
+    """Exact ∫_a^b max(cos φ, 0) dφ for b ≥ a [rad] (projected width of an arc per unit radius).
+
+    Examples
+    --------
+    >>> round(float(arc_cosine_integral(-math.pi, math.pi)), 12)   # whole circle: 2
+    2.0
+    >>> round(float(arc_cosine_integral(0.0, math.pi / 6)), 12)     # sin 30°
+    0.5
+    """
+    def G(x):
+        x = np.asarray(x, dtype=float)
+        k = np.floor((x + np.pi) / (2 * np.pi))
+        y = x - 2 * np.pi * k            # in [-π, π)
+        g = np.where(y < -np.pi / 2, -1.0, np.where(y > np.pi / 2, 1.0, np.sin(y)))
+        return 2.0 * k + g
+
+    return G(b) - G(a)
+
+
+def visible_fraction(geom, t, mode: str = "disk"):
+    """Visible fraction of the solar disk [-] at times `t` [s] (orbit clock, t = 0 at noon).
+
+    Parameters
+    ----------
+    geom : jitterlab.orbit.OrbitGeometry
+    t : array_like [s]
+    mode : {"disk", "linear"}
+        "disk": the disk-overlap fraction of `jitterlab.orbit`; "linear": a linear ramp over
+        each penumbra crossing (the paper's model: "linearly ramping the solar heating over
+        the 8.5-s periods").
+
+    Examples
+    --------
+    >>> from jitterlab.orbit import OrbitConfig, orbit_geometry
+    >>> g = orbit_geometry(OrbitConfig(beta=0.0))
+    >>> e = g.eclipse
+    >>> float(visible_fraction(g, 0.5 * (e.umbra_end + e.penumbra_end), "linear"))
+    0.5
+    """
+    t = np.asarray(t, dtype=float)
+    if mode == "disk":
+        return geom.visible_fraction(t)
+    if mode != "linear":
+        raise InputError(f"penumbra: expected 'disk' or 'linear', got {mode!r}")
+    e = geom.eclipse
+    if not e.penumbra > 0:
+        return np.ones_like(t)
+    tm = np.mod(t, e.period)
+    if np.isnan(e.umbra_start):   # grazing: dim down to the deepest point at half period
+        mid = 0.5 * e.period
+        f_mid = float(geom.visible_fraction(mid))
+        return np.interp(tm, [e.penumbra_start, mid, e.penumbra_end], [1.0, f_mid, 1.0])
+    return np.interp(tm, [e.penumbra_start, e.umbra_start, e.umbra_end, e.penumbra_end], [1.0, 0.0, 0.0, 1.0])
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class BoomLoads:
+    """Heat loads [W per metre of boom] of the boom nodes over the orbit.
+
+    ``Q(t) = q_direct f(t) + interp(t mod P; t_table, q_table)``, with f the visible solar-disk
+    fraction (see `visible_fraction`) and the table holding albedo + Earth IR.
+
+    Attributes
+    ----------
+    q_direct : ndarray (n,) [W/m]
+        Absorbed direct solar power in full Sun.
+    t_table : ndarray (m,) [s]
+    q_table : ndarray (m, n) [W/m]
+        Albedo (×α) + Earth IR (×ε) on one orbit, t from 0 to the period.
+    geom : OrbitGeometry
+    mode : str
+    breakpoints_orbit : tuple of float [s]
+        Penumbra start/umbra start/umbra end/penumbra end within [0, period).
+    """
+
+    q_direct: np.ndarray
+    t_table: np.ndarray
+    q_table: np.ndarray
+    geom: object
+    mode: str
+    breakpoints_orbit: tuple
+
+    def __call__(self, t: float) -> np.ndarray:
+        P = self.geom.period
+        tm = float(t) % P
+        k = int(min(max(np.searchsorted(self.t_table, tm, side="right") - 1, 0), self.t_table.size - 2))
+        u = (tm - self.t_table[k]) / (self.t_table[k + 1] - self.t_table[k])
+        q = self.q_table[k] * (1.0 - u) + self.q_table[k + 1] * u
+        f = float(visible_fraction(self.geom, tm, self.mode))
+        return q + self.q_direct * f
+
+    def breakpoints(self, t0: float, t1: float) -> list[float]:
+        """Load kinks in [t0, t1] [s] (every orbit's penumbra events)."""
+        P = self.geom.period
+        out = []
+        for k in range(math.floor(t0 / P) - 1, math.ceil(t1 / P) + 1):
+            out += [b + k * P for b in self.breakpoints_orbit if t0 < b + k * P < t1]
+        return sorted(out)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class BoomModel:
+    """A boom cross-section for one case: network, node metadata and loads.
+
+    Attributes
+    ----------
+    case : str
+    network : ThermalNetwork
+        Nodes: the boom (and shield) nodes in `sleeve`/`phi` order, then ``space``.
+    sleeve : ndarray of str (k,)
+        "outer", "inner" or "shield" for the k non-boundary nodes.
+    phi, arc, radius, thickness : ndarray (k,) [rad, rad, m, m]
+        Node-centre angle from the Sun direction, arc width, mid-wall radius, wall thickness.
+    index_from_seam : ndarray of int (k,)
+        Position of the node counted from its sleeve's seam edge (counter-clockwise).
+    loads : BoomLoads
+    boom : ndarray of bool (k,)
+        True for sleeve nodes (the gradient is taken over these).
+    """
+
+    case: str
+    network: ThermalNetwork
+    sleeve: np.ndarray
+    phi: np.ndarray
+    arc: np.ndarray
+    radius: np.ndarray
+    thickness: np.ndarray
+    index_from_seam: np.ndarray
+    loads: BoomLoads
+    boom: np.ndarray
+
+    @property
+    def n_nodes(self) -> int:
+        """Number of cross-section nodes (without the space node)."""
+        return int(self.sleeve.size)
+
+
+def _arc_overlap(a0, a1, b0, b1):
+    """Angular overlap [rad] of arcs [a0,a1] and [b0,b1] on the circle (each shorter than 2π)."""
+    tot = 0.0
+    for s in (-2 * np.pi, 0.0, 2 * np.pi):
+        tot += max(0.0, min(a1, b1 + s) - max(a0, b0 + s))
+    return tot
+
+
+def _wrap(x):
+    return float(np.angle(np.exp(1j * x)))
+
+
+def _cross_section_frame(geom, axis):
+    a = np.asarray(axis, dtype=float)
+    a = a / np.linalg.norm(a)
+    s = np.asarray(geom.sun_B, dtype=float)
+    s_perp = s - (s @ a) * a
+    norm = float(np.linalg.norm(s_perp))
+    if norm < 1e-9:   # Sun along the boom: pick any reference direction normal to it
+        trial = np.array([0.0, 0.0, 1.0]) if abs(a[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        s_perp = trial - (trial @ a) * a
+        s_perp /= np.linalg.norm(s_perp)
+        return a, s_perp, np.cross(s_perp, a), 0.0
+    s_perp = s_perp / norm
+    return a, s_perp, np.cross(s_perp, a), norm
+
+
+def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: float = 10.0,
+               sub_normals: int = 4) -> BoomModel:
+    """Build the BI-STEM cross-section network of one case.
+
+    Parameters
+    ----------
+    cfg : ThermalConfig
+    geom : jitterlab.orbit.OrbitGeometry
+    case : {"seams_away", "seams_toward"}
+    table_dt : float [s]
+        Spacing of the albedo / Earth-IR table (these vary over minutes).
+    sub_normals : int
+        Normals per node arc averaged for albedo and Earth IR.
+
+    Returns
+    -------
+    BoomModel
+
+    References
+    ----------
+    Foster, Tinker, Nurre & Till (1995), "Thermal Analysis of Solar-Array Booms" and Figs. 15-20.
+
+    Examples
+    --------
+    >>> from jitterlab.orbit import OrbitConfig, orbit_geometry
+    >>> m = build_boom(ThermalConfig(), orbit_geometry(OrbitConfig(beta=0.0)))
+    >>> m.n_nodes, sorted(set(m.sleeve.tolist()))
+    (22, ['inner', 'outer'])
+    >>> float(np.degrees(m.phi[m.sleeve == "outer"]).round(6).min())   # a node faces the Sun
+    -150.0
+    """
+    if case not in CASES:
+        raise InputError(f"thermal case: expected one of {', '.join(CASES)}, got {case!r}")
+    surf = cfg.surfaces
+    N = cfg.nodes_per_sleeve
+    R = 0.5 * cfg.diameter
+    to, ti = cfg.outer.thickness, cfg.inner.thickness
+    r_out_face = R                       # outer face of the outer sleeve
+    r_contact = R - to                   # outer sleeve inner face = inner sleeve outer face
+    r_int = R - to - ti                  # inner face of the inner sleeve (tube interior)
+    seam_outer = math.pi if case == "seams_away" else 0.0
+    seam_inner = seam_outer + math.pi
+
+    names, sleeve, phi, arc, rad, thick, idx_seam, starts = [], [], [], [], [], [], [], []
+    for label, sc, seam, rmid in (("outer", cfg.outer, seam_outer, R - 0.5 * to),
+                                  ("inner", cfg.inner, seam_inner, R - to - 0.5 * ti)):
+        w = (2 * math.pi - sc.seam_gap) / N
+        a0 = seam + 0.5 * sc.seam_gap
+        for k in range(N):
+            start = a0 + k * w
+            names.append(f"{label}{k:03d}")
+            sleeve.append(label)
+            phi.append(_wrap(start + 0.5 * w))
+            arc.append(w)
+            rad.append(rmid)
+            thick.append(sc.thickness)
+            idx_seam.append(k)
+            starts.append(start)
+    sh = cfg.shield
+    if sh.enabled:
+        Rs = 0.5 * sh.diameter
+        ws = 2 * math.pi / sh.nodes
+        for k in range(sh.nodes):
+            start = -0.5 * ws + k * ws
+            names.append(f"shield{k:03d}")
+            sleeve.append("shield")
+            phi.append(_wrap(start + 0.5 * ws))
+            arc.append(ws)
+            rad.append(Rs)
+            thick.append(sh.thickness)
+            idx_seam.append(k)
+            starts.append(start)
+    nb = len(names)
+    names.append("space")
+    sleeve_a = np.array(sleeve)
+    arc_a = np.array(arc)
+    rad_a = np.array(rad)
+    thick_a = np.array(thick)
+    starts_a = np.array(starts)
+    space = nb
+
+    steel = tabulate("ss304", lambda T: ss304().conductivity(T), lambda T: ss304().specific_heat(T), cfg.density)
+    materials = [steel]
+    mat = np.zeros(nb + 1, dtype=np.int64)
+    if sh.enabled:
+        materials.append(constant_material("shield", sh.conductivity, sh.specific_heat, sh.density))
+        mat[:nb][sleeve_a == "shield"] = 1
+    dens = np.where(sleeve_a == "shield", sh.density, cfg.density)
+    mass = np.concatenate([dens * thick_a * rad_a * arc_a, [0.0]])
+
+    conductors = []
+    # circumferential conduction: G = k t / (r Δs), per metre of boom
+    for label in ("outer", "inner", "shield"):
+        ids = np.flatnonzero(sleeve_a == label)
+        if ids.size < 2:
+            continue
+        closed = label == "shield"
+        pairs = list(zip(ids[:-1], ids[1:])) + ([(ids[-1], ids[0])] if closed else [])
+        for i, j in pairs:
+            length = rad_a[i] * 0.5 * (arc_a[i] + arc_a[j])
+            conductors.append((int(i), int(j), thick_a[i] / length, int(mat[i])))
+
+    # inter-sleeve contact, proportional to pressure, floored by linearised radiation
+    ct = cfg.contact
+    prof = np.asarray(ct.pressure_profile, dtype=float)
+    e_star = 1.0 / (1.0 / surf[cfg.outer.inside].emittance + 1.0 / surf[cfg.inner.outside].emittance - 1.0)
+    out_ids = np.flatnonzero(sleeve_a == "outer")
+    in_ids = np.flatnonzero(sleeve_a == "inner")
+    for i in out_ids:
+        for j in in_ids:
+            a0, a1 = starts_a[i], starts_a[i] + arc_a[i]
+            b0, b1 = starts_a[j], starts_a[j] + arc_a[j]
+            ov = _arc_overlap(a0, a1, b0, b1)
+            if ov <= 1e-12:
+                continue
+            # centre of the overlap, measured from the outer seam centre
+            c = _overlap_centre(a0, a1, b0, b1)
+            theta = np.mod(c - seam_outer, 2 * np.pi)
+            p = _periodic_interp(prof, theta)
+            L = r_contact * ov
+            h = ct.mean_conductance * p / ct.mean_pressure
+            floor = e_star * L if ct.radiation_floor else 0.0
+            if h * L <= 0 and floor <= 0:
+                continue
+            conductors.append((int(i), int(j), h * L, -1, floor))
+
+    # exterior surfaces: (node, start, end, radius, surface name)
+    ext = []
+    if not sh.enabled:
+        for i in out_ids:
+            ext.append((int(i), starts_a[i], starts_a[i] + arc_a[i], r_out_face, cfg.outer.outside))
+    gap_o = (seam_outer - 0.5 * cfg.outer.seam_gap, seam_outer + 0.5 * cfg.outer.seam_gap)
+    for j in in_ids:
+        ov = _arc_overlap(gap_o[0], gap_o[1], starts_a[j], starts_a[j] + arc_a[j])
+        if ov > 1e-12:
+            lo, hi = _overlap_bounds(gap_o[0], gap_o[1], starts_a[j], starts_a[j] + arc_a[j])
+            ext.append((int(j), lo, hi, r_contact, cfg.inner.outside))
+    radiators = []
+    a_hat, s_perp, s_side, s_norm = _cross_section_frame(geom, cfg.boom_axis)
+
+    def normal(ph):
+        return np.cos(ph)[:, None] * s_perp[None, :] + np.sin(ph)[:, None] * s_side[None, :]
+
+    if sh.enabled:
+        # the shield takes the environment; the boom's outer faces see the shield's inner face
+        sh_ids = np.flatnonzero(sleeve_a == "shield")
+        env = [(int(i), starts_a[i], starts_a[i] + arc_a[i], 0.5 * sh.diameter, sh.outside) for i in sh_ids]
+        boom_faces = [(int(i), starts_a[i], starts_a[i] + arc_a[i], r_out_face, cfg.outer.outside) for i in out_ids]
+        boom_faces += [(n_, lo, hi, r_out_face, s_) for (n_, lo, hi, _, s_) in ext]
+        encl = [(int(i), starts_a[i], starts_a[i] + arc_a[i], 0.5 * sh.diameter, sh.inside) for i in sh_ids]
+        encl += boom_faces
+        radiators += _enclosure(encl, surf, r_inner=r_out_face)
+    else:
+        env = ext
+    for node, lo, hi, r, s in env:
+        radiators.append((node, space, surf[s].emittance * r * (hi - lo)))
+
+    # tube interior: inner sleeve's inner faces + the outer sleeve's inner face behind the inner seam
+    if cfg.internal_radiation:
+        encl = [(int(j), starts_a[j], starts_a[j] + arc_a[j], r_int, cfg.inner.inside) for j in in_ids]
+        gap_i = (seam_inner - 0.5 * cfg.inner.seam_gap, seam_inner + 0.5 * cfg.inner.seam_gap)
+        for i in out_ids:
+            ov = _arc_overlap(gap_i[0], gap_i[1], starts_a[i], starts_a[i] + arc_a[i])
+            if ov > 1e-12:
+                lo, hi = _overlap_bounds(gap_i[0], gap_i[1], starts_a[i], starts_a[i] + arc_a[i])
+                encl.append((int(i), lo, hi, r_int, cfg.outer.inside))
+        radiators += _enclosure(encl, surf, r_inner=0.0)
+
+    # loads: direct solar (exact arc integral), albedo and Earth IR (sub-normal average)
+    S = geom.solar_constant
+    q_direct = np.zeros(nb + 1)
+    t_tab = np.linspace(0.0, geom.period, max(2, int(math.ceil(geom.period / table_dt))) + 1)
+    q_tab = np.zeros((t_tab.size, nb + 1))
+    for node, lo, hi, r, s in env:
+        alpha, eps = surf[s].absorptance, surf[s].emittance
+        q_direct[node] += alpha * S * s_norm * r * float(arc_cosine_integral(lo, hi))
+        sub = lo + (np.arange(sub_normals) + 0.5) * (hi - lo) / sub_normals
+        _, alb, ir = geom.plate_fluxes(normal(sub), t_tab)
+        q_tab[:, node] += r * (hi - lo) * (alpha * alb.mean(axis=0) + eps * ir.mean(axis=0))
+    e = geom.eclipse
+    bps = tuple(float(x) for x in (e.penumbra_start, e.umbra_start, e.umbra_end, e.penumbra_end)
+                if np.isfinite(x))
+    loads = BoomLoads(q_direct=q_direct, t_table=t_tab, q_table=q_tab, geom=geom, mode=cfg.penumbra,
+                      breakpoints_orbit=bps)
+    net = build_network(names, mass=mass, material=mat, materials=materials,
+                        boundary={"space": cfg.space_temperature}, conductors=conductors, radiators=radiators)
+    return BoomModel(case=case, network=net, sleeve=sleeve_a, phi=np.array(phi), arc=arc_a, radius=rad_a,
+                     thickness=thick_a, index_from_seam=np.array(idx_seam), loads=loads,
+                     boom=sleeve_a != "shield")
+
+
+def _overlap_bounds(a0, a1, b0, b1):
+    for s in (-2 * np.pi, 0.0, 2 * np.pi):
+        lo, hi = max(a0, b0 + s), min(a1, b1 + s)
+        if hi > lo:
+            return lo, hi
+    raise ValueError("arcs do not overlap")
+
+
+def _overlap_centre(a0, a1, b0, b1):
+    lo, hi = _overlap_bounds(a0, a1, b0, b1)
+    return 0.5 * (lo + hi)
+
+
+def _periodic_interp(values, theta):
+    m = values.size
+    if m == 1:
+        return float(values[0])
+    x = theta / (2 * np.pi) * m
+    k = int(np.floor(x)) % m
+    u = x - np.floor(x)
+    return float(values[k] * (1 - u) + values[(k + 1) % m] * u)
+
+
+def _enclosure(surfaces, surf_props, r_inner):
+    """Radiators (node_i, node_j, GR) of a closed 2-D enclosure of arcs."""
+    arcs = [(r, lo, hi) for (_, lo, hi, r, _) in surfaces]
+    F = arc_view_factors(arcs, r_inner=r_inner)
+    area = np.array([r * (hi - lo) for (_, lo, hi, r, _) in surfaces])
+    eps = np.array([surf_props[s].emittance for (*_, s) in surfaces])
+    GR = gray_exchange(F, area, eps)
+    nodes = [s[0] for s in surfaces]
+    acc: dict = {}
+    for a in range(len(nodes)):
+        for b in range(a + 1, len(nodes)):
+            i, j = nodes[a], nodes[b]
+            if i == j or GR[a, b] <= 0:
+                continue
+            key = (min(i, j), max(i, j))
+            acc[key] = acc.get(key, 0.0) + GR[a, b]
+    return [(i, j, g) for (i, j), g in acc.items()]
+
+
+def thin_tube(n_nodes: int, *, radius: float = 17e-3, thickness: float = 0.1e-3, conductivity: float | None = None,
+              density: float = 7900.0, specific_heat: float | None = None, absorptance: float = 0.4,
+              emittance: float = 0.3, solar_flux: float = 1367.0, flux_at_centre: bool = False):
+    """The closed thin tube of verification.md as a network (sun fixed at φ = 0, no interior radiation).
+
+    Parameters
+    ----------
+    n_nodes : int
+        Equal nodes around the tube, node 0 centred on φ = 0.
+    radius, thickness : float [m]
+    conductivity, specific_heat : float, optional
+        Constant values; default the NIST 304 k(T), c_p(T).
+    density : float [kg/m³]
+    absorptance, emittance : float
+    solar_flux : float [W/m²]
+    flux_at_centre : bool
+        Absorbed flux from the node-centre cosine instead of the exact arc integral.
+
+    Returns
+    -------
+    network : ThermalNetwork
+    q_sun : ndarray (n+1,) [W/m]
+        Absorbed solar power per node in full Sun.
+    phi : ndarray (n,) [rad]
+        Node-centre angles.
+
+    Examples
+    --------
+    >>> net, q, phi = thin_tube(12)
+    >>> round(float(q.sum()), 4) == round(0.4 * 1367.0 * 2 * 17e-3, 4)
+    True
+    """
+    if n_nodes < 3:
+        raise InputError(f"thin_tube: expected at least 3 nodes, got {n_nodes}")
+    w = 2 * np.pi / n_nodes
+    phi = w * np.arange(n_nodes)
+    if conductivity is None or specific_heat is None:
+        base = ss304()
+        mat = tabulate("tube", (lambda T: np.full_like(T, conductivity)) if conductivity is not None else base.conductivity,
+                       (lambda T: np.full_like(T, specific_heat)) if specific_heat is not None else base.specific_heat,
+                       density)
+    else:
+        mat = constant_material("tube", conductivity, specific_heat, density)
+    names = [f"n{k:03d}" for k in range(n_nodes)] + ["space"]
+    mass = np.concatenate([np.full(n_nodes, density * thickness * radius * w), [0.0]])
+    cond = [(k, (k + 1) % n_nodes, thickness / (radius * w), 0) for k in range(n_nodes)]
+    rads = [(k, n_nodes, emittance * radius * w) for k in range(n_nodes)]
+    if flux_at_centre:
+        proj = np.maximum(np.cos(phi), 0.0) * w
+    else:
+        proj = arc_cosine_integral(phi - 0.5 * w, phi + 0.5 * w)
+    q = np.concatenate([absorptance * solar_flux * radius * proj, [0.0]])
+    net = build_network(names, mass=mass, material=np.zeros(n_nodes + 1, dtype=np.int64), materials=[mat],
+                        boundary={"space": 0.0}, conductors=cond, radiators=rads)
+    return net, q, phi

@@ -1,0 +1,206 @@
+"""The ``[thermal]`` scenario table: BI-STEM boom cross-section, surfaces, contact, shield, solver.
+
+Every default is SI. Values marked EST are engineering estimates (../shared/reference/
+hst-parameters.md says so for every BI-STEM thermal property: diameter, strip thickness,
+coating, contact conductance); PUB are quoted from the paper; DER derived from it.
+
+Tables
+------
+[thermal]               diameter, nodes_per_sleeve, cases, worst_case, penumbra, boom_axis, ...
+[thermal.outer]         outer sleeve: thickness, seam_gap, outside/inside surface names
+[thermal.inner]         inner sleeve: the same
+[thermal.surfaces.NAME] absorptance, emittance (add any name; referenced by the sleeves/shield)
+[thermal.contact]       mean_conductance, mean_pressure, pressure_profile, radiation_floor
+[thermal.shield]        the 1993 bellows shield: enabled, diameter, thickness, nodes, surfaces, material
+[thermal.solver]        Crank-Nicolson tolerances and step caps, periodic convergence, output grid
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+
+from jitterlab.config import param
+from jitterlab.errors import InputError
+
+__all__ = ["SurfaceConfig", "SleeveConfig", "ContactConfig", "ShieldConfig", "SolverConfig",
+           "ThermalConfig", "DEFAULT_SURFACES", "default_pressure_profile"]
+
+PSI = 6894.757293168
+
+
+@dataclasses.dataclass(frozen=True)
+class SurfaceConfig:
+    """Optical properties of one surface finish (solar absorptance, IR hemispherical emittance)."""
+
+    absorptance: float = param(0.5, ge=0.0, le=1.0, doc="solar absorptance α_s")
+    emittance: float = param(0.13, gt=0.0, le=1.0, doc="infrared hemispherical emittance ε (gray)")
+
+
+#: Surfaces available without declaring them. All EST (hst-parameters.md §4: "BI-STEM α_s / ε
+#: not found"; handbook-typical cases); the paper's Fig. 15 lists the real ones but was not readable.
+DEFAULT_SURFACES = types.MappingProxyType({
+    # EST: polished/bare stainless, the sheet's worst case (α≈0.4-0.5, ε≈0.1-0.15)
+    "bare_ss": SurfaceConfig(absorptance=0.5, emittance=0.13),
+    # EST: silver-plated stainless (α≈0.05-0.1, ε≈0.02-0.05)
+    "silver": SurfaceConfig(absorptance=0.08, emittance=0.04),
+    # EST: black paint
+    "black": SurfaceConfig(absorptance=0.9, emittance=0.85),
+    # EST: aluminised (second-surface) FEP Teflon film, 5 mil: α≈0.10-0.16, ε≈0.7-0.8
+    "teflon": SurfaceConfig(absorptance=0.12, emittance=0.75),
+    # EST: vapour-deposited aluminium, ε≈0.03-0.05
+    "aluminium": SurfaceConfig(absorptance=0.1, emittance=0.05),
+})
+
+
+def default_pressure_profile(n: int = 12, mean_pressure: float = 0.074 * PSI, amplitude: float = 0.8):
+    """EST inter-sleeve contact pressure [Pa] at n equally spaced angles from the outer seam.
+
+    ``p(θ) = p̄ (1 − a cos 2θ)``: lowest at the two seams (θ = 0 at the outer sleeve's seam and
+    θ = π at the inner one, where a free strip edge cannot press), highest midway; mean p̄.
+    This shape is an assumption: the paper's Fig. 16 (estimated pressure versus position) was
+    not readable.
+
+    Examples
+    --------
+    >>> p = default_pressure_profile()
+    >>> round(sum(p) / len(p) / PSI, 6)
+    0.074
+    """
+    return tuple(mean_pressure * (1.0 - amplitude * math.cos(2.0 * 2.0 * math.pi * k / n)) for k in range(n))
+
+
+@dataclasses.dataclass(frozen=True)
+class SleeveConfig:
+    """One BI-STEM element (sleeve): a strip formed into an open circular section."""
+
+    thickness: float = param(0.05e-3, unit="m", gt=0.0, le=5e-3, estimate=True,
+                             doc="strip thickness",
+                             source="EST: hst-parameters.md §3 baseline t_eff = 0.1 mm for the two nested strips, split equally")
+    seam_gap: float = param(math.radians(30.0), unit="rad", ge=0.0, lt=math.pi,
+                            doc="angular width of the open seam (the strip covers 2π − gap)",
+                            source="DER from the paper: 11 nodes of 30 deg per sleeve cover 330 deg")
+    outside: str = param("bare_ss", doc="surface name of the strip's outer face")
+    inside: str = param("bare_ss", doc="surface name of the strip's inner face")
+
+
+@dataclasses.dataclass(frozen=True)
+class ContactConfig:
+    """Inter-sleeve contact conductance, proportional to the contact pressure."""
+
+    mean_conductance: float = param(2.5 * 1055.05585262 / 3600.0 / 0.09290304 * 1.8, unit="W/(m**2*K)", ge=0.0,
+                                    doc="heat-transfer coefficient at the mean contact pressure",
+                                    source="PUB: paper, 2.5 Btu/(h ft^2 F) at the average 0.074 psi")
+    mean_pressure: float = param(0.074 * PSI, unit="Pa", gt=0.0,
+                                 doc="mean contact pressure that `mean_conductance` corresponds to",
+                                 source="PUB: paper, 0.074 psi")
+    pressure_profile: tuple[float, ...] = param(default_pressure_profile(), unit="Pa", ge=0.0, estimate=True,
+                                                doc="contact pressure at equally spaced angles from the outer seam "
+                                                    "(periodic, interpolated linearly); h = mean_conductance p / mean_pressure",
+                                                source="EST: shape 1 - 0.8 cos 2θ assumed (paper Fig. 16 not readable), mean 0.074 psi")
+    radiation_floor: bool = param(True, doc="use the linearised inter-sleeve radiation 4σε*T̄³ as a lower bound "
+                                            "(the paper's lower bound)")
+
+    def __post_init__(self):
+        if len(self.pressure_profile) < 1:
+            raise InputError("pressure_profile: expected at least one value")
+
+
+@dataclasses.dataclass(frozen=True)
+class ShieldConfig:
+    """The 1993 thermal shield: a bellows around the boom (paper, Figs. 26-27)."""
+
+    enabled: bool = param(False, doc="model the shield (hst-1993)")
+    diameter: float = param(50e-3, unit="m", gt=0.0, estimate=True,
+                            doc="shield (bellows) mean diameter",
+                            source="EST: about twice the boom diameter (Fig. 26 not readable)")
+    thickness: float = param(0.127e-3, unit="m", gt=0.0, estimate=True,
+                             doc="film thickness", source="EST: 5 mil aluminised FEP film")
+    nodes: int = param(12, ge=3, le=720, doc="nodes around the shield")
+    outside: str = param("teflon", doc="surface of the outer face (PUB: Teflon)")
+    inside: str = param("aluminium", doc="surface of the inner face (PUB: aluminium)")
+    density: float = param(2150.0, unit="kg/m**3", gt=0.0, estimate=True, source="EST: FEP Teflon")
+    specific_heat: float = param(1170.0, unit="J/(kg*K)", gt=0.0, estimate=True, source="EST: FEP Teflon")
+    conductivity: float = param(0.2, unit="W/(m*K)", gt=0.0, estimate=True, source="EST: FEP Teflon")
+
+
+@dataclasses.dataclass(frozen=True)
+class SolverConfig:
+    """Transient solver settings (Crank-Nicolson with Newton and step control)."""
+
+    theta: float = param(0.5, ge=0.5, le=1.0, doc="0.5 Crank-Nicolson, 1 backward Euler")
+    atol: float = param(0.01, unit="K", gt=0.0, doc="local error tolerance per step")
+    dt_max: float = param(60.0, unit="s", gt=0.0, doc="largest step")
+    dt_min: float = param(1e-3, unit="s", gt=0.0, doc="smallest step (Newton failure there raises)")
+    penumbra_steps: int = param(20, ge=1, doc="at least this many steps through each penumbra ramp")
+    dt_after_sun_entry: float = param(2.0, unit="s", gt=0.0,
+                                      doc="step cap for `fine_window` after sun entry (resolves the gradient build-up)")
+    fine_window: float = param(300.0, unit="s", ge=0.0, doc="window after the penumbra with finer output and steps")
+    periodic_tol: float = param(1e-3, unit="K", gt=0.0, doc="orbit-to-orbit change for a converged periodic state")
+    max_orbits: int = param(30, ge=1, doc="orbits tried to reach the periodic state")
+    output_dt: float = param(10.0, unit="s", gt=0.0, doc="output spacing")
+    output_dt_fine: float = param(0.5, unit="s", gt=0.0, doc="output spacing around the terminators")
+
+    def __post_init__(self):
+        if self.dt_min > self.dt_max:
+            raise InputError(f"dt_min ({self.dt_min} s) must not exceed dt_max ({self.dt_max} s)")
+
+
+_CASES = ("seams_away", "seams_toward")
+
+
+@dataclasses.dataclass(frozen=True)
+class ThermalConfig:
+    """The ``[thermal]`` table: a BI-STEM boom cross-section over one orbit."""
+
+    diameter: float = param(22e-3, unit="m", gt=0.0, le=1.0, estimate=True,
+                            doc="outer diameter of the boom",
+                            source="EST: hst-parameters.md §7 baseline D = 22 mm (SA-I BI-STEM size not found)")
+    nodes_per_sleeve: int = param(11, ge=2, le=2000, doc="nodes per sleeve (the paper: 11 of 30 deg)")
+    outer: SleeveConfig = param(SleeveConfig(), doc="outer sleeve")
+    inner: SleeveConfig = param(SleeveConfig(), doc="inner sleeve")
+    surfaces: dict[str, SurfaceConfig] | None = param(None, doc="extra or overriding surface finishes by name")
+    contact: ContactConfig = param(ContactConfig(), doc="inter-sleeve contact conductance")
+    shield: ShieldConfig = param(ShieldConfig(), doc="the 1993 thermal shield")
+    solver: SolverConfig = param(SolverConfig(), doc="transient solver")
+    density: float = param(7900.0, unit="kg/m**3", gt=0.0, doc="strip density (AISI 304)")
+    cases: tuple[str, ...] = param(_CASES, doc="boom configurations to simulate: seams_away, seams_toward")
+    worst_case: str = param("seams_away", choices=_CASES,
+                            doc="case reported in the summary (PUB: seams away from the Sun is the worst case)")
+    penumbra: str = param("disk", choices=("disk", "linear"),
+                          doc="solar flux through the penumbra: disk-overlap fraction, or a linear ramp (the paper's model)")
+    boom_axis: tuple[float, ...] = param((1.0, 0.0, 0.0), doc="boom axis in the body frame (V1 for HST)")
+    internal_radiation: bool = param(True, doc="radiation exchange inside the tube (crossed strings)")
+    space_temperature: float = param(2.7, unit="K", ge=0.0, doc="deep-space sink temperature")
+
+    def __post_init__(self):
+        merged = dict(DEFAULT_SURFACES)
+        if self.surfaces:
+            merged.update(self.surfaces)
+        object.__setattr__(self, "surfaces", types.MappingProxyType(merged))
+        refs = [("outer.outside", self.outer.outside), ("outer.inside", self.outer.inside),
+                ("inner.outside", self.inner.outside), ("inner.inside", self.inner.inside)]
+        if self.shield.enabled:
+            refs += [("shield.outside", self.shield.outside), ("shield.inside", self.shield.inside)]
+        for where, name in refs:
+            if name not in merged:
+                raise InputError(f"{where}: unknown surface {name!r}; known surfaces: {', '.join(sorted(merged))}")
+        if not self.cases:
+            raise InputError("cases: expected at least one of 'seams_away', 'seams_toward'")
+        for c in self.cases:
+            if c not in _CASES:
+                raise InputError(f"cases: unknown case {c!r}; expected 'seams_away' or 'seams_toward'")
+        if len(set(self.cases)) != len(self.cases):
+            raise InputError("cases: each case at most once")
+        if self.worst_case not in self.cases:
+            raise InputError(f"worst_case: {self.worst_case!r} is not among cases {list(self.cases)}")
+        if len(self.boom_axis) != 3 or math.hypot(*self.boom_axis) == 0:
+            raise InputError(f"boom_axis: expected a non-zero 3-vector, got {list(self.boom_axis)}")
+        t_wall = self.outer.thickness + self.inner.thickness
+        if t_wall >= 0.5 * self.diameter:
+            raise InputError(f"outer.thickness + inner.thickness ({t_wall:g} m) must be well below the radius "
+                             f"({0.5 * self.diameter:g} m)")
+        if self.shield.enabled and self.shield.diameter <= self.diameter * 1.05:
+            raise InputError(f"shield.diameter ({self.shield.diameter:g} m) must exceed the boom diameter "
+                             f"({self.diameter:g} m) by a visible gap")
