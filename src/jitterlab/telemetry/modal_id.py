@@ -1,0 +1,493 @@
+"""Modal identification from telemetry: ERA on free decays, SSI-cov on ambient response,
+stabilisation diagram, pole clustering, and damping from log decrement / Hilbert envelope.
+
+Both identification methods build a discrete state matrix A from a block-Hankel (ERA, of the
+free-decay samples) or block-Toeplitz (SSI-cov, of the output covariances) matrix by SVD,
+for a range of model orders; a pole z of A gives λ = ln(z)/Δt, f = |λ|/2π, ζ = −Re λ/|λ|.
+Poles that persist across orders (stable in frequency, damping and mode shape) are kept and
+clustered; each cluster is one identified mode, its spread across orders the uncertainty.
+
+Offers
+------
+era_poles          free decay (m, n) -> poles for each model order
+ssi_cov_poles      ambient response (m, n) -> poles for each model order
+stabilise          poles by order -> stability flags (the stabilisation diagram)
+cluster_modes      stable poles -> `IdentifiedMode` list (frequency, damping, uncertainty)
+identify           one call: method + orders -> `Identification`
+log_decrement_damping, hilbert_damping   damping of an isolated, band-passed decay
+decimate_for       integer decimation keeping a band of interest (zero-phase FIR)
+Poles, IdentifiedMode, Identification
+
+References
+----------
+Juang & Pappa, "An eigensystem realization algorithm for modal parameter identification and
+model reduction", J. Guidance 8(5), 1985.
+Peeters & De Roeck, "Reference-based stochastic subspace identification for output-only modal
+analysis", MSSP 13(6), 1999 (covariance-driven SSI).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy import signal
+
+from jitterlab.errors import InputError
+
+__all__ = [
+    "Poles",
+    "era_poles",
+    "ssi_cov_poles",
+    "stabilise",
+    "cluster_modes",
+    "IdentifiedMode",
+    "Identification",
+    "identify",
+    "log_decrement_damping",
+    "hilbert_damping",
+    "decimate_for",
+    "output_covariances",
+]
+
+
+@dataclasses.dataclass(frozen=True)
+class Poles:
+    """Physical poles of one model order.
+
+    Attributes
+    ----------
+    order : int
+    frequency_hz : ndarray (k,)
+    damping_ratio : ndarray (k,)
+    shapes : ndarray (m, k) complex    output mode shapes (unit norm)
+    """
+
+    order: int
+    frequency_hz: np.ndarray
+    damping_ratio: np.ndarray
+    shapes: np.ndarray
+
+
+def mpc(shapes: np.ndarray) -> np.ndarray:
+    """Modal phase collinearity of complex shapes (m, k): 1 for a real (normal) mode shape, 0 for
+    a shape whose real and imaginary parts are uncorrelated (typical of noise poles)."""
+    sh = np.atleast_2d(shapes)
+    out = np.ones(sh.shape[1])
+    for j in range(sh.shape[1]):
+        v = sh[:, j]
+        re, im = v.real, v.imag
+        sxx, syy, sxy = re @ re, im @ im, re @ im
+        tr = sxx + syy
+        if tr <= 0:
+            continue
+        disc = np.sqrt((sxx - syy) ** 2 + 4 * sxy ** 2)
+        l1, l2 = 0.5 * (tr + disc), 0.5 * (tr - disc)
+        out[j] = ((l1 - l2) / (l1 + l2)) ** 2
+    return out
+
+
+def _poles_from_A(a: np.ndarray, c: np.ndarray, g: np.ndarray, dt: float, order: int, fmin: float, fmax: float,
+                  zeta_max: float, mpc_min: float = 0.0, contribution_min: float = 0.02) -> Poles:
+    z, psi = np.linalg.eig(a)
+    # modal contribution |C psi_j| |(psi^-1 g)_j|: noise poles that split off a strong mode at
+    # high model order are consistent across orders but contribute ~1 % or less.
+    try:
+        gm = np.linalg.solve(psi, g)
+    except np.linalg.LinAlgError:
+        gm = np.linalg.lstsq(psi, g, rcond=None)[0]
+    contrib = np.linalg.norm(c @ psi, axis=0) * np.linalg.norm(gm, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam = np.log(z.astype(complex)) / dt
+    wn = np.abs(lam)
+    fr = wn / (2 * np.pi)
+    zeta = -lam.real / np.where(wn > 0, wn, np.inf)
+    keep = (lam.imag > 0) & (fr >= fmin) & (fr <= fmax) & (zeta > 0) & (zeta < zeta_max) & np.isfinite(fr)
+    if np.any(keep) and contribution_min > 0:
+        keep &= contrib >= contribution_min * np.max(contrib[keep])
+    shapes = c @ psi[:, keep]
+    nrm = np.linalg.norm(shapes, axis=0)
+    shapes = shapes / np.where(nrm > 0, nrm, 1.0)
+    fr, zeta = fr[keep], zeta[keep]
+    if mpc_min > 0 and shapes.shape[0] > 1:
+        ok = mpc(shapes) >= mpc_min
+        fr, zeta, shapes = fr[ok], zeta[ok], shapes[:, ok]
+    o = np.argsort(fr)
+    return Poles(order=order, frequency_hz=fr[o], damping_ratio=zeta[o], shapes=shapes[:, o])
+
+
+def _check_y(y, what="y"):
+    y = np.asarray(y, float)
+    if y.ndim == 1:
+        y = y[None, :]
+    if y.ndim != 2 or not np.all(np.isfinite(y)):
+        raise InputError(f"{what}: expected a finite (outputs, samples) array")
+    return y
+
+
+def era_poles(y, dt: float, orders=range(2, 41, 2), n_rows: int | None = None, fmin_hz: float = 0.0,
+              fmax_hz: float | None = None, zeta_max: float = 0.2, mpc_min: float = 0.0,
+              contribution_min: float = 0.02) -> list[Poles]:
+    """ERA poles of a free-decay record for each model order.
+
+    The free response of a linear system, y_k = C A^k x0, has the structure of Markov
+    parameters, so the block-Hankel matrices H(0) = [y_{i+j}] and H(1) = [y_{i+j+1}] give
+    A = S^-½ Uᵀ H(1) V S^-½ from the SVD H(0) = U S Vᵀ truncated to each order.
+
+    Parameters
+    ----------
+    y : ndarray (m, n)
+        Free decay of m outputs (start after the excitation has ended).
+    dt : float [s]
+    orders : iterable of int
+        Model orders (state dimensions) to realise; even numbers (one per mode pair).
+    n_rows : int, optional
+        Block rows of the Hankel matrix (default: about 300 rows in all, at most n // 3);
+        columns use the rest of the record.
+    fmin_hz, fmax_hz : float
+        Frequency band of physical poles (default 0 .. 0.95 Nyquist).
+    zeta_max : float
+        Poles more damped than this are discarded as noise.
+    mpc_min : float
+        With several outputs, poles whose shape has a modal phase collinearity (`mpc`) below
+        this are discarded (structural modes with light, proportional damping have real shapes).
+    contribution_min : float
+        Poles whose modal contribution is below this fraction of the largest at that order are
+        discarded (spurious poles that split off strong modes at high orders contribute ≲1 %).
+
+    Returns
+    -------
+    list of Poles, one per order
+
+    Examples
+    --------
+    >>> dt = 0.2
+    >>> t = np.arange(0, 300, dt)
+    >>> y = np.exp(-0.01 * 2 * np.pi * 0.1 * t) * np.cos(2 * np.pi * 0.1 * t)
+    >>> p = era_poles(y, dt, orders=[2])[0]
+    >>> round(float(p.frequency_hz[0]), 5), round(float(p.damping_ratio[0]), 5)
+    (0.1, 0.01)
+    """
+    y = _check_y(y)
+    m, n = y.shape
+    fmax_hz = 0.95 / (2 * dt) if fmax_hz is None else fmax_hz
+    p = n_rows or max(2, min(n // 3, 300 // m))
+    q = n - p - 1
+    if q < 2:
+        raise InputError(f"ERA: record too short ({n} samples) for {p} block rows")
+    idx = np.arange(p)[:, None] + np.arange(q)[None, :]
+    h0 = y[:, idx].transpose(1, 0, 2).reshape(p * m, q)
+    h1 = y[:, idx + 1].transpose(1, 0, 2).reshape(p * m, q)
+    u, s, vt = np.linalg.svd(h0, full_matrices=False)
+    out = []
+    for r in orders:
+        r = int(min(r, s.size))
+        if r < 1 or s[r - 1] <= s[0] * 1e-13:
+            continue
+        sr = 1 / np.sqrt(s[:r])
+        a = (sr[:, None] * (u[:, :r].T @ h1 @ vt[:r].T)) * sr[None, :]
+        c = u[:m, :r] * np.sqrt(s[:r])
+        x0 = np.sqrt(s[:r])[:, None] * vt[:r, :1]  # state at the first column (the initial condition)
+        out.append(_poles_from_A(a, c, x0, dt, r, fmin_hz, fmax_hz, zeta_max, mpc_min, contribution_min))
+    return out
+
+
+def output_covariances(y, max_lag: int) -> np.ndarray:
+    """Unbiased output covariances R_k = E[y_{t+k} y_tᵀ], k = 0..max_lag -> (max_lag+1, m, m).
+
+    Computed by FFT in O(m² n log n).
+    """
+    y = _check_y(y)
+    m, n = y.shape
+    y = y - y.mean(axis=1, keepdims=True)
+    nfft = 1 << int(np.ceil(np.log2(n + max_lag + 1)))
+    fy = np.fft.rfft(y, nfft, axis=1)
+    r = np.empty((max_lag + 1, m, m))
+    for i in range(m):
+        cc = np.fft.irfft(fy[i][None, :] * np.conj(fy), nfft, axis=1)[:, : max_lag + 1]  # (m, lags)
+        r[:, i, :] = cc.T
+    return r / (n - np.arange(max_lag + 1))[:, None, None]
+
+
+def ssi_cov_poles(y, dt: float, orders=range(2, 41, 2), n_block_rows: int | None = None, fmin_hz: float = 0.0,
+                  fmax_hz: float | None = None, zeta_max: float = 0.2, min_period_s: float | None = None,
+                  mpc_min: float = 0.0, contribution_min: float = 0.02) -> list[Poles]:
+    """Covariance-driven stochastic subspace identification (SSI-cov), all outputs as references.
+
+    Block Toeplitz T = [R_{i+j-k}] (i block rows, lags 1..2i-1), SVD T = U S Vᵀ, observability
+    O = U_r S_r^½, A from its shift invariance (A = O↑⁺ O↓), C = first block row.
+
+    Parameters
+    ----------
+    y : ndarray (m, n)
+        Ambient (stochastically excited) response.
+    dt : float [s]
+    orders : iterable of int
+    n_block_rows : int, optional
+        Block rows i; default covers `min_period_s` (3 periods of the lowest mode of interest,
+        default 3/fmin or 60 samples).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> dt = 0.5
+    >>> sos = signal.butter(2, [0.095, 0.105], "bandpass", fs=2.0, output="sos")
+    >>> y = signal.sosfilt(sos, rng.standard_normal(40000))
+    >>> p = ssi_cov_poles(y, dt, orders=[4], n_block_rows=40)[0]
+    >>> bool(np.any(np.abs(p.frequency_hz - 0.1) < 0.002))
+    True
+    """
+    y = _check_y(y)
+    m, n = y.shape
+    fmax_hz = 0.95 / (2 * dt) if fmax_hz is None else fmax_hz
+    if n_block_rows is None:
+        span = min_period_s if min_period_s is not None else (3.0 / fmin_hz if fmin_hz > 0 else 60 * dt)
+        n_block_rows = int(np.clip(np.ceil(span / dt), 10, max(10, n // 20)))
+    i = int(n_block_rows)
+    r = output_covariances(y, 2 * i)
+    # T[a, b] = R_{i + a - b}, a, b = 0..i-1  (lags 1..2i-1)
+    t = np.empty((i * m, i * m))
+    for a in range(i):
+        for b in range(i):
+            t[a * m:(a + 1) * m, b * m:(b + 1) * m] = r[i + a - b]
+    u, s, vt = np.linalg.svd(t)
+    out = []
+    for order in orders:
+        order = int(min(order, s.size))
+        if order < 1 or s[order - 1] <= s[0] * 1e-13:
+            continue
+        o = u[:, :order] * np.sqrt(s[:order])
+        g = (np.sqrt(s[:order])[:, None] * vt[:order])[:, -m:]  # next-state-output covariance G
+        a_mat = np.linalg.pinv(o[:-m]) @ o[m:]
+        out.append(_poles_from_A(a_mat, o[:m], g, dt, order, fmin_hz, fmax_hz, zeta_max, mpc_min, contribution_min))
+    return out
+
+
+def stabilise(poles: list[Poles], df_rel: float = 0.01, dzeta_rel: float = 0.3, mac_min: float = 0.9) -> list[np.ndarray]:
+    """Stabilisation flags: a pole is stable if the previous order has a pole within `df_rel` in
+    frequency, `dzeta_rel` (relative) in damping and MAC ≥ `mac_min` in shape.
+
+    Returns one boolean array per order (aligned with ``poles[k].frequency_hz``).
+    """
+    flags = []
+    for k, p in enumerate(poles):
+        st = np.zeros(p.frequency_hz.size, bool)
+        if k > 0:
+            q = poles[k - 1]
+            for j in range(p.frequency_hz.size):
+                if q.frequency_hz.size == 0:
+                    break
+                dfr = np.abs(q.frequency_hz - p.frequency_hz[j]) / p.frequency_hz[j]
+                dz = np.abs(q.damping_ratio - p.damping_ratio[j]) / p.damping_ratio[j]
+                mac = np.abs(np.conj(q.shapes).T @ p.shapes[:, j]) ** 2
+                st[j] = bool(np.any((dfr < df_rel) & (dz < dzeta_rel) & (mac >= mac_min)))
+        flags.append(st)
+    return flags
+
+
+@dataclasses.dataclass(frozen=True)
+class IdentifiedMode:
+    """One identified mode (a cluster of stable poles).
+
+    Attributes
+    ----------
+    frequency_hz, damping_ratio : float       cluster medians
+    frequency_std_hz, damping_std : float     spread over the cluster (model-order scatter, a
+                                              lower bound on the statistical uncertainty)
+    n_poles : int                             stable poles in the cluster
+    shape : ndarray (m,) complex              median-order mode shape
+    """
+
+    frequency_hz: float
+    damping_ratio: float
+    frequency_std_hz: float
+    damping_std: float
+    n_poles: int
+    shape: np.ndarray = dataclasses.field(repr=False)
+
+
+def cluster_modes(poles: list[Poles], stable: list[np.ndarray], rel_tol: float = 0.01,
+                  min_fraction: float = 0.3) -> list[IdentifiedMode]:
+    """Cluster stable poles by frequency (single linkage, relative gap `rel_tol`); clusters with
+    at least `min_fraction` of the orders (and ≥ 3 poles) are modes. Ascending frequency."""
+    fs, zs, sh = [], [], []
+    for p, st in zip(poles, stable):
+        fs.extend(p.frequency_hz[st])
+        zs.extend(p.damping_ratio[st])
+        sh.extend(p.shapes[:, st].T)
+    if not fs:
+        return []
+    fs, zs = np.array(fs), np.array(zs)
+    o = np.argsort(fs)
+    fs, zs = fs[o], zs[o]
+    sh = [sh[i] for i in o]
+    cuts = np.flatnonzero(np.diff(fs) / fs[:-1] > rel_tol) + 1
+    bounds = np.concatenate(([0], cuts, [fs.size]))
+    need = max(3, int(np.ceil(min_fraction * len(poles))))
+    out = []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        if b - a < need:
+            continue
+        ff, zz = fs[a:b], zs[a:b]
+        # robust core: poles within 3 scaled-MAD of the median
+        mf = np.median(ff)
+        mad = 1.4826 * np.median(np.abs(ff - mf)) + 1e-12 * mf
+        core = np.abs(ff - mf) <= 3 * mad
+        ff, zz = ff[core], zz[core]
+        mid = a + int(np.flatnonzero(core)[len(ff) // 2])
+        out.append(IdentifiedMode(
+            frequency_hz=float(np.median(ff)), damping_ratio=float(np.median(zz)),
+            frequency_std_hz=float(np.std(ff, ddof=1)) if ff.size > 1 else 0.0,
+            damping_std=float(np.std(zz, ddof=1)) if zz.size > 1 else 0.0,
+            n_poles=int(ff.size), shape=np.asarray(sh[mid])))
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class Identification:
+    """Result of `identify`: the modes, and what the stabilisation diagram needs."""
+
+    method: str
+    modes: tuple
+    poles: tuple
+    stable: tuple
+    dt: float
+
+
+def decimate_for(y, fs: float, fmax_hz: float, oversample: float = 4.0) -> tuple[np.ndarray, float]:
+    """Decimate (zero-phase FIR, integer factor) so that fs' ≥ `oversample` × `fmax_hz`.
+
+    Identification of 0.1 Hz modes from 10 Hz data puts all poles near z = 1; decimating
+    to a few times the highest mode of interest conditions ERA/SSI much better.
+    Returns ``(y_decimated, fs_new)``.
+    """
+    y = np.asarray(y, float)
+    q = int(np.floor(fs / (oversample * fmax_hz))) if fmax_hz > 0 else 1
+    if q < 2:
+        return y, fs
+    out = y
+    fs_new = fs
+    while q > 1:  # scipy recommends factors <= 13 per stage
+        step = min(q, 10)
+        while q % step and step > 2:
+            step -= 1
+        out = signal.decimate(out, step, ftype="fir", zero_phase=True, axis=-1)
+        fs_new /= step
+        q //= step
+    return out, fs_new
+
+
+def identify(y, fs: float, method: str = "era", orders=range(2, 41, 2), fmin_hz: float = 0.01,
+             fmax_hz: float | None = None, decimate: bool = True, **kw) -> Identification:
+    """Identify modes of a free decay (``method="era"``) or an ambient record (``"ssi"``).
+
+    Parameters
+    ----------
+    y : ndarray (m, n) or (n,)
+    fs : float [Hz]
+    method : {"era", "ssi"}
+    orders : iterable of int
+    fmin_hz, fmax_hz : float
+        Band of interest; with `decimate`, the data are decimated to ≈4 × fmax_hz first.
+    **kw
+        Passed to `era_poles` / `ssi_cov_poles`.
+
+    Examples
+    --------
+    >>> fs = 10.0
+    >>> t = np.arange(0, 600, 1 / fs)
+    >>> y = np.vstack([np.exp(-2 * np.pi * 0.1 * 0.01 * t) * np.cos(2 * np.pi * 0.1 * t),
+    ...                np.exp(-2 * np.pi * 0.6 * 0.005 * t) * np.sin(2 * np.pi * 0.6 * t)])
+    >>> res = identify(y, fs, "era", orders=range(4, 21, 2), fmax_hz=1.0)
+    >>> [(round(md.frequency_hz, 4), round(md.damping_ratio, 4)) for md in res.modes]
+    [(0.1, 0.01), (0.6, 0.005)]
+    """
+    y = _check_y(y)
+    if method not in ("era", "ssi"):
+        raise InputError(f"method: expected 'era' or 'ssi', got {method!r}")
+    dt = 1.0 / fs
+    if decimate and fmax_hz is not None:
+        y, fs2 = decimate_for(y, fs, fmax_hz)
+        dt = 1.0 / fs2
+    fmax = fmax_hz if fmax_hz is not None else 0.95 / (2 * dt)
+    fn = era_poles if method == "era" else ssi_cov_poles
+    poles = fn(y, dt, orders=orders, fmin_hz=fmin_hz, fmax_hz=min(fmax, 0.95 / (2 * dt)), **kw)
+    stable = stabilise(poles)
+    modes = cluster_modes(poles, stable)
+    return Identification(method=method, modes=tuple(modes), poles=tuple(poles), stable=tuple(stable), dt=dt)
+
+
+def _bandpass(x, fs, f_hz, bandwidth_hz):
+    lo = max(f_hz - bandwidth_hz, 0.05 * f_hz)
+    hi = min(f_hz + bandwidth_hz, 0.95 * fs / 2)
+    sos = signal.butter(3, [lo, hi], btype="bandpass", fs=fs, output="sos")
+    return signal.sosfiltfilt(sos, np.asarray(x, float) - np.mean(x))
+
+
+def _fit_envelope(t, env, f_hz):
+    ln = np.log(env)
+    slope = np.polyfit(t, ln, 1)[0]
+    sigma = -slope
+    wd = 2 * np.pi * f_hz
+    return float(sigma / np.sqrt(sigma ** 2 + wd ** 2))
+
+
+def _decay_window(env, fs, f_hz, floor_ratio):
+    i_peak = int(np.argmax(env))
+    start = i_peak + int(round(fs / f_hz))  # one period after the envelope maximum
+    thr = floor_ratio * env[i_peak]
+    below = np.flatnonzero(env[start:] < thr)
+    stop = start + (int(below[0]) if below.size else env.size - start)
+    stop = min(stop, env.size - int(round(2 * fs / f_hz)))  # filtfilt edge effects
+    return start, stop
+
+
+def log_decrement_damping(t, x, f_hz: float, bandwidth_hz: float | None = None, floor_ratio: float = 0.1) -> float:
+    """Damping ratio of an isolated decay by the logarithmic decrement of successive peaks.
+
+    The signal is band-passed around `f_hz` (± `bandwidth_hz`, default 0.3 f) to isolate one
+    mode; ln(peak amplitude) is fitted linearly in time from one period after the largest peak
+    until the amplitude falls to `floor_ratio` of it: slope −σ, ζ = σ/√(σ² + ω_d²).
+
+    Examples
+    --------
+    >>> fs = 10.0
+    >>> t = np.arange(0, 800, 1 / fs)
+    >>> x = np.exp(-2 * np.pi * 0.1 * 0.008 * t) * np.cos(2 * np.pi * 0.1 * t)
+    >>> round(log_decrement_damping(t, x, 0.1), 4)
+    0.008
+    """
+    t = np.asarray(t, float)
+    fs = 1.0 / np.median(np.diff(t))
+    y = _bandpass(x, fs, f_hz, bandwidth_hz or 0.3 * f_hz)
+    pk, _ = signal.find_peaks(y, distance=max(1, int(0.7 * fs / f_hz)))
+    if pk.size < 4:
+        raise InputError(f"log decrement at {f_hz:g} Hz: fewer than 4 cycles in the record")
+    amp = y[pk]
+    env = np.interp(np.arange(y.size), pk, amp)
+    a0, a1 = _decay_window(env, fs, f_hz, floor_ratio)
+    sel = (pk >= a0) & (pk < a1) & (amp > 0)
+    if sel.sum() < 3:
+        raise InputError(f"log decrement at {f_hz:g} Hz: fewer than 3 decaying peaks")
+    return _fit_envelope(t[pk[sel]], amp[sel], f_hz)
+
+
+def hilbert_damping(t, x, f_hz: float, bandwidth_hz: float | None = None, floor_ratio: float = 0.1) -> float:
+    """Damping ratio from the slope of ln|analytic signal| of the band-passed decay.
+
+    Examples
+    --------
+    >>> fs = 10.0
+    >>> t = np.arange(0, 800, 1 / fs)
+    >>> x = np.exp(-2 * np.pi * 0.1 * 0.008 * t) * np.cos(2 * np.pi * 0.1 * t)
+    >>> round(hilbert_damping(t, x, 0.1), 4)
+    0.008
+    """
+    t = np.asarray(t, float)
+    fs = 1.0 / np.median(np.diff(t))
+    y = _bandpass(x, fs, f_hz, bandwidth_hz or 0.3 * f_hz)
+    env = np.abs(signal.hilbert(y))
+    a0, a1 = _decay_window(env, fs, f_hz, floor_ratio)
+    if a1 - a0 < 3 * fs / f_hz:
+        raise InputError(f"Hilbert damping at {f_hz:g} Hz: decay shorter than 3 cycles")
+    return _fit_envelope(t[a0:a1], env[a0:a1], f_hz)

@@ -1,0 +1,219 @@
+"""Transfer-function test: frequency response from a commanded torque to the gyro rate, and a
+modal fit of it (the paper's on-orbit test that informed the final compensator).
+
+H1 = G_uy / G_uu (unbiased by output noise), H2 = G_yy / G_yu (unbiased by input noise),
+coherence γ² = |G_uy|² / (G_uu G_yy) = H1/H2. The fit model for torque about one axis to the
+rate about the same axis is a rigid body plus lightly damped modes,
+
+    H(jω) = [1/(J jω) + Σ_k r_k jω / (ω_k² − ω² + 2 j ζ_k ω_k ω)] e^(−jωτ),
+
+fitted by weighted non-linear least squares (weights γ²/(1 − γ²), the inverse variance of H1)
+from peak-picking initial values. The delay τ is fitted too: a sampled torque command is held
+(zero-order hold, half a sample of delay) and flight software adds computation delay; without
+it a 0.6 Hz mode at 4 Hz sampling would be biased by tenths of a percent. The result's ``modes`` (frequency, damping) can replace a
+model's in a scenario.
+
+Offers
+------
+frf_estimate     u, y -> `FrequencyResponse` (H1, H2, coherence)
+fit_modal_frf    FrequencyResponse -> `ModalFit`
+FrequencyResponse, ModalFit
+
+References
+----------
+Bendat & Piersol, Random Data, 4th ed. (2010), ch. 9 (H1, H2, coherence, their variances).
+Foster et al. (1995): "an on-orbit transfer-function test was only partially completed ... useful,
+however, in design of the final or phase 3 compensator".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from scipy import optimize, signal
+
+from jitterlab.errors import InputError
+
+__all__ = ["FrequencyResponse", "frf_estimate", "ModalFit", "fit_modal_frf", "frf_model"]
+
+
+@dataclasses.dataclass(frozen=True)
+class FrequencyResponse:
+    """Estimated frequency response.
+
+    Attributes
+    ----------
+    frequency_hz : ndarray (nf,)
+    h1, h2 : ndarray complex (nf,)   [output unit / input unit], e.g. (rad/s)/(N m)
+    coherence : ndarray (nf,)        0..1
+    n_averages : int
+    """
+
+    frequency_hz: np.ndarray
+    h1: np.ndarray
+    h2: np.ndarray
+    coherence: np.ndarray
+    n_averages: int
+
+
+def frf_estimate(u, y, fs: float, nperseg: int, overlap: float = 0.5, window="hann") -> FrequencyResponse:
+    """H1, H2 and coherence from input `u` (torque) and output `y` (rate), Welch-averaged.
+
+    Examples
+    --------
+    A pure gain of 2 with independent output noise: H1 ≈ 2, coherence < 1.
+
+    >>> rng = np.random.default_rng(0)
+    >>> u = rng.standard_normal(20000)
+    >>> fr = frf_estimate(u, 2 * u + 0.5 * rng.standard_normal(u.size), 1.0, 256)
+    >>> bool(np.allclose(fr.h1[1:].real, 2, atol=0.1)), bool(np.all(fr.coherence[1:] > 0.9))
+    (True, True)
+    """
+    u = np.asarray(u, float)
+    y = np.asarray(y, float)
+    if u.shape != y.shape or u.ndim != 1:
+        raise InputError("transfer function: input and output must be 1-D records of equal length")
+    if not (np.all(np.isfinite(u)) and np.all(np.isfinite(y))):
+        raise InputError("transfer function: input and output must be finite (use a contiguous segment)")
+    nperseg = int(nperseg)
+    if nperseg > u.size:
+        raise InputError(f"transfer function: nperseg {nperseg} exceeds the record ({u.size} samples)")
+    nov = int(overlap * nperseg)
+    kw = dict(fs=fs, window=window, nperseg=nperseg, noverlap=nov, detrend="constant")
+    f, guu = signal.welch(u, **kw)
+    _, gyy = signal.welch(y, **kw)
+    _, guy = signal.csd(u, y, **kw)  # conj(U) Y
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h1 = guy / guu
+        h2 = gyy / np.conj(guy)
+        coh = np.abs(guy) ** 2 / (guu * gyy)
+    navg = (u.size - nov) // (nperseg - nov)
+    return FrequencyResponse(frequency_hz=f, h1=h1, h2=h2, coherence=np.nan_to_num(np.clip(coh, 0, 1)),
+                             n_averages=int(navg))
+
+
+def frf_model(f_hz, inv_inertia: float, modes) -> np.ndarray:
+    """Rate-per-torque model: 1/(J jω) + Σ r jω/(ω_k² − ω² + 2jζω_kω); modes = [(f_k, ζ_k, r_k)]."""
+    w = 2 * np.pi * np.asarray(f_hz, float)
+    jw = 1j * w
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = inv_inertia / jw
+    for fk, zk, rk in modes:
+        wk = 2 * np.pi * fk
+        h = h + rk * jw / (wk ** 2 - w ** 2 + 2j * zk * wk * w)
+    return h
+
+
+@dataclasses.dataclass(frozen=True)
+class ModalFit:
+    """Modal fit of a frequency response.
+
+    Attributes
+    ----------
+    inertia : float [kg m²]                      rigid-body inertia 1/J term
+    modes : tuple of dict                        {frequency_hz, damping_ratio, residue,
+                                                  frequency_std_hz, damping_std}
+    band_hz : tuple (f_lo, f_hi)                 band used (coherence above the threshold)
+    delay_s : float [s]                          fitted pure delay τ
+    """
+
+    inertia: float
+    modes: tuple
+    band_hz: tuple
+    delay_s: float = 0.0
+
+    def scenario_modes(self) -> list[dict]:
+        """``[{frequency_hz, damping_ratio}]`` to replace a model's modes in a scenario."""
+        return [{"frequency_hz": m["frequency_hz"], "damping_ratio": m["damping_ratio"]} for m in self.modes]
+
+
+def fit_modal_frf(fr: FrequencyResponse, n_modes: int | None = None, fmin_hz: float | None = None,
+                  fmax_hz: float | None = None, min_coherence: float = 0.5) -> ModalFit:
+    """Fit rigid body + modes to H1 where the coherence is at least `min_coherence`.
+
+    Initial modes: the `n_modes` most prominent peaks of |H1·jω| (the rigid-body 1/ω trend
+    removed); initial damping from the half-power width (≥ one bin).
+
+    Examples
+    --------
+    >>> f = np.linspace(0.01, 1.0, 2000)
+    >>> h = frf_model(f, 1e-4, [(0.1, 0.01, 2e-4), (0.6, 0.005, 1e-4)])
+    >>> fr = FrequencyResponse(f, h, h, np.ones_like(f), 100)
+    >>> fit = fit_modal_frf(fr, n_modes=2)
+    >>> [(round(m["frequency_hz"], 4), round(m["damping_ratio"], 4)) for m in fit.modes]
+    [(0.1, 0.01), (0.6, 0.005)]
+    """
+    f = np.asarray(fr.frequency_hz, float)
+    h = np.asarray(fr.h1)
+    coh = np.asarray(fr.coherence, float)
+    sel = (f > 0) & np.isfinite(h) & (coh >= min_coherence)
+    if fmin_hz is not None:
+        sel &= f >= fmin_hz
+    if fmax_hz is not None:
+        sel &= f <= fmax_hz
+    if sel.sum() < 8:
+        raise InputError(f"transfer-function fit: fewer than 8 frequencies with coherence >= {min_coherence:g}")
+    ff, hh, cc = f[sel], h[sel], coh[sel]
+    w = 2 * np.pi * ff
+    # rigid-body inertia from the low end: H ≈ 1/(J jω)
+    g = np.abs(hh * 1j * w)
+    lg = np.log(g)
+    pk, props = signal.find_peaks(lg, prominence=0.5)
+    order = np.argsort(props["prominences"])[::-1] if pk.size else np.array([], int)
+    if n_modes is not None:
+        order = order[:n_modes]
+    pk = np.sort(pk[order])
+    if pk.size == 0:
+        raise InputError("transfer-function fit: no resonance found in the coherent band")
+    inv_j0 = float(np.median(g[: max(3, len(g) // 20)]))
+    p0 = [np.log(inv_j0)]
+    df = ff[1] - ff[0]
+    for i in pk:
+        half = g[i] / np.sqrt(2)
+        lo = i
+        while lo > 0 and g[lo] > half:
+            lo -= 1
+        hi = i
+        while hi < g.size - 1 and g[hi] > half:
+            hi += 1
+        zeta0 = max((ff[hi] - ff[lo]) / (2 * ff[i]), df / (2 * ff[i]), 1e-4)
+        # at resonance the mode term is r/(2 ζ ω_k); subtract the rigid part's magnitude
+        r0 = max(g[i] - inv_j0, 0.1 * g[i]) * 2 * zeta0
+        p0 += [np.log(ff[i]), np.log(zeta0), r0]
+    fs_est = 2.0 * f[-1]  # one-sided spectrum up to Nyquist
+    p0.append(0.5 / fs_est)  # zero-order-hold delay
+    p0 = np.array(p0)
+    wt = np.sqrt(np.clip(cc, 0, 0.999) / (1 - np.clip(cc, 0, 0.999)))
+    scale = np.abs(hh)
+
+    def unpack(p):
+        modes = [(np.exp(p[1 + 3 * k]), np.exp(p[2 + 3 * k]), p[3 + 3 * k]) for k in range(pk.size)]
+        return np.exp(p[0]), modes
+
+    def resid(p):
+        invj, modes = unpack(p)
+        e = (frf_model(ff, invj, modes) * np.exp(-1j * w * p[-1]) - hh) / scale * wt
+        return np.concatenate([e.real, e.imag])
+
+    xs = np.ones_like(p0)
+    xs[3:-1:3] = np.maximum(np.abs(p0[3:-1:3]), 1e-30)
+    xs[-1] = max(p0[-1], 1e-6)
+    sol = optimize.least_squares(resid, p0, x_scale=xs, method="trf", max_nfev=2000)
+    invj, modes = unpack(sol.x)
+    # parameter covariance from the Jacobian (residual variance scaled)
+    jac = sol.jac
+    dof = max(1, 2 * ff.size - sol.x.size)
+    s2 = 2 * sol.cost / dof
+    try:
+        cov = np.linalg.pinv(jac.T @ jac) * s2
+        sd = np.sqrt(np.clip(np.diag(cov), 0, None))
+    except np.linalg.LinAlgError:
+        sd = np.full(sol.x.size, np.nan)
+    out = []
+    for k, (fk, zk, rk) in enumerate(modes):
+        out.append({"frequency_hz": float(fk), "damping_ratio": float(zk), "residue": float(rk),
+                    "frequency_std_hz": float(fk * sd[1 + 3 * k]), "damping_std": float(zk * sd[2 + 3 * k])})
+    out.sort(key=lambda m: m["frequency_hz"])
+    return ModalFit(inertia=float(1 / invj), modes=tuple(out), band_hz=(float(ff[0]), float(ff[-1])),
+                    delay_s=float(sol.x[-1]))
