@@ -1,0 +1,85 @@
+"""``jitterlab thermal``: boom cross-section temperatures over an orbit and the gradient metrics."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+import typer
+
+from jitterlab.cli._common import emit_json, print_table, progress
+from jitterlab.errors import InputError
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("thermal")
+    def thermal_cmd(
+        scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or a TOML file."),
+        json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
+        out: Path | None = typer.Option(None, "--out", help="Write thermal.nc, summary.json and figures here."),
+        nodes: int | None = typer.Option(None, "--nodes", help="Override nodes per sleeve (>= 2)."),
+    ):
+        """Boom temperatures over an orbit: max_gradient_K, gradient_rise_time_s, max_gradient_rate_K_per_s."""
+        from jitterlab.config import load_scenario
+        from jitterlab.thermal import run_stage
+
+        overrides = {}
+        if nodes is not None:
+            if nodes < 2:
+                raise InputError(f"--nodes: expected an integer >= 2, got {nodes}")
+            overrides["thermal.nodes_per_sleeve"] = nodes
+        if out is not None and out.exists() and not out.is_dir():
+            raise InputError(f"--out: {out} exists and is not a directory")
+        sc = load_scenario(scenario, overrides or None)
+        with progress("thermal: boom cross-section over an orbit", total=None):
+            res = run_stage(sc, {})
+            unshielded = None
+            if out is not None and sc.require("thermal").shield.enabled:
+                unshielded = run_stage(load_scenario(scenario, {**overrides, "thermal.shield.enabled": False}), {})
+        summary = dict(res.summary)
+        summary["scenario"] = sc.name
+        if unshielded is not None:
+            u = unshielded.summary["max_gradient_K"]
+            summary["unshielded_max_gradient_K"] = u
+            summary["shield_reduction_factor"] = u / summary["max_gradient_K"] if summary["max_gradient_K"] > 0 else None
+        if out is not None:
+            _write(out, res, summary, unshielded)
+        if json_out:
+            emit_json(summary)
+            return
+        print_table(
+            f"Boom thermal gradient, {sc.name} ({summary['case']})",
+            [
+                ("max gradient", f"{summary['max_gradient_K']:.2f} K"),
+                ("10-90 % rise time after sun entry", f"{summary['gradient_rise_time_s']:.1f} s"),
+                ("max gradient rate", f"{summary['max_gradient_rate_K_per_s']:.3f} K/s"),
+                ("gradient 30 s after first light", f"{summary['gradient_30s_after_first_light_K']:.2f} K"),
+                ("quarter-sine build-up time", f"{summary['quarter_sine_buildup_s']:.1f} s"),
+                ("temperature range", f"{summary['min_temperature_K']:.1f} .. {summary['max_temperature_K']:.1f} K"),
+            ],
+        )
+
+
+def _write(out: Path, res, summary: dict, unshielded) -> None:
+    """All-or-nothing: stage every file beside `out`, then move them in."""
+    from jitterlab.io import write_json
+    from jitterlab.thermal.figures import write_figures
+
+    parent = out.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=parent))
+    try:
+        res.dataset.to_netcdf(stage / "thermal.nc")
+        write_json(stage / "summary.json", summary)
+        write_figures(res, stage / "figures", unshielded=unshielded)
+        rel = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
+        out.mkdir(parents=True, exist_ok=True)
+        for r in rel:
+            (out / r).parent.mkdir(parents=True, exist_ok=True)
+            os.replace(stage / r, out / r)
+    finally:
+        with contextlib.suppress(OSError):
+            shutil.rmtree(stage)
