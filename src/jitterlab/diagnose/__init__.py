@@ -30,7 +30,7 @@ Examples
 >>> import numpy as np
 >>> t = np.arange(0.0, 2000.0, 0.2)
 >>> rate = 1e-9 * np.random.default_rng(2).standard_normal((3, t.size))
->>> rate[0] += 2e-7 * np.sin(2 * np.pi * 1.4 * t)
+>>> rate[0] += 2e-8 * np.sin(2 * np.pi * 1.4 * t)
 >>> d = diagnose(evidence_from_series(series_from_arrays(t, rate)), load_catalog("hst"))
 >>> d.verdict("data_recorders").verdict, d.verdict("solar_arrays").verdict
 ('consistent', 'eliminated')

@@ -85,8 +85,8 @@ class Band:
 
     Examples
     --------
-    >>> Band(center_hz=0.35, tolerance_hz=0.02).low_hz
-    0.32999999999999996
+    >>> round(Band(center_hz=0.35, tolerance_hz=0.02).low_hz, 6)
+    0.33
     """
 
     low_hz: float | None = param(None, unit="Hz", ge=0.0, doc="lower edge [Hz]")
@@ -222,7 +222,12 @@ class AnalysisSettings:
     )
     power_threshold: float = param(
         0.2, gt=0.0, lt=1.0,
-        doc="|normalised control power| below this: torque in quadrature with the rate, no verdict",
+        doc="|normalised control power| below this (torque within ~12 deg of quadrature with the rate, "
+            "the size of a one-sample skew between the channels at fs/30) is decided by the torque balance",
+    )
+    balance_max: float = param(
+        0.3, gt=0.0, lt=1.0,
+        doc="rms(J dw/dt - tau_c)/rms(J dw/dt) below this: the control torque alone makes the motion",
     )
 
     def __post_init__(self):
@@ -320,7 +325,7 @@ def parse_catalog(table: Mapping, where: str) -> Catalog:
     ...     "bands": [{"low_hz": 1.0, "high_hz": 0.4}]}}}, "x.toml")
     Traceback (most recent call last):
     ...
-    jitterlab.errors.InputError: x.toml: sources.w bands[0]: inverted band: low_hz (1 Hz) must be below high_hz (0.4 Hz)
+    jitterlab.errors.InputError: x.toml sources.w bands[0]: inverted band: low_hz (1 Hz) must be below high_hz (0.4 Hz)
     """
     cat = parse_section(Catalog, table, where)
     return dataclasses.replace(cat, origin=where)

@@ -50,6 +50,7 @@ from jitterlab.diagnose.evidence import (
     line_fraction,
     significant_excess,
     terminator_share,
+    torque_balance,
 )
 
 __all__ = ["Check", "SourceVerdict", "Diagnosis", "diagnose", "VERDICTS"]
@@ -439,8 +440,24 @@ def _controller(rec: _Record, src: Source) -> tuple[Check | None, float]:
             texts.append(f"{head}: the torque leads/pushes the rate; normalised control power {cp.power:+.2f}: "
                          "the controller feeds energy into the oscillation (it drives it)")
         else:
-            kinds.append("unclear")
-            texts.append(f"{head}: torque in quadrature (power {cp.power:+.2f}): neither drives nor damps")
+            # Near quadrature the sign of the power is within the skew of the channels; decide
+            # by the torque balance instead: does the control torque alone make the motion?
+            J = rec.cat.spacecraft.inertia_kgm2
+            txt = f"{head}: torque in quadrature with the rate (power {cp.power:+.2f})"
+            if not J:
+                kinds.append("unclear")
+                texts.append(f"{txt}; no spacecraft inertia in the catalog for the torque balance")
+                continue
+            rho = torque_balance(s, i, f, J[i])
+            vals[f"{ax}_external_torque_ratio"] = rho
+            if cp.phase_deg > 0 and rho < a.balance_max:
+                kinds.append("drives")
+                driven += share
+                texts.append(f"{txt}, leading it: J dw/dt matches the control torque within {_pct(rho)}, so no "
+                             "external torque is needed -- the control loop drives the oscillation itself")
+            else:
+                kinds.append("unclear")
+                texts.append(f"{txt}; an external torque of {rho:.2f} x J dw/dt acts as well: neither drives nor damps")
     if not kinds:
         return Check("controller", "undetermined", True, "no axis with a resolved disturbance line"), 1.0
     if "drives" in kinds:

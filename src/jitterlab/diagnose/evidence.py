@@ -26,6 +26,7 @@ find_terminators(t, sun)               sunrise/sunset times from the ``sun`` col
 terminator_share(t, power, terms, w)   share of band energy in the windows after terminators
 condition_mask(series, condition)      when a catalog condition holds (or None: no channel)
 controller_phase(series, axis, f)      phase and normalised power of torque vs rate at f
+torque_balance(series, axis, f, J)     share of J dw/dt that the control torque does not explain
 decay_of(series, lo, hi, f, smooth_s)  decay (or growth) rate of a band's envelope
 evidence_from_series(series)           all of the above for one record
 evidence_from_analysis(doc, series)    adapter from the ``analyze --json`` document
@@ -72,6 +73,7 @@ __all__ = [
     "terminator_share",
     "condition_mask",
     "controller_phase",
+    "torque_balance",
     "decay_of",
     "evidence_from_series",
     "evidence_from_analysis",
@@ -628,7 +630,7 @@ def controller_phase(series: Series, axis: int, frequency_hz: float, half_width:
     >>> w = 1e-6 * np.sin(2 * np.pi * 0.1 * t)
     >>> s = series_from_arrays(t, np.vstack([w, 0 * w, 0 * w]), torque_B=np.vstack([-5.0 * w, 0 * w, 0 * w]))
     >>> cp = controller_phase(s, 0, 0.1)
-    >>> round(cp.phase_deg), round(cp.power, 3)
+    >>> round(abs(cp.phase_deg)), round(cp.power, 3)
     (180, -1.0)
     """
     if series.torque_B is None:
@@ -649,6 +651,40 @@ def controller_phase(series: Series, axis: int, frequency_hz: float, half_width:
     lag = float((180.0 - phase + 180.0) % 360.0 - 180.0)
     return ControllerPhase(axis=AXES[axis], frequency_hz=float(frequency_hz), phase_deg=phase, lag_deg=lag,
                            power=float(z.real / norm), coherence=float(abs(z) / norm))
+
+
+def torque_balance(series: Series, axis: int, frequency_hz: float, inertia_kgm2: float,
+                   half_width: float = 0.25) -> float:
+    """How much of the body's angular acceleration the control torque alone accounts for.
+
+    In the band ``(1 +- half_width) f``, the torque an external disturbance must have supplied is
+    ``tau_d = J dw/dt - tau_c`` (rigid body, Euler's equation about one principal axis). Returns
+    ``rms(tau_d) / rms(J dw/dt)``: near 0 the control torque alone drives the motion (no
+    external source is needed: the loop oscillates by itself); near or above 1 an external
+    torque makes the motion and the controller only responds.
+
+    Examples
+    --------
+    A body driven only by its (here sinusoidal) control torque:
+
+    >>> t = np.arange(8000) * 0.05
+    >>> w = 1e-6 * np.sin(2 * np.pi * 0.3 * t)
+    >>> tau = 1000.0 * np.gradient(w, t)
+    >>> s = series_from_arrays(t, np.vstack([w, 0 * w, 0 * w]), torque_B=np.vstack([tau, 0 * w, 0 * w]))
+    >>> torque_balance(s, 0, 0.3, 1000.0) < 0.01  # finite-difference error of dw/dt
+    True
+    """
+    if series.torque_B is None:
+        raise InputError("torque_balance: the telemetry has no torque_v1..3 columns")
+    fs = series.sample_rate_hz
+    lo, hi = (1.0 - half_width) * frequency_hz, (1.0 + half_width) * frequency_hz
+    w = _bandpass(series.rate_B[axis], fs, lo, hi, series.duration_s)
+    tq = _bandpass(series.torque_B[axis], fs, lo, hi, series.duration_s)
+    acc = inertia_kgm2 * np.gradient(w, series.t)
+    edge = min(int(2.0 / lo * fs), w.size // 4)
+    acc, tq = acc[edge: w.size - edge], tq[edge: w.size - edge]
+    den = np.sqrt(np.mean(acc**2))
+    return float(np.sqrt(np.mean((acc - tq) ** 2)) / den) if den > 0 else float("nan")
 
 
 def decay_of(series: Series, low_hz: float, high_hz: float, frequency_hz: float,
