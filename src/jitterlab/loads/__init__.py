@@ -1,0 +1,272 @@
+"""The loads stage: thermoelastic tip forces, drum and spreader-bar stick-slip, and the open-loop
+transition response (the paper's "Mechanisms of the Solar-Array Disturbances" and "Analytical
+Modeling of Transitional Disturbances" as software).
+
+Offers
+------
+run_stage(scenario, upstream) -> LoadsResult   the chain's entry point (``jitterlab loads``)
+LoadsResult                                    summary (the ``loads --json`` document) + dataset
+thermoelastic   section_properties, thermal_bending, tip_deflection, tip_slope,
+                equivalent_tip_force, element_thermal_loads, cosine_section
+friction        FrictionParams, simulate_stick_slip (Karnopp / LuGre, numba),
+                belt_stick_slip_analytic, stribeck_curve
+mechanisms      BoomThermal, boom_thermal_from_nodes, paper_boom_thermal, lumped_temperature,
+                simulate_mechanisms (both wings over one orbit)
+transition      quarter_sine_loads, thermal_transition_loads, transition_response,
+                dominant_frequency, beat_period, mode_split_beat_period
+config          LoadsConfig (the ``[loads]`` table), DrumConfig, CompensatorConfig
+
+Dataset (``LoadsResult.dataset``)
+---------------------------------
+- ``force`` (time, load_dof) [N or N·m, see ``load_unit``]: internal loads on the structure
+  stage's named points over one orbit from orbital noon — thermal equivalent tip forces, blanket
+  tension changes, compensator couples and drum friction torques. The control and chain stages
+  feed these into the closed loop (apply with their reactions: zero their rigid-body
+  generalised force).
+- ``tip_deflection`` (boom, time, section_axis) [m]: quasi-static thermal tip deflection.
+- ``mechanism_x`` (mechanism, time): drum angle [rad] / slider position [m].
+- ``transition_rate`` (transition_time, axis) [rad/s]: c.g. rates after sun entry for the
+  quarter-sine tip forces; ``transition_thermal_rate`` for the physics-derived ones.
+- ``orbit_rate`` (time, axis) [rad/s]: open-loop c.g. rates under the orbit loads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from jitterlab.errors import InputError
+from jitterlab.loads.config import LoadsConfig
+from jitterlab.loads.mechanisms import (
+    BoomThermal,
+    MechanismsResult,
+    boom_case,
+    boom_thermal_from_nodes,
+    paper_boom_thermal,
+    simulate_mechanisms,
+)
+
+__all__ = ["run_stage", "LoadsResult", "LoadsConfig", "boom_thermal_from_dataset", "coupled_model"]
+
+
+@dataclasses.dataclass(frozen=True)
+class LoadsResult:
+    """Result of the loads stage.
+
+    Attributes
+    ----------
+    summary : dict
+        The ``loads --json`` document: ``max_tip_deflection_m``, ``slip_events`` (per orbit),
+        ``transition{peak_rate_arcsec_s{V1,V2,V3}, dominant_frequency_hz{V1,V2,V3},
+        beat_period_s}`` and more (see `run_stage`).
+    dataset : xarray.Dataset
+        See the module docstring.
+    mechanisms : MechanismsResult
+    thermal : BoomThermal
+    transition, transition_thermal, orbit_response : TransitionResult or None
+        None when no structural model is available.
+    """
+
+    summary: dict
+    dataset: xr.Dataset
+    mechanisms: MechanismsResult
+    thermal: BoomThermal
+    transition: Any = None
+    transition_thermal: Any = None
+    orbit_response: Any = None
+
+
+def boom_thermal_from_dataset(ds: xr.Dataset, cfg: LoadsConfig) -> BoomThermal:
+    """`BoomThermal` from the thermal stage's Dataset (``temperature(case, time, node)`` with the
+    node coordinates ``sleeve``, ``phi(case, node)``, ``arc``, ``radius``, ``thickness``; shield
+    nodes carry no load and are dropped)."""
+    try:
+        T = ds["temperature"]
+        sleeve = np.asarray(ds["sleeve"].values).astype(str)
+        keep = sleeve != "shield"
+        time = np.asarray(ds["time"].values, dtype=float)
+        period = float(ds.attrs.get("period_s", time[-1] - time[0]))
+        arc = np.asarray(ds["arc"].values, dtype=float)[keep]
+        radius = np.asarray(ds["radius"].values, dtype=float)[keep]
+        thick = np.asarray(ds["thickness"].values, dtype=float)[keep]
+        cases = [str(c) for c in ds["case"].values]
+    except KeyError as exc:
+        raise InputError(f"thermal dataset: missing {exc.args[0]!r} (expected the thermal stage's layout)") from None
+    if time[-1] - time[0] >= period - 1e-6:
+        sel = time < time[0] + period - 1e-6
+    else:
+        sel = np.ones_like(time, dtype=bool)
+    phis = np.asarray(ds["phi"].values, dtype=float)
+    out = {}
+    # per case, its own phi (the seams turn with the case)
+    results = []
+    for ci, c in enumerate(cases):
+        phi = (phis[ci] if phis.ndim == 2 else phis)[keep]
+        temps = {c: np.asarray(T.sel(case=c).values, dtype=float)[sel][:, keep]}
+        out[c] = (phi, temps)
+    needed = {"seams_away", "seams_toward"}
+    if not needed <= set(cases):
+        missing = ", ".join(sorted(needed - set(cases)))
+        raise InputError(f"thermal dataset: loads need both boom cases, missing {missing} "
+                         "(set [thermal] cases = ['seams_away', 'seams_toward'])")
+    for c in ("seams_away", "seams_toward"):
+        phi, temps = out[c]
+        # every boom from this case's temperatures; the booms of the other case are swapped below
+        results.append(boom_thermal_from_nodes(time[sel], period, {"seams_away": temps[c], "seams_toward": temps[c]},
+                                               phi, arc, radius, thick, cfg))
+    away, toward = results
+    pick = np.array([boom_case(b, cfg) == "seams_away" for b in away.booms])
+    return dataclasses.replace(
+        away,
+        curvature=np.where(pick[:, None, None], away.curvature, toward.curvature),
+        axial_strain=np.where(pick[:, None], away.axial_strain, toward.axial_strain),
+        gradient=np.where(pick[:, None], away.gradient, toward.gradient),
+    )
+
+
+def coupled_model(scenario):
+    """The structure stage's coupled free-free `ModalModel`, or None if that stage is not
+    available in this version (an `InputError` from a bad [structure] table propagates)."""
+    try:
+        from jitterlab.structure import coupled_modal_model
+    except ImportError:
+        return None
+    return coupled_modal_model(scenario)
+
+
+def _thermal(scenario, upstream, geom, cfg):
+    th = upstream.get("thermal")
+    ds = getattr(th, "dataset", None)
+    if ds is None and scenario.thermal is not None:
+        try:
+            from jitterlab.thermal import run_stage as thermal_stage
+        except ImportError:
+            thermal_stage = None
+        if thermal_stage is not None:
+            ds = thermal_stage(scenario, upstream).dataset
+    if isinstance(ds, xr.Dataset):
+        return boom_thermal_from_dataset(ds, cfg)
+    return paper_boom_thermal(geom, cfg)
+
+
+def _events_summary(events, limit=200):
+    return [{k: (round(v, 9) if isinstance(v, float) else v) for k, v in e.items()} for e in events[:limit]]
+
+
+def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
+    """Run the loads stage for a scenario.
+
+    Needs ``[orbit]`` and ``[loads]``; uses the thermal stage (``upstream["thermal"]`` or run
+    here when the scenario has ``[thermal]``; else the paper's quarter-sine gradient) and the
+    structure stage's coupled model (when available) for the open-loop responses.
+
+    Returns
+    -------
+    LoadsResult
+        ``summary`` keys: ``max_tip_deflection_m``; ``slip_events`` (count per orbit);
+        ``slip_events_by_mechanism``; ``slips`` (the events, up to 200: mechanism, t_s from
+        orbital noon, duration_s, size [rad or m], load_step [N·m or N]);
+        ``equivalent_tip_force_N`` (seams away, the quarter-sine amplitude);
+        ``transition`` (quarter-sine tip forces, DESIGN keys); ``transition_thermal`` (the
+        physics-derived loads); ``orbit_response`` (all orbit loads); ``mode_split`` (1/Δf of
+        the two modes dominating V2); ``thermal_source``; ``friction_model``;
+        ``dissipated_J``; ``notes``.
+
+    Examples
+    --------
+    >>> from jitterlab.config import load_scenario
+    >>> r = run_stage(load_scenario("hst-1993"), {})
+    >>> r.summary["slip_events"]
+    0
+    """
+    from jitterlab.orbit import orbit_geometry
+    from jitterlab.loads.transition import (
+        mode_split_beat_period,
+        quarter_sine_loads,
+        thermal_transition_loads,
+        transition_response,
+    )
+
+    upstream = upstream or {}
+    cfg: LoadsConfig = scenario.require("loads")
+    orb = upstream.get("orbit")
+    geom = getattr(orb, "geometry", None) or orbit_geometry(scenario.require("orbit"))
+    rotation = float(getattr(scenario.structure, "array_rotation", 0.0) or 0.0)
+    thermal = _thermal(scenario, upstream, geom, cfg)
+    mech = simulate_mechanisms(geom, thermal, cfg, array_rotation=rotation)
+    notes = []
+    if thermal.source != "thermal stage":
+        notes.append("no thermal stage: boom gradients follow the paper's quarter-sine assumption")
+    by_mech: dict = {}
+    for e in mech.slip_events:
+        by_mech[e["mechanism"]] = by_mech.get(e["mechanism"], 0) + 1
+    t_tr = np.arange(0.0, cfg.transition_duration + 0.5 * cfg.transition_step, cfg.transition_step)
+    names_q, F_q = quarter_sine_loads(t_tr, cfg, EI=float(thermal.EI[0, 0]), array_rotation=rotation)
+    F0 = float(np.max(np.abs(F_q))) if F_q.size else 0.0
+    model = coupled_model(scenario) if scenario.structure is not None else None
+    tr = trt = orr = None
+    mode_split = None
+    t_entry = float(np.mod(geom.eclipse.penumbra_end, geom.period)) if math.isfinite(geom.eclipse.penumbra_end) else 0.0
+    if model is None:
+        notes.append("no structural model (structure stage or [structure] table missing): no transition response")
+    else:
+        tr = transition_response(model, t_tr, names_q, F_q)
+        names_t, F_t = thermal_transition_loads(t_tr, thermal, t_entry - 20.0, cfg, array_rotation=rotation)
+        trt = transition_response(model, t_tr, names_t, F_t)
+        orr = transition_response(model, mech.time, mech.load_dofs, mech.loads - mech.loads[:1])
+        mode_split = mode_split_beat_period(model, "V2")
+    summary = {
+        "max_tip_deflection_m": mech.max_tip_deflection,
+        "slip_events": len(mech.slip_events),
+        "slip_events_by_mechanism": by_mech,
+        "slips": _events_summary(mech.slip_events),
+        "equivalent_tip_force_N": F0,
+        "transition": tr.summary if tr is not None else None,
+        "transition_thermal": trt.summary if trt is not None else None,
+        "orbit_response": orr.summary if orr is not None else None,
+        "mode_split": mode_split,
+        "sun_entry_s": t_entry,
+        "thermal_source": thermal.source,
+        "friction_model": cfg.friction_model,
+        "dissipated_J": mech.dissipated,
+        "notes": notes,
+    }
+    return LoadsResult(summary=summary, dataset=_dataset(mech, thermal, t_tr, tr, trt, orr),
+                       mechanisms=mech, thermal=thermal, transition=tr, transition_thermal=trt, orbit_response=orr)
+
+
+def _dataset(mech: MechanismsResult, thermal: BoomThermal, t_tr, tr, trt, orr) -> xr.Dataset:
+    units = ["N*m" if d.split(":")[1].startswith("rot_") else "N" for d in mech.load_dofs]
+    mnames = sorted(mech.mechanism_histories)
+    data = {
+        "force": (("time", "load_dof"), mech.loads, {"units": "N or N*m (see load_unit)",
+                                                     "long_name": "internal loads on the array's named points"}),
+        "tip_deflection": (("boom", "time", "section_axis"), mech.tip_deflection,
+                           {"units": "m", "long_name": "quasi-static thermal tip deflection"}),
+        "mechanism_x": (("mechanism", "time"), np.array([mech.mechanism_histories[m]["x"] for m in mnames]),
+                        {"units": "rad (drum) or m (compensator)", "long_name": "drum angle / slider position"}),
+        "mechanism_force": (("mechanism", "time"), np.array([mech.mechanism_histories[m]["force"] for m in mnames]),
+                            {"units": "N*m (drum) or N (compensator)", "long_name": "spring force of the mechanism"}),
+    }
+    coords = {
+        "time": ("time", mech.time, {"units": "s", "long_name": "time from orbital noon"}),
+        "load_dof": ("load_dof", list(mech.load_dofs)),
+        "load_unit": ("load_dof", units),
+        "boom": ("boom", list(mech.booms)),
+        "section_axis": ("section_axis", ["s", "p"]),
+        "mechanism": ("mechanism", mnames),
+        "axis": ("axis", ["V1", "V2", "V3"]),
+    }
+    if tr is not None:
+        coords["transition_time"] = ("transition_time", t_tr, {"units": "s", "long_name": "time from sun entry"})
+        data["transition_rate"] = (("transition_time", "axis"), tr.rate,
+                                   {"units": "rad/s", "long_name": "c.g. rates, quarter-sine tip forces"})
+        data["transition_thermal_rate"] = (("transition_time", "axis"), trt.rate,
+                                           {"units": "rad/s", "long_name": "c.g. rates, physics-derived tip forces"})
+        data["orbit_rate"] = (("time", "axis"), orr.rate,
+                              {"units": "rad/s", "long_name": "open-loop c.g. rates under the orbit loads"})
+    return xr.Dataset(data, coords=coords, attrs={"thermal_source": thermal.source})

@@ -1,0 +1,203 @@
+"""The ``[loads]`` scenario table: boom thermoelastic data, the transition assumption of the paper,
+blanket thermal data, and the drum and spreader-bar compensator mechanisms with their friction.
+
+Every default marked ``estimate=True`` is an engineering estimate (EST in
+../shared/reference/hst-parameters.md), not a measured or published value; the reasoning is in
+its ``source``. The friction levels in particular are not published anywhere reached here: they
+were chosen so that thermal growth over an orbit makes a handful of slips (the paper's
+"series of disturbances" through the orbital day), and are the first thing to vary in a sweep.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from jitterlab.config import param
+from jitterlab.errors import InputError
+
+__all__ = ["LoadsConfig", "DrumConfig", "CompensatorConfig", "WINGS", "BLANKETS", "BOOMS", "boom_names"]
+
+#: The two wings, the two blankets of a wing (rolled out forward, +V1, and aft from the central
+#: drum) and the two BI-STEM booms of a blanket (nearer / farther from the telescope along V2).
+WINGS = ("+V2", "-V2")
+BLANKETS = ("fwd", "aft")
+BOOMS = ("inboard", "outboard")
+
+
+def boom_names() -> tuple[str, ...]:
+    """All eight booms as ``"WING/BLANKET/BOOM"``.
+
+    Examples
+    --------
+    >>> boom_names()[:2]
+    ('+V2/fwd/inboard', '+V2/fwd/outboard')
+    """
+    return tuple(f"{w}/{b}/{m}" for w in WINGS for b in BLANKETS for m in BOOMS)
+
+
+def _check_friction(where: str, static: float, kinetic: float):
+    if static < kinetic:
+        raise InputError(f"{where}: static friction ({static:g}) must not be below kinetic friction ({kinetic:g})")
+
+
+@dataclasses.dataclass(frozen=True)
+class DrumConfig:
+    """``[loads.drum]``: the blanket drum on its dry-lubricated ball bearings (one per wing)."""
+
+    inertia: float = param(0.5, unit="kg*m**2", gt=0.0, estimate=True,
+                           doc="drum + rolled-up remainder of both blankets about the spar axis",
+                           source="EST: 0.2 m drum (PUB diameter) of a few kg plus the stowed blanket roll")
+    radius: float = param(0.1, unit="m", gt=0.0, doc="drum radius",
+                          source="PUB: drum diameter ≈20 cm (hst-parameters.md §3.1)")
+    blanket_stiffness: float = param(2000.0, unit="N/m", gt=0.0, estimate=True,
+                                     doc="axial stiffness of one blanket load path drum -> spreader bar, the "
+                                     "compensator tension springs in series with the blanket",
+                                     source="EST: the blanket alone is ≈2e4 N/m (Kapton E·t·w/L); the soft "
+                                     "linear springs of the compensation mechanism (paper Fig. 5) dominate")
+    static_torque: float = param(0.20, unit="N*m", ge=0.0, estimate=True,
+                                 doc="bearing breakaway (static) friction torque",
+                                 source="EST: a few percent of the negator-spring torque (≈2 x 30 N x 0.1 m)")
+    kinetic_torque: float = param(0.12, unit="N*m", ge=0.0, estimate=True,
+                                  doc="bearing kinetic (Coulomb) friction torque",
+                                  source="EST: 60 % of the static torque, typical dry-lubricant ratio")
+    stribeck_velocity: float = param(1e-4, unit="rad/s", ge=0.0, estimate=True,
+                                     doc="Stribeck velocity of the bearing friction",
+                                     source="EST: 1e-5 m/s at the drum rim")
+    damping_ratio: float = param(0.05, ge=0.0, lt=1.0, estimate=True,
+                                 doc="viscous damping of the drum-blanket oscillator",
+                                 source="EST: blanket material damping")
+    brake: bool = param(False, doc="drum brake engaged after deployment (the 1993 SA-II redesign): the "
+                        "drum does not rotate, so it cannot slip",
+                        source="PUB: paper, 'Solar-Array Redesign'")
+
+    def __post_init__(self):
+        _check_friction("[loads.drum] static_torque", self.static_torque, self.kinetic_torque)
+
+
+@dataclasses.dataclass(frozen=True)
+class CompensatorConfig:
+    """``[loads.compensator]``: the spreader-bar boom-length compensation at the boom tips."""
+
+    kind: str = param("rails", choices=("rails", "bedsprings"),
+                      doc="'rails': steel tapes, rollers and tension springs, the spreader bar sliding on rails "
+                      "with dry friction (SA-I, paper Fig. 5); 'bedsprings': 15 soft springs, no sliding "
+                      "(SA-II, paper Fig. 28)", source="PUB: paper")
+    slider_mass: float = param(1.75, unit="kg", gt=0.0, estimate=True,
+                               doc="spreader-bar end mass that slides on one rail",
+                               source="EST: half of a 3.5 kg spreader bar (hst-parameters.md §3.2: 2-5 kg)")
+    spring_stiffness: float = param(2000.0, unit="N/m", gt=0.0, estimate=True,
+                                    doc="compensator tension-spring stiffness at one rail",
+                                    source="EST: soft enough to absorb the ≈1 in. boom mismatch at tens of N")
+    bedspring_stiffness: float = param(300.0, unit="N/m", gt=0.0, estimate=True,
+                                       doc="total stiffness of the SA-II bedsprings at one boom tip",
+                                       source="EST: 'soft bedsprings' (paper); 15 springs of ≈40 N/m")
+    static_force: float = param(2.0, unit="N", ge=0.0, estimate=True, doc="rail breakaway friction",
+                                source="EST: rollers and tapes under a 30 N blanket tension, μ_s ≈ 0.07")
+    kinetic_force: float = param(1.2, unit="N", ge=0.0, estimate=True, doc="rail kinetic friction",
+                                 source="EST: 60 % of static")
+    stribeck_velocity: float = param(1e-5, unit="m/s", ge=0.0, estimate=True,
+                                     doc="Stribeck velocity of the rail friction",
+                                     source="EST: of the order of the thermal drive rates (1e-6 m/s) so that "
+                                     "Karnopp and LuGre agree (see friction.py)")
+    damping_ratio: float = param(0.05, ge=0.0, lt=1.0, estimate=True,
+                                 doc="viscous damping of the slider on its spring", source="EST")
+
+    def __post_init__(self):
+        _check_friction("[loads.compensator] static_force", self.static_force, self.kinetic_force)
+
+
+@dataclasses.dataclass(frozen=True)
+class LoadsConfig:
+    """The ``[loads]`` table (see the module docstring)."""
+
+    # ---- booms: thermoelastic
+    boom_modulus: float = param(193e9, unit="Pa", gt=0.0, doc="BI-STEM Young's modulus",
+                                source="handbook 301/304 SS (hst-parameters.md §3.2: 193-200 GPa)")
+    boom_expansion: float = param(17e-6, unit="1/K", gt=0.0, estimate=True,
+                                  doc="BI-STEM thermal expansion coefficient",
+                                  source="EST: 16-17e-6 /K for 301/17-7PH SS (hst-parameters.md §3.2)")
+    boom_length: float = param(5.9, unit="m", gt=0.0, estimate=True, doc="boom length, drum to spreader bar",
+                               source="EST: 12.1 m wing with a central drum (hst-parameters.md §3.2)")
+    section_radius: float = param(0.011, unit="m", gt=0.0, estimate=True,
+                                  doc="boom radius, used only when no thermal-stage cross-section is available",
+                                  source="EST: 22 mm BI-STEM (hst-parameters.md §3.2)")
+    section_wall: float = param(0.15e-3, unit="m", gt=0.0, estimate=True,
+                                doc="effective boom wall, used only without a thermal-stage cross-section",
+                                source="EST: as [structure] boom_wall (0.1-0.2 mm, two nested strips)")
+    seams_away_blanket: str = param("aft", choices=("fwd", "aft"), estimate=True,
+                                    doc="the blanket whose booms have their seams away from the Sun (the other "
+                                    "blanket's face it), on both wings",
+                                    source="PUB: one blanket each way (paper); which one is not stated: EST")
+    bowed_boom: str = param("-V2/fwd/inboard", doc="the boom with a permanent bow ('' for none)",
+                            source="PUB: the inboard boom of the upper blanket on the -V2 array had a significant "
+                            "curvature (paper Fig. 6); 'upper' = fwd is an EST mapping")
+    bow_tip_deflection: float = param(0.5, unit="m", ge=0.0, estimate=True,
+                                      doc="tip offset of that bow (out of the array plane)",
+                                      source="EST: a 12 deg twist (PUB) across the 2.5 m spreader bar ≈ 0.5 m")
+    tension_offset: float = param(0.1, unit="m", ge=0.0, estimate=True,
+                                  doc="offset between the boom axis and the blanket base (paper Fig. 2): a "
+                                  "tension change ΔT puts ΔT·offset/L out of plane at the tip",
+                                  source="EST: the drum radius, as [structure] boom_offset")
+    # ---- the paper's transition assumption (Fig. 21)
+    transition_gradient: float = param(28.0, unit="K", gt=0.0,
+                                       doc="boom gradient (hottest minus coldest node) after sun entry, "
+                                       "seams away from the Sun",
+                                       source="PUB: 'a nominal 28 °C thermal gradient' (paper, Fig. 21)")
+    seams_toward_ratio: float = param(0.6, ge=0.0, le=1.0, estimate=True,
+                                      doc="gradient of the seams-toward booms relative to seams-away",
+                                      source="EST: the paper says only that seams away is the worst case")
+    transition_rise_time: float = param(60.0, unit="s", gt=0.0,
+                                        doc="quarter-sine build-up time of the gradient and tip forces",
+                                        source="PUB: 'assumed to build up over a 60-s period' (paper, Fig. 21)")
+    transition_duration: float = param(600.0, unit="s", gt=0.0,
+                                       doc="simulated span of the open-loop transition response "
+                                       "(long enough to resolve the beat of two modes 10 % apart)")
+    transition_step: float = param(0.05, unit="s", gt=0.0, le=1.0,
+                                   doc="time step of the transition response (exact first-order hold)")
+    # ---- blankets (drive of the drum)
+    blanket_length: float = param(5.9, unit="m", gt=0.0, estimate=True, doc="deployed blanket length",
+                                  source="EST: as boom_length")
+    blanket_expansion: float = param(6e-6, unit="1/K", ge=0.0, estimate=True,
+                                     doc="effective thermal expansion of the blanket along its length",
+                                     source="EST: silicon cells and cover glass (2.6-3e-6) on Kapton (20e-6)")
+    blanket_absorptance: float = param(0.75, gt=0.0, le=1.0, estimate=True,
+                                       doc="solar absorptance of the cell side",
+                                       source="EST: typical BSFR silicon cells with cover glass")
+    blanket_emittance: float = param(1.6, gt=0.0, le=2.0, estimate=True,
+                                     doc="sum of the front and back hemispherical emittances",
+                                     source="EST: 0.8 cover glass + 0.8 Kapton back")
+    blanket_heat_capacity: float = param(810.0, unit="J/(m**2*K)", gt=0.0, estimate=True,
+                                         doc="blanket heat capacity per area",
+                                         source="EST: 0.9 kg/m^2 (as [structure]) x 900 J/(kg K)")
+    boom_absorptance: float = param(0.5, gt=0.0, le=1.0, estimate=True,
+                                    doc="boom solar absorptance, used only without a thermal stage",
+                                    source="EST: bare SS worst case (hst-parameters.md §5.3)")
+    boom_emittance: float = param(0.13, gt=0.0, le=1.0, estimate=True,
+                                  doc="boom emittance, used only without a thermal stage",
+                                  source="EST: bare SS (hst-parameters.md §5.3)")
+    boom_heat_capacity: float = param(556.0, unit="J/(m**2*K)", gt=0.0, estimate=True,
+                                      doc="boom wall heat capacity per area, used only without a thermal stage",
+                                      source="EST: 7900 kg/m^3 x 469 J/(kg K) x 0.15 mm")
+    # ---- mechanisms
+    drum: DrumConfig = param(DrumConfig(), doc="[loads.drum] table")
+    compensator: CompensatorConfig = param(CompensatorConfig(), doc="[loads.compensator] table")
+    friction_model: str = param("karnopp", choices=("karnopp", "lugre"),
+                                doc="friction law of the orbit simulation (both are tested to agree)")
+    friction_step: float = param(2e-3, unit="s", gt=0.0, le=0.05,
+                                 doc="integration step of the stick-slip simulation")
+    output_step: float = param(0.05, unit="s", gt=0.0, le=10.0,
+                               doc="sampling of the orbit force/torque histories")
+    warmup_orbits: int = param(1, ge=0, le=5, doc="orbits simulated before the reported one (periodic state)")
+
+    def __post_init__(self):
+        if self.bowed_boom and self.bowed_boom not in boom_names():
+            raise InputError(f"bowed_boom: expected '' or one of {', '.join(boom_names())}, got {self.bowed_boom!r}")
+        if self.output_step < self.friction_step:
+            raise InputError(f"output_step ({self.output_step:g} s) must not be below friction_step "
+                             f"({self.friction_step:g} s)")
+        if self.transition_duration < 2.0 * self.transition_rise_time:
+            raise InputError(f"transition_duration ({self.transition_duration:g} s) must be at least twice "
+                             f"transition_rise_time ({self.transition_rise_time:g} s)")
+        if not math.isfinite(self.bow_tip_deflection) or self.bow_tip_deflection > self.boom_length:
+            raise InputError("bow_tip_deflection: expected a value below boom_length")
