@@ -189,8 +189,8 @@ class AnalysisSettings:
 
     significance: float = param(
         4.0, gt=1.0,
-        doc="a PSD bin is disturbance when it exceeds this multiple of the noise floor (median PSD); "
-            "a Welch estimate with >= 8 averages exceeds 4x its mean with probability < 1e-4",
+        doc="least multiple of the noise floor for a PSD bin to count as disturbance (raised for "
+            "short records so that noise alone crosses it in any bin with probability < 1 %)",
     )
     min_fraction: float = param(
         0.005, gt=0.0, lt=1.0,

@@ -17,7 +17,8 @@ Series, Spectrum, Peak, Beat, Mode, Event, Terminator, ControllerPhase, Decay, E
 series_from_arrays(t, rate_B, ...)     validated `Series` from arrays
 read_series(path)                      telemetry file -> `Series` (telemetry reader + context columns)
 welch_spectrum(series)                 rate PSD per axis with its noise floor (telemetry.spectra)
-significant_excess(spectrum, k)        PSD above k x the floor (the disturbance), else 0
+detection_factor(spectrum, k)          threshold over the floor (false-alarm controlled)
+significant_excess(spectrum, k)        PSD above that threshold (the disturbance), else 0
 band_variance(spectrum, excess, lo, hi) disturbance variance per axis in a band [(rad/s)^2]
 line_fraction(spectrum, excess, ...)   share of the disturbance variance in narrow lines
 find_peaks_axis(spectrum, k, fs)       spectral lines of one axis, with sinusoid amplitudes
@@ -64,6 +65,7 @@ __all__ = [
     "series_from_arrays",
         "read_series",
     "welch_spectrum",
+    "detection_factor",
     "significant_excess",
     "band_variance",
     "line_fraction",
@@ -128,16 +130,20 @@ class Spectrum:
     frequency_hz : ndarray (m,) [Hz]
     psd : ndarray (3, m) [(rad/s)^2/Hz]
     floor : ndarray (3,) [(rad/s)^2/Hz]
-        Noise floor per axis: the median of the PSD over frequency (lines and transients
-        occupy few bins, so the median is the broadband floor).
+        Noise floor per axis: the mean noise PSD estimated from the quietest 10 % of the bins
+        (their 10th percentile divided by that of a chi-square with `dof` degrees of freedom),
+        so that lines and even broadband disturbances over most of the band leave it alone.
     nperseg : int
         Welch segment length [samples].
+    dof : float
+        Degrees of freedom of each PSD bin (about 1.9 per Hann segment at 50 % overlap).
     """
 
     frequency_hz: np.ndarray
     psd: np.ndarray
     floor: np.ndarray
     nperseg: int = 0
+    dof: float = 2.0
 
     @property
     def df(self) -> float:
@@ -424,24 +430,48 @@ def welch_spectrum(series: Series) -> Spectrum:
     >>> round(float(sp.frequency_hz[np.argmax(sp.psd[0])]), 2)
     0.1
     """
+    from scipy import stats
+
     from jitterlab.telemetry.spectra import default_nperseg, welch_psd
 
     fs = series.sample_rate_hz
-    nper = default_nperseg(series.t.size, fs)
+    n = series.t.size
+    nper = default_nperseg(n, fs)
     f, p0 = welch_psd(series.rate_B[0], fs, nper)
     p = np.vstack([p0] + [welch_psd(series.rate_B[i], fs, nper)[1] for i in (1, 2)])
-    floor = np.median(p[:, 1:], axis=1)
-    return Spectrum(frequency_hz=f, psd=p, floor=np.maximum(floor, np.finfo(float).tiny), nperseg=nper)
+    n_seg = (n - nper) // (nper - nper // 2) + 1
+    # Welch (1967): Hann segments at 50 % overlap give ~ 2K/1.06 degrees of freedom
+    dof = max(2.0, 1.9 * n_seg)
+    floor = np.percentile(p[:, 1:], 10.0, axis=1) / (stats.chi2.ppf(0.1, dof) / dof)
+    return Spectrum(frequency_hz=f, psd=p, floor=np.maximum(floor, np.finfo(float).tiny), nperseg=nper, dof=dof)
+
+
+def detection_factor(spectrum: Spectrum, significance: float = 4.0, false_alarm: float = 0.01) -> float:
+    """Multiple of the floor a bin must exceed to count as disturbance.
+
+    The larger of `significance` and the level that pure noise (chi-square with the bins'
+    degrees of freedom) exceeds in any of the spectrum's bins with probability `false_alarm`.
+
+    Examples
+    --------
+    >>> sp = Spectrum(np.linspace(0, 1, 1001), np.ones((3, 1001)), np.ones(3), 100, dof=6.0)
+    >>> round(detection_factor(sp), 2)  # chi2.isf(1e-5, 6) / 6 = 33.11 / 6
+    5.52
+    """
+    from scipy import stats
+
+    m = spectrum.frequency_hz.size
+    return float(max(significance, stats.chi2.isf(false_alarm / m, spectrum.dof) / spectrum.dof))
 
 
 def significant_excess(spectrum: Spectrum, significance: float = 4.0) -> np.ndarray:
-    """PSD above the noise floor where it exceeds `significance` x floor, else 0 [(rad/s)^2/Hz].
+    """PSD above the noise floor where it exceeds `detection_factor` x floor, else 0 [(rad/s)^2/Hz].
 
     The DC bin is excluded (the mean rate is not a disturbance).
     """
     p = spectrum.psd
     fl = spectrum.floor[:, None]
-    out = np.where(p > significance * fl, p - fl, 0.0)
+    out = np.where(p > detection_factor(spectrum, significance) * fl, p - fl, 0.0)
     out[:, 0] = 0.0
     return out
 
