@@ -187,8 +187,13 @@ def detect_manoeuvres(t, rates, valid, threshold: float = 1e-5, window: float = 
 
 
 def label_phases(t, sun, terminators: list[Event], transients: list[Event], activity: np.ndarray,
-                 quiet_level: float, transition_s: float = 300.0, quiet_factor: float = 3.0) -> np.ndarray:
-    """One label per sample: transition / quiet / day / night (see the module docstring)."""
+                 quiet_level: float, transition_s: float = 300.0, quiet_factor: float = 3.0,
+                 min_segment_s: float = 60.0) -> np.ndarray:
+    """One label per sample: transition / quiet / day / night (see the module docstring).
+
+    Quiet stretches shorter than `min_segment_s`, and interruptions of quiet shorter than it,
+    are absorbed (hysteresis), so that segments are not split by noise at the threshold.
+    """
     t = np.asarray(t, float)
     lab = np.full(t.size, "quiet", dtype="<U10")
     if sun is not None:
@@ -196,7 +201,7 @@ def label_phases(t, sun, terminators: list[Event], transients: list[Event], acti
         lab = np.where(np.isfinite(s) & (s >= 0.5), "day", "night").astype("<U10")
         with np.errstate(invalid="ignore"):
             quiet = np.isfinite(activity) & (activity <= quiet_factor * quiet_level)
-        lab[quiet] = "quiet"
+        lab[_debounce(t, quiet, min_segment_s)] = "quiet"
     trans = np.zeros(t.size, bool)
     if terminators:
         for e in terminators:
@@ -206,6 +211,18 @@ def label_phases(t, sun, terminators: list[Event], transients: list[Event], acti
             trans |= (t >= e.t_start_s) & (t <= e.t_end_s)
     lab[trans] = "transition"
     return lab
+
+
+def _debounce(t, mask, min_s):
+    """Fill False gaps shorter than `min_s` inside True runs, then drop True runs shorter than it."""
+    m = np.asarray(mask, bool).copy()
+    for i0, i1 in runs(~m):
+        if i0 > 0 and i1 < m.size and t[i1 - 1] - t[i0] < min_s:
+            m[i0:i1] = True
+    for i0, i1 in runs(m):
+        if t[i1 - 1] - t[i0] < min_s:
+            m[i0:i1] = False
+    return m
 
 
 @dataclasses.dataclass(frozen=True)

@@ -178,16 +178,22 @@ def era_poles(y, dt: float, orders=range(2, 41, 2), n_rows: int | None = None, f
     idx = np.arange(p)[:, None] + np.arange(q)[None, :]
     h0 = y[:, idx].transpose(1, 0, 2).reshape(p * m, q)
     h1 = y[:, idx + 1].transpose(1, 0, 2).reshape(p * m, q)
-    u, s, vt = np.linalg.svd(h0, full_matrices=False)
+    # SVD of the wide H(0) through the small Gram matrix H0 H0ᵀ (p·m square): same U and S for
+    # the retained orders (singular values well above sqrt(eps) of the largest), much faster.
+    ev, u = np.linalg.eigh(h0 @ h0.T)
+    o = np.argsort(ev)[::-1]
+    s2, u = np.clip(ev[o], 0.0, None), u[:, o]
+    s = np.sqrt(s2)
+    pm = u.T @ (h1 @ h0.T) @ u
+    x0_all = u.T @ h0[:, 0]
     out = []
     for r in orders:
         r = int(min(r, s.size))
-        if r < 1 or s[r - 1] <= s[0] * 1e-13:
+        if r < 1 or s[r - 1] <= s[0] * 1e-7:
             continue
-        sr = 1 / np.sqrt(s[:r])
-        a = (sr[:, None] * (u[:, :r].T @ h1 @ vt[:r].T)) * sr[None, :]
+        a = pm[:r, :r] / np.sqrt(s[:r])[:, None] / (s[:r] ** 1.5)[None, :]
         c = u[:m, :r] * np.sqrt(s[:r])
-        x0 = np.sqrt(s[:r])[:, None] * vt[:r, :1]  # state at the first column (the initial condition)
+        x0 = (x0_all[:r] / np.sqrt(s[:r]))[:, None]  # initial state (first Hankel column)
         out.append(_poles_from_A(a, c, x0, dt, r, fmin_hz, fmax_hz, zeta_max, mpc_min, contribution_min))
     return out
 
@@ -229,12 +235,12 @@ def ssi_cov_poles(y, dt: float, orders=range(2, 41, 2), n_block_rows: int | None
 
     Examples
     --------
-    >>> rng = np.random.default_rng(0)
-    >>> dt = 0.5
-    >>> sos = signal.butter(2, [0.095, 0.105], "bandpass", fs=2.0, output="sos")
-    >>> y = signal.sosfilt(sos, rng.standard_normal(40000))
-    >>> p = ssi_cov_poles(y, dt, orders=[4], n_block_rows=40)[0]
-    >>> bool(np.any(np.abs(p.frequency_hz - 0.1) < 0.002))
+    One 0.1 Hz mode (ζ = 1 %) in white-noise-driven response, 10000 s at 2 Hz:
+
+    >>> from jitterlab.telemetry.synthetic import modal_ambient
+    >>> y = modal_ambient(20000, 2.0, modes=((0.1, 0.01),), shapes=[[1.0]], seed=0)
+    >>> p = ssi_cov_poles(y, 0.5, orders=[2], n_block_rows=40)[0]
+    >>> bool(abs(p.frequency_hz[0] - 0.1) < 0.001)
     True
     """
     y = _check_y(y)
