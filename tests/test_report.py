@@ -24,13 +24,14 @@ from jitterlab.constants import ARCSEC
 from jitterlab.report import FIGURES, paper_checks, render_html, write_report
 from jitterlab.report.figures import render_figures
 
+AX = ("V1", "V2", "V3")
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                   "--disable-component-update", "--no-first-run"]
 
 
 @dataclasses.dataclass(frozen=True)
 class _Stage:
-    dataset: xr.Dataset
+    dataset: xr.Dataset | None
     summary: dict = dataclasses.field(default_factory=dict)
 
 
@@ -59,10 +60,18 @@ def full_result():
                          coords=_t(t) | {"frequency": ("frequency", np.logspace(-2, 1, 50), {"units": "Hz"}),
                                          "controller": ("controller", ["baseline", "phase3"])})
     grad = 30.0 * np.clip(since / 60.0, 0, 1) * (since < 2000)
-    thermal = _Stage(xr.Dataset({"max_gradient": ("time", grad, {"units": "K"})}, coords=_t(t)))
-    loads = _Stage(xr.Dataset({"tip_force_V1": ("time", 0.5 * np.sin(np.pi * np.clip(since / 120, 0, 1)),
-                                                {"units": "N"})}, coords=_t(t)))
-    structure = _Stage(xr.Dataset({"cg_rot_V2": ("time", att["V2"] * ARCSEC * 3, {"units": "rad"})}, coords=_t(t)))
+    thermal = _Stage(xr.Dataset({"gradient": (("case", "time"), np.vstack([grad, 0.8 * grad]), {"units": "K"})},
+                                coords=_t(t) | {"case": ("case", ["seams_away", "seams_toward"])},
+                                attrs={"first_light_s": e.umbra_end}))
+    tt = np.arange(0.0, 600.0, 0.5)
+    qs = 0.5 * np.sin(0.5 * np.pi * np.clip(since / 60, 0, 1))
+    rate_tr = np.column_stack([np.zeros_like(tt), 1e-7 * np.sin(2 * np.pi * 0.1 * tt), 1e-8 * np.sin(2 * np.pi * 0.6 * tt)])
+    loads = _Stage(xr.Dataset({"force": (("time", "load_dof"), np.column_stack([qs, -qs]), {"units": "N"}),
+                               "transition_rate": (("transition_time", "axis"), rate_tr, {"units": "rad/s"})},
+                              coords=_t(t) | {"load_dof": ("load_dof", ["+V2/boom-tip:V1", "-V2/boom-tip:V1"]),
+                                              "transition_time": ("transition_time", tt), "axis": list(AX)}),
+                   summary={"sun_entry_s": e.umbra_end})
+    structure = _Stage(None)
     control = _Stage(ctrl_ds)
     res = dataclasses.replace(res, thermal=thermal, loads=loads, structure=structure, control=control)
     return dataclasses.replace(res, pointing=pointing_stage(sc, {"control": control}), missing=())
@@ -142,3 +151,21 @@ def test_paper_checks_hst_1993_limits():
     bad = _rows({"scenario": "hst-1993", "pointing": {"fraction_within_requirement": 0.94,
                                                        "worst_window_rms_arcsec": 0.0121}})
     assert {r.status for r in bad.values()} == {"fail"}
+
+
+def test_open_loop_frf_of_a_modal_model():
+    """One rigid rotation mode plus one flexible mode sharing the V2 rotation: well above the
+    flexible mode |θ/τ|·ω² tends to Σφ² (all modes act as inertia); well below it, to
+    φ_rigid² + φ_flex²·ω²/ω_k² → φ_rigid² (the flexible mode is stiff)."""
+    from jitterlab.modal import ModalModel
+    from jitterlab.report.figures import _modal_frf
+
+    phi = np.zeros((6, 2))
+    phi[4] = [0.01, 0.004]  # rot_V2 of the rigid and the 0.1 Hz mode [rad/(kg^½ m)]
+    m = ModalModel(frequencies_hz=np.array([0.0, 0.1]), damping_ratio=np.array([0.0, 0.005]),
+                   labels=("rigid", "flex"), phi_cg=phi, load_dofs=(), phi_loads=np.zeros((0, 2)))
+    f = np.array([1e-3, 10.0])
+    H = _modal_frf(m, f)[1] * (2 * np.pi * f) ** 2
+    # Relative error of the asymptotes: (f/f_k)² = 1e-4 below, (f_k/f)² = 1e-4 above.
+    assert abs(H[0]) == pytest.approx(0.01**2, rel=2e-3)
+    assert abs(H[1]) == pytest.approx(0.01**2 + 0.004**2, rel=2e-3)

@@ -41,7 +41,7 @@ STAGES = ("orbit", "thermal", "loads", "structure", "control", "pointing")
 REQUIRES: dict[str, tuple[str, ...]] = {
     "orbit": (),
     "thermal": ("orbit",),
-    "loads": ("orbit", "thermal"),
+    "loads": ("orbit",),
     "structure": (),
     "control": ("structure",),
     "pointing": ("control",),

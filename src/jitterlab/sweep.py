@@ -523,7 +523,7 @@ class SweepReport:
 
 def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = None, workers: int = 2,
               resume: bool = False, on_case: Callable[[dict], None] | None = None,
-              max_in_flight: int | None = None) -> SweepReport:
+              max_in_flight: int | None = None, client=None) -> SweepReport:
     """Run every case not yet stored on Dask and store each record as soon as it finishes.
 
     Parameters
@@ -544,6 +544,8 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
     max_in_flight : int, optional
         Cases submitted ahead of completion (default 4 per worker): bounds memory on the
         scheduler for large sweeps.
+    client : distributed.Client, optional
+        An existing client to use (and leave open) instead of `scheduler` / a LocalCluster.
 
     Notes
     -----
@@ -560,7 +562,10 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
     done = _open_store(store, spec, resume)
     todo = [i for i in range(spec.n_cases) if i not in done]
     cluster = None
-    if scheduler is None:
+    own_client = client is None
+    if client is not None:
+        address = str(getattr(client.scheduler, "address", "client"))
+    elif scheduler is None:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                host="127.0.0.1", dashboard_address=None,
                                # no dashboard, and its HTTP server on a free port, not 8787
@@ -598,7 +603,8 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
                 ac.add(client.submit(run_case, spec_d, nxt, key=f"jitterlab-case-{spec.fingerprint()}-{nxt}",
                                      pure=False))
     finally:
-        client.close()
+        if own_client:
+            client.close()
         if cluster is not None:
             cluster.close()
     return SweepReport(store=store, n_cases=spec.n_cases, n_skipped=len(done), n_run=len(stored),

@@ -77,8 +77,15 @@ def _ds(result, stage):
     return ds if isinstance(ds, xr.Dataset) else None
 
 
-def _time(ds, var):
-    dim = ds[var].dims[0]
+def _tdim(da):
+    """The time-like dimension of a variable (first dim whose name contains 'time')."""
+    for d in da.dims:
+        if "time" in d:
+            return d
+    return da.dims[0] if da.dims else None
+
+
+def _coord(ds, dim):
     return np.asarray(ds[dim].values, dtype=float) if dim in ds.coords else np.arange(ds.sizes[dim], dtype=float)
 
 
@@ -87,13 +94,30 @@ def _closed_loop(result):
     ds = _ds(result, "control")
     if ds is None or not all(f"attitude_{a}" in ds for a in AXES):
         return None
-    t = _time(ds, "attitude_V1")
-    att = np.vstack([np.asarray(ds[f"attitude_{a}"].values, dtype=float).reshape(t.size, -1)[:, 0] for a in AXES])
+    d = _tdim(ds["attitude_V1"])
+    t = _coord(ds, d)
+    att = np.vstack([np.asarray(ds[f"attitude_{a}"].transpose(d, ...).values, dtype=float).reshape(t.size, -1)[:, 0]
+                     for a in AXES])
     return t, att
 
 
+def _open_loop_rates(result):
+    """Open-loop c.g. rates (3, n) [rad/s] over the orbit from the loads stage, or None."""
+    ds = _ds(result, "loads")
+    if ds is None or "orbit_rate" not in ds:
+        return None
+    da = ds["orbit_rate"]
+    d = _tdim(da)
+    return _coord(ds, d), np.asarray(da.transpose(d, ...).values, dtype=float).T
+
+
+def _events(result):
+    e = result.orbit.geometry.eclipse
+    return e, [(e.umbra_end, "night-to-day (sunrise)"), (e.penumbra_start, "day-to-night (sunset)")]
+
+
 def illumination_figure(result):
-    """Visible fraction of the solar disk around the eclipse (orbit stage)."""
+    """Visible fraction of the solar disk through the penumbra at sunset and sunrise (orbit stage)."""
     ds = _ds(result, "orbit")
     if ds is None or "f" not in ds:
         return None
@@ -111,114 +135,193 @@ def illumination_figure(result):
 
 
 def disturbance_figure(result, window_s: float = 600.0):
-    """Closed-loop attitude about V1..V3 after orbital sunrise and sunset (paper Figs. 6-9)."""
-    cl = _closed_loop(result)
-    if cl is None or getattr(result, "orbit", None) is None:
+    """Attitude (closed loop) or open-loop c.g. rate about V1..V3 after orbital sunrise and sunset
+    (paper Figs. 6-9)."""
+    if getattr(result, "orbit", None) is None:
         return None
-    t, att = cl
-    e = result.orbit.geometry.eclipse
-    events = [(e.umbra_end, "night-to-day (sunrise)"), (e.penumbra_start, "day-to-night (sunset)")]
+    cl = _closed_loop(result)
+    if cl is not None:
+        t, y = cl
+        y = (y - y.mean(axis=1, keepdims=True)) / ARCSEC
+        ylabel, kind = "attitude [arcsec]", "closed loop"
+    else:
+        ol = _open_loop_rates(result)
+        if ol is None:
+            return None
+        t, y = ol
+        y = y / ARCSEC
+        ylabel, kind = "c.g. rate [arcsec/s]", "open loop (no control stage)"
+    e, events = _events(result)
     fig, axs = _figure(2, 1, height=3.0)
-    T = e.period
     for ax, (t_ev, label) in zip(axs[:, 0], events):
         if not np.isfinite(t_ev):
             ax.set_title(f"{label}: no eclipse")
             continue
-        tt = (t - t_ev + 0.25 * window_s) % T - 0.25 * window_s
+        tt = (t - t_ev + 0.1 * window_s) % e.period - 0.1 * window_s
         m = tt < window_s
         order = np.argsort(tt[m])
         for k, a in enumerate(AXES):
-            ax.plot(tt[m][order], (att[k] - np.mean(att[k]))[m][order] / ARCSEC, lw=0.8, label=a)
-        ax.set(xlabel=f"time from {label.split()[0]} terminator [s]", ylabel="attitude [arcsec]", title=label)
+            ax.plot(tt[m][order], y[k][m][order], lw=0.7, label=a)
+        ax.set(xlabel=f"time from {label.split()[0]} terminator [s]", ylabel=ylabel, title=f"{label}, {kind}")
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
     return fig
 
 
 def spectra_figure(result):
-    """Power spectral density of the closed-loop attitude per axis (paper Figs. 10-12)."""
+    """Power spectral density per axis of the closed-loop attitude (or the open-loop c.g. rate)
+    over the orbit (paper Figs. 10-12)."""
     from scipy.signal import welch
 
     cl = _closed_loop(result)
-    if cl is None:
-        return None
-    t, att = cl
+    if cl is not None:
+        (t, y), unit = cl, "arcsec²/Hz"
+    else:
+        ol = _open_loop_rates(result)
+        if ol is None:
+            return None
+        (t, y), unit = ol, "(arcsec/s)²/Hz, open loop"
     dt = np.diff(t)
     if t.size < 64 or np.ptp(dt) > 1e-6 * np.median(dt):
         return None
     fs = 1.0 / np.median(dt)
-    nper = int(min(t.size, 2 ** int(np.log2(max(64, 200.0 * fs)))))  # ~200 s segments: 0.005 Hz bins
+    nper = int(min(t.size, 2 ** int(np.ceil(np.log2(400.0 * fs)))))  # >= 400 s segments: 0.0025 Hz bins
     fig, axs = _figure(1, 1, height=3.4)
     ax = axs[0, 0]
     for k, a in enumerate(AXES):
-        f, p = welch(att[k] / ARCSEC, fs=fs, nperseg=nper)
-        ax.loglog(f[1:], p[1:], lw=0.9, label=a)
-    ax.set(xlabel="frequency [Hz]", ylabel="PSD [arcsec²/Hz]", xlim=(0.01, min(fs / 2, 5.0)))
+        f, p = welch(y[k] / ARCSEC, fs=fs, nperseg=nper)
+        ax.loglog(f[1:], np.maximum(p[1:], 1e-30), lw=0.9, label=a)
+    ax.set(xlabel="frequency [Hz]", ylabel=f"PSD [{unit}]", xlim=(0.01, min(fs / 2, 5.0)))
+    for f0 in (0.1, 0.12, 0.6):
+        ax.axvline(f0, color="0.6", lw=0.6, ls=":")
     ax.legend()
     ax.grid(alpha=0.3, which="both")
     return fig
 
 
-def _plot_matching(result, stage, pred, ylabel, scale=1.0, title=""):
-    ds = _ds(result, stage)
-    if ds is None:
+def gradient_figure(result):
+    """Boom cross-section temperature gradient over the orbit and after first light, per
+    thermal case (paper Figs. 17-20)."""
+    ds = _ds(result, "thermal")
+    if ds is None or "gradient" not in ds:
         return None
-    names = [v for v in ds.data_vars if pred(v) and ds[v].ndim >= 1 and ds[v].dtype.kind == "f"]
-    if not names:
+    da = ds["gradient"]
+    d = _tdim(da)
+    t = _coord(ds, d)
+    y = np.asarray(da.transpose(d, ...).values, dtype=float).reshape(t.size, -1)
+    other = [x for x in da.dims if x != d]
+    labels = [str(v) for v in ds[other[0]].values] if other and other[0] in ds.coords else [""] * y.shape[1]
+    t_light = ds.attrs.get("first_light_s", ds.attrs.get("sun_entry_s"))
+    fig, axs = _figure(1, 2, height=3.2)
+    for j in range(y.shape[1]):
+        axs[0, 0].plot(t, y[:, j], lw=0.9, label=labels[j])
+        if t_light is not None:
+            m = (t > t_light - 60) & (t < t_light + 400)
+            axs[0, 1].plot(t[m] - t_light, y[m, j], lw=0.9, marker=".", ms=2, label=labels[j])
+    axs[0, 0].set(xlabel="time from orbital noon [s]", ylabel="gradient across the boom [K]", title="one orbit")
+    axs[0, 1].set(xlabel="time from first light [s]", ylabel="gradient [K]", title="after sun entry")
+    for ax in axs[0]:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    return fig
+
+
+def tip_force_figure(result, window_s: float = 600.0):
+    """Solar-array boom-tip loads after sun entry (paper Fig. 21)."""
+    ds = _ds(result, "loads")
+    if ds is None or "force" not in ds:
         return None
-    fig, axs = _figure(1, 1, height=3.4)
+    da = ds["force"]
+    d = _tdim(da)
+    other = [x for x in da.dims if x != d]
+    if len(other) != 1:
+        return None
+    names = [str(v) for v in ds[other[0]].values]
+    pick = [i for i, n in enumerate(names) if "tip" in n] or list(range(len(names)))
+    t = _coord(ds, d)
+    y = np.asarray(da.transpose(d, ...).values, dtype=float)
+    t_entry = (getattr(result.loads, "summary", {}) or {}).get("sun_entry_s")
+    if t_entry is None:
+        t_entry = result.orbit.geometry.eclipse.umbra_end if getattr(result, "orbit", None) else t[0]
+    tt = (t - t_entry + 60.0) % (t[-1] - t[0] + np.median(np.diff(t))) - 60.0
+    m = tt < window_s
+    order = np.argsort(tt[m])
+    amp = np.ptp(y[m][:, pick], axis=0)
+    top = [pick[i] for i in np.argsort(amp)[::-1][:8]]
+    fig, axs = _figure(1, 1, height=3.6)
     ax = axs[0, 0]
-    for v in names[:8]:
-        t = _time(ds, v)
-        y = np.asarray(ds[v].values, dtype=float).reshape(t.size, -1)
-        label = ds[v].attrs.get("long_name", v)
-        for j in range(min(y.shape[1], 4)):
-            ax.plot(t, y[:, j] * scale, lw=0.9, label=label if y.shape[1] == 1 else f"{label} [{j}]")
-    dim = ds[names[0]].dims[0]
-    ax.set(xlabel=f"{dim} [{ds[dim].attrs.get('units', 's')}]" if dim in ds.coords else dim, ylabel=ylabel,
-           title=title)
-    ax.legend(fontsize=7, loc="best")
+    for i in top:
+        ax.plot(tt[m][order], (y[m, i] - y[m, i][order][0])[order], lw=0.8, label=names[i])
+    ax.set(xlabel="time from sun entry [s]", ylabel="load change since sun entry [N]")
+    ax.legend(fontsize=6, ncol=2)
     ax.grid(alpha=0.3)
     return fig
 
 
-def gradient_figure(result):
-    """Boom temperature gradients over the orbit (paper Figs. 17-20)."""
-    return _plot_matching(result, "thermal", lambda v: "gradient" in v.lower(), "temperature gradient [K]")
-
-
-def tip_force_figure(result):
-    """Equivalent solar-array tip forces (paper Fig. 21)."""
-    return _plot_matching(result, "loads", lambda v: "force" in v.lower(), "force [N]")
-
-
 def cg_response_figure(result):
-    """Open-loop c.g. rotation of the coupled system (paper Fig. 22, beating)."""
-    return _plot_matching(result, "structure", lambda v: "rot_v" in v.lower(), "c.g. rotation [arcsec]",
-                          scale=1.0 / ARCSEC)
+    """Open-loop c.g. rates of the coupled system after sun entry: quarter-sine and
+    physics-derived tip forces (paper Fig. 22; the beating of the two wings)."""
+    ds = _ds(result, "loads")
+    names = [v for v in ("transition_rate", "transition_thermal_rate") if ds is not None and v in ds]
+    if not names:
+        return None
+    fig, axs = _figure(len(names), 1, height=2.8)
+    for ax, v in zip(axs[:, 0], names):
+        da = ds[v]
+        d = _tdim(da)
+        t = _coord(ds, d)
+        y = np.asarray(da.transpose(d, ...).values, dtype=float)
+        for k, a in enumerate(AXES[: y.shape[1]]):
+            ax.plot(t, y[:, k] / ARCSEC, lw=0.8, label=a)
+        ax.set(xlabel="time from sun entry [s]", ylabel="c.g. rate [arcsec/s]", title=da.attrs.get("long_name", v))
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+    return fig
+
+
+def _modal_frf(model, f_hz):
+    """Rotation per unit torque about each body axis of a modal model [rad/(N·m)], (3, n_f).
+
+    H_a(ω) = Σ_k φ_a,k² / (ω_k² − ω² + 2iζ_kω_kω) over all modes (rigid ones give −1/(I ω²)).
+    """
+    w = 2 * np.pi * np.asarray(f_hz)[None, :]
+    wk = model.omega[:, None]
+    zk = np.asarray(model.damping_ratio)[:, None]
+    den = wk**2 - w**2 + 2j * zk * wk * w
+    rot = np.asarray(model.phi_cg)[3:6]
+    return np.vstack([np.sum(rot[a][:, None] ** 2 / den, axis=0) for a in range(3)])
 
 
 def frequency_response_figure(result):
-    """Controller frequency responses: variables of the control stage along a frequency axis."""
+    """Frequency responses: the control stage's loop responses when it ran, else the open-loop
+    rotation of the coupled structure per unit torque (paper Figs. 24-25)."""
     ds = _ds(result, "control")
-    if ds is None:
-        return None
-    fdims = [d for d in ds.dims if "freq" in d.lower()]
-    if not fdims:
-        return None
-    fd = fdims[0]
-    names = [v for v in ds.data_vars if ds[v].dims and ds[v].dims[0] == fd and ds[v].dtype.kind == "f"]
-    if not names:
-        return None
-    f = np.asarray(ds[fd].values, dtype=float)
+    fdims = [d for d in ds.dims if "freq" in d.lower()] if ds is not None else []
+    names = []
+    if fdims:
+        fd = fdims[0]
+        names = [v for v in ds.data_vars if ds[v].dims and ds[v].dims[0] == fd and ds[v].dtype.kind == "f"]
     fig, axs = _figure(1, 1, height=3.6)
     ax = axs[0, 0]
-    for v in names[:10]:
-        y = np.asarray(ds[v].values, dtype=float).reshape(f.size, -1)
-        labels = [str(x) for x in ds[ds[v].dims[1]].values] if ds[v].ndim == 2 and ds[v].dims[1] in ds.coords else None
-        for j in range(y.shape[1]):
-            ax.semilogx(f, y[:, j], lw=0.9, label=f"{v} {labels[j]}" if labels else v)
-    ax.set(xlabel=f"frequency [{ds[fd].attrs.get('units', 'Hz')}]", ylabel=ds[names[0]].attrs.get("units", ""))
+    if names:
+        f = _coord(ds, fd)
+        for v in names[:10]:
+            y = np.asarray(ds[v].values, dtype=float).reshape(f.size, -1)
+            other = ds[v].dims[1] if ds[v].ndim == 2 else None
+            labels = [str(x) for x in ds[other].values] if other in ds.coords else None
+            for j in range(y.shape[1]):
+                ax.semilogx(f, y[:, j], lw=0.9, label=f"{v} {labels[j]}" if labels else v)
+        ax.set(xlabel=f"frequency [{ds[fd].attrs.get('units', 'Hz')}]", ylabel=ds[names[0]].attrs.get("units", ""))
+    else:
+        model = getattr(getattr(result, "structure", None), "model", None)
+        if model is None:
+            return None
+        f = np.logspace(-2, 0.5, 1500)
+        H = _modal_frf(model, f)
+        for k, a in enumerate(AXES):
+            ax.loglog(f, np.abs(H[k]) * (2 * np.pi * f) ** 2, lw=0.9, label=f"{a}: |θ/τ|·ω²")
+        ax.set(xlabel="frequency [Hz]", ylabel="|rotation / torque| · ω² [1/(kg·m²)]",
+               title="open-loop coupled structure (no control stage)")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, which="both")
     return fig
@@ -229,11 +332,13 @@ def jitter_figure(result):
     ds = _ds(result, "pointing")
     if ds is None or "los_window_rms" not in ds:
         return None
-    t = _time(ds, "los_window_rms")
+    da = ds["los_window_rms"]
+    t = _coord(ds, _tdim(da))
     fig, axs = _figure(1, 1, height=3.2)
     ax = axs[0, 0]
-    ax.semilogy(t, np.maximum(ds["los_window_rms"].values / ARCSEC, 1e-6), lw=0.9, label=result.scenario.name)
-    req = result.pointing.summary.get("requirement_arcsec")
+    ax.semilogy(t, np.maximum(np.asarray(da.values, dtype=float) / ARCSEC, 1e-6), lw=0.9,
+                label=result.scenario.name)
+    req = (getattr(result.pointing, "summary", {}) or {}).get("requirement_arcsec")
     if req:
         ax.axhline(req, color="k", ls="--", lw=1, label=f"requirement {req:g} arcsec")
     ax.set(xlabel="time from orbital noon [s]", ylabel="windowed LOS rms [arcsec]")

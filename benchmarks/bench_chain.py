@@ -1,0 +1,98 @@
+"""Benchmark: the whole chain (``jitterlab run hst-1990``) and sweep scaling on Dask.
+
+Measures, in one invocation on the same machine:
+
+1. ``jitterlab run SCENARIO --out DIR`` as a subprocess: wall time and peak resident memory
+   (``ru_maxrss`` of the child), averaged over ``--repeat`` runs.
+2. A sweep of ``--cases`` cases (grid over beta x Monte Carlo over altitude, ``compute`` =
+   ``--compute``) three ways: a plain in-process loop (`jitterlab.sweep.run_serial`, the peer:
+   no Dask), a LocalCluster with 1 worker and with 2 workers. Prints the ratios and the
+   2-worker scaling efficiency ``T1 / (2 T2)``.
+
+Usage::
+
+    .venv/bin/python benchmarks/bench_chain.py [--scenario hst-1990] [--cases 200] [--compute thermal]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def bench_run(scenario: str, repeat: int) -> tuple[float, float]:
+    exe = Path(sys.executable).with_name("jitterlab")
+    walls, peaks = [], []
+    for _ in range(repeat):
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+            subprocess.run([str(exe), "run", scenario, "--out", d], check=True, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+            walls.append(time.perf_counter() - t0)
+            peaks.append(max(before, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024.0)
+    return min(walls), max(peaks)
+
+
+def bench_sweep(n_cases: int, compute: str):
+    from jitterlab.sweep import load_spec, run_serial, run_sweep
+
+    n_beta = 5
+    spec = load_spec({"name": "bench", "scenario": "hst-1990", "seed": 1, "compute": compute,
+                      "grid": {"orbit.beta": [f"{b} deg" for b in range(0, 5 * n_beta, 5)]},
+                      "monte_carlo": {"samples": max(1, n_cases // n_beta),
+                                      "params": {"orbit.altitude": {"dist": "uniform", "low": 590, "high": 615,
+                                                                    "unit": "km"}}}})
+    times = {}
+    t0 = time.perf_counter()
+    run_serial(spec)
+    times["serial loop (no Dask)"] = time.perf_counter() - t0
+    from distributed import Client, LocalCluster
+
+    startup = {}
+    for w in (1, 2):
+        with tempfile.TemporaryDirectory() as d:
+            t0 = time.perf_counter()
+            with LocalCluster(n_workers=w, threads_per_worker=1, processes=True, host="127.0.0.1",
+                              dashboard_address=None,
+                              scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"}) as cl, \
+                    Client(cl) as client:
+                client.run(lambda: __import__("jitterlab.chain"))  # workers import the package once
+                startup[w] = time.perf_counter() - t0
+                t0 = time.perf_counter()
+                rep = run_sweep(spec, Path(d) / "s", client=client)
+                times[f"LocalCluster, {w} worker{'s' if w > 1 else ''}"] = time.perf_counter() - t0
+            assert rep.n_run == spec.n_cases
+    return spec.n_cases, times, startup
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default="hst-1990")
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--cases", type=int, default=200)
+    ap.add_argument("--compute", default="orbit", help="chain stage each sweep case runs up to")
+    ap.add_argument("--skip-run", action="store_true")
+    args = ap.parse_args()
+    print(f"machine: {os.cpu_count()} CPUs, python {sys.version.split()[0]}")
+    if not args.skip_run:
+        wall, peak = bench_run(args.scenario, args.repeat)
+        print(f"jitterlab run {args.scenario}: wall {wall:.2f} s (best of {args.repeat}), peak RSS {peak:.0f} MiB")
+    n, times, startup = bench_sweep(args.cases, args.compute)
+    print(f"sweep of {n} cases, compute={args.compute!r} (cluster start-up excluded: "
+          f"{startup[1]:.1f} s for 1 worker, {startup[2]:.1f} s for 2):")
+    base = times["serial loop (no Dask)"]
+    for k, v in times.items():
+        print(f"  {k:<26} {v:8.2f} s   ratio to serial loop {v / base:6.2f}")
+    t1, t2 = times["LocalCluster, 1 worker"], times["LocalCluster, 2 workers"]
+    print(f"  speed-up 2 vs 1 worker: {t1 / t2:.2f}x; scaling efficiency T1/(2 T2) = {t1 / (2 * t2):.0%}")
+
+
+if __name__ == "__main__":
+    main()
