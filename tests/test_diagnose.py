@@ -153,6 +153,10 @@ def test_array_evidence_in_words_and_numbers(array_wheel_diagnosis):
     # 0.100 / 0.110 Hz -> 100 s beat; peak frequencies are good to ~1/4 bin (1/512 Hz)
     assert arrays["beats"].values["beat_period_s"] == pytest.approx(100.0, rel=0.15)
     assert arrays["decay"].status == "pass"
+    # simulated zeta: 0.01 for the 0.100/0.110 Hz pair (its beating envelope is traced crest to
+    # crest, 25 %), 0.005 for the 0.6 Hz mode (single mode, 10 %)
+    assert arrays["decay"].values["damping_ratio_0.1hz"] == pytest.approx(0.01, rel=0.25)
+    assert arrays["decay"].values["damping_ratio_0.6hz"] == pytest.approx(0.005, rel=0.1)
     assert arrays["axes"].status == "pass"
     assert arrays["orientation"].status == "undetermined"  # no array_angle channel
     creak = {c.test: c for c in array_wheel_diagnosis.verdict("ssm_thermal_creak").checks}

@@ -67,7 +67,8 @@ def register(app: typer.Typer) -> None:
         for col in ("#", "source", "verdict", "score", "in its bands"):
             table.add_column(col, justify="right" if col in ("#", "score", "in its bands") else "left")
         for i, v in enumerate(result.ranking, 1):
-            table.add_row(str(i), v.name, v.verdict, f"{v.score:.3f}", f"{100 * v.explained_fraction:.1f} %")
+            share = f"{100 * v.explained_fraction:.1f} %" if v.bands else "any frequency"
+            table.add_row(str(i), v.name, v.verdict, f"{v.score:.3f}", share)
         out = Console(highlight=False)
         out.print(table)
         for v in result.ranking:

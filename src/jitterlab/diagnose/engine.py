@@ -95,7 +95,8 @@ class Check:
 class SourceVerdict:
     """The verdict on one source: ``source`` (catalog key), ``name``, ``verdict``, ``score`` 0...1,
     ``explained_fraction`` (share of the disturbance variance in its bands), ``dominant`` (its
-    bands hold the strongest line), and the `Check` list."""
+    bands hold the strongest line), the `Check` list, and its ``bands`` as text (empty: any
+    frequency)."""
 
     source: str
     name: str
@@ -104,6 +105,7 @@ class SourceVerdict:
     explained_fraction: float
     dominant: bool
     checks: tuple[Check, ...]
+    bands: tuple[str, ...] = ()
 
     @property
     def evidence(self) -> tuple[str, ...]:
@@ -113,6 +115,7 @@ class SourceVerdict:
     def to_dict(self) -> dict:
         return {"source": self.source, "name": self.name, "score": self.score, "verdict": self.verdict,
                 "explained_fraction": self.explained_fraction, "dominant": self.dominant,
+                "bands": list(self.bands),
                 "evidence": list(self.evidence), "tests": [c.to_dict() for c in self.checks]}
 
 
@@ -508,7 +511,10 @@ def _decay(rec: _Record, src: Source, energetic: list) -> Check | None:
     for lo, hi, band in energetic:
         pk = max((p for _, p in rec.peaks_in(lo, hi)), key=lambda p: p.amplitude, default=None)
         f = pk.frequency_hz if pk is not None else 0.5 * (lo + hi)
-        d = decay_of(rec.ev.series, lo, hi, f, noise_psd=rec.ev.spectrum.floor if rec.ev.spectrum is not None else None)
+        beat = max((b.beat_period_s for b in rec.ev.beats
+                    if lo <= b.frequencies_hz[0] <= hi and lo <= b.frequencies_hz[1] <= hi), default=None)
+        d = decay_of(rec.ev.series, lo, hi, f, noise_psd=rec.ev.spectrum.floor if rec.ev.spectrum is not None else None,
+                     beat_period_s=beat)
         vals[f"damping_ratio_{f:.3g}hz"] = d.damping_ratio
         if d.kind == "decaying" and 0.0 < d.damping_ratio < 0.1:
             statuses.append("pass")
@@ -596,7 +602,7 @@ def _judge(rec: _Record, key: str, src: Source) -> SourceVerdict:
         dominant = dominant and verdict != "eliminated"
     return SourceVerdict(source=key, name=src.name, verdict=verdict, score=round(float(score), 4),
                          explained_fraction=round(float(min(explained, 1.0)), 4), dominant=bool(dominant),
-                         checks=tuple(checks))
+                         checks=tuple(checks), bands=tuple(b.describe() for b in src.bands))
 
 
 def diagnose(evidence: Evidence, catalog: Catalog) -> Diagnosis:
@@ -638,7 +644,8 @@ def diagnose(evidence: Evidence, catalog: Catalog) -> Diagnosis:
         warnings.append("no disturbance above the noise floor: every source is undetermined")
         verdicts = tuple(
             SourceVerdict(k, s.name, "undetermined", 0.0, 0.0, False,
-                          (Check("frequency", "undetermined", True, "no disturbance above the noise floor"),))
+                          (Check("frequency", "undetermined", True, "no disturbance above the noise floor"),),
+                          tuple(b.describe() for b in s.bands))
             for k, s in catalog.sources.items())
         return Diagnosis(catalog.name, verdicts, dom, rms, tuple(warnings))
     verdicts = [_judge(rec, k, s) for k, s in catalog.sources.items()]

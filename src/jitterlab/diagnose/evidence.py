@@ -718,16 +718,28 @@ def torque_balance(series: Series, axis: int, frequency_hz: float, inertia_kgm2:
 
 
 def decay_of(series: Series, low_hz: float, high_hz: float, frequency_hz: float,
-             noise_psd: np.ndarray | None = None) -> Decay:
+             noise_psd: np.ndarray | None = None, beat_period_s: float | None = None) -> Decay:
     """Exponential decay (or growth) of a band's envelope after (before) its maximum.
 
     The log of the smoothed band power (sum of the axes) is fitted by a straight line from its
     maximum until it falls to 5 % of it (above the noise); power decays at 2 zeta omega, so
     ``zeta = rate / (2 pi f)`` with ``rate`` the amplitude decay rate. A maximum in the last
     10 % of the record with the power rising into it is growth (an unstable loop, say).
+    With two beating modes, pass `beat_period_s`: a running maximum over one beat period traces
+    the crests of the beats, whose nodes would otherwise end the fit early.
+
+    Examples
+    --------
+    >>> t = np.arange(0.0, 2000.0, 0.2)
+    >>> w = np.where(t > 200, np.exp(-0.01 * 2 * np.pi * 0.1 * (t - 200)) * np.sin(2 * np.pi * 0.1 * (t - 200)), 0)
+    >>> d = decay_of(series_from_arrays(t, np.vstack([w, 0 * w, 0 * w])), 0.08, 0.12, 0.1)
+    >>> d.kind, round(d.damping_ratio, 3)
+    ('decaying', 0.01)
     """
     fs = series.sample_rate_hz
     p = band_power(series, low_hz, high_hz, smooth_s=max(2.0 / frequency_hz, 5.0), noise_psd=noise_psd)
+    if beat_period_s:
+        p = ndimage.maximum_filter1d(p, size=max(1, int(beat_period_s * fs)), mode="nearest")
     n = p.size
     edge = min(int(2.0 / max(low_hz, 1e-3) * fs), n // 10)
     core = p[edge: n - edge] if n - 2 * edge > 16 else p

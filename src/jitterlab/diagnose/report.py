@@ -21,6 +21,10 @@ def _fmt_hz(f) -> str:
     return "-" if f is None else f"{f:.3g} Hz"
 
 
+def _share(v) -> str:
+    return f"{100 * v.explained_fraction:.1f} %" if v.bands else "any frequency"
+
+
 def render_html(diagnosis: Diagnosis, title: str = "Determination of disturbance source") -> str:
     """Render `diagnosis` as an HTML ``<section>``: summary, ranking table, evidence per source.
 
@@ -41,7 +45,7 @@ def render_html(diagnosis: Diagnosis, title: str = "Determination of disturbance
             f"<tr><td>{i}</td><td>{e(v.name)}</td>"
             f"<td style=\"color:{col};font-weight:bold\">{e(v.verdict)}</td>"
             f"<td style=\"text-align:right\">{v.score:.3f}</td>"
-            f"<td style=\"text-align:right\">{100 * v.explained_fraction:.1f} %</td></tr>"
+            f"<td style=\"text-align:right\">{_share(v)}</td></tr>"
         )
     details = []
     for v in diagnosis.ranking:
