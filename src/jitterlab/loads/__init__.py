@@ -69,6 +69,8 @@ class LoadsResult:
     thermal : BoomThermal
     transition, transition_thermal, orbit_response : TransitionResult or None
         None when no structural model is available.
+    config : LoadsConfig
+    array_rotation : float [rad]
     """
 
     summary: dict
@@ -78,6 +80,8 @@ class LoadsResult:
     transition: Any = None
     transition_thermal: Any = None
     orbit_response: Any = None
+    config: Any = None
+    array_rotation: float = 0.0
 
 
 def boom_thermal_from_dataset(ds: xr.Dataset, cfg: LoadsConfig) -> BoomThermal:
@@ -236,7 +240,8 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         "notes": notes,
     }
     return LoadsResult(summary=summary, dataset=_dataset(mech, thermal, t_tr, tr, trt, orr),
-                       mechanisms=mech, thermal=thermal, transition=tr, transition_thermal=trt, orbit_response=orr)
+                       mechanisms=mech, thermal=thermal, transition=tr, transition_thermal=trt, orbit_response=orr,
+                       config=cfg, array_rotation=rotation)
 
 
 def _dataset(mech: MechanismsResult, thermal: BoomThermal, t_tr, tr, trt, orr) -> xr.Dataset:

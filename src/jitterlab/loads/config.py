@@ -186,7 +186,7 @@ class LoadsConfig:
                                 doc="friction law of the orbit simulation (both are tested to agree)")
     friction_step: float = param(2e-3, unit="s", gt=0.0, le=0.05,
                                  doc="integration step of the stick-slip simulation")
-    output_step: float = param(0.05, unit="s", gt=0.0, le=10.0,
+    output_step: float = param(0.1, unit="s", gt=0.0, le=10.0,
                                doc="sampling of the orbit force/torque histories")
     warmup_orbits: int = param(1, ge=0, le=5, doc="orbits simulated before the reported one (periodic state)")
 

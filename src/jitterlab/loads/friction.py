@@ -510,9 +510,10 @@ def belt_stick_slip_analytic(mass: float, stiffness: float, belt_speed: float, s
     """Closed-form stick-slip cycle of an undamped mass on a belt with static/kinetic Coulomb
     friction (the mass is tied to a fixed wall by a spring).
 
-    Stick: the mass rides the belt from x_min = (2F_c − F_s)/k to x_s = F_s/k. Slip: harmonic
-    motion about x_c = F_c/k starting with the belt speed v; with θ = atan(v/(ω (x_s − x_c)))
-    it lasts (π + 2θ)/ω and reaches x_max = x_c + √((x_s − x_c)² + (v/ω)²).
+    Stick: the mass rides the belt from x_stick = (2F_c − F_s)/k to x_s = F_s/k. Slip: harmonic
+    motion about x_c = F_c/k of amplitude A = √((x_s − x_c)² + (v/ω)²) starting at x_s with the
+    belt speed v; with θ = atan(v/(ω (x_s − x_c))) it lasts (π + 2θ)/ω, swinging through
+    x_c ± A, and ends back at the belt speed at x_stick.
 
     Parameters
     ----------
@@ -521,8 +522,8 @@ def belt_stick_slip_analytic(mass: float, stiffness: float, belt_speed: float, s
     Returns
     -------
     dict
-        ``period`` [s], ``stick_time`` [s], ``slip_time`` [s], ``x_min``, ``x_max`` [m],
-        ``amplitude`` (x_max − x_min) [m].
+        ``period`` [s], ``stick_time`` [s], ``slip_time`` [s], ``x_stick`` (where sticking
+        starts), ``x_min``, ``x_max`` [m], ``amplitude`` (x_max − x_min = 2A) [m].
 
     References
     ----------
@@ -540,7 +541,6 @@ def belt_stick_slip_analytic(mass: float, stiffness: float, belt_speed: float, s
     th = math.atan2(belt_speed / w, xs - xc)
     stick = 2.0 * (xs - xc) / belt_speed
     slip = (math.pi + 2.0 * th) / w
-    x_max = xc + math.hypot(xs - xc, belt_speed / w)
-    x_min = 2.0 * xc - xs
-    return {"period": stick + slip, "stick_time": stick, "slip_time": slip, "x_min": x_min, "x_max": x_max,
-            "amplitude": x_max - x_min}
+    A = math.hypot(xs - xc, belt_speed / w)
+    return {"period": stick + slip, "stick_time": stick, "slip_time": slip, "x_stick": 2.0 * xc - xs,
+            "x_min": xc - A, "x_max": xc + A, "amplitude": 2.0 * A}
