@@ -1013,10 +1013,22 @@ def periodic_state(net: ThermalNetwork, loads, period: float, T0, *, tol: float 
         Not periodic after `max_periods` periods.
     """
     T = _check_T0(net, T0)
+    d_prev = None
     for k in range(1, max_periods + 1):
         res = integrate(net, T, t0, t0 + period, loads, **kw)
-        d = float(np.max(np.abs(res.T[-1] - res.T[0])))
+        step = res.T[-1] - res.T[0]
+        d = float(np.max(np.abs(step)))
         if d < tol:
             return res, k
         T = res.T[-1]
+        # Aitken-type extrapolation along the slowest mode: when successive orbit-to-orbit
+        # changes shrink by a steady ratio r, the fixed point lies r/(1-r) changes ahead
+        if d_prev is not None:
+            r = float(step @ d_prev / (d_prev @ d_prev))
+            if 0.05 < r < 0.98 and np.linalg.norm(step - r * d_prev) < 0.3 * np.linalg.norm(step):
+                T = T + (r / (1.0 - r)) * step
+                T[net.free] = np.maximum(T[net.free], 0.5 * res.T[-1][net.free])
+                d_prev = None
+                continue
+        d_prev = step
     raise ConvergenceError(f"periodic state: still changing by {d:.3g} K per period after {max_periods} periods")
