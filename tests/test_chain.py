@@ -76,7 +76,7 @@ def test_until_stops_after_the_named_stage(hst):
 
 def test_stage_without_its_table_is_reported_not_run(hst):
     sc = dataclasses.replace(hst, orbit=None)
-    res = run_chain(sc, runners=dict(RUNNERS))
+    res = run_chain(sc, runners={"orbit": RUNNERS["orbit"]})
     assert res.orbit is None and res.why_missing["orbit"] == "the scenario has no [orbit] table"
 
 
@@ -149,3 +149,21 @@ def test_diagnose_run_blames_the_arrays_for_terminator_modes(hst):
     assert d.dominant_frequencies_hz["V3"] == pytest.approx(0.6, abs=0.01)
     assert d.dominant_frequencies_hz["V2"] in (pytest.approx(0.10, abs=0.01), pytest.approx(0.12, abs=0.01))
     assert chain.diagnose_run(res) is None  # no closed loop: no diagnosis
+
+
+def test_dominant_frequencies_of_the_closed_loop_rates(hst):
+    pytest.importorskip("jitterlab.telemetry.spectra")
+    t = np.arange(0.0, 3000.0, 0.1)
+    rates = {"V1": 1e-7 * np.sin(2 * np.pi * 0.1 * t), "V2": 1e-7 * np.sin(2 * np.pi * 0.12 * t),
+             "V3": 1e-7 * np.sin(2 * np.pi * 0.6 * t) + 3e-8 * np.sin(2 * np.pi * 0.1 * t)}
+    ds = xr.Dataset({f"rate_{a}": ("time", v) for a, v in rates.items()}, coords={"time": t})
+    res = ChainResult(scenario=hst, control=_R({}, ds))
+    dom = res.summary()["dominant_frequencies_hz"]
+    # 512-s Welch segments: bins 1/512 Hz = 0.002 Hz apart; the peak bin is within half a bin.
+    for a, f0 in (("V1", 0.1), ("V2", 0.12), ("V3", 0.6)):
+        assert dom[a] == pytest.approx(f0, abs=1 / 1024 + 1e-9)
+    # Without rates: attitude is differentiated (same lines).
+    att = xr.Dataset({f"attitude_{a}": ("time", np.cumsum(v) * 0.1) for a, v in rates.items()}, coords={"time": t})
+    dom2 = ChainResult(scenario=hst, control=_R({}, att)).summary()["dominant_frequencies_hz"]
+    assert dom2 == pytest.approx(dom, abs=1 / 1024)
+    assert "dominant_frequencies_hz" not in ChainResult(scenario=hst).summary()

@@ -16,6 +16,8 @@ ChainResult     one documented field per stage
 run_chain       run every available stage for a scenario (optionally up to a given stage)
 available_runners   stage -> runner, discovered now (``jitterlab.<stage>.run_stage``)
 diagnose_run    diagnosis of the run's own simulated telemetry (simulate -> diagnose)
+body_rates      the run's body-rate history (closed loop, else open loop)
+dominant_frequencies   largest spectral line per axis of those rates
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from jitterlab.config import Scenario
 from jitterlab.errors import InputError
 
 __all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "diagnose_run",
+           "body_rates", "dominant_frequencies",
            "IMPORT_ERRORS"]
 
 STAGES = ("orbit", "thermal", "loads", "structure", "control", "pointing")
@@ -171,8 +174,8 @@ class ChainResult:
 
         Keys: ``scenario``; one key per stage that ran with that stage's ``summary`` (the
         structure stage's modes also as top-level ``modes``, per DESIGN.md); the pointing
-        stage's ``dominant_frequencies_hz`` lifted to the top level; ``stages_missing`` and
-        ``stages_missing_reasons``.
+        stage's ``dominant_frequencies_hz`` lifted to the top level, else `dominant_frequencies`;
+        ``stages_missing`` and ``stages_missing_reasons``.
         """
         out: dict = {"scenario": self.scenario.name}
         for name in STAGES:
@@ -185,6 +188,10 @@ class ChainResult:
                 out["modes"] = summ["modes"]
             if "dominant_frequencies_hz" in summ and "dominant_frequencies_hz" not in out:
                 out["dominant_frequencies_hz"] = summ["dominant_frequencies_hz"]
+        if "dominant_frequencies_hz" not in out:
+            dom = dominant_frequencies(self)
+            if dom is not None:
+                out["dominant_frequencies_hz"] = dom
         out["stages_missing"] = list(self.missing)
         out["stages_missing_reasons"] = dict(self.why_missing)
         return out
@@ -255,6 +262,55 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
                 on_stage(name)
             results[name] = runner(scenario, dict(results))
     return ChainResult(scenario=scenario, missing=tuple(why), why_missing=types.MappingProxyType(why), **results)
+
+
+def body_rates(result: ChainResult):
+    """The run's body-rate history: ``(t [s], rates (3, n) [rad/s], kind)`` or None.
+
+    The control stage's closed-loop ``rate_V1..3`` (or the time derivative of its
+    ``attitude_V1..3``), kind ``"closed loop"``; without a control stage, the loads stage's
+    open-loop c.g. ``orbit_rate``, kind ``"open loop"``.
+    """
+    ds = getattr(result.control, "dataset", None)
+    if isinstance(ds, xr.Dataset) and "time" in ds.coords:
+        t = np.asarray(ds["time"].values, dtype=float)
+        if all(f"rate_{a}" in ds for a in ("V1", "V2", "V3")):
+            return t, np.vstack([np.asarray(ds[f"rate_{a}"].values, float) for a in ("V1", "V2", "V3")]), "closed loop"
+        if all(f"attitude_{a}" in ds for a in ("V1", "V2", "V3")):
+            att = np.vstack([np.asarray(ds[f"attitude_{a}"].values, float) for a in ("V1", "V2", "V3")])
+            return t, np.gradient(att, t, axis=1), "closed loop"
+    ds = getattr(result.loads, "dataset", None)
+    if isinstance(ds, xr.Dataset) and "orbit_rate" in ds:
+        da = ds["orbit_rate"].transpose("time", ...)
+        return np.asarray(ds["time"].values, float), np.asarray(da.values, float).T, "open loop"
+    return None
+
+
+def dominant_frequencies(result: ChainResult, f_min_hz: float = 0.02) -> dict | None:
+    """Frequency [Hz] of the largest Welch-PSD peak of each body rate (`body_rates`) above
+    `f_min_hz`, as a gyro spectrum shows it (paper: 0.1 Hz in V1/V2, 0.6 Hz in V3).
+
+    Sequencing only: `jitterlab.telemetry.spectra.welch_psd` with its default 512-s segments.
+    None when the run has no rate history or the telemetry package is unavailable.
+    """
+    hist = body_rates(result)
+    if hist is None:
+        return None
+    try:
+        from jitterlab.telemetry.spectra import default_nperseg, welch_psd
+    except ImportError:
+        return None
+    t, rates, _ = hist
+    dt = np.diff(t)
+    if t.size < 32 or np.ptp(dt) > 1e-6 * np.median(dt):
+        return None
+    fs = 1.0 / float(np.median(dt))
+    out = {}
+    for k, a in enumerate(("V1", "V2", "V3")):
+        f, p = welch_psd(rates[k], fs, default_nperseg(t.size, fs))
+        m = f >= f_min_hz
+        out[a] = float(f[m][np.argmax(p[m])]) if np.any(m) and np.max(p[m]) > 0 else None
+    return out
 
 
 def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, catalog: str = "hst"):

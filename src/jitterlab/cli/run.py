@@ -18,6 +18,12 @@ import typer
 from jitterlab.cli._common import emit_json, progress, stderr_console
 
 
+def _umask() -> int:
+    current = os.umask(0)
+    os.umask(current)
+    return current
+
+
 def _diagnosis_summary(diag) -> dict:
     """The ``diagnosis`` key of ``summary.json``: top source and the ranking."""
     doc = diag.to_dict()
@@ -70,6 +76,9 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
 
             write_report(result, stage, summary=summary, diagnosis_html=diagnosis_html)
         rel = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
+        mode = 0o666 & ~_umask()  # temporary files are private (0600); results get the usual mode
+        for r in rel:
+            os.chmod(stage / r, mode)
         out_dir.mkdir(parents=True, exist_ok=True)
         for r in rel:  # same file system: each move is an atomic rename
             (out_dir / r).parent.mkdir(parents=True, exist_ok=True)
