@@ -354,8 +354,14 @@ def test_cli_json_ranking(tmp_path, capsys):
         assert set(entry) >= {"source", "score", "verdict", "evidence"}
         assert entry["verdict"] in ("consistent", "eliminated", "undetermined")
         assert all(isinstance(e, str) for e in entry["evidence"]) and entry["evidence"]
+    # the file path runs the forensics stage's analysis: the decay test uses its ERA modes
+    arrays = doc["ranking"][0]
+    decay = next(x for x in arrays["tests"] if x["test"] == "decay")
+    assert decay["status"] == "pass" and "identified modes" in decay["text"]
+    # simulated zeta 0.01 (0.100 Hz) recovered by ERA on the free decays within 10 %
+    assert decay["values"]["damping_ratio_0.1hz"] == pytest.approx(0.01, rel=0.1)
     # human output
-    assert main(["diagnose", str(p)]) == 0
+    assert main(["diagnose", str(p), "--no-modes"]) == 0
     assert "Solar arrays" in capsys.readouterr().out
 
 

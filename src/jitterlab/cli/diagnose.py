@@ -21,19 +21,15 @@ def register(app: typer.Typer) -> None:
                                        "file it came from, for the time-domain tests."),
         rate_unit: str = typer.Option("rad/s", "--rate-unit", help="Unit of v1..v3 (e.g. deg/s)."),
         gyro_axes: Path = typer.Option(None, "--gyro-axes", help="Gyro input axes file for g1..gN columns."),
+        no_modes: bool = typer.Option(False, "--no-modes", help="Skip modal identification (faster; the decay "
+                                      "test then uses the band envelopes)."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
     ):
         """Weigh every candidate source of the catalog against the telemetry evidence.
 
         Verdicts: consistent, eliminated or undetermined (missing data never passes a test).
         """
-        from jitterlab.diagnose import (
-            diagnose,
-            evidence_from_analysis,
-            evidence_from_series,
-            load_catalog,
-            read_series,
-        )
+        from jitterlab.diagnose import diagnose, evidence_from_analysis, evidence_from_file, load_catalog, read_series
 
         cat = load_catalog(catalog)
         axes = str(gyro_axes) if gyro_axes is not None else None
@@ -54,8 +50,7 @@ def register(app: typer.Typer) -> None:
         else:
             if telemetry is not None:
                 raise InputError("--telemetry: only used with an analyze document (.json) as FILE")
-            series, warnings = read_series(file, rate_unit=rate_unit, gyro_axes=axes)
-            ev = evidence_from_series(series, warnings)
+            ev = evidence_from_file(file, rate_unit=rate_unit, gyro_axes=axes, identify_modes=not no_modes)
         result = diagnose(ev, cat)
         if json_out:
             emit_json(result.to_dict())

@@ -17,6 +17,7 @@ load_catalog, builtin_catalogs, Catalog, Source
 Series, Evidence, read_series, series_from_arrays, evidence_from_series, evidence_from_analysis
 diagnose, Diagnosis, SourceVerdict, Check
 render_html
+evidence_from_file(path)               telemetry analyze + record -> Evidence
 diagnose_file(path, catalog="hst")     read + evidence + diagnose, one call
 run_stage(scenario, upstream)          the chain's entry point -> `DiagnoseStage`
 
@@ -70,14 +71,34 @@ __all__ = [
     "SourceVerdict",
     "Check",
     "render_html",
+    "evidence_from_file",
     "diagnose_file",
     "DiagnoseStage",
     "run_stage",
 ]
 
 
-def diagnose_file(path, catalog: str | Catalog = "hst", rate_unit: str = "rad/s", gyro_axes=None) -> Diagnosis:
-    """Read a telemetry file, gather the evidence and diagnose it against `catalog`.
+def evidence_from_file(path, rate_unit: str = "rad/s", gyro_axes=None, identify_modes: bool = True) -> Evidence:
+    """Evidence of a telemetry file: the forensics stage's analysis plus the record itself.
+
+    Runs `jitterlab.telemetry.analyze` (peaks, beats, events and, with `identify_modes`, ERA/SSI
+    modes whose damping is the decay evidence) and keeps the record for the time-domain tests.
+    """
+    import dataclasses as _dc
+
+    from jitterlab.telemetry import read_telemetry
+    from jitterlab.telemetry.analyze import analyze
+
+    series, warnings = read_series(path, rate_unit=rate_unit, gyro_axes=gyro_axes)
+    an = analyze(read_telemetry(path, rate_unit=rate_unit, gyro_axes=gyro_axes), identify_modes=identify_modes)
+    ev = evidence_from_analysis(an.summary, series, where=str(path))
+    extra = tuple(w for w in warnings if w not in ev.warnings)
+    return _dc.replace(ev, warnings=ev.warnings + extra)
+
+
+def diagnose_file(path, catalog: str | Catalog = "hst", rate_unit: str = "rad/s", gyro_axes=None,
+                  identify_modes: bool = True) -> Diagnosis:
+    """Read a telemetry file, gather the evidence (`evidence_from_file`) and diagnose it.
 
     Raises
     ------
@@ -85,8 +106,7 @@ def diagnose_file(path, catalog: str | Catalog = "hst", rate_unit: str = "rad/s"
         Unreadable or invalid telemetry, unknown or invalid catalog.
     """
     cat = catalog if isinstance(catalog, Catalog) else load_catalog(catalog)
-    series, warnings = read_series(path, rate_unit=rate_unit, gyro_axes=gyro_axes)
-    return diagnose(evidence_from_series(series, warnings), cat)
+    return diagnose(evidence_from_file(path, rate_unit, gyro_axes, identify_modes), cat)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -505,10 +505,24 @@ def _beats(rec: _Record, src: Source, energetic: list) -> Check | None:
 
 
 def _decay(rec: _Record, src: Source, energetic: list) -> Check | None:
-    if src.decay != "free" or not energetic or rec.ev.series is None:
+    if src.decay != "free" or not energetic:
         return None
     texts, statuses, vals = [], [], {}
     for lo, hi, band in energetic:
+        modes = [m for m in rec.ev.modes if lo <= m.frequency_hz <= hi]
+        if modes:  # identified by the forensics stage (ERA on free decays, or SSI)
+            for m in modes:
+                vals[f"damping_ratio_{m.frequency_hz:.3g}hz"] = m.damping_ratio
+            ok = all(0.0 < m.damping_ratio < 0.1 for m in modes)
+            statuses.append("pass" if ok else "fail")
+            desc = ", ".join(f"{m.frequency_hz:.4g} Hz zeta {m.damping_ratio:.3g} ({m.axis})" for m in modes)
+            texts.append(f"identified modes {desc}: " + ("lightly damped, as free ringing of appendage modes"
+                                                         if ok else "not lightly damped free ringing"))
+            continue
+        if rec.ev.series is None:
+            statuses.append("undetermined")
+            texts.append(f"{band.describe() if band else 'band'}: no identified mode and no time series")
+            continue
         pk = max((p for _, p in rec.peaks_in(lo, hi)), key=lambda p: p.amplitude, default=None)
         f = pk.frequency_hz if pk is not None else 0.5 * (lo + hi)
         beat = max((b.beat_period_s for b in rec.ev.beats

@@ -580,7 +580,10 @@ def band_power(series: Series, low_hz: float, high_hz: float, smooth_s: float | 
 
 
 def find_terminators(t: np.ndarray, sun: np.ndarray) -> tuple[Terminator, ...]:
-    """Sunrise/sunset crossings of the ``sun`` channel through 0.5 (linear interpolation).
+    """Sunrise/sunset crossings of the ``sun`` channel through 0.5, at the middle of the penumbra.
+
+    Uses `jitterlab.telemetry.events.terminators_from_sun` (the event spans the penumbra; for a
+    0/1 flag, the two samples around the switch).
 
     Examples
     --------
@@ -588,15 +591,9 @@ def find_terminators(t: np.ndarray, sun: np.ndarray) -> tuple[Terminator, ...]:
     >>> find_terminators(t, np.array([0, 0, 0, 1, 1, 1, 1, 0, 0, 0.0]))
     (Terminator(t_s=2.5, kind='sunrise'), Terminator(t_s=6.5, kind='sunset'))
     """
-    s = np.asarray(sun, dtype=float) - 0.5
-    out = []
-    for i in np.nonzero(np.sign(s[:-1]) != np.sign(s[1:]))[0]:
-        if s[i] == 0.0 and i > 0:
-            continue
-        frac = s[i] / (s[i] - s[i + 1]) if s[i] != s[i + 1] else 0.0
-        out.append(Terminator(t_s=float(t[i] + frac * (t[i + 1] - t[i])),
-                              kind="sunrise" if s[i + 1] > s[i] else "sunset"))
-    return tuple(out)
+    from jitterlab.telemetry.events import terminators_from_sun
+
+    return tuple(Terminator(t_s=0.5 * (e.t_start_s + e.t_end_s), kind=e.kind) for e in terminators_from_sun(t, sun))
 
 
 def terminator_share(t: np.ndarray, power: np.ndarray, terminators: Sequence[Terminator],
