@@ -1,0 +1,36 @@
+"""Pointing control: plant, controllers, loop analysis, closed-loop simulation (issue 6).
+
+Offers
+------
+ControlConfig, ControllerConfig, FilterConfig, SensorConfig, ActuatorConfig   the [control] table
+Plant, build_plant, reference_modal_model, effective_inertia, discretize_plant   the plant
+DiscreteController, design_controller, design_controllers, pid_gains      controllers
+closed_loop, loop_transfer, loop_response, margins, analyze_controller    analysis
+simulate_closed_loop, detect_limit_cycle, sensor_noise                    simulation
+ControlResult, run_stage, control_summary                                 the chain stage
+"""
+
+from jitterlab.control.analysis import (ClosedLoop, ControllerAnalysis, LoopResponse, Margins,
+                                        analysis_grid_hz, analyze_controller, closed_loop, loop_response,
+                                        loop_transfer, margins)
+from jitterlab.control.config import (ActuatorConfig, ControlConfig, ControllerConfig, FilterConfig,
+                                      GyroConfig, ReferenceModeConfig, ReferencePlantConfig, SensorConfig)
+from jitterlab.control.controllers import (DiscreteController, design_controller, design_controllers,
+                                           dipole_filter, pid_gains, resonant_filter)
+from jitterlab.control.plant import (DiscretePlant, Plant, build_plant, discretize_plant, effective_inertia,
+                                     reference_modal_model)
+from jitterlab.control.sensors import gyro_rates, quantize, saturate, sensor_noise
+from jitterlab.control.simulate import LimitCycle, detect_limit_cycle, simulate_closed_loop
+from jitterlab.control.stage import ControlResult, control_summary, modal_model_for, run_stage
+
+__all__ = [
+    "ActuatorConfig", "ControlConfig", "ControllerConfig", "FilterConfig", "GyroConfig",
+    "ReferenceModeConfig", "ReferencePlantConfig", "SensorConfig",
+    "Plant", "DiscretePlant", "build_plant", "discretize_plant", "effective_inertia", "reference_modal_model",
+    "DiscreteController", "design_controller", "design_controllers", "dipole_filter", "pid_gains",
+    "resonant_filter",
+    "ClosedLoop", "ControllerAnalysis", "LoopResponse", "Margins", "analysis_grid_hz", "analyze_controller",
+    "closed_loop", "loop_response", "loop_transfer", "margins",
+    "LimitCycle", "detect_limit_cycle", "sensor_noise", "simulate_closed_loop", "gyro_rates", "quantize",
+    "saturate", "ControlResult", "control_summary", "modal_model_for", "run_stage",
+]

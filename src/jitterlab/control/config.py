@@ -1,0 +1,250 @@
+"""The ``[control]`` scenario table: controllers, sensors, actuators, reference plant.
+
+Every default below that is marked ``estimate=True`` is an engineering estimate (EST in
+../shared/reference/hst-parameters.md §2): the real HST PID gains, SAGA filters, sensor noise and
+wheel limits were not found in any source reached. Parameters chosen so that the compensators
+meet the issue's targets (≥10 dB lower |S| at the disturbance frequencies, ≥6 dB gain margin,
+≥30 deg phase margin) say so in their ``source``.
+
+Offers
+------
+ControlConfig         the ``[control]`` table
+ControllerConfig      one named controller: PID per axis + roll-off + augmentation filters
+FilterConfig          one gain-augmentation (disturbance-rejection) filter
+SensorConfig          gyro and FGS noise and quantisation
+ActuatorConfig        reaction-wheel torque limit, bandwidth, quantisation, friction
+ReferencePlantConfig  rigid telescope + a few flexible modes, used only when the structure stage
+                      is not available (``ReferenceModeConfig`` per mode)
+GyroConfig            one gyro input axis
+
+Examples
+--------
+>>> from jitterlab.config import parse_section
+>>> cfg = parse_section(ControlConfig, {"controllers": {"pid": {"bandwidth_hz": 0.2}},
+...                                      "active": "pid"}, "[control]")
+>>> cfg.controllers["pid"].damping_ratio
+0.7
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+
+from jitterlab.config import param
+from jitterlab.errors import InputError
+
+__all__ = [
+    "ControlConfig",
+    "ControllerConfig",
+    "FilterConfig",
+    "SensorConfig",
+    "ActuatorConfig",
+    "ReferencePlantConfig",
+    "ReferenceModeConfig",
+    "GyroConfig",
+    "AXES",
+]
+
+#: Body axes the per-axis controllers act about.
+AXES = ("V1", "V2", "V3")
+
+
+def _check_axes(axes, what):
+    for a in axes:
+        if a not in AXES:
+            raise InputError(f"{what}: expected axes among {', '.join(AXES)}, got {a!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class FilterConfig:
+    """One gain-augmentation filter in series with the PID of the chosen axes.
+
+    ``kind = "resonant"``: F(s) = 1 + (k − 1)·2ζω(s cos φ − ω sin φ)/(s² + 2ζωs + ω²), a peak filter
+    whose gain at ω is |1 + (k − 1)e^{jφ}| (= k for φ = 0) and which is 1 far from ω. The phase
+    φ rotates the resonant circle of the Nyquist plot away from −1; ``phase_deg`` unset means
+    φ = −∠L₀(jω) of the rigid-body loop without this filter (the circle then lies along the
+    positive real axis of L₀·F/L₀ ... i.e. the augmentation adds gain in phase with the loop).
+    ``kind = "dipole"``: F(s) = (s² + 2ζ_z ωs + ω²)/(s² + 2ζωs + ω²) with ζ_z = ζ·k, the
+    hst-parameters.md §2.3 EST form (peak gain k = ζ_z/ζ at ω; phase lead below, lag above).
+    """
+
+    frequency_hz: float = param(unit="Hz", gt=0.0, doc="centre frequency of the augmentation [Hz]")
+    gain_db: float = param(20.0, gt=0.0, le=60.0, doc="peak loop-gain augmentation at the centre [dB]",
+                           estimate=True, source="EST: hst-parameters.md §2.3 (+20 to +28 dB)")
+    damping_ratio: float = param(0.03, gt=0.0, lt=1.0, doc="damping ratio of the filter poles (width)",
+                                 estimate=True, source="EST: hst-parameters.md §2.3 (ζ_p = 0.02-0.05)")
+    kind: str = param("resonant", choices=("resonant", "dipole"), doc="filter form (see class doc)")
+    phase_deg: float | None = param(None, unit="deg", doc="resonant phase φ [deg]; unset = automatic")
+    axes: tuple[str, ...] = param(AXES, doc="axes whose loop the filter augments")
+
+    def __post_init__(self):
+        _check_axes(self.axes, "axes")
+
+
+@dataclasses.dataclass(frozen=True)
+class ControllerConfig:
+    """A named pointing controller: PID per axis at the control rate + filters.
+
+    Per axis i the continuous design law is τ_i = −J_ii (K_p θ_i + K_d ω_i + K_i ∫θ_i) with
+    K_p = ω_n², K_d = 2ζω_n, K_i = r·ω_n³ (hst-parameters.md §2.2), followed by a second-order
+    roll-off and the augmentation filters, discretised with Tustin (prewarped at each filter's
+    centre) and delayed by the computation delay.
+    """
+
+    bandwidth_hz: float = param(0.2, unit="Hz", gt=0.0, doc="PID natural frequency ω_n/2π [Hz]",
+                                estimate=True, source="EST: hst-parameters.md §2.2 (ω_n = 2π·0.2 rad/s)")
+    damping_ratio: float = param(0.7, gt=0.0, doc="PID closed-loop damping ratio ζ", estimate=True,
+                                 source="EST: hst-parameters.md §2.2")
+    integral_ratio: float = param(0.1, ge=0.0, doc="K_i / ω_n³", estimate=True,
+                                  source="EST: hst-parameters.md §2.2 (K_i ≈ ω_n³/10)")
+    rolloff_hz: float = param(5.0, unit="Hz", ge=0.0, doc="second-order roll-off filter frequency "
+                              "[Hz] (0: none)", estimate=True,
+                              source="EST: well above the 0.1-0.7 Hz array band, below the ≥10 Hz "
+                              "telescope/isolator modes it has to gain-stabilise")
+    rolloff_damping: float = param(0.7, gt=0.0, doc="roll-off damping ratio", estimate=True,
+                                   source="EST: Butterworth")
+    filters: tuple[FilterConfig, ...] = param((), doc="gain-augmentation filters")
+    description: str = param("", doc="one line shown in listings")
+
+
+@dataclasses.dataclass(frozen=True)
+class GyroConfig:
+    """One rate-gyro input axis (unit vector in V1-V2-V3; normalised on use)."""
+
+    direction: tuple[float, ...] = param(doc="input axis in V1, V2, V3 (any length)")
+    name: str = param("", doc="gyro name, e.g. 'g5'")
+
+    def __post_init__(self):
+        if len(self.direction) != 3 or sum(x * x for x in self.direction) == 0.0:
+            raise InputError("direction: expected three components, not all zero")
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorConfig:
+    """Gyro and FGS sensor models (all EST: hst-parameters.md §2.4 and §7)."""
+
+    gyro_arw: float = param(1e-5 * 0.0174532925199 / 60.0, unit="rad/s**0.5", ge=0.0,
+                            doc="gyro angle random walk [rad/√s]", estimate=True,
+                            source="EST: hst-parameters.md §2.4, 1e-5 deg/√h class")
+    gyro_lsb: float = param(0.0, unit="rad/s", ge=0.0, doc="gyro rate quantisation step [rad/s] (0: none)",
+                            estimate=True, source="EST: not found; off by default")
+    fgs_noise: float = param(1.5e-3 * 4.84813681109536e-6, unit="rad", ge=0.0,
+                             doc="FGS attitude noise, rms per 25 ms sample [rad]", estimate=True,
+                             source="EST: hst-parameters.md §7, FGS-limited 1-2 mas rms at 40 Hz")
+    fgs_lsb: float = param(0.0, unit="rad", ge=0.0, doc="FGS attitude quantisation step [rad] (0: none)",
+                           estimate=True, source="EST: not found; off by default")
+    gyros: tuple[GyroConfig, ...] = param((), doc="gyro input axes for the gyro-rate outputs "
+                                          "(default: none beyond the body rates)")
+    seed: int = param(0, ge=0, doc="random seed of the sensor noise")
+
+
+@dataclasses.dataclass(frozen=True)
+class ActuatorConfig:
+    """Reaction-wheel actuator model per body axis (EST: hst-parameters.md §2.4)."""
+
+    torque_limit: float = param(0.8, unit="N*m", gt=0.0, doc="torque saturation per axis [N·m]",
+                                estimate=True, source="EST: hst-parameters.md §2.4 (≈0.8 N·m per wheel)")
+    bandwidth_hz: float = param(0.0, unit="Hz", ge=0.0, doc="wheel torque-loop bandwidth [Hz] "
+                                "(0: ideal wheel)", estimate=True,
+                                source="EST: not found; ideal by default")
+    torque_lsb: float = param(0.0, unit="N*m", ge=0.0, doc="torque command quantisation [N·m] (0: none)",
+                              estimate=True, source="EST: not found")
+    friction_torque: float = param(0.0, unit="N*m", ge=0.0, doc="wheel bearing Coulomb friction [N·m]",
+                                   estimate=True, source="EST: not found; off by default")
+    wheel_inertia: float = param(0.8, unit="kg*m**2", gt=0.0, doc="wheel inertia [kg·m²]",
+                                 estimate=True, source="EST: hst-parameters.md §2.4 (≈0.8 kg·m²)")
+    wheel_bias_speed: float = param(0.0, unit="rad/s", doc="initial wheel speed [rad/s]",
+                                    estimate=True, source="EST: a zero-crossing wheel, worst case for friction")
+
+
+@dataclasses.dataclass(frozen=True)
+class ReferenceModeConfig:
+    """One flexible mode of the reference plant, coupled to one body axis."""
+
+    frequency_hz: float = param(unit="Hz", gt=0.0, doc="natural frequency [Hz]")
+    axis: str = param(choices=AXES, doc="body axis the mode rotates")
+    inertia_fraction: float = param(gt=0.0, lt=10.0, doc="modal inertia / axis inertia (σ): the mode's "
+                                    "c.g. rotation per unit modal coordinate is √(σ/J_axis)")
+    damping_ratio: float = param(0.01, ge=0.0, lt=1.0, doc="modal damping ratio", estimate=True,
+                                 source="EST: hst-parameters.md §7 (ζ = 0.01)")
+    label: str = param("", doc="label")
+
+
+@dataclasses.dataclass(frozen=True)
+class ReferencePlantConfig:
+    """Rigid telescope + a few flexible modes: the control stage's stand-in for the structure stage.
+
+    Used only when no coupled modal model is available (no ``[structure]`` table, or the
+    structure stage not installed); then the result says ``plant_source = "reference"``.
+    """
+
+    inertia: tuple[float, ...] = param((36046.0, -706.0, 1491.0, -706.0, 86868.0, 449.0, 1491.0, 449.0, 93848.0),
+                                       unit="kg*m**2", doc="inertia about the c.g. in V1-V2-V3, row-major 3×3",
+                                       source="SEC: hst-parameters.md §1")
+    modes: tuple[ReferenceModeConfig, ...] = param((), doc="flexible modes")
+
+    def __post_init__(self):
+        if len(self.inertia) != 9:
+            raise InputError(f"inertia: expected 9 values (3×3 row-major), got {len(self.inertia)}")
+
+
+@dataclasses.dataclass(frozen=True)
+class ControlConfig:
+    """The ``[control]`` table: what the control stage needs.
+
+    ``controllers`` is a table of named controllers (users add their own); ``active`` names the
+    one flown in the closed-loop simulation. ``disturbance_frequencies_hz`` are where the
+    sensitivities of ``jitterlab control`` are reported.
+    """
+
+    active: str = param("baseline", doc="name of the controller flown in the closed-loop simulation")
+    controllers: dict[str, ControllerConfig] = dataclasses.field(
+        default_factory=lambda: types.MappingProxyType({"baseline": ControllerConfig()}),
+        metadata={"doc": "named controllers", "unit": None})
+    sample_rate_hz: float = param(40.0, unit="Hz", gt=0.0, doc="control-law rate [Hz]",
+                                  source="PUB: hst-parameters.md §2.1 (25 ms)")
+    delay_samples: int = param(1, ge=0, le=10, doc="computation delay [samples]",
+                               source="issue 6: one-sample computation delay")
+    disturbance_frequencies_hz: tuple[float, ...] = param((0.1, 0.12, 0.6, 0.66), unit="Hz", gt=0.0,
+                                                          doc="frequencies where |S| is reported [Hz]",
+                                                          source="PUB: paper (0.1 Hz, 0.12 Hz beat, 0.6 Hz) "
+                                                          "and R10 (0.12, 0.66 Hz)")
+    requirement_gain_margin_db: float = param(6.0, ge=0.0, doc="required gain margin [dB]",
+                                              estimate=True, source="EST: hst-parameters.md §2.2")
+    requirement_phase_margin_deg: float = param(30.0, ge=0.0, le=90.0,
+                                                doc="required phase margin [deg] (a plain number)",
+                                                estimate=True, source="EST: hst-parameters.md §2.2")
+    f_min_hz: float = param(1e-3, unit="Hz", gt=0.0, doc="lowest frequency of the analysis grid [Hz]")
+    n_frequencies: int = param(4000, ge=50, le=200000, doc="points of the log frequency grid")
+    max_flexible_modes: int = param(200, ge=0, doc="flexible modes kept from the modal model (lowest first)")
+    simulate: bool = param(True, doc="run the closed-loop simulation of the active controller in the chain")
+    simulation_duration: float = param(0.0, unit="s", ge=0.0, doc="closed-loop simulation length [s] "
+                                       "(0: the loads' span, else one orbit, else 600 s)")
+    nonlinear: bool = param(False, doc="simulate with the nonlinear elements (step-by-step path)")
+    transition_duration: float = param(300.0, unit="s", gt=0.0,
+                                       doc="time after a terminator crossing labelled 'transition' [s]",
+                                       source="PUB: paper, transition events lasted 3-5 min")
+    sensors: SensorConfig = param(SensorConfig(), doc="sensor models")
+    actuators: ActuatorConfig = param(ActuatorConfig(), doc="actuator models")
+    reference_plant: ReferencePlantConfig = param(ReferencePlantConfig(), doc="stand-in plant")
+
+    def __post_init__(self):
+        if not self.controllers:
+            raise InputError("controllers: expected at least one named controller")
+        if self.active not in self.controllers:
+            raise InputError(f"active: expected one of the controllers ({', '.join(self.controllers)}), "
+                             f"got {self.active!r}")
+        nyq = self.sample_rate_hz / 2.0
+        for name, c in self.controllers.items():
+            for i, f in enumerate(c.filters):
+                if f.frequency_hz >= nyq:
+                    raise InputError(f"controllers.{name}.filters[{i}] frequency_hz: expected below the "
+                                     f"Nyquist frequency {nyq:g} Hz, got {f.frequency_hz:g} Hz")
+            if c.rolloff_hz >= nyq:
+                raise InputError(f"controllers.{name} rolloff_hz: expected below the Nyquist frequency "
+                                 f"{nyq:g} Hz (or 0), got {c.rolloff_hz:g} Hz")
+        for f in self.disturbance_frequencies_hz:
+            if f >= nyq:
+                raise InputError(f"disturbance_frequencies_hz: expected below the Nyquist frequency "
+                                 f"{nyq:g} Hz, got {f:g} Hz")

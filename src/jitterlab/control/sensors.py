@@ -1,0 +1,101 @@
+"""Sensor and actuator models of the pointing loop (all parameters EST, hst-parameters.md §2.4).
+
+Sensors: FGS-derived attitude with white noise σ_θ per sample and an optional quantisation
+step; rate gyros with angle random walk N [rad/√s] (white rate noise σ_ω = N/√T per sample),
+an optional quantisation step, and any number of skewed input axes. Actuators: a reaction wheel
+per body axis with a torque limit, command quantisation, first-order torque loop (linear, in
+the controller chain: `jitterlab.control.controllers.design_controller`) and Coulomb bearing
+friction (in the step-by-step loop of `jitterlab.control.simulate`).
+
+Offers
+------
+quantize        round to a step (mid-tread), identity for step 0
+saturate        clip to ±limit
+sensor_noise    white attitude / rate noise histories from a `SensorConfig`
+gyro_rates      project body rates on gyro input axes
+
+References
+----------
+- IEEE Std 952-1997, *Specification format for single-axis interferometric fiber optic gyros*
+  (angle random walk and its white-rate-noise equivalent σ = N/√T).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from jitterlab.control.config import SensorConfig
+
+__all__ = ["quantize", "saturate", "sensor_noise", "gyro_rates"]
+
+
+def quantize(x, step: float):
+    """Mid-tread quantiser: ``step * round(x / step)``; the identity for ``step == 0``.
+
+    Examples
+    --------
+    >>> quantize(np.array([0.04, 0.06, -0.26]), 0.1).round(12).tolist()
+    [0.0, 0.1, -0.3]
+    """
+    x = np.asarray(x, dtype=float)
+    return x if step == 0 else step * np.round(x / step)
+
+
+def saturate(x, limit: float):
+    """Clip to ±`limit`.
+
+    Examples
+    --------
+    >>> saturate(np.array([-2.0, 0.5, 3.0]), 1.0).tolist()
+    [-1.0, 0.5, 1.0]
+    """
+    return np.clip(np.asarray(x, dtype=float), -limit, limit)
+
+
+def sensor_noise(sensors: SensorConfig, n: int, dt: float, seed: int | None = None):
+    """White attitude and rate noise per axis.
+
+    Parameters
+    ----------
+    sensors : SensorConfig
+    n : int
+        Samples.
+    dt : float [s]
+        Sample interval.
+    seed : int, optional
+        Default ``sensors.seed``.
+
+    Returns
+    -------
+    n_theta : ndarray (n, 3) [rad]
+    n_omega : ndarray (n, 3) [rad/s]
+
+    Examples
+    --------
+    >>> from jitterlab.control.config import SensorConfig
+    >>> nt, no = sensor_noise(SensorConfig(gyro_arw=1e-6, fgs_noise=1e-8), 100000, 0.025, seed=1)
+    >>> round(float(no.std() * np.sqrt(0.025) / 1e-6), 2), round(float(nt.std() / 1e-8), 2)
+    (1.0, 1.0)
+    """
+    rng = np.random.default_rng(sensors.seed if seed is None else seed)
+    n_theta = rng.standard_normal((n, 3)) * sensors.fgs_noise
+    n_omega = rng.standard_normal((n, 3)) * (sensors.gyro_arw / np.sqrt(dt))
+    return n_theta, n_omega
+
+
+def gyro_rates(omega_B, axes):
+    """Rates along gyro input axes: g = ω_B · a_j (axes normalised).
+
+    Parameters
+    ----------
+    omega_B : ndarray (N, 3) [rad/s]
+    axes : array_like (m, 3)
+
+    Examples
+    --------
+    >>> gyro_rates(np.array([[1.0, 2.0, 0.0]]), [[1, 1, 0]]).round(6).tolist()
+    [[2.12132]]
+    """
+    a = np.atleast_2d(np.asarray(axes, dtype=float))
+    a = a / np.linalg.norm(a, axis=1)[:, None]
+    return np.asarray(omega_B, dtype=float) @ a.T

@@ -1,0 +1,444 @@
+"""Closed-loop simulation at the control rate: a fast linear path and a step-by-step nonlinear path.
+
+Signature for the chain (and users)::
+
+    simulate_closed_loop(plant, controller, t, loads=None, torque_disturbance=None,
+                         sensors=None, actuators=None, nonlinear=False, seed=None) -> xarray.Dataset
+
+``plant`` is a `jitterlab.control.plant.Plant` (discretised here at the controller's rate) or a
+`DiscretePlant`; ``t`` [s] is uniformly spaced at the controller's period; ``loads`` is an
+(N, k) array [N or N·m] of the plant's ``load_dofs`` at ``t`` (held over each sample, the exact
+ZOH discretisation then applies); ``torque_disturbance`` (N, 3) [N·m] acts on the body. The
+Dataset has ``time`` [s] and, per axis V1..V3, ``attitude_V*`` [rad], ``rate_V*`` [rad/s] and
+``torque_V*`` [N·m] (actuator torque on the body), plus ``gyro_*`` [rad/s] for the plant's
+gyros and, on the nonlinear path, ``wheel_speed_V*`` [rad/s].
+
+Linear path (``nonlinear=False``): the exact ZOH plant is diagonal in its modes (2×2 blocks),
+the loads' and torque disturbance's generalised forces are formed by one matrix product per
+block of time, and the loop, closed only through three torques, runs as a compiled recursion of
+O(n_modes + n_controller²) per step (see `linear_response`), instead of a dense O(n_states²)
+state-space step. Sensor noise enters as white attitude and
+rate noise; the nonlinear elements are not applied.
+
+Nonlinear path (``nonlinear=True``): a compiled (numba) step-by-step loop over the same
+discrete plant (2×2 blocks per mode) and controller, with sensor quantisation, torque-command
+quantisation, torque saturation and Coulomb friction of the reaction wheels (a wheel per axis,
+regularised sign, speed integrated at the control rate). With those elements off the two paths
+agree to rounding.
+
+Offers
+------
+simulate_closed_loop    the function above
+sensor_noise            white attitude/rate noise histories from a SensorConfig
+LimitCycle, detect_limit_cycle   sustained oscillation: amplitude, period, growth ratio
+
+References
+----------
+- Franklin, Powell & Workman, *Digital Control of Dynamic Systems*, §4.3 (ZOH), §13 (quantisation
+  limit cycles).
+- Foster et al. 1995: "the initial phase 1 controller ... showed undesirable limit-cycle
+  behavior under some conditions".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numba
+import numpy as np
+import xarray as xr
+
+from jitterlab.control.analysis import closed_loop
+from jitterlab.control.config import AXES, ActuatorConfig, SensorConfig
+from jitterlab.control.controllers import DiscreteController
+from jitterlab.control.plant import DiscretePlant, Plant, discretize_plant
+from jitterlab.control.sensors import sensor_noise
+from jitterlab.errors import InputError
+
+__all__ = ["simulate_closed_loop", "sensor_noise", "LimitCycle", "detect_limit_cycle",
+           "linear_response", "nonlinear_response"]
+
+
+def _check_inputs(dplant, t, loads, torque_disturbance, dt):
+    t = np.asarray(t, dtype=float)
+    if t.ndim != 1 or t.size < 2:
+        raise InputError("t: expected a 1-D array of at least two times [s]")
+    d = np.diff(t)
+    if not np.allclose(d, dt, rtol=1e-6, atol=0):
+        raise InputError(f"t: expected uniform spacing equal to the control period {dt:g} s, "
+                         f"got steps {d.min():g}..{d.max():g} s")
+    n = t.size
+    k = dplant.plant.n_loads
+    if loads is None:
+        loads = np.zeros((n, k))
+    loads = np.asarray(loads, dtype=float)
+    if loads.ndim == 1 and k == 1:
+        loads = loads[:, None]
+    if loads.shape != (n, k):
+        raise InputError(f"loads: expected shape ({n}, {k}) (time × the plant's load_dofs), got {loads.shape}")
+    if torque_disturbance is None:
+        torque_disturbance = np.zeros((n, 3))
+    torque_disturbance = np.asarray(torque_disturbance, dtype=float)
+    if torque_disturbance.shape != (n, 3):
+        raise InputError(f"torque_disturbance: expected shape ({n}, 3) [N·m], got {torque_disturbance.shape}")
+    if not (np.all(np.isfinite(loads)) and np.all(np.isfinite(torque_disturbance))):
+        raise InputError("loads / torque_disturbance: expected finite values")
+    return t, loads, torque_disturbance
+
+
+@numba.njit(cache=True)
+def _lin_kernel(Ad, gam, phi_rot, Ac, Bc, Cc, gforce, n_th, n_om, q, v, xc, th, om, tau):  # pragma: no cover
+    N = gforce.shape[0]
+    n = Ad.shape[0]
+    nc = Ac.shape[1]
+    xc2 = np.empty(nc)
+    y = np.empty(6)
+    u = np.empty(3)
+    for s in range(N):
+        for a in range(3):
+            acc_t = 0.0
+            acc_o = 0.0
+            for i in range(n):
+                acc_t += phi_rot[a, i] * q[i]
+                acc_o += phi_rot[a, i] * v[i]
+            th[s, a] = acc_t
+            om[s, a] = acc_o
+            y[a] = acc_t + n_th[s, a]
+            y[3 + a] = acc_o + n_om[s, a]
+        for a in range(3):
+            acc = 0.0
+            for j in range(nc):
+                acc += Cc[a, j] * xc[a, j]
+            u[a] = acc
+            tau[s, a] = acc
+            for j in range(nc):
+                acc = Bc[a, j, 0] * y[a] + Bc[a, j, 1] * y[3 + a]
+                for l in range(nc):
+                    acc += Ac[a, j, l] * xc[a, l]
+                xc2[j] = acc
+            for j in range(nc):
+                xc[a, j] = xc2[j]
+        for i in range(n):
+            g = gforce[s, i] + phi_rot[0, i] * u[0] + phi_rot[1, i] * u[1] + phi_rot[2, i] * u[2]
+            qn = Ad[i, 0, 0] * q[i] + Ad[i, 0, 1] * v[i] + gam[i, 0] * g
+            v[i] = Ad[i, 1, 0] * q[i] + Ad[i, 1, 1] * v[i] + gam[i, 1] * g
+            q[i] = qn
+
+
+def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads, dtau, n_theta, n_omega,
+                    block: int = 16384):
+    """The linear closed loop, exploiting the plant's modal structure.
+
+    The exactly discretised plant is diagonal in its modes (2×2 blocks, `DiscretePlant`), and
+    the loop closes only through the three torques (the controller is block diagonal per axis).
+    So the generalised forces of the loads and
+    of the torque disturbance, f = Φ_loadsᵀF + Φ_rotᵀd, are formed for a block of time by one
+    matrix product (BLAS), and the recursion per step costs O(n) for the modes plus O(n_c²) for
+    the controller instead of the O((2n + n_c)²) of a dense state-space step.
+
+    Returns
+    -------
+    theta, omega, tau : ndarray (N, 3)
+        Attitude [rad], rate [rad/s] and actuator torque [N·m] (the controller's command).
+    """
+    Ac, Bc, Cc = (np.ascontiguousarray(x) for x in controller.axis_blocks())
+    P = dplant.plant
+    R = np.ascontiguousarray(P.phi_rot)
+    N = loads.shape[0]
+    n = P.n_modes
+    q = np.zeros(n)
+    v = np.zeros(n)
+    xc = np.zeros((3, Ac.shape[1]))
+    th = np.empty((N, 3))
+    om = np.empty((N, 3))
+    tau = np.empty((N, 3))
+    for k0 in range(0, N, block):
+        k1 = min(N, k0 + block)
+        gf = loads[k0:k1] @ P.phi_loads + dtau[k0:k1] @ R
+        _lin_kernel(dplant.Ad, dplant.gamma, R, Ac, Bc, Cc, np.ascontiguousarray(gf),
+                    np.ascontiguousarray(n_theta[k0:k1]), np.ascontiguousarray(n_omega[k0:k1]),
+                    q, v, xc, th[k0:k1], om[k0:k1], tau[k0:k1])
+    return th, om, tau
+
+
+@numba.njit(cache=True)
+def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, loads, dtau, n_th, n_om,
+               lsb_th, lsb_om, lsb_tau, tau_max, fric, fric_eps, Iw, wheel0, dt):  # pragma: no cover - compiled
+    N = loads.shape[0]
+    n = Ad.shape[0]
+    k = loads.shape[1]
+    nc = Ac.shape[0]
+    q = np.zeros(n)
+    v = np.zeros(n)
+    xc = np.zeros(nc)
+    xc2 = np.zeros(nc)
+    W = wheel0.copy()
+    th = np.zeros((N, 3))
+    om = np.zeros((N, 3))
+    tau = np.zeros((N, 3))
+    ws = np.zeros((N, 3))
+    y = np.zeros(6)
+    u = np.zeros(3)
+    tb = np.zeros(3)
+    for s in range(N):
+        for a in range(3):
+            acc_t = 0.0
+            acc_o = 0.0
+            for i in range(n):
+                acc_t += phi_rot[a, i] * q[i]
+                acc_o += phi_rot[a, i] * v[i]
+            th[s, a] = acc_t
+            om[s, a] = acc_o
+            mt = acc_t + n_th[s, a]
+            mo = acc_o + n_om[s, a]
+            if lsb_th > 0.0:  # same mid-tread rule as sensors.quantize
+                mt = lsb_th * np.round(mt / lsb_th)
+            if lsb_om > 0.0:
+                mo = lsb_om * np.round(mo / lsb_om)
+            y[a] = mt
+            y[3 + a] = mo
+        # controller output (strictly proper: from the state), then state update
+        for a in range(3):
+            acc = 0.0
+            for j in range(nc):
+                acc += Cc[a, j] * xc[j]
+            u[a] = acc
+        for j in range(nc):
+            acc = 0.0
+            for l in range(nc):
+                acc += Ac[j, l] * xc[l]
+            for l in range(6):
+                acc += Bc[j, l] * y[l]
+            xc2[j] = acc
+        for j in range(nc):
+            xc[j] = xc2[j]
+        for a in range(3):
+            c = u[a]
+            if lsb_tau > 0.0:
+                c = lsb_tau * np.round(c / lsb_tau)
+            if c > tau_max:
+                c = tau_max
+            elif c < -tau_max:
+                c = -tau_max
+            f = 0.0
+            if fric > 0.0:
+                f = fric * np.tanh(W[a] / fric_eps)
+            # motor torque on the wheel is -c; bearing friction -f on the wheel, +f on the body
+            W[a] += dt * (-c - f) / Iw
+            tb[a] = c + f
+            tau[s, a] = tb[a]
+            ws[s, a] = W[a]
+        for i in range(n):
+            g = 0.0
+            for a in range(3):
+                g += phi_rot[a, i] * (tb[a] + dtau[s, a])
+            for l in range(k):
+                g += phi_loads[l, i] * loads[s, l]
+            q_new = Ad[i, 0, 0] * q[i] + Ad[i, 0, 1] * v[i] + gam[i, 0] * g
+            v_new = Ad[i, 1, 0] * q[i] + Ad[i, 1, 1] * v[i] + gam[i, 1] * g
+            q[i] = q_new
+            v[i] = v_new
+    return th, om, tau, ws
+
+
+def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, loads, dtau, n_theta, n_omega,
+                       actuators: ActuatorConfig | None = None, sensors: SensorConfig | None = None):
+    """Step-by-step closed loop with the nonlinear elements (see the module docstring).
+
+    Returns
+    -------
+    theta, omega, tau, wheel_speed : ndarray (N, 3)
+    """
+    K = controller.sys
+    act = actuators if actuators is not None else ActuatorConfig(torque_limit=np.inf)
+    sen = sensors if sensors is not None else SensorConfig(gyro_arw=0.0, fgs_noise=0.0)
+    fric_eps = 1e-3  # rad/s: regularisation of sign(Ω) in the Coulomb friction
+    return _nl_kernel(np.ascontiguousarray(dplant.Ad), np.ascontiguousarray(dplant.gamma),
+                      np.ascontiguousarray(dplant.plant.phi_rot), np.ascontiguousarray(dplant.plant.phi_loads),
+                      np.ascontiguousarray(np.asarray(K.A, dtype=float)),
+                      np.ascontiguousarray(np.asarray(K.B, dtype=float)),
+                      np.ascontiguousarray(np.asarray(K.C, dtype=float)),
+                      np.ascontiguousarray(loads), np.ascontiguousarray(dtau),
+                      np.ascontiguousarray(n_theta), np.ascontiguousarray(n_omega),
+                      float(sen.fgs_lsb), float(sen.gyro_lsb), float(act.torque_lsb), float(act.torque_limit),
+                      float(act.friction_torque), fric_eps, float(act.wheel_inertia),
+                      np.full(3, float(act.wheel_bias_speed)), float(dplant.dt))
+
+
+def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, torque_disturbance=None,
+                         sensors: SensorConfig | None = None, actuators: ActuatorConfig | None = None,
+                         nonlinear: bool = False, seed: int | None = None) -> xr.Dataset:
+    """Simulate the closed pointing loop at the control rate (see the module docstring).
+
+    Parameters
+    ----------
+    plant : Plant or DiscretePlant
+    controller : DiscreteController
+    t : array_like (N,) [s]
+        Uniform, spaced by the controller's period.
+    loads : array_like (N, k), optional [N or N·m]
+    torque_disturbance : array_like (N, 3), optional [N·m]
+    sensors : SensorConfig, optional
+        Noise (both paths) and quantisation (nonlinear path); None: ideal sensors.
+    actuators : ActuatorConfig, optional
+        Saturation, quantisation, friction (nonlinear path only); None: ideal.
+    nonlinear : bool
+        Step-by-step path with the nonlinear elements.
+    seed : int, optional
+        Noise seed (default ``sensors.seed``).
+
+    Returns
+    -------
+    xarray.Dataset
+
+    Raises
+    ------
+    InputError
+        Bad shapes or time grid, or a controller that does not stabilise the plant.
+
+    Examples
+    --------
+    >>> from jitterlab.control.config import ReferencePlantConfig, ControllerConfig
+    >>> from jitterlab.control.plant import build_plant, reference_modal_model
+    >>> from jitterlab.control.controllers import design_controller
+    >>> p = build_plant(reference_modal_model(ReferencePlantConfig()))
+    >>> k = design_controller(ControllerConfig(), "baseline", p.inertia, 0.025)
+    >>> t = np.arange(4000) * 0.025
+    >>> d = np.zeros((t.size, 3)); d[:, 1] = 1e-3          # 1 mN·m step about V2
+    >>> ds = simulate_closed_loop(p, k, t, torque_disturbance=d)
+    >>> bool(abs(ds.attitude_V2.values[-1]) < 1e-3 * abs(ds.attitude_V2).max())  # integral action
+    True
+    """
+    dt = controller.dt
+    if isinstance(plant, Plant):
+        dplant = discretize_plant(plant, dt)
+    elif isinstance(plant, DiscretePlant):
+        dplant = plant
+        if abs(dplant.dt - dt) > 1e-12 * dt:
+            raise InputError(f"plant: discretised at {dplant.dt} s, the controller runs at {dt} s")
+    else:
+        raise InputError(f"plant: expected a Plant or DiscretePlant, got {type(plant).__name__}")
+    t, loads, dtau = _check_inputs(dplant, t, loads, torque_disturbance, dt)
+    n = t.size
+    if sensors is not None:
+        n_th, n_om = sensor_noise(sensors, n, dt, seed)
+    else:
+        n_th, n_om = np.zeros((n, 3)), np.zeros((n, 3))
+    cl = closed_loop(dplant, controller)  # refuses an unstable design
+    G = dplant.plant.gyro_axes
+    if nonlinear:
+        th, om, tau, ws = nonlinear_response(dplant, controller, loads, dtau, n_th, n_om, actuators, sensors)
+        path = "nonlinear (step-by-step)"
+    else:
+        th, om, tau = linear_response(dplant, controller, loads, dtau, n_th, n_om)
+        ws = None
+        path = "linear (modal recursion)"
+    data = {}
+    for i, a in enumerate(AXES):
+        data[f"attitude_{a}"] = ("time", th[:, i], {"units": "rad", "long_name": f"attitude about {a}"})
+        data[f"rate_{a}"] = ("time", om[:, i], {"units": "rad/s", "long_name": f"body rate about {a}"})
+        data[f"torque_{a}"] = ("time", tau[:, i], {"units": "N m", "long_name": f"actuator torque about {a}"})
+        if ws is not None:
+            data[f"wheel_speed_{a}"] = ("time", ws[:, i], {"units": "rad/s", "long_name": f"wheel speed, {a} wheel"})
+    for j in range(G.shape[0]):
+        data[f"gyro_{j + 1}"] = ("time", om @ G[j], {"units": "rad/s", "long_name": f"gyro {j + 1} rate"})
+    return xr.Dataset(data, coords={"time": ("time", t, {"units": "s"})},
+                      attrs={"controller": controller.name, "path": path, "dt_s": dt,
+                             "closed_loop_spectral_radius": cl.spectral_radius})
+
+
+@dataclasses.dataclass(frozen=True)
+class LimitCycle:
+    """Result of `detect_limit_cycle`.
+
+    Attributes
+    ----------
+    detected : bool
+    amplitude : float
+        Half the median peak-to-peak swing per period over the analysed tail [signal units].
+    period_s : float [s]
+        From the dominant spectral peak, refined by the mean spacing of upward zero crossings
+        when the two agree within 10 %; NaN if none.
+    growth_ratio : float
+        rms of the last quarter over rms of the third quarter of the tail (≈1 sustained,
+        < 1 decaying).
+    """
+
+    detected: bool
+    amplitude: float
+    period_s: float
+    growth_ratio: float
+
+    @property
+    def summary(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def detect_limit_cycle(t, x, tail_fraction: float = 0.5, min_amplitude: float = 0.0,
+                       decay_tolerance: float = 0.2) -> LimitCycle:
+    """Detect a sustained oscillation in the tail of a time history.
+
+    The tail (last `tail_fraction` of the record, mean removed) holds a limit cycle when its
+    rms does not decay (growth ratio ≥ 1 − `decay_tolerance`), its dominant spectral peak is a
+    clear line, and its amplitude exceeds `min_amplitude`.
+
+    Parameters
+    ----------
+    t : array_like (N,) [s], uniform
+    x : array_like (N,)
+    tail_fraction : float
+    min_amplitude : float
+    decay_tolerance : float
+
+    Examples
+    --------
+    >>> t = np.arange(0, 200, 0.025)
+    >>> lc = detect_limit_cycle(t, 2e-8 * np.sin(2 * np.pi * t / 7.0))
+    >>> lc.detected, round(lc.period_s, 3), round(lc.amplitude / 2e-8, 3)
+    (True, 7.0, 1.0)
+    >>> detect_limit_cycle(t, np.exp(-t / 10) * np.sin(2 * np.pi * t / 7.0)).detected
+    False
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    n0 = int(len(t) * (1.0 - tail_fraction))
+    tt, xx = t[n0:], x[n0:] - np.mean(x[n0:])
+    nq = len(xx) // 4
+    if nq < 4:
+        raise InputError("detect_limit_cycle: the tail is too short")
+    r3 = np.sqrt(np.mean(xx[2 * nq:3 * nq] ** 2))
+    r4 = np.sqrt(np.mean(xx[3 * nq:] ** 2))
+    growth = float(r4 / r3) if r3 > 0 else (0.0 if r4 == 0 else np.inf)
+    dt = tt[1] - tt[0]
+    win = np.hanning(len(xx))
+    spec = np.abs(np.fft.rfft(xx * win))
+    freqs = np.fft.rfftfreq(len(xx), dt)
+    if spec.size < 3 or not np.any(spec[1:] > 0):
+        return LimitCycle(False, 0.0, float("nan"), growth)
+    k = 1 + int(np.argmax(spec[1:]))
+    if 1 <= k < spec.size - 1:
+        a, b, c = np.log(spec[k - 1:k + 2] + 1e-300)
+        den = a - 2 * b + c
+        delta = 0.5 * (a - c) / den if den != 0 else 0.0
+    else:
+        delta = 0.0
+    f0 = (k + delta) * (freqs[1] - freqs[0])
+    period = float(1.0 / f0) if f0 > 0 else float("nan")
+    # refine with the upward zero crossings when they agree with the spectral estimate
+    up = np.flatnonzero((xx[:-1] < 0) & (xx[1:] >= 0))
+    if up.size >= 3 and np.isfinite(period):
+        tc = tt[up] - xx[up] * dt / (xx[up + 1] - xx[up])
+        p_zc = (tc[-1] - tc[0]) / (up.size - 1)
+        if abs(p_zc - period) < 0.1 * period:
+            period = float(p_zc)
+    # amplitude: median half peak-to-peak over whole periods
+    amps = []
+    if np.isfinite(period):
+        m = max(int(round(period / dt)), 2)
+        for s in range(0, len(xx) - m + 1, m):
+            seg = xx[s:s + m]
+            amps.append(0.5 * (seg.max() - seg.min()))
+    amp = float(np.median(amps)) if amps else 0.0
+    line = spec[k] > 5.0 * np.median(spec[1:])
+    detected = bool(line and growth >= 1.0 - decay_tolerance and amp > min_amplitude and amp > 0)
+    return LimitCycle(detected, amp, period, growth)

@@ -1,0 +1,245 @@
+"""The control stage of the chain: plant, controllers, analysis, closed-loop simulation.
+
+`run_stage(scenario, upstream)` builds the plant from the structure stage's coupled modal model
+(``upstream["structure"]``: the first of its attributes ``modal_model``, ``model``, ``modal``
+that is a `jitterlab.modal.ModalModel`, else ``jitterlab.structure.coupled_modal_model(scenario)``),
+or, when neither is available, from the ``[control.reference_plant]`` stand-in (then
+``summary["plant_source"] == "reference"``). It designs every named controller, analyses each
+(margins, sensitivities, disturbance-to-LOS responses; an unstable design stops the stage with
+an `InputError` naming it), and simulates the ``active`` controller at the control rate.
+
+Loads come from ``upstream["loads"]`` when it offers a force history: a `xarray.DataArray` (as
+attribute ``forces`` or as variable ``forces``/``force`` of its ``dataset``) with dims
+``(time, load_dof)`` whose ``load_dof`` labels name the plant's ``load_dofs``, or variables of
+its ``dataset`` named exactly like the load DOFs [N or N·m]. They are linearly interpolated to
+the control rate; DOFs the loads do not give are zero, load DOFs unknown to the plant are
+listed in ``summary["simulation"]["unmatched_load_dofs"]``.
+
+Offers
+------
+ControlResult   frozen result: ``summary`` (the ``jitterlab control --json`` document),
+                ``dataset``, plant, controllers, analyses
+run_stage       the chain entry point
+control_summary analysis only (no simulation), for the CLI
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from jitterlab.constants import ARCSEC
+from jitterlab.control.analysis import analyze_controller
+from jitterlab.control.config import AXES, ControlConfig
+from jitterlab.control.controllers import design_controllers
+from jitterlab.control.plant import build_plant, discretize_plant, reference_modal_model
+from jitterlab.control.simulate import detect_limit_cycle, simulate_closed_loop
+from jitterlab.errors import InputError
+from jitterlab.modal import ModalModel
+
+__all__ = ["ControlResult", "run_stage", "control_summary", "modal_model_for"]
+
+
+@dataclasses.dataclass(frozen=True)
+class ControlResult:
+    """Result of the control stage.
+
+    Attributes
+    ----------
+    summary : dict
+        ``disturbance_frequencies_hz``, ``controllers{NAME: {gain_margin_db, phase_margin_deg,
+        sensitivity_db, ...}}``, ``plant_source``, ``active``, ``simulation{...}``.
+    dataset : xarray.Dataset
+        Frequency responses (dims ``controller``, ``frequency``, ``axis``) and, when simulated,
+        the closed-loop history on ``time`` [s]: ``attitude_V*`` [rad], ``rate_V*`` [rad/s],
+        ``torque_V*`` [N·m], ``phase`` (transition/day/night when the orbit is known).
+    plant : jitterlab.control.plant.Plant
+    controllers : dict
+    analyses : dict
+    """
+
+    summary: dict
+    dataset: Any
+    plant: Any
+    controllers: dict
+    analyses: dict
+
+
+def modal_model_for(scenario, upstream: dict) -> tuple[ModalModel, str]:
+    """The modal model to control and where it came from (``"structure"`` or ``"reference"``)."""
+    cfg: ControlConfig = scenario.require("control")
+    st = upstream.get("structure")
+    if st is not None:
+        if isinstance(st, ModalModel):
+            return st, "structure"
+        for name in ("modal_model", "model", "modal"):
+            m = getattr(st, name, None)
+            if isinstance(m, ModalModel):
+                return m, "structure"
+    if getattr(scenario, "structure", None) is not None:
+        try:
+            from jitterlab.structure import coupled_modal_model  # type: ignore[attr-defined]
+        except ImportError:
+            coupled_modal_model = None
+        if coupled_modal_model is not None:
+            return coupled_modal_model(scenario), "structure"
+    return reference_modal_model(cfg.reference_plant), "reference"
+
+
+def _analyse(cfg: ControlConfig, model: ModalModel, source: str):
+    G = [g.direction for g in cfg.sensors.gyros] or None
+    plant = build_plant(model, gyro_axes=G, max_flexible_modes=cfg.max_flexible_modes)
+    ctrls = design_controllers(cfg, plant.inertia)
+    dplant = discretize_plant(plant, 1.0 / cfg.sample_rate_hz)
+    analyses = {name: analyze_controller(dplant, k, cfg) for name, k in ctrls.items()}
+    summary = {
+        "plant_source": source,
+        "n_modes": plant.n_modes,
+        "n_flexible_modes": plant.n_flexible,
+        "sample_rate_hz": cfg.sample_rate_hz,
+        "delay_samples": cfg.delay_samples,
+        "active": cfg.active,
+        "disturbance_frequencies_hz": list(cfg.disturbance_frequencies_hz),
+        "requirements": {"gain_margin_db": cfg.requirement_gain_margin_db,
+                         "phase_margin_deg": cfg.requirement_phase_margin_deg},
+        "controllers": {name: a.summary for name, a in analyses.items()},
+    }
+    names = list(analyses)
+    f = analyses[names[0]].response.f_hz
+    ds = xr.Dataset(
+        {
+            "loop_gain_db": (("controller", "frequency", "axis"),
+                             np.stack([20 * np.log10(np.abs(analyses[n].response.loop)) for n in names]),
+                             {"units": "dB", "long_name": "loop-at-a-time loop gain |L|"}),
+            "loop_phase_deg": (("controller", "frequency", "axis"),
+                               np.stack([np.angle(analyses[n].response.loop, deg=True) for n in names]),
+                               {"units": "deg", "long_name": "loop gain phase"}),
+            "sensitivity_db": (("controller", "frequency", "axis"),
+                               np.stack([20 * np.log10(np.abs(analyses[n].response.sensitivity)) for n in names]),
+                               {"units": "dB", "long_name": "sensitivity |S| = |1/(1+L)|"}),
+            "torque_to_los": (("controller", "frequency", "axis", "torque_axis"),
+                              np.stack([np.abs(analyses[n].response.torque_to_los) for n in names]),
+                              {"units": "rad/(N m)",
+                               "long_name": "closed-loop body-torque disturbance to attitude (Figs. 23-25)"}),
+        },
+        coords={"controller": names, "frequency": ("frequency", f, {"units": "Hz"}),
+                "axis": list(AXES), "torque_axis": list(AXES)},
+    )
+    if plant.n_loads:
+        ds["load_to_los"] = (("controller", "frequency", "axis", "load_dof"),
+                             np.stack([np.abs(analyses[n].response.load_to_los) for n in names]),
+                             {"units": "rad/N", "long_name": "closed-loop load to attitude"})
+        ds = ds.assign_coords(load_dof=list(plant.model.load_dofs))
+    return plant, dplant, ctrls, analyses, summary, ds
+
+
+def control_summary(scenario, upstream: dict | None = None) -> ControlResult:
+    """Analysis only (plant, controllers, margins, sensitivities): the ``jitterlab control`` document."""
+    cfg: ControlConfig = scenario.require("control")
+    model, source = modal_model_for(scenario, upstream or {})
+    plant, _, ctrls, analyses, summary, ds = _analyse(cfg, model, source)
+    return ControlResult(summary=summary, dataset=ds, plant=plant, controllers=ctrls, analyses=analyses)
+
+
+def _loads_history(loads_stage, plant):
+    """(t, F (N, k), unmatched names) from the loads stage, or None when it has no force history."""
+    if loads_stage is None:
+        return None
+    da = getattr(loads_stage, "forces", None)
+    ds = getattr(loads_stage, "dataset", None)
+    if not isinstance(da, xr.DataArray) and isinstance(ds, xr.Dataset):
+        for name in ("forces", "force"):
+            if name in ds and "load_dof" in ds[name].dims:
+                da = ds[name]
+                break
+    dofs = list(plant.model.load_dofs)
+    if isinstance(da, xr.DataArray) and "load_dof" in da.dims:
+        tdim = [d for d in da.dims if d != "load_dof"][0]
+        t = np.asarray(da[tdim].values, dtype=float)
+        names = [str(x) for x in da["load_dof"].values]
+        vals = np.asarray(da.transpose(tdim, "load_dof").values, dtype=float)
+    elif isinstance(ds, xr.Dataset) and any(d in ds for d in dofs):
+        names = [d for d in dofs if d in ds]
+        tdim = ds[names[0]].dims[0]
+        t = np.asarray(ds[tdim].values, dtype=float)
+        vals = np.column_stack([np.asarray(ds[d].values, dtype=float) for d in names])
+    else:
+        return None
+    F = np.zeros((t.size, len(dofs)))
+    unmatched = []
+    for j, nm in enumerate(names):
+        if nm in dofs:
+            F[:, dofs.index(nm)] = vals[:, j]
+        else:
+            unmatched.append(nm)
+    return t, F, unmatched
+
+
+def _phases(t, orbit_stage, transition):
+    geom = getattr(orbit_stage, "geometry", None)
+    if geom is None:
+        return None
+    e = geom.eclipse
+    if not np.isfinite(e.penumbra_start):
+        return np.full(t.size, "day")
+    f = geom.visible_fraction(t)
+    lab = np.where(f > 0.5, "day", "night").astype(object)
+    T = e.period
+    for start, end in ((e.penumbra_start, e.umbra_start), (e.umbra_end, e.penumbra_end)):
+        for k in range(int(np.floor(t.min() / T)) - 1, int(np.ceil(t.max() / T)) + 1):
+            a = start + k * T
+            b = end + k * T + transition
+            lab[(t >= a) & (t <= b)] = "transition"
+    return lab.astype(str)
+
+
+def run_stage(scenario, upstream: dict) -> ControlResult:
+    """Chain stage: analyse every controller and simulate the active one (see module docstring)."""
+    cfg: ControlConfig = scenario.require("control")
+    model, source = modal_model_for(scenario, upstream)
+    plant, dplant, ctrls, analyses, summary, ds = _analyse(cfg, model, source)
+    if cfg.simulate:
+        k = ctrls[cfg.active]
+        dt = k.dt
+        hist = _loads_history(upstream.get("loads"), plant)
+        orbit = upstream.get("orbit")
+        if cfg.simulation_duration > 0:
+            t0, dur = (float(hist[0][0]) if hist is not None else 0.0), cfg.simulation_duration
+        elif hist is not None:
+            t0, dur = float(hist[0][0]), float(hist[0][-1] - hist[0][0])
+        elif getattr(orbit, "geometry", None) is not None:
+            t0, dur = 0.0, float(orbit.geometry.period)
+        else:
+            t0, dur = 0.0, 600.0
+        n = int(np.floor(dur / dt + 1e-9)) + 1
+        t = t0 + np.arange(n) * dt
+        loads = None
+        unmatched: list = []
+        if hist is not None:
+            th, F, unmatched = hist
+            loads = np.column_stack([np.interp(t, th, F[:, j], left=0.0, right=F[-1, j])
+                                     for j in range(F.shape[1])]) if F.shape[1] else None
+        sim = simulate_closed_loop(dplant, k, t, loads=loads, sensors=cfg.sensors, actuators=cfg.actuators,
+                                   nonlinear=cfg.nonlinear)
+        ph = _phases(t, orbit, cfg.transition_duration)
+        if ph is not None:
+            sim["phase"] = ("time", ph, {"long_name": "orbital phase (transition, day, night)"})
+        att = {a: sim[f"attitude_{a}"].values for a in AXES}
+        lc = detect_limit_cycle(t, att["V2"], min_amplitude=0.0)
+        summary["simulation"] = {
+            "controller": cfg.active,
+            "path": sim.attrs["path"],
+            "duration_s": float(t[-1] - t[0]),
+            "steps": int(n),
+            "loads": "loads stage" if hist is not None else "none (sensor noise only)",
+            "unmatched_load_dofs": unmatched,
+            "peak_attitude_arcsec": {a: float(np.max(np.abs(att[a] - att[a].mean())) / ARCSEC) for a in AXES},
+            "rms_attitude_arcsec": {a: float(np.std(att[a]) / ARCSEC) for a in AXES},
+            "limit_cycle_V2": {"detected": lc.detected, "amplitude_arcsec": lc.amplitude / ARCSEC,
+                               "period_s": lc.period_s, "growth_ratio": lc.growth_ratio},
+        }
+        ds = xr.merge([ds, sim], combine_attrs="drop_conflicts")
+    return ControlResult(summary=summary, dataset=ds, plant=plant, controllers=ctrls, analyses=analyses)
