@@ -175,11 +175,10 @@ def free_free_modes(system: CoupledSystem, n_rigid: int = 6):
         component restrained to ground).
     """
     lam, Phi = scipy.linalg.eigh(system.K, system.M)
-    scale = max(abs(lam).max(), 1e-30)
-    near_zero = np.abs(lam) < 1e-9 * scale
-    if int(near_zero.sum()) != n_rigid or not np.all(near_zero[:n_rigid]):
-        raise InputError(f"coupled system: expected {n_rigid} rigid-body modes, found {int(near_zero.sum())} "
-                         "near-zero eigenvalues (a mechanism or a grounded component)")
+    # rigid-body eigenvalues are round-off; require a clear gap to the first flexible one
+    if len(lam) > n_rigid and not (np.abs(lam[:n_rigid]).max() < 1e-6 * lam[n_rigid]):
+        raise InputError(f"coupled system: expected {n_rigid} rigid-body modes well separated from the flexible "
+                         f"ones, got eigenvalues {lam[:n_rigid + 1]} (a mechanism or a grounded component)")
     E = np.zeros((system.M.shape[0], n_rigid))
     E[:n_rigid, :n_rigid] = np.eye(n_rigid)
     Mrr = E.T @ system.M @ E

@@ -1,0 +1,304 @@
+"""Structure stage: FE core, Craig-Bampton invariants, coupling, the HST model, modal transient."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.linalg
+import scipy.signal
+import scipy.sparse as sp
+
+from jitterlab.errors import InputError
+from jitterlab.modal import ModalModel
+from jitterlab.structure import (StructureConfig, build_coupled_system, coupled_modal_model, load_dof_groups,
+                                 modal_response, run_stage)
+from jitterlab.structure.craig_bampton import craig_bampton, free_frequencies_hz, validate_matrices
+from jitterlab.structure.coupling import rigid_body_mass_matrix
+from jitterlab.structure.fe import COMPONENTS, BeamSection, FEAssembler
+from jitterlab.structure.transient import foh_coefficients, modal_foh_response
+from jitterlab.structure.wing import build_wing
+
+
+# ------------------------------------------------------------------ fixtures
+def free_beam(ne=12, L=3.0):
+    """A free-free 3-D beam with an offset point mass and a rigid-linked node (all FE features)."""
+    fe = FEAssembler()
+    nodes = fe.add_nodes([f"n{i}" for i in range(ne + 1)], [(L * i / ne, 0.1 * i / ne, 0) for i in range(ne + 1)])
+    sec = BeamSection.thin_tube(70e9, 27e9, 2700.0, 0.05, 2e-3)
+    fe.add_beams(nodes[:-1], nodes[1:], sec, orientation=(0, 0, 1), axial_force=50.0)
+    off = fe.add_node("offset", (L / 2, 0.3, 0.2))
+    fe.add_rigid_link(nodes[ne // 2], off)
+    fe.add_point_mass(off, 2.0, inertia=np.diag([0.1, 0.2, 0.3]))
+    return fe.build(corotational_node="n0")
+
+
+def random_spd(n, seed, free=False):
+    """Random sparse stiffness (weighted graph Laplacian of a ring + chords) and mass."""
+    rng = np.random.default_rng(seed)
+    i = np.arange(n)
+    edges = [(i, (i + 1) % n), (i, (i + 7) % n), (rng.integers(0, n, n), rng.integers(0, n, n))]
+    rows, cols = np.concatenate([e[0] for e in edges]), np.concatenate([e[1] for e in edges])
+    keep = rows != cols
+    w = rng.uniform(0.5, 2.0, keep.sum())
+    A = sp.coo_matrix((w, (rows[keep], cols[keep])), shape=(n, n)).tocsr()
+    A = A + A.T
+    K = sp.diags(np.asarray(A.sum(axis=1)).ravel()) - A
+    if not free:
+        K = K + sp.diags(rng.uniform(0.0, 0.1, n))
+    M = sp.diags(rng.uniform(0.5, 1.5, n)) + 0.05 * sp.diags([np.ones(n - 1), np.ones(n - 1)], [-1, 1])
+    return K.tocsc(), M.tocsc()
+
+
+# ------------------------------------------------------------------ FE core
+def test_fe_matrices_symmetric_and_rigid_body_exact():
+    m = free_beam()
+    for A in (m.K, m.M):
+        assert abs(A - A.T).max() <= 1e-12 * abs(A).max()
+    R = m.rigid_body_modes()
+    # rigid motion is strain-free (also with the pre-stress, referred to the co-rotating root)
+    assert np.abs(m.K @ R).max() < 1e-9 * abs(m.K).max()
+    # and carries the total mass: beam + 2 kg point mass
+    sec = BeamSection.thin_tube(70e9, 27e9, 2700.0, 0.05, 2e-3)
+    L = np.hypot(3.0, 0.1)
+    np.testing.assert_allclose((R.T @ (m.M @ R))[0, 0], sec.mass_per_length * L + 2.0, rtol=1e-12)
+
+
+def test_rigid_link_transfers_offset_mass_inertia():
+    fe = FEAssembler()
+    a = fe.add_node("a", (0, 0, 0))
+    b = fe.add_node("b", (0, 2.0, 0))
+    fe.add_spring(a, "ux", 1.0)
+    fe.add_rigid_link(a, b)
+    fe.add_point_mass(b, 3.0)
+    m = fe.build()
+    # 3 kg at 2 m along y: I_xx = I_zz = 3·4 about a, coupling ux-rz = -m·y (u_x = -θ_z y)
+    M = m.M.toarray()
+    ix = {COMPONENTS[c]: k for k, c in enumerate(m.dof_comp)}
+    assert M[ix["rx"], ix["rx"]] == pytest.approx(12.0) and M[ix["rz"], ix["rz"]] == pytest.approx(12.0)
+    assert M[ix["ux"], ix["rz"]] == pytest.approx(-6.0)
+
+
+# ------------------------------------------------------------------ Craig-Bampton
+@pytest.fixture(scope="module")
+def beam_cb():
+    m = free_beam()
+    b = np.array([m.dof_index("n0", c) for c in COMPONENTS])
+    return m, b
+
+
+def test_cb_fixed_interface_equals_clamped_full_model(beam_cb):
+    m, b = beam_cb
+    cb = craig_bampton(m.K, m.M, b, 12)
+    i = cb.interior
+    lam = scipy.linalg.eigh(m.K.toarray()[np.ix_(i, i)], m.M.toarray()[np.ix_(i, i)], eigvals_only=True)[:12]
+    np.testing.assert_allclose(cb.fixed_interface_frequencies_hz, np.sqrt(lam) / (2 * np.pi), rtol=1e-8)
+    assert cb.orthogonality_error < 1e-10
+
+
+def test_cb_free_interface_converges_from_above(beam_cb):
+    m, b = beam_cb
+    full = free_frequencies_hz(m.K.toarray(), m.M.toarray())[6:14]
+    prev = None
+    for N in (8, 12, 24):
+        red = craig_bampton(m.K, m.M, b, N).free_frequencies_hz()[6:14]
+        k = min(len(red), len(full))
+        assert np.all(red[:k] >= full[:k] * (1 - 1e-9))      # Rayleigh-Ritz: upper bounds
+        if prev is not None:
+            assert np.all(red[:3] <= prev[:3] * (1 + 1e-9))     # adding modes can only lower them
+        prev = red
+    np.testing.assert_allclose(red[:4], full[:4], rtol=1e-4)   # 24 of 72 interior modes: lowest 4 to 2e-5
+
+
+def test_cb_zero_modes_is_guyan_and_keeps_rigid_body_mass(beam_cb):
+    m, b = beam_cb
+    cb = craig_bampton(m.K, m.M, b, 0)
+    K, M = m.K.toarray(), m.M.toarray()
+    i = cb.interior
+    T = np.zeros((m.n_dof, 6))
+    T[b] = np.eye(6)
+    T[i] = -np.linalg.solve(K[np.ix_(i, i)], K[np.ix_(i, b)])
+    np.testing.assert_allclose(cb.K, T.T @ K @ T, rtol=0, atol=1e-12 * np.abs(K).max())
+    np.testing.assert_allclose(cb.M, T.T @ M @ T, rtol=0, atol=1e-11 * np.abs(cb.M).max())
+    R = m.rigid_body_modes()
+    for N in (0, 10):
+        Mr = craig_bampton(m.K, m.M, b, N).M[:6, :6]
+        Rb = R[b]
+        np.testing.assert_allclose(Rb.T @ Mr @ Rb, R.T @ (m.M @ R), rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_cb_random_sparse_spd(seed):
+    n = 700  # above the dense limit: exercises the shift-invert Lanczos path
+    K, M = random_spd(n, seed)
+    b = np.arange(0, n, 60)
+    cb = craig_bampton(K, M, b, 10)
+    i = cb.interior
+    lam = scipy.linalg.eigh(K.toarray()[np.ix_(i, i)], M.toarray()[np.ix_(i, i)], eigvals_only=True)[:10]
+    np.testing.assert_allclose(cb.fixed_interface_frequencies_hz, np.sqrt(lam) / (2 * np.pi), rtol=1e-8)
+    full = free_frequencies_hz(K.toarray(), M.toarray())[:5]
+    red10 = cb.free_frequencies_hz()[:5]
+    red30 = craig_bampton(K, M, b, 30).free_frequencies_hz()[:5]
+    assert np.all(red10 >= full * (1 - 1e-9)) and np.all(red30 <= red10 * (1 + 1e-9))
+    assert cb.orthogonality_error < 1e-9
+
+
+def test_cb_random_free_model_keeps_rigid_mass():
+    K, M = random_spd(300, 3, free=True)   # Laplacian: one rigid mode (uniform motion)
+    b = np.array([0, 100, 200])
+    one = np.ones(300)
+    for N in (0, 8):
+        cb = craig_bampton(K, M, b, N)
+        assert one[:3] @ cb.M[:3, :3] @ one[:3] == pytest.approx(one @ (M @ one), rel=1e-12)
+        assert cb.free_frequencies_hz()[0] < 1e-6
+
+
+# ------------------------------------------------------------------ bad input
+def test_bad_inputs_named():
+    K, M = random_spd(50, 4)
+    Kd, Md = K.toarray(), M.toarray()
+    bad_m = Md.copy()
+    bad_m[0, 1] += 1.0
+    with pytest.raises(InputError, match="mass.*not symmetric"):
+        validate_matrices(Kd, bad_m, [0])
+    indef = Md.copy()
+    indef[3, 4] = indef[4, 3] = 5.0   # positive diagonal but indefinite
+    with pytest.raises(InputError, match="mass.*indefinite"):
+        validate_matrices(Kd, indef, [0])
+    with pytest.raises(InputError, match="stiffness.*same size"):
+        validate_matrices(Kd[:40, :40], Md, [0])
+    with pytest.raises(InputError, match="boundary.*out of range"):
+        validate_matrices(Kd, Md, [0, 50])
+    with pytest.raises(InputError, match="boundary.*repeated"):
+        validate_matrices(Kd, Md, [3, 3])
+    with pytest.raises(InputError, match="modes: expected at most"):
+        craig_bampton(Kd, Md, [0], 60)
+    # a mechanism: a free chain held at one end only by ... nothing (boundary on a detached piece)
+    Kf, Mf = random_spd(40, 5, free=True)
+    Kmech = sp.block_diag([Kf, Kf]).tocsc()
+    Mmech = sp.block_diag([Mf, Mf]).tocsc()
+    with pytest.raises(InputError, match="singular.*mechanism"):
+        craig_bampton(Kmech, Mmech, [0], 3)
+
+
+# ------------------------------------------------------------------ HST coupled model
+@pytest.fixture(scope="module")
+def hst():
+    return build_coupled_system(StructureConfig())
+
+
+def test_coupled_rigid_mass_equals_vehicle_and_modes_orthonormal(hst):
+    cfg = hst.config
+    E = hst.Phi[:, :6]
+    M6 = rigid_body_mass_matrix(cfg.telescope_mass, cfg.inertia)
+    Mrr = np.zeros((hst.system.M.shape[0], 6))
+    Mrr[:6] = np.eye(6)
+    # the vehicle's published mass properties are kept exactly (arrays subtracted, then re-added)
+    np.testing.assert_allclose(Mrr.T @ hst.system.M @ Mrr, M6, rtol=0, atol=1e-9 * cfg.telescope_mass)
+    P = hst.Phi
+    np.testing.assert_allclose(P.T @ hst.system.M @ P, np.eye(len(P)), atol=1e-9)
+    w2 = (2 * np.pi * hst.frequencies_hz) ** 2
+    np.testing.assert_allclose(P.T @ hst.system.K @ P, np.diag(w2), atol=1e-7 * w2.max())
+    assert np.abs(hst.system.K @ E).max() < 1e-8 * np.abs(hst.system.K).max()
+    assert np.all(hst.frequencies_hz[:6] == 0.0) and np.all(hst.frequencies_hz[6:] > 1e-3)
+
+
+def test_coupled_modes_converge_with_fixed_interface_modes(hst):
+    # Rayleigh-Ritz: 40 fixed-interface modes per wing bound the 150-mode model's lowest flexible
+    # modes from above (to the 1e-7 round-off of near-degenerate string modes) and match them
+    ref = build_coupled_system(dataclasses.replace(hst.config, fixed_interface_modes=150))
+    f40, fex = hst.frequencies_hz[6:16], ref.frequencies_hz[6:16]
+    assert np.all(f40 >= fex * (1 - 1e-7))
+    np.testing.assert_allclose(f40, fex, rtol=1e-4)
+
+
+def test_hst_paper_frequencies(hst):
+    m = hst.model
+    f = dict(zip(m.labels, m.frequencies_hz))
+    # paper / R10: out-of-plane ≈ 0.1-0.12 Hz, in-plane ≈ 0.6-0.66 Hz, the wings 10 % apart
+    assert 0.10 <= f["-V2 wing out-of-plane 1"] <= 0.12 and 0.11 <= f["+V2 wing out-of-plane 1"] <= 0.13
+    assert f["+V2 wing out-of-plane 1"] / f["-V2 wing out-of-plane 1"] == pytest.approx(1.11, abs=0.02)
+    assert 0.55 <= f["-V2 wing in-plane 1"] <= 0.62 and 0.62 <= f["+V2 wing in-plane 1"] <= 0.70
+    assert m.damping_ratio[6] == 0.01 and np.all(m.damping_ratio[:6] == 0)
+    g = load_dof_groups(m)
+    assert set(g) == {"+V2", "-V2"} and g["+V2"]["drum"] == ["+V2/drum:rot_V2"] and len(g["-V2"]["fwd"]) == 9
+
+
+def test_follower_tension_vs_no_tension():
+    # the blanket tension is a follower load: with it, the first out-of-plane mode goes UP (string
+    # stiffness of the blanket exceeds the booms' compressive softening), where a dead compression
+    # of T/2 per boom would lower it (and buckle the boom pair at the Euler load)
+    # (zero tension would leave the strings as mechanisms, so compare 10 N with 2 N)
+    base = StructureConfig(wing_stiffness_scale=(1.0, 1.0))
+    f_t = coupled_modal_model(base).frequencies_hz[6]
+    f_0 = coupled_modal_model(dataclasses.replace(base, blanket_tension=2.0)).frequencies_hz[6]
+    assert f_t > 1.05 * f_0
+
+
+def test_paper_transition_v1_two_orders_below(hst):
+    # paper: tip forces along V1 with the array plane in V2-V3 -> V1 response ~1e-2 of V2/V3
+    m = coupled_modal_model(dataclasses.replace(hst.config, array_rotation=np.pi / 2))
+    t = np.arange(0, 300.0, 0.05)
+    shape = np.where(t < 60, np.sin(np.pi * t / 120), 1.0)
+    F = np.zeros((len(t), len(m.load_dofs)))
+    for k, name in enumerate(m.load_dofs):
+        if "boom" in name and name.endswith(":V1"):
+            F[:, k] = shape * (1.0 if "/fwd/" in name else -1.0)
+    r = modal_response(m, t, F)
+    flex = r.qd[:, ~m.rigid_mask()] @ m.phi_cg[:, ~m.rigid_mask()].T
+    peak = np.abs(flex[:, 3:]).max(axis=0)
+    assert peak[0] < 0.03 * max(peak[1], peak[2])
+
+
+def test_run_stage_summary_and_dataset(hst):
+    from jitterlab.config import scenario_from_raw
+
+    sc = scenario_from_raw({"structure": {"max_flexible_modes": 10}}, "test")
+    res = run_stage(sc, {})
+    assert len(res.summary["modes"]) == 16 and set(res.summary["modes"][0]) == {"frequency_hz", "damping_ratio", "label"}
+    assert res.dataset["frequency"].attrs["units"] == "Hz" and isinstance(res.model, ModalModel)
+    assert res.summary["array_mass_kg"] == pytest.approx(2 * (159.0 + 8.0))
+
+
+def test_wing_builder_mass_and_bad_input():
+    w = build_wing(StructureConfig(), "-V2")
+    assert w.attach_point[1] == -2.1 and w.mass == pytest.approx(167.0)
+    with pytest.raises(InputError, match="wing_mass"):
+        build_wing(StructureConfig(wing_mass=20.0), "+V2")
+
+
+# ------------------------------------------------------------------ modal transient
+def test_foh_exact_for_ramps_and_vs_lsim():
+    rng = np.random.default_rng(0)
+    w = np.array([0.0, 0.7, 3.0, 12.0])
+    z = np.array([0.0, 0.02, 0.5, 1.5])     # rigid, light, heavy, over-damped
+    h = 0.05
+    t = np.arange(400) * h
+    f = rng.normal(size=(len(t), 4))
+    q0, v0 = rng.normal(size=4), rng.normal(size=4)
+    q, qd = modal_foh_response(w, z, h, f, q0, v0)
+    for j in range(4):
+        A = np.array([[0, 1], [-w[j] ** 2, -2 * z[j] * w[j]]])
+        sys = scipy.signal.StateSpace(A, [[0], [1]], np.eye(2), [[0], [0]])
+        _, y, _ = scipy.signal.lsim(sys, f[:, j], t, X0=[q0[j], v0[j]], interp=True)
+        # both are exact for linear-between-samples input: agreement to round-off
+        np.testing.assert_allclose(q[:, j], y[:, 0], rtol=0, atol=1e-9 * np.abs(y[:, 0]).max())
+        np.testing.assert_allclose(qd[:, j], y[:, 1], rtol=0, atol=1e-9 * np.abs(y[:, 1]).max())
+
+
+def test_undamped_energy_conserved():
+    w = 2 * np.pi * np.array([0.1, 0.6, 3.3])
+    q, qd = modal_foh_response(w, np.zeros(3), 0.025, np.zeros((40000, 3)), q0=[1.0, 0.5, 0.1], qd0=[0.0, 1.0, 0.0])
+    E = 0.5 * (qd**2 + (w * q) ** 2)
+    # 40 000 steps of an orthogonal (rotation) update: energy drifts only by round-off
+    np.testing.assert_allclose(E, np.broadcast_to(E[0], E.shape), rtol=1e-11)
+
+
+def test_modal_response_input_checks(hst):
+    m = hst.model
+    t = np.arange(10) * 0.1
+    with pytest.raises(InputError, match="F: expected shape"):
+        modal_response(m, t, np.zeros((10, 3)))
+    with pytest.raises(InputError, match="uniformly"):
+        modal_response(m, np.array([0, 0.1, 0.3]), np.zeros((3, len(m.load_dofs))))
+    q, qd = modal_response(m, t, np.zeros((10, m.n_modes)), generalized=True)
+    assert q.shape == (10, m.n_modes)
