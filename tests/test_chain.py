@@ -167,3 +167,41 @@ def test_dominant_frequencies_of_the_closed_loop_rates(hst):
     dom2 = ChainResult(scenario=hst, control=_R({}, att)).summary()["dominant_frequencies_hz"]
     assert dom2 == pytest.approx(dom, abs=1 / 1024)
     assert "dominant_frequencies_hz" not in ChainResult(scenario=hst).summary()
+
+
+def test_analyze_run_recovers_the_model_modes(hst):
+    """Free decays of the model's own modes (0.10/0.12 Hz in V2, 0.6 Hz in V3) after each
+    terminator, through simulated 10 Hz telemetry with gyro noise: identified within 1 %
+    (the ERA on a 3000-s decay resolves far better; 1 % leaves room for the noise)."""
+    from jitterlab.modal import ModalModel
+
+    pytest.importorskip("jitterlab.telemetry.analyze")
+    res = run_chain(hst, until="orbit")
+    e = res.orbit.geometry.eclipse
+    t = np.arange(0.0, e.period, 0.025)
+
+    def decay(f, z, t0):
+        s = (t - t0) % e.period
+        return np.exp(-2 * np.pi * f * z * s) * np.sin(2 * np.pi * f * np.sqrt(1 - z * z) * s)
+
+    A = 5e-7
+    r = {"V1": 0.05 * A * decay(0.1, 0.005, e.umbra_end),
+         "V2": A * (decay(0.1, 0.005, e.umbra_end) + decay(0.12, 0.005, e.umbra_end)),
+         "V3": A * decay(0.6, 0.01, e.umbra_end)}
+    ds = xr.Dataset({f"rate_{a}": ("time", v) for a, v in r.items()}, coords={"time": t})
+    phi = np.zeros((6, 4))
+    phi[3:, 0] = 1e-3
+    model = ModalModel(np.array([0, 0.1, 0.12, 0.6]), np.array([0, 0.005, 0.005, 0.01]), ("rigid", "a", "b", "c"),
+                       phi, (), np.zeros((0, 4)))
+
+    @dataclasses.dataclass(frozen=True)
+    class _S:
+        summary: dict
+        model: ModalModel
+        dataset: None = None
+
+    out = chain.analyze_run(dataclasses.replace(res, control=_R({}, ds), structure=_S({}, model)))
+    found = sorted(round(m["nearest_model_hz"], 3) for m in out["modes"])
+    assert {0.1, 0.12, 0.6} <= set(found)
+    assert out["max_relative_error"] < 0.01
+    assert chain.analyze_run(res) is None

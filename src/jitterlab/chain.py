@@ -16,6 +16,7 @@ ChainResult     one documented field per stage
 run_chain       run every available stage for a scenario (optionally up to a given stage)
 available_runners   stage -> runner, discovered now (``jitterlab.<stage>.run_stage``)
 diagnose_run    diagnosis of the run's own simulated telemetry (simulate -> diagnose)
+analyze_run     forensics of that telemetry and the structure modes it recovers
 body_rates      the run's body-rate history (closed loop, else open loop)
 dominant_frequencies   largest spectral line per axis of those rates
 """
@@ -34,7 +35,7 @@ import xarray as xr
 from jitterlab.config import Scenario
 from jitterlab.errors import InputError
 
-__all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "diagnose_run",
+__all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "diagnose_run", "analyze_run",
            "body_rates", "dominant_frequencies",
            "IMPORT_ERRORS"]
 
@@ -311,6 +312,46 @@ def dominant_frequencies(result: ChainResult, f_min_hz: float = 0.02) -> dict | 
         m = f >= f_min_hz
         out[a] = float(f[m][np.argmax(p[m])]) if np.any(m) and np.max(p[m]) > 0 else None
     return out
+
+
+def analyze_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0):
+    """Telemetry forensics on the run's own simulated gyro telemetry, and which of the
+    structure's modes it recovered.
+
+    Sequencing only: `jitterlab.simulate.telemetry_from_chain` -> `jitterlab.telemetry`
+    validation and `analyze` (modal identification included).
+
+    Returns
+    -------
+    dict or None
+        ``modes`` (identified: axis, frequency_hz, damping_ratio, nearest_model_hz,
+        relative_error), ``peaks_hz`` {axis: [f...]}, ``max_relative_error`` over the identified
+        modes; None without a closed loop, a structure model or the telemetry package.
+    """
+    model = getattr(result.structure, "model", None)
+    if getattr(result, "control", None) is None or model is None:
+        return None
+    try:
+        from jitterlab.telemetry.analyze import analyze
+        from jitterlab.telemetry.readers import validate_frame
+    except ImportError:
+        return None
+    from jitterlab.simulate import telemetry_from_chain
+
+    frame, _ = telemetry_from_chain(result, rate_hz=rate_hz, seed=seed)
+    an = analyze(validate_frame(frame, source="simulated telemetry"))
+    f_model = np.asarray(model.frequencies_hz)[~model.rigid_mask()]
+    modes = []
+    for m in an.summary.get("modes", []):
+        f = m.get("frequency_hz")
+        if f is None or f_model.size == 0:
+            continue
+        near = float(f_model[np.argmin(np.abs(f_model - f))])
+        modes.append({**m, "nearest_model_hz": near, "relative_error": abs(f - near) / near})
+    peaks = {a: [p["frequency_hz"] for p in v.get("peaks", [])] for a, v in an.summary.get("axes", {}).items()}
+    return {"modes": modes, "peaks_hz": peaks,
+            "max_relative_error": max((m["relative_error"] for m in modes), default=None),
+            "warnings": list(an.summary.get("warnings", []))}
 
 
 def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, catalog: str = "hst"):

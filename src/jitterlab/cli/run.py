@@ -95,10 +95,11 @@ def register(app: typer.Typer) -> None:
         scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or path to a TOML file."),
         out: Path = typer.Option(Path("jitterlab-out"), "--out", help="Output directory."),
         json_out: bool = typer.Option(False, "--json", help="Print the summary as one JSON document on stdout."),
-        no_report: bool = typer.Option(False, "--no-report", help="Skip figures/ and report.html."),
+        no_report: bool = typer.Option(False, "--no-report", help="Skip figures/, report.html and the analysis "
+                                       "and diagnosis of the run's simulated telemetry."),
     ):
         """Run the whole chain (orbit -> thermal -> loads -> structure -> control -> pointing)."""
-        from jitterlab.chain import IMPORT_ERRORS, STAGES, diagnose_run, run_chain
+        from jitterlab.chain import IMPORT_ERRORS, STAGES, analyze_run, diagnose_run, run_chain
         from jitterlab.config import load_scenario
         from jitterlab.errors import InputError
 
@@ -110,6 +111,9 @@ def register(app: typer.Typer) -> None:
             advance(1, description="diagnosing simulated telemetry, writing results and report")
             diag = None if no_report else diagnose_run(result)
             extra = {"diagnosis": _diagnosis_summary(diag)} if diag is not None else {}
+            ident = None if no_report else analyze_run(result)
+            if ident is not None:
+                extra["telemetry_analysis"] = ident
             written = write_outputs(result, out, report=not no_report, extra=extra,
                                     diagnosis_html=_diagnosis_html(diag))
         for name, why in IMPORT_ERRORS.items():

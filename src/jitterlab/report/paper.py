@@ -134,6 +134,18 @@ def _blames_arrays(doc):
                       "pass" if top == "solar_arrays" else "fail")
 
 
+def _modes_recovered(doc):
+    paper = "flight-data spectra show the arrays' modes (0.1 Hz V1/V2, 0.6 Hz V3)"
+    modes = _get(doc, "telemetry_analysis.modes")
+    if not modes:
+        return PaperCheck("analyze recovers the model's modes", paper, "n/a", "n/a")
+    err = _num(_get(doc, "telemetry_analysis.max_relative_error"))
+    txt = ", ".join(f"{m['frequency_hz']:.3f}" for m in modes[:6]) + f" Hz (worst {100 * err:.1f} % off)"
+    # Identification on 10 Hz telemetry of one orbit: within 2 % of a model mode.
+    return PaperCheck("analyze recovers the model's modes", paper, txt, "pass" if err is not None and err <= 0.02
+                      else "fail")
+
+
 _ORBIT = [
     _range_check("orbital period", "~96.9 min at 330 n mi", "orbit.period_s", 96.5 * 60, 97.3 * 60,
                  fmt="{:.1f} s"),
@@ -148,7 +160,8 @@ _THERMAL = [
 #: Scenario name -> the checks that apply to it (other scenarios get the orbit checks only).
 CHECKS: dict[str, list[Callable[[Mapping], PaperCheck]]] = {
     "hst-1990": _ORBIT + _THERMAL + [_peak_transition, _dominant("V1", 0.1, 0.03), _dominant("V2", 0.1, 0.03),
-                                     _dominant("V3", 0.6, 0.1), _beating, _blames_arrays],
+                                     _dominant("V3", 0.6, 0.1), _beating, _modes_recovered,
+                                     _blames_arrays],
     "hst-1990-phase1": _ORBIT + [_within(0.5, "for a larger part of the orbit than the baseline")],
     "hst-1990-phase3": _ORBIT + [_within(0.90, "for ~95 % of the orbit")],
     "hst-1993": [_within(0.95, "for >= 95 % of the orbit"), _worst_below(0.012)],
