@@ -138,10 +138,39 @@ def test_arrays_rank_first_wheels_present_but_not_dominant(array_wheel_diagnosis
     assert wheels.score < 0.2 * first.score
     assert [v.source for v in d.ranking].index("reaction_wheels") > 0
     # the paper's other mechanisms are eliminated by frequency, timing or spectral character
-    for src in ("data_recorders", "fine_guidance_sensors", "magnetic_torquers", "ssm_thermal_creak", "aperture_door"):
+    for src in ("data_recorders", "magnetic_torquers", "ssm_thermal_creak", "aperture_door"):
         assert d.verdict(src).verdict == "eliminated", src
+    # the FGS band (1-20 Hz) reaches above the 2.5 Hz Nyquist frequency: unless the telemetry was
+    # anti-alias filtered, its upper part could fold onto anything -> undetermined, not a pass
+    assert d.verdict("fine_guidance_sensors").verdict == "undetermined"
     # the dominant line: 0.1 Hz about V2 (within one 1/512 Hz Welch bin)
     assert d.dominant_frequencies_hz["V2"] == pytest.approx(0.1, abs=1.0 / 512)
+
+
+def test_antialiased_telemetry_eliminates_sources_above_nyquist():
+    import dataclasses
+
+    t, rate, sun = array_wheel_record()
+    ev = evidence_from_series(series_from_arrays(t, rate, sun=sun))
+    d = diagnose(dataclasses.replace(ev, antialiased=True), HST)
+    fgs = d.verdict("fine_guidance_sensors")
+    assert fgs.verdict == "eliminated"  # paper: "no output below 1 Hz"
+    assert "anti-alias" in fgs.checks[0].text
+    assert d.ranking[0].source == "solar_arrays"
+
+
+def test_alias_of_a_mode_above_nyquist_is_reported_not_passed():
+    # 1 s gyro samples, as in the paper: the 0.6 Hz in-plane mode appears at 0.4 Hz
+    t = np.arange(0.0, 4000.0, 1.0)
+    rate = 1e-9 * np.random.default_rng(7).standard_normal((3, t.size))
+    rate[2] += 2e-7 * (_ring(t, 500.0, 0.6, 0.003) + _ring(t, 2500.0, 0.6, 0.003))
+    d = diagnose(evidence_from_series(series_from_arrays(t, rate)), HST)
+    assert d.dominant_frequencies_hz["V3"] == pytest.approx(0.4, abs=0.005)
+    arrays = d.verdict("solar_arrays")
+    freq = arrays.checks[0]
+    assert freq.status == "undetermined" and "alias to 0.25-0.5 Hz" in freq.text
+    assert freq.values["alias_fraction"] > 0.9
+    assert arrays.verdict == "undetermined"
 
 
 def test_array_evidence_in_words_and_numbers(array_wheel_diagnosis):

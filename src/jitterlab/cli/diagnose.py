@@ -23,6 +23,8 @@ def register(app: typer.Typer) -> None:
         gyro_axes: Path = typer.Option(None, "--gyro-axes", help="Gyro input axes file for g1..gN columns."),
         no_modes: bool = typer.Option(False, "--no-modes", help="Skip modal identification (faster; the decay "
                                       "test then uses the band envelopes)."),
+        antialiased: bool = typer.Option(False, "--antialiased", help="The telemetry was low-pass filtered before "
+                                         "sampling: nothing above Nyquist is aliased into it."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
     ):
         """Weigh every candidate source of the catalog against the telemetry evidence.
@@ -51,6 +53,10 @@ def register(app: typer.Typer) -> None:
             if telemetry is not None:
                 raise InputError("--telemetry: only used with an analyze document (.json) as FILE")
             ev = evidence_from_file(file, rate_unit=rate_unit, gyro_axes=axes, identify_modes=not no_modes)
+        if antialiased:
+            import dataclasses as _dc
+
+            ev = _dc.replace(ev, antialiased=True)
         result = diagnose(ev, cat)
         if json_out:
             emit_json(result.to_dict())

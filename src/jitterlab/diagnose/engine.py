@@ -213,43 +213,67 @@ def _pct(x: float) -> str:
     return f"{100.0 * x:.1f} %"
 
 
-def _alias(f: float, fs: float) -> float:
-    return abs(f - fs * round(f / fs))
-
-
 # --------------------------------------------------------------------------------------------
 # necessary tests
 # --------------------------------------------------------------------------------------------
+def _alias_image(lo: float, hi: float, fs: float) -> tuple[float, float]:
+    """Hull of the frequencies [Hz] onto which ``[lo, hi]`` (above Nyquist) folds at rate `fs`."""
+    if hi - lo >= 0.5 * fs:
+        return 0.0, 0.5 * fs
+    f = np.linspace(lo, hi, 512)
+    img = np.abs(f - fs * np.round(f / fs))
+    return float(img.min()), float(img.max())
+
+
 def _frequency(rec: _Record, src: Source) -> tuple[Check | None, float, list]:
-    """Returns the check, the explained fraction and the bands (lo, hi, band) holding energy."""
-    ev, nyq = rec.ev, rec.ev.nyquist_hz
+    """Returns the check, the explained fraction and the bands (lo, hi, band) holding energy.
+
+    A band (or the part of it) above Nyquist cannot be seen directly; the energy found where it
+    would alias is reported, but only ever makes the test undetermined (the telemetry may have
+    been filtered or averaged before sampling, and an alias is not proof). With
+    ``evidence.antialiased`` nothing above Nyquist reaches the record, so such parts cannot
+    explain what is in it.
+    """
+    ev, nyq, fs = rec.ev, rec.ev.nyquist_hz, rec.ev.sample_rate_hz
     if src.any_frequency:
         return None, 1.0, [_any_band(rec)]
-    parts, energetic, unseen = [], [], []
-    explained = 0.0
+    parts, energetic, hidden, aliased = [], [], [], []
+    explained = alias_frac = 0.0
+    min_frac = rec.cat.analysis.min_fraction
     for band in src.bands:
-        if band.low_hz >= nyq:
-            unseen.append(band)
-            parts.append(f"{band.describe()} is above the Nyquist frequency {nyq:g} Hz (it would alias to "
-                         f"{_alias(band.low_hz, ev.sample_rate_hz):.3g}-{_alias(min(band.high_hz, band.low_hz + nyq), ev.sample_rate_hz):.3g} Hz"
-                         " unless filtered)")
-            continue
-        hi = min(band.high_hz, nyq)
-        frac = float(rec.band_var(band.low_hz, hi).sum() / rec.total)
-        explained += frac
-        clip = f" (seen up to {hi:g} Hz)" if hi < band.high_hz else ""
-        parts.append(f"{_pct(frac)} of the disturbance variance lies in {band.describe()}{clip}"
-                     + (f" [{band.label}]" if band.label else ""))
-        if frac >= rec.cat.analysis.min_fraction:
-            energetic.append((band.low_hz, hi, band))
+        label = f" [{band.label}]" if band.label else ""
+        if band.low_hz < nyq:
+            hi = min(band.high_hz, nyq)
+            frac = float(rec.band_var(band.low_hz, hi).sum() / rec.total)
+            explained += frac
+            clip = f" (seen up to the {nyq:g} Hz Nyquist frequency)" if hi < band.high_hz else ""
+            parts.append(f"{_pct(frac)} of the disturbance variance lies in {band.describe()}{clip}{label}")
+            if frac >= min_frac:
+                energetic.append((band.low_hz, hi, band))
+        if band.high_hz > nyq and ev.antialiased:
+            parts.append(f"above {nyq:g} Hz the band is removed by the telemetry's anti-alias filter")
+        elif band.high_hz > nyq:
+            h_lo = max(band.low_hz, nyq)
+            a_lo, a_hi = _alias_image(h_lo, band.high_hz, fs)
+            afrac = float(rec.band_var(a_lo, a_hi).sum() / rec.total)
+            hidden.append(band)
+            what = "the band" if band.low_hz >= nyq else f"its part above {nyq:g} Hz"
+            parts.append(f"{what} ({h_lo:g}-{band.high_hz:g} Hz{label if band.low_hz >= nyq else ''}) is above "
+                         f"the Nyquist frequency and would alias to {a_lo:.3g}-{a_hi:.3g} Hz, which holds "
+                         f"{_pct(afrac)} of the disturbance variance")
+            if afrac >= min_frac:
+                aliased.append(band)
+                alias_frac = max(alias_frac, afrac)
     if rec.strongest is not None:
         ax, f, _ = rec.strongest
         parts.append(f"strongest line {f:.3g} Hz about {ax}")
-    vals = {"explained_fraction": explained}
+    vals = {"explained_fraction": explained, "alias_fraction": alias_frac}
     if energetic:
         status = "pass"
-    elif unseen:
+    elif hidden:
         status = "undetermined"
+        if not aliased:
+            parts.append("no energy at the alias either, but filtering before sampling could hide it")
     else:
         status = "fail"
     return Check("frequency", status, True, "; ".join(parts), vals), explained, energetic

@@ -257,6 +257,9 @@ class Evidence:
     series : Series or None
         The record itself, for the time-domain tests; None for an ``analyze`` document alone.
     warnings : tuple of str
+    antialiased : bool
+        True when the telemetry was low-pass filtered before sampling, so that nothing above
+        the Nyquist frequency folds into the record (default False: aliasing possible).
     """
 
     sample_rate_hz: float
@@ -270,6 +273,7 @@ class Evidence:
     spectrum: Spectrum | None = None
     series: Series | None = None
     warnings: tuple[str, ...] = ()
+    antialiased: bool = False
 
     @property
     def nyquist_hz(self) -> float:
