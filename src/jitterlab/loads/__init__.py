@@ -182,10 +182,15 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
 
     Examples
     --------
-    >>> from jitterlab.config import load_scenario
-    >>> r = run_stage(load_scenario("hst-1993"), {})
-    >>> r.summary["slip_events"]
-    0
+    The 1993 mechanisms (drum brake, bedsprings) on a scenario with only [orbit] and [loads]
+    (no thermal stage: the paper's gradient; no structure: no transition response):
+
+    >>> from jitterlab.config import scenario_from_raw
+    >>> sc = scenario_from_raw({"orbit": {"beta": 0.0}, "loads": {"drum": {"brake": True},
+    ...                         "compensator": {"kind": "bedsprings"}}}, "example")
+    >>> r = run_stage(sc, {})
+    >>> r.summary["slip_events"], r.summary["transition"], round(r.summary["max_tip_deflection_m"], 3)
+    (0, None, 0.372)
     """
     from jitterlab.orbit import orbit_geometry
     from jitterlab.loads.transition import (

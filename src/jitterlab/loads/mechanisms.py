@@ -76,11 +76,13 @@ def wing_axes(side: str, array_rotation: float = 0.0):
     Examples
     --------
     >>> [v.tolist() for v in wing_axes("+V2")]
-    [[1.0, 0.0, -0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
     """
     s = 1.0 if side == "+V2" else -1.0
     c, si = math.cos(array_rotation), math.sin(array_rotation)
-    return np.array([c, 0.0, -si]), np.array([0.0, s, 0.0]), np.array([si, 0.0, c])
+    # drop round-off components (cos 90° = 6e-17) so that no spurious load DOF appears
+    c, si = (0.0 if abs(c) < 1e-12 else c), (0.0 if abs(si) < 1e-12 else si)
+    return np.array([c, 0.0, -si]) + 0.0, np.array([0.0, s, 0.0]), np.array([si, 0.0, c])
 
 
 def boom_case(boom: str, cfg: LoadsConfig) -> str:
