@@ -1,0 +1,106 @@
+"""``jitterlab run``: files, the JSON contract of DESIGN.md, all-or-nothing output, errors.
+
+These tests run the chain with the orbit stage only (``until``-style stand-in runners), so
+that they stay fast whatever the physics stages cost; the full built-in scenarios are run by
+the slow test at the end and by benchmarks/bench_chain.py.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from jitterlab import chain
+from jitterlab.cli import main
+from jitterlab.errors import InputError
+
+
+@pytest.fixture
+def orbit_only(monkeypatch):
+    monkeypatch.setattr(chain, "RUNNERS", {"orbit": chain.RUNNERS["orbit"]})
+
+
+def test_run_writes_every_file_and_one_json_document(tmp_path, capsys, orbit_only):
+    out = tmp_path / "out"
+    rc = main(["run", "hst-1990", "--out", str(out), "--json"])
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    doc = json.loads(cap.out)  # stdout is exactly one JSON document
+    assert doc["scenario"] == "hst-1990"
+    assert doc["orbit"]["period_s"] == pytest.approx(96.92 * 60, abs=1.0)  # 330 n mi (verification.md)
+    assert doc["stages_missing"] == list(chain.STAGES[1:])
+    assert json.loads((out / "summary.json").read_text()) == doc
+    assert (out / "results.nc").stat().st_size > 0
+    assert (out / "figures" / "illumination.png").read_bytes()[:4] == b"\x89PNG"
+    assert "<!DOCTYPE html>" in (out / "report.html").read_text()
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # staging removed
+    import xarray as xr
+
+    with xr.open_dataset(out / "results.nc") as ds:
+        assert ds["orbit_f"].attrs["units"] == "1" and float(ds["orbit_f"].min()) == 0.0
+
+
+def test_failing_stage_leaves_nothing(tmp_path, capsys, monkeypatch):
+    def bad(scenario, upstream):
+        raise InputError("[thermal] absorptance: expected a value <= 1, got 2")
+
+    monkeypatch.setattr(chain, "RUNNERS", {"orbit": chain.RUNNERS["orbit"], "thermal": bad})
+    monkeypatch.setattr(chain, "_NEEDS_TABLE", ("orbit",))
+    out = tmp_path / "out"
+    rc = main(["run", "hst-1990", "--out", str(out)])
+    cap = capsys.readouterr()
+    assert rc == 2 and "absorptance" in cap.err and "Traceback" not in cap.err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_failing_report_leaves_nothing(tmp_path, capsys, monkeypatch, orbit_only):
+    import jitterlab.report
+
+    def broken(*a, **k):
+        raise InputError("report: cannot render")
+
+    monkeypatch.setattr(jitterlab.report, "write_report", broken)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("user file")
+    rc = main(["run", "--out", str(out)])
+    assert rc == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]          # no staging directory left
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]           # nothing half-written
+
+
+def test_bad_scenario_and_out_are_user_errors(tmp_path, capsys, orbit_only):
+    rc = main(["run", "no-such-scenario", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "unknown scenario" in err and "hst-1990" in err and "Traceback" not in err
+    f = tmp_path / "file"
+    f.write_text("x")
+    rc = main(["run", "--out", str(f)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--out" in err and f.read_text() == "x"
+    bad = tmp_path / "bad.toml"
+    bad.write_text('extends = "hst-1990"\n[orbit]\nbeta = "1 m"\n')
+    rc = main(["run", str(bad), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "beta" in err and not (tmp_path / "o").exists()
+
+
+def test_builtin_scenarios_are_listed():
+    from jitterlab.config import builtin_scenarios, load_scenario
+
+    names = builtin_scenarios()
+    for n in ("hst-1990", "hst-1990-phase1", "hst-1990-phase3", "hst-1993"):
+        assert n in names and names[n]
+        assert load_scenario(n).name == n
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["hst-1990", "hst-1990-phase1", "hst-1990-phase3", "hst-1993"])
+def test_full_builtin_scenario_runs(tmp_path, capsys, name):
+    rc = main(["run", name, "--out", str(tmp_path / name), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert rc == 0 and doc["scenario"] == name
+    for key in ("requirement_arcsec", "window_s", "rms_arcsec", "peak_arcsec", "fraction_within_requirement",
+                "worst_window_rms_arcsec"):
+        assert key in doc["pointing"]
