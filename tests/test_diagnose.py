@@ -321,6 +321,49 @@ def test_terminators_and_controller_phase_of_a_pd_law():
     assert cp.coherence == pytest.approx(1.0, abs=1e-3)
 
 
+@pytest.mark.parametrize("kp, kd, f_hz", [(1.58, 1.76, 0.1), (1.58, 1.76, 0.6), (0.2, 3.0, 0.05), (4.0, 0.5, 0.3)])
+def test_controller_phase_matches_an_independent_cross_spectrum(kp, kd, f_hz):
+    # Independent implementation: the phase of scipy.signal.csd(w, tau) at the line, and the
+    # analytic lag atan(Kp / (W Kd)) of a PD law, for damped sinusoidal rates plus noise.
+    from scipy import signal
+
+    fs = 10.0
+    t = np.arange(0.0, 3000.0, 1.0 / fs)
+    W = 2 * np.pi * f_hz
+    env = np.exp(-2e-4 * t)
+    w = env * np.sin(W * t)
+    theta = -env * np.cos(W * t) / W  # integral of w up to O(decay / W)
+    rng = np.random.default_rng(8)
+    tau = -(kp * theta + kd * w) + 1e-3 * rng.standard_normal(t.size)
+    s = series_from_arrays(t, np.vstack([w, 0 * w, 0 * w]), torque_B=np.vstack([tau, 0 * w, 0 * w]))
+    cp = controller_phase(s, 0, f_hz)
+    f, pxy = signal.csd(w, tau, fs=fs, nperseg=4096)
+    k = int(np.argmin(np.abs(f - f_hz)))
+    phase_csd = np.degrees(np.angle(pxy[k]))  # scipy: conj(X) Y -> phase of tau relative to w
+    assert abs((cp.phase_deg - phase_csd + 180) % 360 - 180) < 1.0
+    assert cp.lag_deg == pytest.approx(np.degrees(np.arctan(kp / (W * kd))), abs=1.0)
+    assert cp.power < 0  # a PD law always removes energy
+
+
+def test_run_stage_diagnoses_upstream_telemetry():
+    import types
+
+    import xarray as xr
+
+    from jitterlab.diagnose import run_stage
+
+    t, rate, sun = array_wheel_record(duration=2400.0, t_sunset=1800.0)
+    ds = xr.Dataset({"v1": ("t", rate[0]), "v2": ("t", rate[1]), "v3": ("t", rate[2]), "sun": ("t", sun)},
+                    coords={"t": t})
+    res = run_stage(None, {"telemetry": types.SimpleNamespace(dataset=ds)})
+    assert res.summary["ranking"][0]["source"] == "solar_arrays"
+    assert res.html.startswith("<section") and res.dataset is None
+    from jitterlab.errors import InputError
+
+    with pytest.raises(InputError, match="no upstream stage produced telemetry"):
+        run_stage(None, {})
+
+
 # --------------------------------------------------------------------------------------------
 # missing data, the analyze document, bad input
 # --------------------------------------------------------------------------------------------
