@@ -215,6 +215,20 @@ def output_covariances(y, max_lag: int) -> np.ndarray:
     return r / (n - np.arange(max_lag + 1))[:, None, None]
 
 
+def _leading_svd(a: np.ndarray, k: int, n_power: int = 6):
+    """Leading `k` singular triplets of `a` by a seeded randomised range finder with power
+    iterations (Halko, Martinsson & Tropp 2011); the full SVD when `a` is small. Deterministic."""
+    if min(a.shape) <= 2 * k:
+        return np.linalg.svd(a, full_matrices=False)
+    rng = np.random.default_rng(12345)
+    q, _ = np.linalg.qr(a @ rng.standard_normal((a.shape[1], k + 10)))
+    for _ in range(n_power):
+        q, _ = np.linalg.qr(a.T @ q)
+        q, _ = np.linalg.qr(a @ q)
+    ub, s, vt = np.linalg.svd(q.T @ a, full_matrices=False)
+    return (q @ ub)[:, :k], s[:k], vt[:k]
+
+
 def ssi_cov_poles(y, dt: float, orders=range(2, 41, 2), n_block_rows: int | None = None, fmin_hz: float = 0.0,
                   fmax_hz: float | None = None, zeta_max: float = 0.2, min_period_s: float | None = None,
                   mpc_min: float = 0.0, contribution_min: float = 0.02) -> list[Poles]:
@@ -256,7 +270,7 @@ def ssi_cov_poles(y, dt: float, orders=range(2, 41, 2), n_block_rows: int | None
     for a in range(i):
         for b in range(i):
             t[a * m:(a + 1) * m, b * m:(b + 1) * m] = r[i + a - b]
-    u, s, vt = np.linalg.svd(t)
+    u, s, vt = _leading_svd(t, max(orders) + 20)
     out = []
     for order in orders:
         order = int(min(order, s.size))
