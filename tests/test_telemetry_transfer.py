@@ -1,0 +1,69 @@
+"""Transfer-function test: H1/H2 + coherence from random torque and gyro rate; modal fit."""
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from jitterlab.telemetry.transfer import fit_modal_frf, frf_estimate, frf_model
+
+J = 8.0e4  # kg m^2, EST HST-like inertia about V2 (order of magnitude)
+MODES = [(0.10, 0.010, 3e-5), (0.60, 0.005, 1e-5)]  # (f [Hz], zeta, residue [1/(kg m^2)])
+
+
+def _plant_tf():
+    num, den = np.array([1.0 / J]), np.array([1.0, 0.0])
+    for f, z, r in MODES:
+        w = 2 * np.pi * f
+        n2, d2 = np.array([r, 0.0]), np.array([1.0, 2 * z * w, w * w])
+        num, den = np.polyadd(np.polymul(num, d2), np.polymul(n2, den)), np.polymul(den, d2)
+    return num, den
+
+
+def _simulate(fs=4.0, duration=40000.0, noise=0.02, seed=4):
+    rng = np.random.default_rng(seed)
+    n = int(duration * fs)
+    u = 0.5 * rng.standard_normal(n)  # random torque command [N m], held for one sample
+    bd, ad, _ = signal.cont2discrete(_plant_tf(), 1 / fs, method="zoh")
+    y = signal.lfilter(np.ravel(bd), ad, u)
+    return u, y + noise * np.std(y) * rng.standard_normal(n)
+
+
+def test_h1_h2_coherence_recover_the_plant():
+    fs = 4.0
+    u, y = _simulate(fs)
+    fr = frf_estimate(u, y, fs, nperseg=int(2000 * fs))
+    band = (fr.frequency_hz > 0.03) & (fr.frequency_hz < 0.7)
+    h = frf_model(fr.frequency_hz[band], 1 / J, MODES) * np.exp(-1j * np.pi * fr.frequency_hz[band] / fs)
+    # Away from resonances (window bias) H1 matches the ZOH plant within its random error,
+    # eps = sqrt(1 - g2) / sqrt(2 n_d g2) (Bendat & Piersol eq. 9.90): the error / (eps + 1 %)
+    # has a median below 1.5 and a 95th percentile below 3 (a Rayleigh-like magnitude).
+    # Antiresonances (low output, low coherence) are left out: coherence >= 0.6 only.
+    off = np.abs(fr.frequency_hz[band] - 0.1) > 0.02
+    off &= np.abs(fr.frequency_hz[band] - 0.6) > 0.02
+    off &= fr.coherence[band] >= 0.6
+    assert off.sum() > 0.3 * band.sum()
+    g2 = fr.coherence[band][off]
+    eps = np.sqrt((1 - g2) / (2 * fr.n_averages * g2))
+    err = np.abs(fr.h1[band][off] - h[off]) / np.abs(h[off])
+    ratio = err / (eps + 0.01)
+    assert np.median(ratio) < 1.5 and np.percentile(ratio, 95) < 3.0
+    # output noise only: H2 >= H1 in magnitude and coherence = H1/H2
+    np.testing.assert_allclose(fr.coherence[band], np.abs(fr.h1[band] / fr.h2[band]), rtol=1e-8)
+    # at the resonances the response dominates the 2 % output noise (at 0.1 Hz the half-power
+    # band is 0.002 Hz, four 0.0005-Hz bins: window leakage costs a few % of coherence)
+    for f0 in (0.1, 0.6):
+        assert fr.coherence[np.argmin(abs(fr.frequency_hz - f0))] > 0.85
+
+
+def test_modal_fit_recovers_modes():
+    fs = 4.0
+    u, y = _simulate(fs)
+    fit = fit_modal_frf(frf_estimate(u, y, fs, nperseg=int(2000 * fs)), fmin_hz=0.02, fmax_hz=1.5)
+    assert len(fit.modes) == 2
+    for m, (f, z, r) in zip(fit.modes, MODES):
+        assert m["frequency_hz"] == pytest.approx(f, rel=0.005)  # issue 7 tolerance
+        assert m["damping_ratio"] == pytest.approx(z, rel=0.30)
+        assert m["residue"] == pytest.approx(r, rel=0.2)
+    assert fit.inertia == pytest.approx(J, rel=0.1)
+    assert fit.delay_s == pytest.approx(0.5 / fs, rel=0.2)  # the zero-order hold's half sample
+    assert fit.scenario_modes()[0].keys() == {"frequency_hz", "damping_ratio"}
