@@ -282,6 +282,13 @@ class Margins:
     disk_gain_margin_db, disk_phase_margin_deg : float
     peak_sensitivity_db : float
     gain_crossovers_hz, phase_crossovers_hz : tuple of float
+    lower_gain_margin_db : float
+        The negative gain margin closest to 0 dB (gain reduction that destabilises a
+        conditionally stable loop, e.g. the PID's low-frequency phase crossover); -inf if none.
+    lower_gain_margin_frequency_hz : float
+    upper_gain_margin_db : float
+        The smallest positive gain margin; inf if none.
+    upper_gain_margin_frequency_hz : float
     """
 
     gain_margin_db: float
@@ -294,6 +301,10 @@ class Margins:
     peak_sensitivity_db: float
     gain_crossovers_hz: tuple
     phase_crossovers_hz: tuple
+    lower_gain_margin_db: float = -float("inf")
+    lower_gain_margin_frequency_hz: float = float("nan")
+    upper_gain_margin_db: float = float("inf")
+    upper_gain_margin_frequency_hz: float = float("nan")
 
     @property
     def summary(self) -> dict:
@@ -339,7 +350,13 @@ def margins(loop_fn, f_hz) -> Margins:
         j = int(np.argmin(np.abs(gm_all)))
         gm, gm_f = float(gm_all[j]), float(pc[j])
     else:
-        gm, gm_f = float("inf"), float("nan")
+        gm, gm_f, gm_all = float("inf"), float("nan"), np.zeros(0)
+    lo = np.flatnonzero(gm_all < 0)
+    hi = np.flatnonzero(gm_all >= 0)
+    lgm, lgm_f = ((float(gm_all[lo].max()), float(pc[lo][np.argmax(gm_all[lo])])) if lo.size
+                  else (-float("inf"), float("nan")))
+    ugm, ugm_f = ((float(gm_all[hi].min()), float(pc[hi][np.argmin(gm_all[hi])])) if hi.size
+                  else (float("inf"), float("nan")))
     mag = np.abs(L) - 1.0
     idx = np.flatnonzero(np.sign(mag[:-1]) * np.sign(mag[1:]) < 0)
     gc = _refine(lambda x: float(np.abs(loop_fn(np.array([x]))[0]) - 1.0), f, idx)
@@ -360,7 +377,9 @@ def margins(loop_fn, f_hz) -> Margins:
     return Margins(gain_margin_db=gm, gain_margin_frequency_hz=gm_f, phase_margin_deg=pm,
                    phase_margin_frequency_hz=pm_f, disk_margin=alpha, disk_gain_margin_db=dgm,
                    disk_phase_margin_deg=dpm, peak_sensitivity_db=float(20 * np.log10(np.max(np.abs(S)))),
-                   gain_crossovers_hz=tuple(float(x) for x in gc), phase_crossovers_hz=tuple(float(x) for x in pc))
+                   gain_crossovers_hz=tuple(float(x) for x in gc), phase_crossovers_hz=tuple(float(x) for x in pc),
+                   lower_gain_margin_db=lgm, lower_gain_margin_frequency_hz=lgm_f,
+                   upper_gain_margin_db=ugm, upper_gain_margin_frequency_hz=ugm_f)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -424,6 +443,12 @@ def analyze_controller(dplant: DiscretePlant, controller: DiscreteController, cf
         "gain_margin_db": gm,
         "gain_margin_frequency_hz": mg[gm_axis].gain_margin_frequency_hz,
         "gain_margin_axis": gm_axis,
+        "lower_gain_margin_db": max(m.lower_gain_margin_db for m in mg.values()),
+        "lower_gain_margin_frequency_hz": max(mg.values(), key=lambda m: m.lower_gain_margin_db
+                                              ).lower_gain_margin_frequency_hz,
+        "upper_gain_margin_db": min(m.upper_gain_margin_db for m in mg.values()),
+        "upper_gain_margin_frequency_hz": min(mg.values(), key=lambda m: m.upper_gain_margin_db
+                                              ).upper_gain_margin_frequency_hz,
         "phase_margin_deg": pm,
         "phase_margin_frequency_hz": mg[pm_axis].phase_margin_frequency_hz,
         "phase_margin_axis": pm_axis,

@@ -297,7 +297,10 @@ def design_controller(cfg: ControllerConfig, name: str, inertia, dt: float, dela
         Jii = J[i, i]
         gains[i] = (Jii * kp, Jii * kd, Jii * ki)
         # PID row: x+ = x + T θ ; u = Ki x + (Kp + Ki T/2) θ + Kd ω   (Tustin integral)
-        chain = control.ss([[1.0]], [[dt, 0.0]], [[Jii * ki]], [[Jii * (kp + ki * dt / 2.0), Jii * kd]], dt)
+        if ki > 0:
+            chain = control.ss([[1.0]], [[dt, 0.0]], [[Jii * ki]], [[Jii * (kp + ki * dt / 2.0), Jii * kd]], dt)
+        else:  # PD: no integrator state (it would leave an unobservable pole at z = 1)
+            chain = control.ss(np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), [[Jii * kp, Jii * kd]], dt)
         for part in parts:  # a series of low-order sections: better conditioned than one product
             chain = control.ss(part) * chain
         axis_sys.append(-1.0 * chain)

@@ -1,0 +1,129 @@
+"""`jitterlab control` and the chain stage `jitterlab.control.run_stage` (issue 6)."""
+
+from __future__ import annotations
+
+import json
+import types
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from jitterlab.cli import main
+from jitterlab.config import load_scenario
+
+TOML = """
+name = "toy"
+description = "control only, reference plant"
+[control]
+active = "phase3"
+disturbance_frequencies_hz = [0.1, 0.6]
+simulation_duration = "120 s"
+n_frequencies = 600
+[control.controllers.baseline]
+[control.controllers.phase3]
+[[control.controllers.phase3.filters]]
+frequency_hz = 0.11
+gain_db = 20
+damping_ratio = 0.2
+[[control.controllers.phase3.filters]]
+frequency_hz = 0.62
+gain_db = 16
+damping_ratio = 0.12
+[control.reference_plant]
+inertia = [36046.0, 0, 0, 0, 86868.0, 0, 0, 0, 93848.0]
+[[control.reference_plant.modes]]
+frequency_hz = 0.11
+axis = "V2"
+inertia_fraction = 0.003
+"""
+
+
+@pytest.fixture()
+def toy(tmp_path):
+    p = tmp_path / "toy.toml"
+    p.write_text(TOML)
+    return p
+
+
+def test_control_json_has_the_design_keys(toy, capsys):
+    assert main(["control", str(toy), "--json"]) == 0
+    out = capsys.readouterr().out
+    doc = json.loads(out)
+    assert doc["disturbance_frequencies_hz"] == [0.1, 0.6]
+    assert doc["plant_source"] == "reference"
+    for name in ("baseline", "phase3"):
+        c = doc["controllers"][name]
+        assert {"gain_margin_db", "phase_margin_deg", "sensitivity_db"} <= set(c)
+        assert len(c["sensitivity_db"]) == 2
+    # the phase-3 augmentation lowers |S| at both disturbance frequencies
+    b, p3 = doc["controllers"]["baseline"]["sensitivity_db"], doc["controllers"]["phase3"]["sensitivity_db"]
+    assert p3[0] < b[0] - 10 and p3[1] < b[1] - 10
+
+
+def test_control_out_writes_json_and_netcdf(toy, tmp_path, capsys):
+    out = tmp_path / "res"
+    assert main(["control", str(toy), "--out", str(out)]) == 0
+    doc = json.loads((out / "control.json").read_text())
+    ds = xr.open_dataset(out / "control.nc")
+    assert set(ds["controller"].values) == {"baseline", "phase3"}
+    f = ds["frequency"].values
+    i = int(np.argmin(np.abs(f - 0.1)))
+    # the stored |S| is the summary's at the same frequency (the grid contains 0.1 Hz exactly)
+    assert f[i] == 0.1
+    assert float(ds["sensitivity_db"].sel(controller="phase3").isel(frequency=i).max()) == pytest.approx(
+        doc["controllers"]["phase3"]["sensitivity_db"][0], abs=1e-9)
+    ds.close()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["control", "no-such-scenario", "--json"], ["unknown scenario"]),
+    (["control", "hst-1990", "--out"], []),
+])
+def test_control_user_errors_exit_2_without_traceback(args, words, capsys):
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    for w in words:
+        assert w in err
+
+
+def test_unstable_controller_in_a_scenario_exits_2(tmp_path, capsys):
+    p = tmp_path / "bad.toml"
+    p.write_text(TOML.replace("[control.controllers.baseline]", "[control.controllers.baseline]\nbandwidth_hz = 3.0"))
+    assert main(["control", str(p), "--json"]) == 2
+    cap = capsys.readouterr()
+    assert cap.out == "" and "'baseline' does not stabilise" in cap.err and "Traceback" not in cap.err
+
+
+def test_run_stage_feeds_the_pointing_stage(toy):
+    from jitterlab.control import run_stage
+    from jitterlab.pointing import run_stage as pointing_stage
+
+    sc = load_scenario(str(toy))
+    res = run_stage(sc, {})
+    ds = res.dataset
+    assert ds.sizes["time"] == 4801                      # 120 s at 40 Hz, both ends
+    assert res.summary["simulation"]["path"].startswith("linear")
+    for a in ("V1", "V2", "V3"):
+        assert ds[f"attitude_{a}"].attrs["units"] == "rad"
+        assert ds[f"rate_{a}"].attrs["units"] == "rad/s"
+    sim = res.summary["simulation"]
+    assert sim["controller"] == "phase3" and sim["loads"].startswith("none")
+    # with sensor noise only, the LOS jitter is the closed-loop noise floor: below the 7 mas requirement
+    pt = pointing_stage(sc, {"control": res})
+    assert pt.summary["fraction_within_requirement"] == pytest.approx(1.0)
+
+
+def test_run_stage_takes_the_loads_history_by_dof_name(toy):
+    from jitterlab.control import run_stage
+
+    sc = load_scenario(str(toy))
+    t = np.arange(0.0, 120.0, 0.5)
+    f = np.where(t > 10, 1e-3, 0.0)
+    da = xr.DataArray(np.column_stack([f, f]), dims=("time", "load_dof"),
+                      coords={"time": t, "load_dof": ["mode 4:modal", "somewhere:V1"]})
+    res = run_stage(sc, {"loads": types.SimpleNamespace(forces=da)})
+    sim = res.summary["simulation"]
+    assert sim["loads"] == "loads stage" and sim["unmatched_load_dofs"] == ["somewhere:V1"]
+    assert sim["peak_attitude_arcsec"]["V2"] > 10 * sim["peak_attitude_arcsec"]["V1"]
