@@ -120,7 +120,7 @@ def test_run_stage_takes_the_loads_history_by_dof_name(toy):
 
     sc = load_scenario(str(toy))
     t = np.arange(0.0, 120.0, 0.5)
-    f = np.where(t > 10, 1e-3, 0.0)
+    f = np.where(t > 10, 0.1, 0.0)   # generalised-force step on the 0.11 Hz mode
     da = xr.DataArray(np.column_stack([f, f]), dims=("time", "load_dof"),
                       coords={"time": t, "load_dof": ["mode 4:modal", "somewhere:V1"]})
     res = run_stage(sc, {"loads": types.SimpleNamespace(forces=da)})
