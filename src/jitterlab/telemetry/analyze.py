@@ -159,10 +159,11 @@ def _jitter(tel, att, segments, phase, requirement, window):
     sq = np.zeros(3)
     cnt = 0
     peak = np.zeros(3)
+    los = np.full(tel.t.size, np.nan)  # windowed LOS rms at full-window samples
     for i0, i1 in use:
         tt = tel.t[i0:i1]
         a = {ax: att[k, i0:i1] for k, ax in enumerate(AXES)}
-        m = jitter_metrics(tt, a, requirement, window, phase[i0:i1] if phase is not None else None)
+        m = jitter_metrics(tt, a, requirement, window)
         nf = int(m.full_window.sum())
         n_full += nf
         n_within += m.fraction_within_requirement * nf
@@ -171,18 +172,18 @@ def _jitter(tel, att, segments, phase, requirement, window):
             sq[k] += m.rms[ax] ** 2 * (i1 - i0)
             peak[k] = max(peak[k], m.peak[ax])
         cnt += i1 - i0
+        los[i0:i1] = np.where(m.full_window, m.los_window_rms, np.nan)
     rms = np.sqrt(sq / cnt)
-    # per-phase statistics over all usable samples
+    # per-phase statistics of the windowed LOS rms (label of the window's centre sample)
     phases = {}
     if phase is not None:
-        sel_all = np.zeros(tel.t.size, bool)
-        for i0, i1 in use:
-            sel_all[i0:i1] = True
-        for label in np.unique(phase[sel_all]):
-            sel = sel_all & (phase == label)
-            phases[str(label)] = {"fraction_of_time": float(sel.sum() / sel_all.sum()),
-                                  "rms_arcsec": {ax: float(np.sqrt(np.mean(att[k, sel] ** 2)) / ARCSEC)
-                                                 for k, ax in enumerate(AXES)}}
+        have = np.isfinite(los)
+        for label in np.unique(phase[have]):
+            sel = have & (phase == label)
+            phases[str(label)] = {"fraction_of_time": float(sel.sum() / have.sum()),
+                                  "fraction_within_requirement": float(np.mean(los[sel] <= requirement)),
+                                  "median_window_rms_arcsec": float(np.median(los[sel]) / ARCSEC),
+                                  "worst_window_rms_arcsec": float(np.max(los[sel]) / ARCSEC)}
     return {
         "window_s": float(window),
         "requirement_arcsec": requirement / ARCSEC,
@@ -377,7 +378,7 @@ def window_jitter(t, v2, v3, window: float) -> np.ndarray:
     """LOS jitter of tumbling (non-overlapping) windows from V2/V3 *rates* [rad/s] -> [rad] each.
 
     Within each window the rates are integrated (trapezoid) and the mean and a linear trend
-    (gyro bias) removed; the result is sqrt(rms_V2² + rms_V3²). Used by `stream_summary`, where
+    (gyro bias) removed; the result is sqrt(rms_V2² + rms_V3²). Incomplete windows are skipped. Used by `stream_summary`, where
     a whole-record drift fit is not possible in bounded memory.
     """
     t = np.asarray(t, float)
@@ -388,6 +389,8 @@ def window_jitter(t, v2, v3, window: float) -> np.ndarray:
         if sel.sum() < 4:
             continue
         tt = t[sel]
+        if tt[-1] - tt[0] < window - 2.0 * np.median(np.diff(tt)):
+            continue  # incomplete window (end of record or run)
         tot = 0.0
         for x in (v2[sel], v3[sel]):
             ang = np.concatenate(([0.0], np.cumsum(0.5 * (x[1:] + x[:-1]) * np.diff(tt))))
