@@ -86,11 +86,14 @@ def evidence_from_file(path, rate_unit: str = "rad/s", gyro_axes=None, identify_
     """
     import dataclasses as _dc
 
+    from jitterlab.diagnose.evidence import series_from_telemetry
     from jitterlab.telemetry import read_telemetry
     from jitterlab.telemetry.analyze import analyze
 
-    series, warnings = read_series(path, rate_unit=rate_unit, gyro_axes=gyro_axes)
-    an = analyze(read_telemetry(path, rate_unit=rate_unit, gyro_axes=gyro_axes), identify_modes=identify_modes)
+    tel = read_telemetry(path, rate_unit=rate_unit, gyro_axes=gyro_axes)
+    an = analyze(tel, identify_modes=identify_modes)
+    # the same usable samples as the forensics stage (manoeuvres and their settling masked)
+    series, warnings = series_from_telemetry(tel, path, mask=an.events.usable)
     ev = evidence_from_analysis(an.summary, series, where=str(path))
     extra = tuple(w for w in warnings if w not in ev.warnings)
     return _dc.replace(ev, warnings=ev.warnings + extra)

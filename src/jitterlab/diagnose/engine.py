@@ -323,8 +323,10 @@ def _character(rec: _Record, src: Source, energetic: list) -> Check | None:
         return Check("character", "undetermined", True, f"mixed spectrum: {_pct(lf)} in narrow lines", vals)
     if src.any_frequency or not energetic:
         return None
+    # energy-weighted over the bands that hold energy (a weak band must not veto a strong one)
+    weights = [float(rec.band_var(lo, hi).sum()) for lo, hi, _ in energetic]
     lfs = [line_fraction(spec, rec.excess, lo, hi) for lo, hi, _ in energetic]
-    lf = float(np.nanmin(lfs))
+    lf = float(sum(w * x for w, x in zip(weights, lfs) if np.isfinite(x)) / max(sum(weights), 1e-300))
     vals = {"line_fraction": lf}
     if lf >= a.line_fraction_narrow:
         return Check("character", "pass", True, f"narrow lines hold {_pct(lf)} of the variance in its bands", vals)
@@ -443,11 +445,16 @@ def _controller(rec: _Record, src: Source) -> tuple[Check | None, float]:
                      "no torque_v1..3 columns: whether the control torques oppose and lag the rates (the "
                      "controller reacts) or drive them cannot be tested"), 1.0
     tot = rec.total
+    J = rec.cat.spacecraft.inertia_kgm2
     texts, vals, kinds, driven = [], {}, [], 0.0
+    # Test each axis at its strongest line, if that line is a main part of the disturbance (at
+    # least 10 % of the variance of the strongest line of the record): the paper's Fig. 13 test
+    # is about the disturbance, not about every small closed-loop response.
+    a_max = rec.strongest[2] if rec.strongest is not None else 0.0
     for i, ax in enumerate(AXES):
-        share = float(rec.axis_var[i] / tot) if tot > 0 else 0.0
-        if share < 0.1 or not ev.peaks[ax]:
+        if not ev.peaks[ax] or ev.peaks[ax][0].amplitude < np.sqrt(0.1) * a_max:
             continue
+        share = float(rec.axis_var[i] / tot) if tot > 0 else 0.0
         f = ev.peaks[ax][0].frequency_hz
         cp = controller_phase(s, i, f)
         vals.update({f"{ax}_frequency_hz": f, f"{ax}_phase_deg": cp.phase_deg, f"{ax}_lag_deg": cp.lag_deg,
@@ -456,35 +463,40 @@ def _controller(rec: _Record, src: Source) -> tuple[Check | None, float]:
         if not cp.coherence >= 0.5:
             kinds.append("unclear")
             texts.append(f"{head}, coherence {cp.coherence:.2f} (torque not tied to the rate)")
-        elif cp.power < -a.power_threshold:
+            continue
+        if cp.power < -a.power_threshold:
             kinds.append("reacts")
             lag = (f"lags it by {cp.lag_deg:.0f} deg" if cp.lag_deg >= 0 else f"leads it by {-cp.lag_deg:.0f} deg")
             texts.append(f"{head}: the torque opposes the rate and {lag}; normalised control power "
                          f"{cp.power:+.2f}: the controller removes energy (it reacts)")
-        elif cp.power > a.power_threshold:
-            kinds.append("drives")
-            driven += share
-            texts.append(f"{head}: the torque leads/pushes the rate; normalised control power {cp.power:+.2f}: "
-                         "the controller feeds energy into the oscillation (it drives it)")
-        else:
-            # Near quadrature the sign of the power is within the skew of the channels; decide
-            # by the torque balance instead: does the control torque alone make the motion?
-            J = rec.cat.spacecraft.inertia_kgm2
-            txt = f"{head}: torque in quadrature with the rate (power {cp.power:+.2f})"
-            if not J:
-                kinds.append("unclear")
-                texts.append(f"{txt}; no spacecraft inertia in the catalog for the torque balance")
-                continue
-            rho = torque_balance(s, i, f, J[i])
-            vals[f"{ax}_external_torque_ratio"] = rho
-            if cp.phase_deg > 0 and rho < a.balance_max:
+            continue
+        # Torque in phase or in quadrature with the rate. Power flowing in does not prove the
+        # loop is the cause: below its integrator corner a PID torque is in phase with the
+        # rate while it only cancels an external torque. Decide by the torque balance: does
+        # the control torque alone account for J dw/dt (then nothing else drives the motion)?
+        word = "leads/pushes" if cp.power > a.power_threshold else "is in quadrature with"
+        txt = f"{head}: the torque {word} the rate (normalised control power {cp.power:+.2f})"
+        if not J:
+            if cp.power > a.power_threshold:
                 kinds.append("drives")
                 driven += share
-                texts.append(f"{txt}, leading it: J dw/dt matches the control torque within {_pct(rho)}, so no "
-                             "external torque is needed -- the control loop drives the oscillation itself")
+                texts.append(f"{txt}: the controller feeds energy into the oscillation (no inertia in the catalog "
+                             "for the torque balance)")
             else:
                 kinds.append("unclear")
-                texts.append(f"{txt}; an external torque of {rho:.2f} x J dw/dt acts as well: neither drives nor damps")
+                texts.append(f"{txt}; no spacecraft inertia in the catalog for the torque balance")
+            continue
+        rho = torque_balance(s, i, f, J[i])
+        vals[f"{ax}_external_torque_ratio"] = rho
+        if cp.phase_deg > 0 and rho < a.balance_max:
+            kinds.append("drives")
+            driven += share
+            texts.append(f"{txt}; J dw/dt matches the control torque within {_pct(rho)}, so no external torque "
+                         "is needed: the control loop drives the oscillation itself")
+        else:
+            kinds.append("unclear")
+            texts.append(f"{txt}; but an external torque of {rho:.2f} x J dw/dt acts too: the loop may only "
+                         "be following it")
     if not kinds:
         return Check("controller", "undetermined", True, "no axis with a resolved disturbance line"), 1.0
     if "drives" in kinds:

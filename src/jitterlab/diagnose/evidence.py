@@ -15,6 +15,7 @@ Offers
 ------
 Series, Spectrum, Peak, Beat, Mode, Event, Terminator, ControllerPhase, Decay, Evidence
 series_from_arrays(t, rate_B, ...)     validated `Series` from arrays
+series_from_telemetry(tel, path, mask) `Series` from the telemetry stage's `Telemetry`
 read_series(path)                      telemetry file -> `Series` (telemetry reader + context columns)
 welch_spectrum(series)                 rate PSD per axis with its noise floor (telemetry.spectra)
 detection_factor(spectrum, k)          threshold over the floor (false-alarm controlled)
@@ -63,7 +64,8 @@ __all__ = [
     "Decay",
     "Evidence",
     "series_from_arrays",
-        "read_series",
+        "series_from_telemetry",
+    "read_series",
     "welch_spectrum",
     "detection_factor",
     "significant_excess",
@@ -380,12 +382,13 @@ def _context_columns(path: Path, n: int) -> dict[str, np.ndarray]:
     return out
 
 
-def read_series(path, rate_unit: str = "rad/s", gyro_axes=None) -> tuple[Series, tuple[str, ...]]:
-    """Read a telemetry file with the telemetry stage's reader, plus its context channels.
+def series_from_telemetry(tel, path=None, mask: np.ndarray | None = None) -> tuple[Series, tuple[str, ...]]:
+    """`Series` from the telemetry stage's validated `jitterlab.telemetry.Telemetry`.
 
-    The file is validated by `jitterlab.telemetry.read_telemetry` (schema, units, gaps, NaNs,
-    implausible values). The diagnosis needs one uniformly sampled record, so it keeps the
-    longest contiguous run of valid samples and says so in the returned warnings.
+    The diagnosis needs one uniformly sampled record, so it keeps the longest contiguous run of
+    valid samples (and, with `mask`, of samples the forensics stage found usable, e.g. outside
+    manoeuvres) and says so in the returned warnings. With `path`, the file's extra numeric
+    columns become context channels.
 
     Returns
     -------
@@ -393,27 +396,34 @@ def read_series(path, rate_unit: str = "rad/s", gyro_axes=None) -> tuple[Series,
     warnings : tuple of str
         The reader's findings and what the diagnosis left out.
     """
-    from jitterlab.telemetry import read_telemetry
-
-    path = Path(path)
-    tel = read_telemetry(path, rate_unit=rate_unit, gyro_axes=gyro_axes)
     warnings = list(tel.warnings)
-    segs = tel.segments(min_samples=16)
+    segs = tel.segments(min_samples=16, mask=mask)
     if not segs:
-        raise InputError(f"{path}: no contiguous run of at least 16 valid samples to diagnose")
+        raise InputError(f"{tel.source}: no contiguous run of at least 16 usable samples to diagnose")
     i0, i1 = max(segs, key=lambda ab: ab[1] - ab[0])
     if i1 - i0 < tel.t.size:
-        warnings.append(f"diagnosis uses the longest contiguous valid run, rows {i0 + 2}-{i1 + 1} "
+        warnings.append(f"diagnosis uses the longest contiguous usable run, rows {i0 + 2}-{i1 + 1} "
                         f"({tel.t[i1 - 1] - tel.t[i0]:.0f} s of {tel.duration_s:.0f} s)")
-    ctx = {k: v[i0:i1] for k, v in _context_columns(path, tel.t.size).items()}
+    ctx = {k: v[i0:i1] for k, v in _context_columns(Path(path), tel.t.size).items()} if path is not None else {}
     torque = tel.torque[:, i0:i1] if tel.torque is not None else None
     if torque is not None and not np.all(np.isfinite(torque)):
         warnings.append("torque_v1..3 have missing values in the diagnosed run: the controller test is not made")
         torque = None
     series = series_from_arrays(tel.t[i0:i1], tel.rates[:, i0:i1],
                                 sun=tel.sun[i0:i1] if tel.sun is not None else None,
-                                torque_B=torque, context=ctx, where=str(path))
+                                torque_B=torque, context=ctx, where=str(path if path is not None else tel.source))
     return series, tuple(warnings)
+
+
+def read_series(path, rate_unit: str = "rad/s", gyro_axes=None) -> tuple[Series, tuple[str, ...]]:
+    """Read a telemetry file with the telemetry stage's reader, plus its context channels.
+
+    The file is validated by `jitterlab.telemetry.read_telemetry` (schema, units, gaps, NaNs,
+    implausible values); see `series_from_telemetry` for what is kept.
+    """
+    from jitterlab.telemetry import read_telemetry
+
+    return series_from_telemetry(read_telemetry(path, rate_unit=rate_unit, gyro_axes=gyro_axes), path)
 
 
 # --------------------------------------------------------------------------------------------
@@ -487,13 +497,26 @@ def band_variance(spectrum: Spectrum, excess: np.ndarray, low_hz: float, high_hz
     return excess[:, sel].sum(axis=1) * spectrum.df
 
 
-def _line_mask(spectrum: Spectrum, excess: np.ndarray, contrast: float = 10.0) -> np.ndarray:
-    # A line stands `contrast` times above the local median of the PSD over +-15 bins (a Hann
-    # main lobe is 4 bins wide, so a line barely moves that median); broadband energy does not.
+def _line_mask(spectrum: Spectrum, excess: np.ndarray, prominence: float = 3.0, rel_width: float = 0.2) -> np.ndarray:
+    # A line is a spectral peak standing `prominence` times above its bases whose half-power
+    # width is at most `rel_width` of its frequency (a resonance with zeta <= 0.1) or 4 bins
+    # (a Hann main lobe); its region spans twice that width. Broadband energy has no such
+    # peaks: Welch fluctuations with >= 10 degrees of freedom rarely reach 3x.
+    df = spectrum.df
+    f = spectrum.frequency_hz
+    mask = np.zeros(excess.shape, bool)
     logp = np.log(np.maximum(spectrum.psd, np.finfo(float).tiny))
-    local = ndimage.median_filter(logp, size=(1, 31), mode="nearest")
-    core = (logp - local > np.log(contrast)) & (excess > 0)
-    return ndimage.binary_dilation(core, structure=np.ones((1, 5), bool)) & (excess > 0)
+    for a in range(excess.shape[0]):
+        idx, _ = signal.find_peaks(logp[a], prominence=np.log(prominence))
+        idx = idx[excess[a, idx] > 0]
+        if idx.size == 0:
+            continue
+        widths, _, left, right = signal.peak_widths(spectrum.psd[a], idx, rel_height=0.5)
+        for i, w, lo, hi in zip(idx, widths, left, right):
+            if w * df <= max(4.0 * df, rel_width * f[i]):
+                half = 0.5 * (hi - lo) + 2.0
+                mask[a, max(int(np.floor(lo - half)), 0): int(np.ceil(hi + half)) + 1] = True
+    return mask & (excess > 0)
 
 
 def line_fraction(spectrum: Spectrum, excess: np.ndarray, low_hz: float = 0.0, high_hz: float = np.inf) -> float:
