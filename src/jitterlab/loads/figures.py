@@ -49,7 +49,8 @@ def write_figures(result, directory) -> list[Path]:
     ax.set_xlabel("time from sun entry [s]")
     ax.set_ylabel("tip force [N]")
     ax.set_title("Quarter-sine tip forces (paper Fig. 21 analogue)")
-    ax.legend(fontsize=7)
+    if ax.get_lines():
+        ax.legend(fontsize=7)
     fig.tight_layout()
     p = d / "fig21_tip_forces.png"
     fig.savefig(p, dpi=110)
@@ -92,7 +93,8 @@ def write_figures(result, directory) -> list[Path]:
     ax.set_xlabel("time from orbital noon [min]")
     ax.set_ylabel("position / max")
     ax.set_title(f"Mechanism positions over the orbit ({len(result.mechanisms.slip_events)} slips)")
-    ax.legend(fontsize=7)
+    if ax.get_lines():
+        ax.legend(fontsize=7)
     fig.tight_layout()
     p = d / "slips_orbit.png"
     fig.savefig(p, dpi=110)

@@ -1,0 +1,82 @@
+"""``jitterlab loads`` through `jitterlab.cli.main`."""
+
+import json
+
+import pytest
+
+from jitterlab.cli import main
+
+MINIMAL = """
+name = "minimal"
+[orbit]
+beta = "0 deg"
+[loads]
+{extra}
+"""
+
+
+def _toml(tmp_path, extra=""):
+    p = tmp_path / "s.toml"
+    p.write_text(MINIMAL.format(extra=extra), encoding="utf-8")
+    return str(p)
+
+
+def test_loads_json_hst_1990_design_keys(tmp_path, capsys):
+    # hst-1990 with thermal and structure stages; no warm-up orbit and a 300-s transition to keep
+    # the CI budget (the full defaults are exercised by `jitterlab run`)
+    p = tmp_path / "h.toml"
+    p.write_text('extends = "hst-1990"\n[loads]\nwarmup_orbits = 0\ntransition_duration = "300 s"\n',
+                 encoding="utf-8")
+    rc = main(["loads", str(p), "--json"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    doc = json.loads(out)
+    assert doc["max_tip_deflection_m"] > 0
+    assert isinstance(doc["slip_events"], int) and doc["slip_events"] > 0
+    tr = doc["transition"]
+    for key in ("peak_rate_arcsec_s", "dominant_frequency_hz"):
+        assert set(tr[key]) == {"V1", "V2", "V3"}
+    assert tr["beat_period_s"] > 0
+    # the wings' first out-of-plane modes dominate the response (paper: ≈0.1 Hz in V2)
+    assert 0.09 < tr["dominant_frequency_hz"]["V2"] < 0.13
+
+
+def test_loads_out_writes_files(tmp_path, capsys):
+    out = tmp_path / "o"
+    rc = main(["loads", _toml(tmp_path, 'drum = { brake = true }\ncompensator = { kind = "bedsprings" }'),
+               "--out", str(out), "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert rc == 0 and doc["slip_events"] == 0
+    assert (out / "loads.nc").is_file() and (out / "summary.json").is_file()
+    assert (out / "figures" / "fig21_tip_forces.png").is_file()
+    assert json.loads((out / "summary.json").read_text())["slip_events"] == 0
+
+
+@pytest.mark.parametrize("extra, match", [
+    ('drum = { static_torque = "-0.2 N*m" }', "static_torque"),
+    ('compensator = { static_force = "1 N", kinetic_force = "2 N" }', "kinetic"),
+    ('boom_length = "3 s"', "boom_length"),
+])
+def test_loads_bad_scenario_exit_2_no_traceback(tmp_path, capsys, extra, match):
+    out = tmp_path / "o"
+    rc = main(["loads", _toml(tmp_path, extra), "--json", "--out", str(out)])
+    cap = capsys.readouterr()
+    assert rc == 2
+    assert cap.out == ""
+    assert "Traceback" not in cap.err and match in cap.err
+    assert len(cap.err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_loads_bad_option_exit_2(tmp_path, capsys):
+    rc = main(["loads", _toml(tmp_path), "--friction-model", "coulomb"])
+    cap = capsys.readouterr()
+    assert rc == 2 and "--friction-model" in cap.err and "Traceback" not in cap.err
+
+
+def test_loads_scenario_without_loads_table(tmp_path, capsys):
+    p = tmp_path / "n.toml"
+    p.write_text('[orbit]\nbeta = 0.0\n', encoding="utf-8")
+    rc = main(["loads", str(p), "--json"])
+    cap = capsys.readouterr()
+    assert rc == 2 and "[loads]" in cap.err and cap.out == ""
