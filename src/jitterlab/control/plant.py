@@ -184,7 +184,7 @@ class Plant:
 
 
 def build_plant(model: ModalModel, gyro_axes=None, max_flexible_modes: int | None = None,
-                rigid_threshold_hz: float = 1e-3) -> Plant:
+                rigid_threshold_hz: float = 1e-3, internal_loads: bool = True) -> Plant:
     """Build the rigid + flexible pointing plant from a modal model.
 
     Parameters
@@ -197,6 +197,10 @@ def build_plant(model: ModalModel, gyro_axes=None, max_flexible_modes: int | Non
         Keep only the lowest flexible modes (all when None).
     rigid_threshold_hz : float
         Modes below this frequency [Hz] are rigid (ω set to exactly 0).
+    internal_loads : bool
+        The loads are internal to the spacecraft (array forces applied with their reactions at
+        the body, as the loads stage gives them): their rigid-body generalised force is zero, so
+        the rigid-mode columns of Φ_loadsᵀ are dropped. False: external loads.
 
     Returns
     -------
@@ -228,7 +232,9 @@ def build_plant(model: ModalModel, gyro_axes=None, max_flexible_modes: int | Non
     omega = np.where(np.asarray(m.frequencies_hz) < rigid_threshold_hz, 0.0, m.omega)
     zeta = np.asarray(m.damping_ratio, dtype=float)
     phi_rot = np.asarray(m.phi_cg, dtype=float)[_ROT]
-    phi_loads = np.asarray(m.phi_loads, dtype=float)
+    phi_loads = np.asarray(m.phi_loads, dtype=float).copy()
+    if internal_loads:
+        phi_loads[:, omega == 0] = 0.0
     if gyro_axes is None or len(gyro_axes) == 0:
         G = np.zeros((0, 3))
     else:
