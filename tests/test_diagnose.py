@@ -233,6 +233,33 @@ def test_controller_reacting_to_an_external_disturbance_is_eliminated():
     assert "opposes the rate and lags it" in check.text
 
 
+def test_pid_cancelling_a_slow_external_torque_is_not_blamed():
+    # Below the integrator corner a PID torque is in phase with the rate (it puts power in)
+    # while it only cancels an external torque: the torque balance must catch that.
+    J, fs = J_V2, 20.0
+    wn = 2 * np.pi * 0.2
+    kp, kd, ki = wn**2, 2 * 0.7 * wn, wn**3 / 10  # the parameter sheet's EST PID
+    t = np.arange(0.0, 4000.0, 1.0 / fs)
+    td = 0.05 * np.sin(2 * np.pi * 0.005 * t)  # N m, slow external torque
+    th, w, tau = np.zeros(t.size), np.zeros(t.size), np.zeros(t.size)
+    integ = 0.0
+    for k in range(t.size - 1):
+        integ += th[k] / fs
+        tau[k] = -J * (kp * th[k] + kd * w[k] + ki * integ)
+        w[k + 1] = w[k] + (tau[k] + td[k]) / (J * fs)
+        th[k + 1] = th[k] + w[k + 1] / fs
+    tau[-1] = tau[-2]
+    rate = np.zeros((3, t.size // 2))
+    rate[1] = w[::2] + 1e-12 * np.random.default_rng(9).standard_normal(t.size // 2)
+    torque = np.zeros_like(rate)
+    torque[1] = tau[::2]
+    d = diagnose(evidence_from_series(series_from_arrays(t[::2], rate, torque_B=torque)), HST)
+    check = next(c for c in d.verdict("pointing_control_system").checks if c.test == "controller")
+    assert check.values["V2_power"] > 0.5  # in phase: power flows from the controller
+    assert check.values["V2_external_torque_ratio"] > 100.0
+    assert check.status == "fail" and "cancelling an external disturbance" in check.text
+
+
 # --------------------------------------------------------------------------------------------
 # context channels: conditions and orientation
 # --------------------------------------------------------------------------------------------

@@ -227,7 +227,8 @@ class AnalysisSettings:
     )
     balance_max: float = param(
         0.3, gt=0.0, lt=1.0,
-        doc="rms(J dw/dt - tau_c)/rms(J dw/dt) below this: the control torque alone makes the motion",
+        doc="rms(J dw/dt - tau_c)/rms(J dw/dt) below this: the control torque alone makes the motion; "
+            "above its inverse: an external torque dominates and the controller only cancels it",
     )
 
     def __post_init__(self):

@@ -493,6 +493,10 @@ def _controller(rec: _Record, src: Source) -> tuple[Check | None, float]:
             driven += share
             texts.append(f"{txt}; J dw/dt matches the control torque within {_pct(rho)}, so no external torque "
                          "is needed: the control loop drives the oscillation itself")
+        elif rho > 1.0 / a.balance_max:
+            kinds.append("reacts")
+            texts.append(f"{txt}; but the control torque is balanced by an external torque {rho:.3g} x J dw/dt: "
+                         "the controller is cancelling an external disturbance, not causing the motion")
         else:
             kinds.append("unclear")
             texts.append(f"{txt}; but an external torque of {rho:.2f} x J dw/dt acts too: the loop may only "
