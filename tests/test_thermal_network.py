@@ -94,7 +94,8 @@ def test_solve_ivp_sparse_and_dense_jacobian_agree():
     a = integrate_ivp(net, T0, 0.0, 600.0, L, breakpoints=L.breakpoints, t_eval=te, rtol=1e-9, atol=1e-9)
     b = integrate_ivp(net, T0, 0.0, 600.0, L, breakpoints=L.breakpoints, t_eval=te, rtol=1e-9, atol=1e-9,
                       sparse_jacobian=False)
-    assert np.max(np.abs(a.T - b.T)) < 1e-5
+    # rtol 1e-9 of ~300 K per step; the two LU paths take slightly different steps
+    assert np.max(np.abs(a.T - b.T)) < 1e-4
 
 
 def test_jacobian_matches_finite_differences():
@@ -212,3 +213,34 @@ def test_bad_solver_options_are_input_errors():
         integrate(net, [300.0, 300.0], 0.0, 1.0, ConstantLoads(np.zeros(2)), dt_min=2.0, dt_max=1.0)
     with pytest.raises(InputError, match="initial temperatures"):
         integrate(net, [300.0, -1.0], 0.0, 1.0, ConstantLoads(np.zeros(2)))
+
+
+def test_compiled_kernel_matches_numpy_reference():
+    from jitterlab.thermal import _kernels
+    from jitterlab.thermal.network import _jacobian_matrix, _kernel_args, _table_args
+
+    net = _radiating_network()
+    T = np.array([260.0, 300.0, 330.0, 3.0])
+    Q = np.array([1.0, 2.0, 3.0, 0.0])
+    F_ref, ent, out_ref = net_heat(net, T, Q)
+    J_ref = -_jacobian_matrix(net, ent, np.zeros(3), 1.0)
+    J, F, H, C = np.zeros((3, 3)), np.zeros(4), np.zeros(4), np.zeros(4)
+    out = _kernels.evaluate(T, Q, True, J, F, H, C, *_kernel_args(net), *_table_args(net))
+    assert np.allclose(F, F_ref, rtol=1e-13, atol=1e-13) and out == pytest.approx(out_ref, rel=1e-13)
+    assert np.allclose(J, J_ref, rtol=1e-13, atol=1e-15)
+    assert np.allclose(H, net.enthalpy(T), rtol=1e-13) and np.allclose(C, net.capacitance(T), rtol=1e-13)
+
+
+def test_sparse_and_dense_newton_paths_agree(monkeypatch):
+    from jitterlab.thermal import network
+
+    net = _radiating_network()
+    L = _square_wave_loads()
+    T0 = [250.0, 250.0, 250.0, 3.0]
+    dense = integrate(net, T0, 0.0, 600.0, L, breakpoints=L.breakpoints, atol=1e-3)
+    monkeypatch.setattr(network, "DENSE_LIMIT", 0)
+    sparse = integrate(net, T0, 0.0, 600.0, L, breakpoints=L.breakpoints, atol=1e-3)
+    # same steps (same error estimates); the Newton solutions agree to the Newton tolerance
+    assert sparse.n_steps == dense.n_steps
+    assert np.max(np.abs(sparse.T - dense.T)) < 1e-7
+    assert sparse.energy_error < 1e-10

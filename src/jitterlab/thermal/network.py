@@ -58,6 +58,7 @@ import scipy.sparse.linalg as spla
 
 from jitterlab.constants import STEFAN_BOLTZMANN as SIGMA
 from jitterlab.errors import ConvergenceError, InputError
+from jitterlab.thermal import _kernels
 from jitterlab.thermal.materials import TabulatedMaterial, constant_material
 
 __all__ = [
@@ -361,6 +362,19 @@ def build_network(
     object.__setattr__(net, "free", free)
     object.__setattr__(net, "_pattern", _assemble_pattern(net, free))
     return net
+
+
+def _kernel_args(net: ThermalNetwork):
+    """Arrays passed to the compiled kernels (see `jitterlab.thermal._kernels`)."""
+    tab = net._pattern[0]
+    pos = net._pattern[7]
+    return (net.g_i, net.g_j, net.g0, net.g_mat, net.g_floor, net.r_i, net.r_j, net.gr, net.mat, net.mass,
+            net.boundary, pos)
+
+
+def _table_args(net: ThermalNetwork):
+    tab = net._pattern[0]
+    return (tab["T0"], tab["dT"], tab["last"].astype(np.int64), tab["cp"], tab["k"], tab["h"])
 
 
 def _assemble_pattern(net: ThermalNetwork, free: np.ndarray):
@@ -679,6 +693,9 @@ def integrate(
         raise InputError(f"integrate: expected 0 < dt_min <= dt_max, got dt_min={dt_min}, dt_max={dt_max}")
     T = _check_T0(net, T0)
     free = net.free
+    dense = net.n_free <= DENSE_LIMIT
+    kargs = _kernel_args(net)
+    targs = _table_args(net)
     bps = np.array(sorted(b for b in breakpoints if t0 < b < t1) + [t1])
     wins = [(float(a), float(b), float(c)) for a, b, c in windows]
 
@@ -730,39 +747,51 @@ def integrate(
         x = np.where(pred > 0.2 * T[free], pred, T[free])
         rhs_old = (1.0 - theta) * F[free]
         ok = False
-        for it in range(newton_max_iter):
-            n_newton += 1
+        R = None
+        if dense:
+            x, ok, its, Fn, Hn, Cn, out_n, rmax = _kernels.newton_step(
+                np.ascontiguousarray(x), T, H[free], rhs_old, Qn, dt, theta, newton_tol, newton_max_iter,
+                *kargs[:11], kargs[11], free, *targs)
+            n_newton += its
             Tf = T.copy()
             Tf[free] = x
-            Fn, ent, out_n = net_heat(net, Tf, Qn)
-            Hn = net.enthalpy(Tf)
-            R = (Hn[free] - H[free]) - dt * (theta * Fn[free] + rhs_old)
-            Cn = net.capacitance(Tf)
-            A = _jacobian_matrix(net, ent, Cn[free], dt * theta)
-            delta = -_solve(A, R)
-            if not np.all(np.isfinite(delta)):
-                break
-            lim = 0.5 * np.maximum(x, 1.0)
-            delta = np.clip(delta, -lim, lim)
-            x = x + delta
-            if np.max(np.abs(delta)) < newton_tol:
-                ok = True
-                break
-        if ok:
-            Tf = T.copy()
-            Tf[free] = x
-            Fn, _, out_n = net_heat(net, Tf, Qn, jacobian=False)
-            Hn = net.enthalpy(Tf)
-            R = (Hn[free] - H[free]) - dt * (theta * Fn[free] + rhs_old)
-            if np.any(x <= 0):
-                ok = False
+        else:
+            for it in range(newton_max_iter):
+                n_newton += 1
+                Tf = T.copy()
+                Tf[free] = x
+                Fn, ent, out_n = net_heat(net, Tf, Qn)
+                Hn = net.enthalpy(Tf)
+                R = (Hn[free] - H[free]) - dt * (theta * Fn[free] + rhs_old)
+                Cn = net.capacitance(Tf)
+                A = _jacobian_matrix(net, ent, Cn[free], dt * theta)
+                delta = -_solve(A, R)
+                if not np.all(np.isfinite(delta)):
+                    break
+                lim = 0.5 * np.maximum(x, 1.0)
+                delta = np.clip(delta, -lim, lim)
+                x = x + delta
+                if np.max(np.abs(delta)) < newton_tol:
+                    ok = True
+                    break
+            if ok:
+                Tf = T.copy()
+                Tf[free] = x
+                Fn, _, out_n = net_heat(net, Tf, Qn, jacobian=False)
+                Hn = net.enthalpy(Tf)
+                Cn = net.capacitance(Tf)
+                R = (Hn[free] - H[free]) - dt * (theta * Fn[free] + rhs_old)
+                rmax = float(np.max(np.abs(R)))
+                if np.any(x <= 0):
+                    ok = False
+            else:
+                rmax = float("nan") if R is None else float(np.max(np.abs(R)))
         if not ok:
             n_rej += 1
             if dt <= dt_min * (1 + 1e-9):
-                res = float(np.max(np.abs(R))) if "R" in dir() else float("nan")
                 raise ConvergenceError(
                     f"thermal transient: Newton did not converge at step {step + 1}, t = {tn:.6g} s "
-                    f"(dt = {dt:.3g} s, residual {res:.3g} J after {newton_max_iter} iterations); "
+                    f"(dt = {dt:.3g} s, residual {rmax:.3g} J after {newton_max_iter} iterations); "
                     "reduce dt_min/dt_max or check the network")
             dt = max(dt_min, 0.25 * dt)
             continue
@@ -782,7 +811,6 @@ def integrate(
             fac = 1.0
         # accept
         step += 1
-        Cn = net.capacitance(Tf)
         Qsum = float(np.sum(Qn[free]))
         absorbed = dt * (theta * Qsum + (1.0 - theta) * Qsum_prev)
         emitted = dt * (theta * out_n + (1.0 - theta) * out_prev)
@@ -866,11 +894,18 @@ def integrate_ivp(
         Tf[free] = y
         return Tf
 
+    kargs = _kernel_args(net)
+    targs = _table_args(net)
+    J1 = np.zeros((1, 1))
+    Fb, Hb, Cb = np.zeros(net.n), np.zeros(net.n), np.zeros(net.n)
+
     def rhs(t, y):
+        # the same compiled evaluation as the Crank-Nicolson path, so that the comparison is
+        # between the integrators, not between right-hand-side implementations
         nfev[0] += 1
         Tf = full(y)
-        F, _, _ = net_heat(net, Tf, np.asarray(loads(t), dtype=float), jacobian=False)
-        return F[free] / net.capacitance(Tf)[free]
+        _kernels.evaluate(Tf, np.asarray(loads(t), dtype=float), False, J1, Fb, Hb, Cb, *kargs, *targs)
+        return Fb[free] / Cb[free]
 
     def jac(t, y):
         Tf = full(y)
