@@ -108,3 +108,47 @@ def test_cli_bad_catalog_exits_2_without_traceback(tmp_path, capsys):
     assert rc == 2 and out == ""
     assert "inverted band" in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_every_catalog_field_is_documented():
+    # API policing: a catalog key a user cannot look up is a defect
+    import dataclasses
+
+    from jitterlab.diagnose import catalog as c
+
+    for cls in (c.Band, c.Condition, c.Spacecraft, c.AnalysisSettings, c.Source, c.Catalog):
+        for f in dataclasses.fields(cls):
+            if f.init and f.name != "origin":
+                assert f.metadata.get("doc"), f"{cls.__name__}.{f.name} has no doc"
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+_values = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-5, 5), st.text(max_size=6),
+                    st.booleans(), st.lists(st.floats(-2, 2), max_size=3))
+_band = st.dictionaries(st.sampled_from(["low_hz", "high_hz", "center_hz", "tolerance_hz", "axes", "label", "x"]),
+                        _values, max_size=4)
+_source = st.fixed_dictionaries(
+    {"name": st.text(min_size=1, max_size=5)},
+    optional={"bands": st.lists(_band, max_size=3), "temporal": st.lists(st.text(max_size=12), max_size=2),
+              "character": _values, "torque_nm": _values, "beating": _values,
+              "conditions": st.lists(st.dictionaries(st.sampled_from(["channel", "active_when", "threshold"]),
+                                                     _values, max_size=3), max_size=2)})
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.dictionaries(st.text(min_size=1, max_size=4), _source, min_size=1, max_size=3))
+def test_any_malformed_catalog_gives_an_input_error_or_a_catalog(sources):
+    # whatever a user writes, the loader answers with a Catalog or one InputError, never a crash
+    from jitterlab.diagnose.catalog import Catalog, parse_catalog
+
+    try:
+        cat = parse_catalog({"name": "fuzz", "sources": sources}, "fuzz.toml")
+    except InputError as exc:
+        assert str(exc).startswith("fuzz.toml")
+    else:
+        assert isinstance(cat, Catalog)
+        for src in cat.sources.values():
+            for b in src.bands:
+                assert b.low_hz < b.high_hz
