@@ -47,6 +47,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+from scipy import fft as sp_fft
 from scipy import ndimage, signal
 
 from jitterlab.errors import InputError
@@ -695,8 +696,9 @@ def controller_phase(series: Series, axis: int, frequency_hz: float, half_width:
     tq = _bandpass(series.torque_B[axis], fs, lo, hi, series.duration_s)
     # drop the filter's edge transients (two periods of the lower edge at each end)
     edge = min(int(2.0 / lo * fs), w.size // 4)
-    W = signal.hilbert(w)[edge: w.size - edge]
-    T = signal.hilbert(tq)[edge: w.size - edge]
+    nfft = sp_fft.next_fast_len(w.size)  # a prime record length would make the FFT slow
+    W = signal.hilbert(w, N=nfft)[edge: w.size - edge]
+    T = signal.hilbert(tq, N=nfft)[edge: w.size - edge]
     z = np.sum(T * np.conj(W))
     norm = np.sqrt(np.sum(np.abs(T) ** 2) * np.sum(np.abs(W) ** 2))
     if norm <= 0:
