@@ -116,6 +116,10 @@ def test_run_stage_summary_without_structure():
     assert r.dataset["force"].dims == ("time", "load_dof")
     assert set(r.dataset["load_unit"].values) <= {"N", "N*m"}
     assert r.dataset["time"].size == int(round(GEOM.period / 0.1))
+    # the two forms of the thermal load agree: tip deflection = −κL²/2 of the curvature given
+    L = r.config.boom_length
+    np.testing.assert_allclose(r.dataset["tip_deflection"].values, -0.5 * r.dataset["curvature"].values * L**2,
+                               rtol=1e-12, atol=1e-15)
 
 
 @pytest.mark.parametrize("loads, match", [

@@ -24,6 +24,9 @@ Dataset (``LoadsResult.dataset``)
   feed these into the closed loop (apply with their reactions: zero their rigid-body
   generalised force).
 - ``tip_deflection`` (boom, time, section_axis) [m]: quasi-static thermal tip deflection.
+- ``curvature`` (boom, time, section_axis) [1/m]: the booms' thermal curvature, the second form
+  of the thermal loads (consistent element loads via `element_thermal_loads`; section axes s
+  toward the Sun = the array normal, p = s × boom axis).
 - ``mechanism_x`` (mechanism, time): drum angle [rad] / slider position [m].
 - ``transition_rate`` (transition_time, axis) [rad/s]: c.g. rates after sun entry for the
   quarter-sine tip forces; ``transition_thermal_rate`` for the physics-derived ones.
@@ -244,12 +247,12 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         "dissipated_J": mech.dissipated,
         "notes": notes,
     }
-    return LoadsResult(summary=summary, dataset=_dataset(mech, thermal, t_tr, tr, trt, orr),
+    return LoadsResult(summary=summary, dataset=_dataset(mech, thermal, t_tr, tr, trt, orr, cfg),
                        mechanisms=mech, thermal=thermal, transition=tr, transition_thermal=trt, orbit_response=orr,
                        config=cfg, array_rotation=rotation)
 
 
-def _dataset(mech: MechanismsResult, thermal: BoomThermal, t_tr, tr, trt, orr) -> xr.Dataset:
+def _dataset(mech: MechanismsResult, thermal: BoomThermal, t_tr, tr, trt, orr, cfg) -> xr.Dataset:
     units = ["N*m" if d.split(":")[1].startswith("rot_") else "N" for d in mech.load_dofs]
     mnames = sorted(mech.mechanism_histories)
     data = {
@@ -257,6 +260,10 @@ def _dataset(mech: MechanismsResult, thermal: BoomThermal, t_tr, tr, trt, orr) -
                                                      "long_name": "internal loads on the array's named points"}),
         "tip_deflection": (("boom", "time", "section_axis"), mech.tip_deflection,
                            {"units": "m", "long_name": "quasi-static thermal tip deflection"}),
+        "curvature": (("boom", "time", "section_axis"), thermal.at(mech.time)[0],
+                      {"units": "1/m", "long_name": "thermal curvature of each boom (uniform along it): apply "
+                       "to beam elements with jitterlab.loads.thermoelastic.element_thermal_loads",
+                       "bending_stiffness_N_m2": float(thermal.EI[0, 0]), "boom_length_m": cfg.boom_length}),
         "mechanism_x": (("mechanism", "time"), np.array([mech.mechanism_histories[m]["x"] for m in mnames]),
                         {"units": "rad (drum) or m (compensator)", "long_name": "drum angle / slider position"}),
         "mechanism_force": (("mechanism", "time"), np.array([mech.mechanism_histories[m]["force"] for m in mnames]),
