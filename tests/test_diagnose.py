@@ -291,6 +291,24 @@ def test_antenna_conditions_from_context_channels():
     assert v.verdict == "undetermined"
 
 
+def test_fgs_eliminated_when_the_disturbance_comes_with_the_fgs_off():
+    # paper: "the vehicle disturbances were observed whether or not the FGS were in operation"
+    t, rate, sun = array_wheel_record()
+    fgs = "fine_guidance_sensors"
+    # FGS off after 1500 s: the sunset transient (2700 s, about half of the disturbance energy)
+    # came while the FGS could not act -> eliminated, although its band is not visible at 5 Hz
+    s = series_from_arrays(t, rate, sun=sun, context={"fgs_active": np.where(t < 1500.0, 1.0, 0.0)})
+    v = diagnose(evidence_from_series(s), HST).verdict(fgs)
+    cond = next(c for c in v.checks if c.test == "condition")
+    assert v.verdict == "eliminated" and cond.status == "fail"
+    assert 0.3 < cond.values["energy_outside_conditions"] < 0.7
+    # FGS on throughout: the condition holds, but the frequency test stays undetermined
+    s = series_from_arrays(t, rate, sun=sun, context={"fgs_active": np.ones_like(t)})
+    v = diagnose(evidence_from_series(s), HST).verdict(fgs)
+    assert next(c for c in v.checks if c.test == "condition").status == "pass"
+    assert v.verdict == "undetermined"
+
+
 def test_orientation_dependence_of_the_array_response():
     t, rate, sun = array_wheel_record(duration=3600.0)
     # array angle steps by 30 deg at mid-record and the second transient moves from V2 to V1

@@ -621,10 +621,18 @@ def _judge(rec: _Record, key: str, src: Source) -> SourceVerdict:
     freq, explained, energetic = _frequency(rec, src)
     if freq is not None:
         checks.append(freq)
-    for fn in (_level, _character, _temporal, _condition):
+    for fn in (_level, _character, _temporal):
         c = fn(rec, src, energetic)
         if c is not None:
             checks.append(c)
+    # When the frequency test cannot see the bands (above Nyquist, possibly aliased), the
+    # conditions are still judged on the whole disturbance: a source that cannot act while the
+    # disturbance is there is out, whatever the aliasing (paper: the disturbances were seen
+    # "whether or not the fine guidance sensors were in operation").
+    cond_bands = energetic if energetic or freq is None or freq.status != "undetermined" else [_any_band(rec)]
+    c = _condition(rec, src, cond_bands)
+    if c is not None:
+        checks.append(c)
     ctrl, ctrl_share = _controller(rec, src)
     if ctrl is not None:
         checks.append(ctrl)
