@@ -131,6 +131,16 @@ def simulate_case(cfg: ThermalConfig, geom, case: str) -> CaseResult:
     """Build one case, start from the steady state of the orbit-mean loads, iterate orbits to the
     periodic state, sample the last orbit on `output_times` and compute the metrics.
 
+    Parameters
+    ----------
+    cfg : ThermalConfig
+    geom : jitterlab.orbit.OrbitGeometry
+    case : {"seams_away", "seams_toward"}
+
+    Returns
+    -------
+    CaseResult
+
     Examples
     --------
     >>> from jitterlab.orbit import OrbitConfig, orbit_geometry

@@ -120,9 +120,13 @@ class ShieldConfig:
     nodes: int = param(12, ge=3, le=720, doc="nodes around the shield")
     outside: str = param("teflon", doc="surface of the outer face (PUB: Teflon)")
     inside: str = param("aluminium", doc="surface of the inner face (PUB: aluminium)")
-    density: float = param(2150.0, unit="kg/m**3", gt=0.0, estimate=True, source="EST: FEP Teflon")
-    specific_heat: float = param(1170.0, unit="J/(kg*K)", gt=0.0, estimate=True, source="EST: FEP Teflon")
-    conductivity: float = param(0.2, unit="W/(m*K)", gt=0.0, estimate=True, source="EST: FEP Teflon")
+    density: float = param(2150.0, unit="kg/m**3", gt=0.0, estimate=True, doc="film density",
+                           source="EST: FEP Teflon handbook value")
+    specific_heat: float = param(1170.0, unit="J/(kg*K)", gt=0.0, estimate=True, doc="film specific heat",
+                                 source="EST: FEP Teflon handbook value")
+    conductivity: float = param(0.2, unit="W/(m*K)", gt=0.0, estimate=True,
+                                doc="film conductivity (circumferential conduction of the bellows)",
+                                source="EST: FEP Teflon handbook value; the aluminium layer is too thin to matter")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -205,6 +205,15 @@ def tabulate(name: str, k_fn, cp_fn, density: float, T_min: float = 2.0, T_max: 
 def constant_material(name: str, k: float, cp: float, density: float) -> TabulatedMaterial:
     """A temperature-independent material (a two-point table).
 
+    Parameters
+    ----------
+    name : str
+    k : float [W/(m K)]
+        Conductivity.
+    cp : float [J/(kg K)]
+        Specific heat.
+    density : float [kg/m³]
+
     Examples
     --------
     >>> m = constant_material("teflon", 0.25, 1000.0, 2150.0)
@@ -216,5 +225,12 @@ def constant_material(name: str, k: float, cp: float, density: float) -> Tabulat
 
 
 def ss304() -> TabulatedMaterial:
-    """The tabulated AISI 304 stainless steel (NIST k, c_p; density 7900 kg/m³)."""
+    """The tabulated AISI 304 stainless steel (NIST k, c_p; density 7900 kg/m³).
+
+    Examples
+    --------
+    >>> m = ss304()
+    >>> round(float(m.conductivity(150.0)), 2), m.density
+    (11.17, 7900.0)
+    """
     return tabulate("ss304", ss304_conductivity, ss304_specific_heat, SS304_DENSITY)

@@ -1046,6 +1046,26 @@ def periodic_state(net: ThermalNetwork, loads, period: float, T0, *, tol: float 
     ------
     ConvergenceError
         Not periodic after `max_periods` periods.
+
+    Notes
+    -----
+    When successive orbit-to-orbit changes shrink by a steady ratio (one slow mode, e.g. the
+    shielded boom), an Aitken-type extrapolation jumps ahead along that mode.
+
+    Examples
+    --------
+    A node heated half of each 100 s period and cooled through G to a 0 K sink:
+
+    >>> net = build_network(["a", "sink"], capacitance=[100.0, 0.0], boundary={"sink": 0.0},
+    ...                     conductors=[("a", "sink", 1.0)])
+    >>> L = TabulatedLoads(np.array([0.0, 50.0, 50.0 + 1e-9, 100.0]),
+    ...                    np.array([[400.0, 0.0], [400.0, 0.0], [0.0, 0.0], [0.0, 0.0]]), period=100.0)
+    >>> res, k = periodic_state(net, L, 100.0, [300.0, 0.0], breakpoints=[50.0], atol=1e-4)
+    >>> from scipy.integrate import trapezoid
+    >>> bool(abs(res.T[-1, 0] - res.T[0, 0]) < 1e-3)
+    True
+    >>> round(float(trapezoid(res.T[:, 0], res.t)) / 100.0, 2)     # time mean = mean Q / G
+    200.0
     """
     T = _check_T0(net, T0)
     d_prev = None
