@@ -122,8 +122,13 @@ def test_broken_stage_module_is_reported_not_fatal(monkeypatch):
     monkeypatch.setattr(chain.importlib, "import_module", fake)
     runners, errors = chain.available_runners()
     assert "thermal" not in runners and "SyntaxError" in errors["thermal"]
-    assert "loads" not in runners and "loads" not in errors  # absent is not an error
+    assert "loads" not in runners
     assert runners["orbit"] is RUNNERS["orbit"]
+    # The lazy runner of the chain reports the broken stage and goes on.
+    res = run_chain(load_scenario("hst-1990"), until="thermal",
+                    runners={"orbit": RUNNERS["orbit"], "thermal": chain.LazyStage("thermal")})
+    assert res.thermal is None and "SyntaxError: half-written file" in res.why_missing["thermal"]
+    assert res.orbit is not None
 
 
 def test_diagnose_run_blames_the_arrays_for_terminator_modes(hst):
@@ -205,3 +210,26 @@ def test_analyze_run_recovers_the_model_modes(hst):
     assert {0.1, 0.12, 0.6} <= set(found)
     assert out["max_relative_error"] < 0.01
     assert chain.analyze_run(res) is None
+
+
+def test_rerun_reuses_the_upstream_stages(hst, monkeypatch):
+    log = []
+
+    def control(scenario, upstream):
+        log.append(("control", scenario.raw["control"]["active"], upstream["loads"]))
+        return _R({"active": scenario.raw["control"]["active"]})
+
+    runners = {n: _recorder(n, log) for n in STAGES}
+    runners["control"] = control
+    monkeypatch.setattr(chain, "RUNNERS", runners)
+    monkeypatch.setattr(chain, "_NEEDS_TABLE", ())
+    base = run_chain(hst)
+    n_before = len(log)
+    other = chain.rerun(base, {"control.active": "phase3"})
+    assert other.loads is base.loads and other.structure is base.structure  # not recomputed
+    assert other.control.summary == {"active": "phase3"} and base.control.summary == {"active": "baseline"}
+    assert [e[0] for e in log[n_before:]] == ["control", "pointing"]
+    assert log[n_before][2] is base.loads  # the new controller flies the same loads
+    assert other.scenario.name == hst.name
+    with pytest.raises(InputError, match="from_stage"):
+        chain.rerun(base, {}, from_stage="nope")

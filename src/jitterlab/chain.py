@@ -14,6 +14,7 @@ REQUIRES        stage -> the upstream stages it needs
 RUNNERS         stage -> runner, for the stages that are available in this installation
 ChainResult     one documented field per stage
 run_chain       run every available stage for a scenario (optionally up to a given stage)
+rerun           the same run with overrides, recomputing only the later stages
 available_runners   stage -> runner, discovered now (``jitterlab.<stage>.run_stage``)
 diagnose_run    diagnosis of the run's own simulated telemetry (simulate -> diagnose)
 analyze_run     forensics of that telemetry and the structure modes it recovers
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import importlib.util
 import types
 from collections.abc import Callable
 from typing import Any
@@ -35,9 +37,9 @@ import xarray as xr
 from jitterlab.config import Scenario
 from jitterlab.errors import InputError
 
-__all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "diagnose_run", "analyze_run",
+__all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "LazyStage", "StageUnavailable", "diagnose_run", "analyze_run", "rerun",
            "body_rates", "dominant_frequencies",
-           "IMPORT_ERRORS"]
+]
 
 STAGES = ("orbit", "thermal", "loads", "structure", "control", "pointing")
 
@@ -95,42 +97,68 @@ def _run_orbit(scenario: Scenario, upstream: dict) -> OrbitStage:
     return OrbitStage(geometry=geom, illumination=ds, summary=orbit_summary(geom))
 
 
+class StageUnavailable(Exception):
+    """A stage module exists but cannot be used (does not import, or has no ``run_stage``)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class LazyStage:
+    """``jitterlab.<name>.run_stage``, imported on first use.
+
+    Importing every stage (python-control, numba kernels, ...) costs seconds; a sweep worker
+    that only needs the orbit stage should not pay it, and a stage module that is being
+    written must not break the others.
+    """
+
+    name: str
+
+    def resolve(self) -> Callable[[Scenario, dict], Any]:
+        """The stage's ``run_stage``; `StageUnavailable` naming the cause if it cannot be had."""
+        try:
+            mod = importlib.import_module(f"jitterlab.{self.name}")
+        except Exception as exc:  # a stage being written must not break `jitterlab run`
+            raise StageUnavailable(f"{type(exc).__name__}: {exc}") from None
+        fn = getattr(mod, "run_stage", None)
+        if not callable(fn):
+            raise StageUnavailable(f"jitterlab.{self.name} has no run_stage")
+        return fn
+
+    def __call__(self, scenario: Scenario, upstream: dict):
+        return self.resolve()(scenario, upstream)
+
+
 def available_runners() -> tuple[dict[str, Callable[[Scenario, dict], Any]], dict[str, str]]:
-    """Discover the stages: ``jitterlab.<stage>.run_stage`` for every stage module that imports.
+    """Discover the stages now, importing them: ``jitterlab.<stage>.run_stage`` for each.
 
     Returns
     -------
     runners : dict
         Stage name -> runner; the orbit stage is this module's `_run_orbit`.
     import_errors : dict
-        Stage name -> why its module exists but failed to import (a stage being written must
-        not break ``jitterlab run``; the CLI shows these). Absent modules are not errors.
+        Stage name -> why its module exists but cannot be used. Absent modules are not errors.
     """
     out: dict[str, Callable[[Scenario, dict], Any]] = {"orbit": _run_orbit}
     errors: dict[str, str] = {}
     for name in STAGES[1:]:
         try:
-            mod = importlib.import_module(f"jitterlab.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name and f"jitterlab.{name}".startswith(exc.name):
-                continue  # the stage has not landed
-            errors[name] = f"{type(exc).__name__}: {exc}"
-            continue
-        except Exception as exc:  # a stage module being written must not break `jitterlab run`
-            errors[name] = f"{type(exc).__name__}: {exc}"
-            continue
-        fn = getattr(mod, "run_stage", None)
-        if callable(fn):
-            out[name] = fn
+            out[name] = LazyStage(name).resolve()
+        except StageUnavailable as exc:
+            if importlib.util.find_spec(f"jitterlab.{name}") is not None:
+                errors[name] = str(exc)
     return out, errors
 
 
-_runners, _errors = available_runners()
-#: Stage name -> runner, discovered at import (read-only). Stages that have not landed are absent.
-RUNNERS = types.MappingProxyType(_runners)
-#: Stage name -> import error of a stage module that exists but does not import (read-only).
-IMPORT_ERRORS = types.MappingProxyType(_errors)
-del _runners, _errors
+def _lazy_runners() -> dict[str, Callable[[Scenario, dict], Any]]:
+    out: dict[str, Callable[[Scenario, dict], Any]] = {"orbit": _run_orbit}
+    for name in STAGES[1:]:
+        if importlib.util.find_spec(f"jitterlab.{name}") is not None:
+            out[name] = LazyStage(name)
+    return out
+
+
+#: Stage name -> runner (read-only): the orbit stage, and a `LazyStage` for every stage module
+#: present in this installation (imported when first run). Stages that have not landed are absent.
+RUNNERS = types.MappingProxyType(_lazy_runners())
 
 
 @dataclasses.dataclass(frozen=True)
@@ -217,7 +245,8 @@ class ChainResult:
 
 
 def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None, *,
-              until: str | None = None, runners: dict | None = None) -> ChainResult:
+              until: str | None = None, runners: dict | None = None,
+              reuse: dict | None = None) -> ChainResult:
     """Run every available stage of the chain for `scenario`, in the order of `STAGES`.
 
     Parameters
@@ -229,6 +258,9 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
         Last stage to run (e.g. ``"thermal"`` for a sweep over thermal parameters).
     runners : dict, optional
         Stage -> runner (default `RUNNERS`); lets a caller substitute a stage.
+    reuse : dict, optional
+        Stage -> an already computed result to take as is instead of running the stage (see
+        `rerun`); the caller vouches that it belongs to this scenario.
 
     Returns
     -------
@@ -250,19 +282,54 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
     for k, name in enumerate(STAGES):
         runner = runners.get(name)
         lacking = [r for r in REQUIRES.get(name, ()) if r not in results]
-        if k > last:
+        if reuse and reuse.get(name) is not None and k <= last:
+            results[name] = reuse[name]
+        elif k > last:
             why[name] = f"after until={until!r}"
         elif runner is None:
-            why[name] = "not available in this version" + (f" ({IMPORT_ERRORS[name]})" if name in IMPORT_ERRORS else "")
+            why[name] = "not available in this version"
         elif lacking:
             why[name] = f"needs {', '.join(lacking)}"
         elif name in _NEEDS_TABLE and getattr(scenario, name, None) is None:
             why[name] = f"the scenario has no [{name}] table"
         else:
+            if isinstance(runner, LazyStage):
+                try:
+                    runner = runner.resolve()
+                except StageUnavailable as exc:
+                    why[name] = f"not available in this version ({exc})"
+                    continue
             if on_stage is not None:
                 on_stage(name)
             results[name] = runner(scenario, dict(results))
     return ChainResult(scenario=scenario, missing=tuple(why), why_missing=types.MappingProxyType(why), **results)
+
+
+def rerun(result: ChainResult, overrides: dict, from_stage: str = "control",
+          on_stage: Callable[[str], None] | None = None, until: str | None = None) -> ChainResult:
+    """The same run with scenario `overrides`, recomputing only `from_stage` and after.
+
+    The stages before `from_stage` are reused as they are, so the overrides must only concern
+    `from_stage` and later stages (e.g. ``{"control.active": "phase3"}`` with the default
+    ``from_stage="control"``: the same loads flown with another controller).
+
+    Examples
+    --------
+    >>> from jitterlab.config import load_scenario
+    >>> r = run_chain(load_scenario("hst-1990"), until="orbit")
+    >>> r2 = rerun(r, {"orbit.beta": "30 deg"}, from_stage="orbit", until="orbit")
+    >>> round(r2.summary()["orbit"]["beta_deg"]), r2.orbit is r.orbit
+    (30, False)
+    """
+    from jitterlab.config import apply_overrides, scenario_from_raw
+
+    if from_stage not in STAGES:
+        raise InputError(f"from_stage: expected one of {', '.join(STAGES)}, got {from_stage!r}")
+    sc0 = result.scenario
+    raw = apply_overrides(sc0.raw, overrides, where=f"{sc0.source} (overrides)")
+    sc = scenario_from_raw(raw, sc0.source, sc0.name)
+    keep = STAGES[: STAGES.index(from_stage)]
+    return run_chain(sc, on_stage, until=until, reuse={n: getattr(result, n) for n in keep})
 
 
 def body_rates(result: ChainResult):

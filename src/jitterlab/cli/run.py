@@ -18,6 +18,24 @@ import typer
 from jitterlab.cli._common import emit_json, progress, stderr_console
 
 
+_CMP_KEYS = ("fraction_within_requirement", "worst_window_rms_arcsec", "rms_arcsec", "peak_arcsec")
+
+
+def _compare_controllers(result, advance) -> dict:
+    """Controller name -> the run with that controller on the same loads (`chain.rerun`)."""
+    from jitterlab.chain import rerun
+
+    ctrl = result.scenario.control
+    if result.pointing is None or ctrl is None:
+        return {}
+    out = {}
+    for name in ctrl.controllers:
+        if name != ctrl.active:
+            advance(0, description=f"controller {name} on the same loads")
+            out[name] = rerun(result, {"control.active": name})
+    return out
+
+
 def _umask() -> int:
     current = os.umask(0)
     os.umask(current)
@@ -43,7 +61,7 @@ def _diagnosis_html(diag) -> str | None:
 
 
 def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html: str | None = None,
-                  extra: dict | None = None) -> list[Path]:
+                  extra: dict | None = None, comparisons: dict | None = None) -> list[Path]:
     """Write the run's files into `out_dir` all-or-nothing; returns their final paths.
 
     Parameters
@@ -57,6 +75,8 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
         Diagnosis fragment for the report.
     extra : dict, optional
         Keys added to ``summary.json`` beyond the chain's (e.g. ``diagnosis``).
+    comparisons : dict, optional
+        Controller name -> ChainResult with that controller, for the report's jitter figure.
     """
     from jitterlab.errors import InputError
     from jitterlab.io import write_json
@@ -74,7 +94,7 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
         if report:
             from jitterlab.report import write_report
 
-            write_report(result, stage, summary=summary, diagnosis_html=diagnosis_html)
+            write_report(result, stage, summary=summary, diagnosis_html=diagnosis_html, comparisons=comparisons)
         rel = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
         mode = 0o666 & ~_umask()  # temporary files are private (0600); results get the usual mode
         for r in rel:
@@ -97,9 +117,12 @@ def register(app: typer.Typer) -> None:
         json_out: bool = typer.Option(False, "--json", help="Print the summary as one JSON document on stdout."),
         no_report: bool = typer.Option(False, "--no-report", help="Skip figures/, report.html and the analysis "
                                        "and diagnosis of the run's simulated telemetry."),
+        compare: bool = typer.Option(True, "--compare-controllers/--no-compare-controllers",
+                                     help="Also fly the scenario's other controllers on the same loads "
+                                     "(jitter before/after in the report; ~10 s each)."),
     ):
         """Run the whole chain (orbit -> thermal -> loads -> structure -> control -> pointing)."""
-        from jitterlab.chain import IMPORT_ERRORS, STAGES, analyze_run, diagnose_run, run_chain
+        from jitterlab.chain import STAGES, analyze_run, diagnose_run, run_chain
         from jitterlab.config import load_scenario
         from jitterlab.errors import InputError
 
@@ -114,12 +137,17 @@ def register(app: typer.Typer) -> None:
             ident = None if no_report else analyze_run(result)
             if ident is not None:
                 extra["telemetry_analysis"] = ident
+            comparisons = {} if no_report or not compare else _compare_controllers(result, advance)
+            if comparisons:
+                extra["controllers_compared"] = {
+                    name: {**{k: r.pointing.summary.get(k) for k in _CMP_KEYS}, "flown": False}
+                    for name, r in comparisons.items()}
+                extra["controllers_compared"][result.scenario.control.active] = {
+                    **{k: result.pointing.summary.get(k) for k in _CMP_KEYS}, "flown": True}
             written = write_outputs(result, out, report=not no_report, extra=extra,
-                                    diagnosis_html=_diagnosis_html(diag))
-        for name, why in IMPORT_ERRORS.items():
-            stderr_console.print(f"stage {name} is present but does not import: {why}")
-        if result.missing:
-            stderr_console.print(f"stages not run: {', '.join(result.missing)}")
+                                    diagnosis_html=_diagnosis_html(diag), comparisons=comparisons)
+        for name, why in result.why_missing.items():
+            stderr_console.print(f"stage {name} not run: {why}")
         summary = result.summary() | extra
         if json_out:
             emit_json(summary)

@@ -126,7 +126,18 @@ def render_html(summary: Mapping, figures: Mapping[str, tuple[str, str, bytes]] 
     # Pointing headline.
     p = summary.get("pointing")
     if isinstance(p, Mapping):
-        parts.append("<h2>Pointing</h2>" + _summary_table("pointing", p))
+        parts.append("<h2>Pointing</h2>" + _summary_table("pointing", {k: v for k, v in p.items() if k != "phases"}))
+    cmp_ = summary.get("controllers_compared")
+    if isinstance(cmp_, Mapping) and cmp_:
+        head = ("<tr><th>controller</th><th>within requirement</th><th>worst window rms [arcsec]</th>"
+                "<th>peak V2 / V3 [arcsec]</th></tr>")
+        rows_c = "".join(
+            f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(_fmt(v.get('fraction_within_requirement')))}</td>"
+            f"<td>{html.escape(_fmt(v.get('worst_window_rms_arcsec')))}</td>"
+            f"<td>{html.escape(_fmt((v.get('peak_arcsec') or {}).get('V2')))} / "
+            f"{html.escape(_fmt((v.get('peak_arcsec') or {}).get('V3')))}</td></tr>" for k, v in cmp_.items())
+        parts.append("<h3>The same loads with each controller (jitter before and after)</h3>"
+                     f"<table>{head}{rows_c}</table>")
     if isinstance(summary.get("dominant_frequencies_hz"), Mapping):
         parts.append(_summary_table("dominant frequencies [Hz]", summary["dominant_frequencies_hz"]))
 
@@ -160,16 +171,17 @@ def render_html(summary: Mapping, figures: Mapping[str, tuple[str, str, bytes]] 
 
 
 def write_report(result, out_dir, *, summary: Mapping | None = None, diagnosis_html: str | None = None,
-                 dpi: int = 90) -> list[Path]:
+                 dpi: int = 90, comparisons=None) -> list[Path]:
     """Write ``figures/<name>.png`` and ``report.html`` for a chain run into `out_dir`.
 
-    Every file is written atomically (temporary name, then rename). Returns the paths.
+    `comparisons`: controller name -> ChainResult of the same run with that controller (the
+    jitter figure shows them). Every file is written atomically. Returns the paths.
     """
     from jitterlab.io import atomic_path
 
     out_dir = Path(out_dir)
     summary = summary if summary is not None else result.summary()
-    figs = render_figures(result, dpi=dpi)
+    figs = render_figures(result, dpi=dpi, comparisons=comparisons)
     written = []
     for name, (_, _, png) in figs.items():
         path = out_dir / "figures" / f"{name}.png"

@@ -327,22 +327,31 @@ def frequency_response_figure(result):
     return fig
 
 
-def jitter_figure(result):
-    """Windowed line-of-sight jitter over the orbit against the requirement (paper Figs. 26-27)."""
-    ds = _ds(result, "pointing")
-    if ds is None or "los_window_rms" not in ds:
+def jitter_figure(result, comparisons=None):
+    """Windowed line-of-sight jitter over the orbit against the requirement, for the flown
+    controller and the scenario's other controllers on the same loads (paper Figs. 26-27:
+    jitter before and after the control-system changes)."""
+    runs = [(f"{result.scenario.name} ({getattr(result.scenario.control, 'active', 'active')}, flown)", result)]
+    runs += [(f"controller {name}", r) for name, r in (comparisons or {}).items()]
+    runs = [(label, r) for label, r in runs if _ds(r, "pointing") is not None and "los_window_rms" in _ds(r, "pointing")]
+    if not runs:
         return None
-    da = ds["los_window_rms"]
-    t = _coord(ds, _tdim(da))
-    fig, axs = _figure(1, 1, height=3.2)
+    fig, axs = _figure(1, 1, height=3.4)
     ax = axs[0, 0]
-    ax.semilogy(t, np.maximum(np.asarray(da.values, dtype=float) / ARCSEC, 1e-6), lw=0.9,
-                label=result.scenario.name)
+    for label, r in runs:
+        ds = _ds(r, "pointing")
+        da = ds["los_window_rms"]
+        t = _coord(ds, _tdim(da))
+        frac = (getattr(r.pointing, "summary", {}) or {}).get("fraction_within_requirement")
+        extra = f", {100 * frac:.0f} % within" if isinstance(frac, float) else ""
+        step = max(1, t.size // 20000)  # plotting resolution only
+        ax.semilogy(t[::step], np.maximum(np.asarray(da.values, dtype=float)[::step] / ARCSEC, 1e-6), lw=0.8,
+                    label=label + extra)
     req = (getattr(result.pointing, "summary", {}) or {}).get("requirement_arcsec")
     if req:
         ax.axhline(req, color="k", ls="--", lw=1, label=f"requirement {req:g} arcsec")
     ax.set(xlabel="time from orbital noon [s]", ylabel="windowed LOS rms [arcsec]")
-    ax.legend()
+    ax.legend(fontsize=7)
     ax.grid(alpha=0.3, which="both")
     return fig
 
@@ -360,14 +369,16 @@ FIGURES: tuple[tuple[str, str, Callable], ...] = (
 )
 
 
-def render_figures(result, dpi: int = 90) -> dict[str, tuple[str, str, bytes]]:
+def render_figures(result, dpi: int = 90, comparisons=None) -> dict[str, tuple[str, str, bytes]]:
     """Render every figure the run supports: name -> (title, caption, PNG bytes).
 
-    A figure whose data is absent is left out (its name is not in the result).
+    A figure whose data is absent is left out (its name is not in the result). `comparisons`
+    (controller name -> ChainResult of the same loads with that controller, `jitterlab.chain.rerun`)
+    adds curves to the jitter figure.
     """
     out = {}
     for name, title, fn in FIGURES:
-        fig = fn(result)
+        fig = fn(result, comparisons) if fn is jitter_figure else fn(result)
         if fig is not None:
             out[name] = (title, (fn.__doc__ or "").strip().splitlines()[0], figure_png(fig, dpi=dpi))
     return out
