@@ -178,6 +178,7 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         ``slip_events_by_mechanism``; ``slips`` (the events, up to 200: mechanism, t_s from
         orbital noon, duration_s, size [rad or m], load_step [N·m or N]);
         ``equivalent_tip_force_N`` (seams away, the quarter-sine amplitude);
+        ``transition_gradient_K`` (the gradient behind it: the paper's, or the thermal stage's);
         ``transition`` (quarter-sine tip forces, DESIGN keys); ``transition_thermal`` (the
         physics-derived loads); ``orbit_response`` (all orbit loads); ``mode_split`` (1/Δf of
         the two modes dominating V2); ``thermal_source``; ``friction_model``;
@@ -217,7 +218,17 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
     for e in mech.slip_events:
         by_mech[e["mechanism"]] = by_mech.get(e["mechanism"], 0) + 1
     t_tr = np.arange(0.0, cfg.transition_duration + 0.5 * cfg.transition_step, cfg.transition_step)
-    names_q, F_q = quarter_sine_loads(t_tr, cfg, EI=float(thermal.EI[0, 0]), array_rotation=rotation)
+    cfg_q = cfg
+    if cfg.transition_gradient_source == "thermal":
+        if thermal.source != "thermal stage":
+            raise InputError("[loads] transition_gradient_source = 'thermal' needs a [thermal] table")
+        away = [i for i, b in enumerate(thermal.booms) if boom_case(b, cfg) == "seams_away"]
+        toward = [i for i, b in enumerate(thermal.booms) if boom_case(b, cfg) != "seams_away"]
+        g_away = float(np.max(thermal.gradient[away]))
+        g_toward = float(np.max(thermal.gradient[toward]))
+        cfg_q = dataclasses.replace(cfg, transition_gradient=g_away,
+                                    seams_toward_ratio=min(1.0, g_toward / g_away) if g_away > 0 else 0.0)
+    names_q, F_q = quarter_sine_loads(t_tr, cfg_q, EI=float(thermal.EI[0, 0]), array_rotation=rotation)
     F0 = float(np.max(np.abs(F_q))) if F_q.size else 0.0
     model = coupled_model(scenario) if scenario.structure is not None else None
     tr = trt = orr = None
@@ -229,7 +240,8 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         tr = transition_response(model, t_tr, names_q, F_q)
         names_t, F_t = thermal_transition_loads(t_tr, thermal, t_entry - 20.0, cfg, array_rotation=rotation)
         trt = transition_response(model, t_tr, names_t, F_t)
-        orr = transition_response(model, mech.time, mech.load_dofs, mech.loads - mech.loads[:1])
+        # over a whole orbit of slips an envelope period means nothing: no beat estimate there
+        orr = transition_response(model, mech.time, mech.load_dofs, mech.loads - mech.loads[:1], beat_axis=None)
         mode_split = mode_split_beat_period(model, "V2")
     summary = {
         "max_tip_deflection_m": mech.max_tip_deflection,
@@ -237,6 +249,7 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         "slip_events_by_mechanism": by_mech,
         "slips": _events_summary(mech.slip_events),
         "equivalent_tip_force_N": F0,
+        "transition_gradient_K": cfg_q.transition_gradient,
         "transition": tr.summary if tr is not None else None,
         "transition_thermal": trt.summary if trt is not None else None,
         "orbit_response": orr.summary if orr is not None else None,

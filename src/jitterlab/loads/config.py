@@ -144,6 +144,11 @@ class LoadsConfig:
                                        doc="boom gradient (hottest minus coldest node) after sun entry, "
                                        "seams away from the Sun",
                                        source="PUB: 'a nominal 28 °C thermal gradient' (paper, Fig. 21)")
+    transition_gradient_source: str = param(
+        "config", choices=("config", "thermal"),
+        doc="gradient behind the quarter-sine tip forces: 'config' = transition_gradient and seams_toward_ratio "
+        "(the paper's assumption); 'thermal' = the thermal stage's peak gradients of the two cases (e.g. "
+        "shielded booms)", source="modelling choice")
     seams_toward_ratio: float = param(0.6, ge=0.0, le=1.0, estimate=True,
                                       doc="gradient of the seams-toward booms relative to seams-away",
                                       source="EST: the paper says only that seams away is the worst case")

@@ -451,7 +451,7 @@ def simulate_mechanisms(geom, thermal: BoomThermal, cfg: LoadsConfig, array_rota
     defl = tip_deflection(kap_o, L)                      # (8, nt, 2)
     F_s = equivalent_tip_force(thermal.EI, defl, L)      # (8, nt, 2)
     for w in WINGS:
-        ell, _, n = wing_axes(w, array_rotation)
+        ell, width, n = wing_axes(w, array_rotation)
         u = {}
         for bl in BLANKETS:
             a = ell if bl == "fwd" else -ell
@@ -478,8 +478,9 @@ def simulate_mechanisms(geom, thermal: BoomThermal, cfg: LoadsConfig, array_rota
             events += _events(res, f"{w}/drum", "rad", 0.0, P, P)
             tension = {bl: k_path * (np.interp(t_out, td, u[bl]) - r * theta) for bl in BLANKETS}
             hist[f"{w}/drum"] = {"x": theta, "drive": np.interp(t_out, td, theta_d), "force": torque}
-            # the bearing friction reacts on the spar; the drum axis is the wing's width axis (±V2)
-            book.add_moment(f"{w}/drum", np.array([0.0, 1.0, 0.0]), -fric)
+            # the bearing friction reacts on the spar; the drum axis is the wing's width axis (±V2,
+            # outward), so the two wings' drums turn in mirror image
+            book.add_moment(f"{w}/drum", width, -fric)
         for bl in BLANKETS:
             a = ell if bl == "fwd" else -ell
             dT = tension[bl] - tension[bl].mean()

@@ -255,7 +255,7 @@ class TransitionResult:
 
 
 def transition_response(model, t, names, loads, *, self_equilibrated: bool = True,
-                        beat_axis: str = "V2") -> TransitionResult:
+                        beat_axis: str | None = "V2") -> TransitionResult:
     """Open-loop response of a `ModalModel` to loads on named DOFs (paper Eqs. 10-11).
 
     Parameters
@@ -269,8 +269,8 @@ def transition_response(model, t, names, loads, *, self_equilibrated: bool = Tru
         Linear between samples.
     self_equilibrated : bool
         Zero the rigid-body modes' generalised forces (internal loads; see module docstring).
-    beat_axis : str
-        Axis whose envelope gives `beat_period_s`.
+    beat_axis : str or None
+        Axis whose envelope gives `beat_period_s` (None: not computed, NaN).
 
     Returns
     -------
@@ -307,7 +307,8 @@ def transition_response(model, t, names, loads, *, self_equilibrated: bool = Tru
     peaks = {ax: float(np.max(np.abs(rate[:, i])) / ARCSEC) for i, ax in enumerate(AXES)}
     dom = {ax: dominant_frequency(t, rate[:, i]) if np.any(rate[:, i] != 0) else float("nan")
            for i, ax in enumerate(AXES)}
-    k = AXES.index(beat_axis)
-    bp = beat_period(t, rate[:, k], dom[beat_axis]) if np.isfinite(dom[beat_axis]) else float("nan")
+    bp = float("nan")
+    if beat_axis is not None and np.isfinite(dom[beat_axis]):
+        bp = beat_period(t, rate[:, AXES.index(beat_axis)], dom[beat_axis])
     return TransitionResult(time=t, rate=rate, peak_rate_arcsec_s=peaks, dominant_frequency_hz=dom,
                             beat_period_s=bp, unmapped_load_dofs=unmapped)
