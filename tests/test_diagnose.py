@@ -423,10 +423,21 @@ def test_analyze_document_alone_leaves_time_tests_undetermined():
            "events": [], "jitter": {}, "warnings": []}
     d = diagnose(evidence_from_analysis(doc), HST)
     arrays = d.verdict("solar_arrays")
-    assert arrays.verdict == "undetermined"  # character/timing cannot be judged without the record
-    assert {c.test: c.status for c in arrays.checks}["frequency"] == "pass"
+    assert arrays.verdict == "undetermined"  # character cannot be judged without the record
+    status = {c.test: c.status for c in arrays.checks}
+    assert status["frequency"] == "pass" and status["character"] == "undetermined"
+    assert status["temporal"] == "undetermined"  # no events in the document
     assert d.verdict("data_recorders").verdict == "eliminated"  # nothing at 1.4 Hz
     assert all(v.verdict != "consistent" for v in d.ranking if v.source != "reaction_wheels")
+    # with the document's events: two transients right after the two terminators
+    doc["events"] = [{"t_start_s": 600.0, "t_end_s": 608.0, "kind": "sunrise"},
+                     {"t_start_s": 601.0, "t_end_s": 780.0, "kind": "transient"},
+                     {"t_start_s": 2700.0, "t_end_s": 2708.0, "kind": "sunset"},
+                     {"t_start_s": 2702.0, "t_end_s": 2880.0, "kind": "transient"}]
+    d = diagnose(evidence_from_analysis(doc), HST)
+    temporal = next(c for c in d.verdict("solar_arrays").checks if c.test == "temporal")
+    assert temporal.status == "pass" and temporal.values["locked_event_share"] == 1.0
+    assert d.verdict("magnetic_torquers").verdict == "eliminated"  # continuous only
 
 
 def test_no_disturbance_means_everything_undetermined():

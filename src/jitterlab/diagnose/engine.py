@@ -362,16 +362,39 @@ def _observed_temporal(rec: _Record, lo: float, hi: float):
     return "event-driven", vals, f"transient but not locked to terminators: {where}", p
 
 
+def _events_temporal(rec: _Record):
+    """Timing from the forensics stage's events alone: (kind or None, values, text)."""
+    ev, a = rec.ev, rec.cat.analysis
+    transients = [e for e in ev.events if e.kind == "transient"]
+    terms = [e for e in ev.events if e.kind in ("sunrise", "sunset")]
+    if not transients:
+        return None, {}, "the document lists no transient events"
+    if not terms:
+        return "transient", {}, f"{len(transients)} transient event(s); no terminator in the document"
+    locked = [e for e in transients
+              if any(t.t_start_s - 60.0 <= e.t_start_s <= t.t_end_s + a.terminator_window_s for t in terms)]
+    share = len(locked) / len(transients)
+    txt = (f"{len(locked)} of {len(transients)} transient event(s) start within {a.terminator_window_s:g} s "
+           f"after one of {len(terms)} terminator(s)")
+    return ("terminator-locked" if share >= a.lock_fraction else "event-driven"), {"locked_event_share": share}, txt
+
+
 def _temporal(rec: _Record, src: Source, energetic: list) -> Check | None:
     if "any" in src.temporal or not energetic:
         return None
     if rec.ev.series is None:
-        return Check("temporal", "undetermined", True, "no time series: the timing of the energy cannot be judged")
+        kind, v, txt = _events_temporal(rec)
+        if kind is None:
+            return Check("temporal", "undetermined", True, f"no time series: {txt}")
+        items = [(kind, v, f"the disturbance as a whole (events of the analyze document, not per band): {txt}")]
+    else:
+        items = []
+        for lo, hi, band in energetic:
+            kind, v, txt, _ = _observed_temporal(rec, lo, hi)
+            items.append((kind, v, f"{band.describe() if band is not None else 'the disturbance'}: {txt}"))
     statuses, texts, vals = [], [], {}
-    for lo, hi, band in energetic:
-        kind, v, txt, _ = _observed_temporal(rec, lo, hi)
+    for kind, v, txt in items:
         vals.update(v)
-        label = band.describe() if band is not None else "the disturbance"
         if kind == "mixed":
             st = "undetermined"
         elif kind == "transient":
@@ -384,7 +407,7 @@ def _temporal(rec: _Record, src: Source, energetic: list) -> Check | None:
         else:
             st = "pass" if src.allows(kind) else "fail"
         statuses.append(st)
-        texts.append(f"{label}: {txt}")
+        texts.append(txt)
     can = ", ".join(src.temporal)
     status = "fail" if "fail" in statuses else ("undetermined" if "undetermined" in statuses else "pass")
     return Check("temporal", status, True, "; ".join(texts) + f"; the source can produce: {can}", vals)
