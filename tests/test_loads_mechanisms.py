@@ -133,3 +133,57 @@ def test_run_stage_summary_without_structure():
 def test_bad_loads_table(loads, match):
     with pytest.raises(InputError, match=match):
         scenario_from_raw(_raw(**loads), "bad.toml")
+
+
+def _fake_thermal_dataset(T1_away, T1_toward, n=12):
+    """The thermal stage's documented layout (temperature(case, time, node), node coordinates,
+    phi per case), with two shield nodes that carry no load and a closed 12-node sleeve."""
+    import xarray as xr
+
+    P = GEOM.period
+    t = np.linspace(0.0, P, 60)
+    w = 2 * np.pi / n
+    phi = np.arange(n) * w
+    phi_all = np.concatenate([phi, [0.0, np.pi]])
+    shape = np.sin(2 * np.pi * t / P) ** 2
+    temps = []
+    for T1 in (T1_away, T1_toward):
+        T = 300.0 + T1 * shape[:, None] * np.cos(phi)[None, :]
+        shield = np.full((t.size, 2), 250.0 + 100.0 * shape[:, None])   # hot shield: must be ignored
+        temps.append(np.concatenate([T, shield], axis=1))
+    return xr.Dataset(
+        {"temperature": (("case", "time", "node"), np.array(temps))},
+        coords={"case": ["seams_away", "seams_toward"], "time": t,
+                "sleeve": ("node", ["outer"] * n + ["shield"] * 2),
+                "phi": (("case", "node"), np.vstack([phi_all, phi_all])),
+                "arc": ("node", np.full(n + 2, w)), "radius": ("node", np.full(n + 2, 0.011)),
+                "thickness": ("node", np.full(n + 2, 1e-4))},
+        attrs={"period_s": P})
+
+
+def test_thermal_dataset_to_boom_curvature_seams_toward_and_away():
+    # each boom takes its blanket's case: seams away (aft by default) bends with T1 = 20 K, seams
+    # toward with 8 K, so the blankets (and the wings' halves) bend unequally; κ = α T₁/R · sinc(w/2)
+    from jitterlab.loads import boom_thermal_from_dataset
+
+    cfg = LoadsConfig()
+    bt = boom_thermal_from_dataset(_fake_thermal_dataset(20.0, 8.0), cfg)
+    w = 2 * np.pi / 12
+    k_max = bt.curvature[..., 0].max(axis=1)
+    for i, b in enumerate(bt.booms):
+        T1 = 20.0 if b.split("/")[1] == cfg.seams_away_blanket else 8.0
+        assert k_max[i] == pytest.approx(cfg.boom_expansion * T1 / 0.011 * np.sin(w / 2) / (w / 2), rel=2e-3)
+    # the periodic time axis drops the duplicated end point
+    assert bt.time[-1] < bt.period
+    # the other blanket assignment swaps them
+    bt2 = boom_thermal_from_dataset(_fake_thermal_dataset(20.0, 8.0), LoadsConfig(seams_away_blanket="fwd"))
+    i_aft = bt.booms.index("+V2/aft/inboard")
+    assert bt2.curvature[i_aft, :, 0].max() == pytest.approx(k_max[i_aft] * 8.0 / 20.0, rel=2e-3)
+
+
+def test_thermal_dataset_missing_case_is_an_input_error():
+    from jitterlab.loads import boom_thermal_from_dataset
+
+    ds = _fake_thermal_dataset(20.0, 8.0).sel(case=["seams_away"])
+    with pytest.raises(InputError, match="seams_toward"):
+        boom_thermal_from_dataset(ds, LoadsConfig())
