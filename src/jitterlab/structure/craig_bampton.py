@@ -271,7 +271,10 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True) -> CraigB
         lam, phi = scipy.linalg.eigh(Kii.toarray(), Mii.toarray(), subset_by_index=[0, n_modes - 1])
     else:
         op = spla.LinearOperator((ni, ni), matvec=lu.solve, dtype=float)
-        lam, phi = spla.eigsh(Kii, k=n_modes, M=Mii, sigma=0.0, which="LM", OPinv=op)
+        # a Lanczos basis of 3N (ARPACK's default is 2N+1) converges much faster on the clusters of
+        # near-repeated modes that identical members (the blanket strips) produce
+        ncv = min(ni - 1, max(2 * n_modes + 1, 3 * n_modes))
+        lam, phi = spla.eigsh(Kii, k=n_modes, M=Mii, sigma=0.0, which="LM", OPinv=op, ncv=ncv)
         order = np.argsort(lam)
         lam, phi = lam[order], phi[:, order]
     if np.any(lam < 0):

@@ -79,20 +79,19 @@ def foh_coefficients(omega, zeta, h):
 
 @numba.njit(cache=True)
 def _recur(Phi, G0, G1, f, x0, q, qd):  # pragma: no cover - compiled
+    # time outer, modes inner: rows of f, q, qd are contiguous (cache-friendly, vectorisable)
     nt, n = f.shape
     for j in range(n):
-        a, b, c, d = Phi[j, 0, 0], Phi[j, 0, 1], Phi[j, 1, 0], Phi[j, 1, 1]
-        g00, g01, g10, g11 = G0[j, 0], G0[j, 1], G1[j, 0], G1[j, 1]
-        x1, x2 = x0[j, 0], x0[j, 1]
-        q[0, j] = x1
-        qd[0, j] = x2
-        for k in range(nt - 1):
-            fk, fk1 = f[k, j], f[k + 1, j]
-            y1 = a * x1 + b * x2 + g00 * fk + g10 * fk1
-            y2 = c * x1 + d * x2 + g01 * fk + g11 * fk1
-            x1, x2 = y1, y2
-            q[k + 1, j] = x1
-            qd[k + 1, j] = x2
+        q[0, j] = x0[j, 0]
+        qd[0, j] = x0[j, 1]
+    for k in range(nt - 1):
+        for j in range(n):
+            x1 = q[k, j]
+            x2 = qd[k, j]
+            fk = f[k, j]
+            fk1 = f[k + 1, j]
+            q[k + 1, j] = Phi[j, 0, 0] * x1 + Phi[j, 0, 1] * x2 + G0[j, 0] * fk + G1[j, 0] * fk1
+            qd[k + 1, j] = Phi[j, 1, 0] * x1 + Phi[j, 1, 1] * x2 + G0[j, 1] * fk + G1[j, 1] * fk1
 
 
 def modal_foh_response(omega, zeta, h, f, q0=None, qd0=None):

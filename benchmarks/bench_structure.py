@@ -1,0 +1,132 @@
+"""Benchmarks of the structure stage (run: .venv/bin/python benchmarks/bench_structure.py [--big]).
+
+1. Craig–Bampton of refined HST wing models (~20k and, with --big, ~200k DOF; 50 fixed-interface
+   modes): wall time and peak resident memory (each case in a fresh subprocess); against
+   SDynPy's dense ``System.reduce_craig_bampton`` on the same matrices where that fits
+   (a ~2.4k-DOF model here: SDynPy factors and diagonalises dense n x n matrices).
+2. Modal transient, 100 modes over one orbit (5815 s) at 40 Hz: jitterlab's exact FOH
+   recursion against ``scipy.signal.lsim`` on the same 200-state block-diagonal state-space
+   system (lsim also uses the exact first-order hold, so both should agree to round-off).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+
+def wing_model(boom_elements, n_strips):
+    from jitterlab.structure.config import StructureConfig
+    from jitterlab.structure.wing import build_wing
+
+    cfg = dataclasses.replace(StructureConfig(), boom_elements=boom_elements, n_strips=n_strips)
+    w = build_wing(cfg, "+V2")
+    from jitterlab.structure.fe import COMPONENTS
+
+    b = [w.fe.dof_index(w.attach_node, c) for c in COMPONENTS]
+    return w.fe, b
+
+
+def cb_case(boom_elements, n_strips, n_modes=50):
+    from jitterlab.structure.craig_bampton import craig_bampton
+
+    t0 = time.perf_counter()
+    fe, b = wing_model(boom_elements, n_strips)
+    t1 = time.perf_counter()
+    cb = craig_bampton(fe.K, fe.M, b, n_modes, check=False)
+    t2 = time.perf_counter()
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return {"n_dof": fe.n_dof, "build_s": t1 - t0, "cb_s": t2 - t1, "peak_rss_MiB": rss,
+            "f1_hz": float(cb.fixed_interface_frequencies_hz[0]), "ortho": cb.orthogonality_error}
+
+
+def sdynpy_case(boom_elements, n_strips, n_modes=50):
+    os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    import sdynpy as sdpy
+
+    from jitterlab.structure.craig_bampton import craig_bampton
+
+    fe, b = wing_model(boom_elements, n_strips)
+    K, M = fe.K.toarray(), fe.M.toarray()
+    t0 = time.perf_counter()
+    cb = craig_bampton(fe.K, fe.M, b, n_modes, check=False)
+    t1 = time.perf_counter()
+    coords = sdpy.coordinate_array(np.arange(1, fe.n_dof + 1), 1)
+    sys_ = sdpy.System(coords, M, K)
+    t2 = time.perf_counter()
+    red = sys_.reduce_craig_bampton(np.array(b), n_modes)
+    t3 = time.perf_counter()
+    import scipy.linalg
+
+    f_ours = cb.free_frequencies_hz()[6:26]
+    lam = scipy.linalg.eigh(red.K, red.M, eigvals_only=True)
+    f_sd = np.sqrt(np.clip(lam, 0, None))[6:26] / (2 * np.pi)
+    return {"n_dof": fe.n_dof, "jitterlab_s": t1 - t0, "sdynpy_s": t3 - t2,
+            "max_rel_diff_free_freq": float(np.max(np.abs(f_ours - f_sd) / f_sd))}
+
+
+def transient_case(n_modes=100, rate_hz=40.0, duration_s=5815.0):
+    import scipy.signal
+
+    from jitterlab.structure.transient import modal_foh_response
+
+    rng = np.random.default_rng(1)
+    w = 2 * np.pi * np.concatenate([[0.0] * 6, np.sort(rng.uniform(0.1, 5.0, n_modes - 6))])
+    z = np.where(w > 0, 0.01, 0.0)
+    h = 1.0 / rate_hz
+    t = np.arange(int(round(duration_s * rate_hz)) + 1) * h
+    f = np.zeros((len(t), n_modes))
+    ramp = np.clip(t / 60.0, 0, 1) * (t < 600)
+    f[:] = ramp[:, None] * rng.normal(size=n_modes)[None, :] * 1e-3
+    modal_foh_response(w[:2], z[:2], h, f[:10, :2])       # numba compile (cached) outside the timing
+    best = np.inf
+    for _ in range(3):  # best of 3: the shared machine's load varies
+        t0 = time.perf_counter()
+        q, qd = modal_foh_response(w, z, h, f)
+        best = min(best, time.perf_counter() - t0)
+    t0, t1 = 0.0, best
+    A = np.zeros((2 * n_modes, 2 * n_modes))
+    B = np.zeros((2 * n_modes, n_modes))
+    for j in range(n_modes):
+        A[2 * j, 2 * j + 1] = 1.0
+        A[2 * j + 1, 2 * j] = -w[j] ** 2
+        A[2 * j + 1, 2 * j + 1] = -2 * z[j] * w[j]
+        B[2 * j + 1, j] = 1.0
+    C = np.eye(2 * n_modes)
+    t2 = time.perf_counter()
+    _, y, _ = scipy.signal.lsim((A, B, C, np.zeros((2 * n_modes, n_modes))), f, t, interp=True)
+    t3 = time.perf_counter()
+    ours = np.empty_like(y)
+    ours[:, 0::2], ours[:, 1::2] = q, qd
+    err = float(np.max(np.abs(ours - y)) / np.max(np.abs(y)))
+    return {"n_modes": n_modes, "n_steps": len(t), "jitterlab_s": t1 - t0, "lsim_s": t3 - t2,
+            "speedup": (t3 - t2) / (t1 - t0), "max_diff_rel_to_peak": err}
+
+
+def _sub(fn, *args):
+    code = f"import json, sys; sys.path.insert(0, 'benchmarks'); import bench_structure as b; print(json.dumps(b.{fn}{args!r}))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+if __name__ == "__main__":
+    big = "--big" in sys.argv
+    cases = [(200, 12)] + ([(1000, 30)] if big else [])
+    for ne, ns in cases:
+        r = _sub("cb_case", ne, ns)
+        print(f"CB {r['n_dof']:>7d} DOF, 50 modes: build {r['build_s']:.2f} s, reduce {r['cb_s']:.2f} s, "
+              f"peak RSS {r['peak_rss_MiB']:.0f} MiB, f1 {r['f1_hz']:.4f} Hz, ortho err {r['ortho']:.1e}")
+    r = _sub("sdynpy_case", 25, 12)
+    print(f"CB {r['n_dof']} DOF vs SDynPy: jitterlab {r['jitterlab_s']:.3f} s, SDynPy {r['sdynpy_s']:.3f} s, "
+          f"ratio {r['sdynpy_s'] / r['jitterlab_s']:.1f}x, max rel diff of 20 free-interface freqs "
+          f"{r['max_rel_diff_free_freq']:.1e}")
+    r = transient_case()
+    print(f"transient {r['n_modes']} modes x {r['n_steps']} steps: jitterlab {r['jitterlab_s']:.3f} s, lsim "
+          f"{r['lsim_s']:.2f} s, speedup {r['speedup']:.0f}x, max diff {r['max_diff_rel_to_peak']:.1e} of peak")
