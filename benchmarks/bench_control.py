@@ -4,7 +4,7 @@ Compares jitterlab's diagonalised linear path and its compiled step-by-step path
 ``control.forced_response`` on the *same* discrete closed-loop system (same A, B, C, inputs),
 in the same run, and reports the speed ratios and the agreement.
 
-Run:  .venv/bin/python benchmarks/bench_control.py [--steps N] [--modes M]
+Run:  .venv/bin/python benchmarks/bench_control.py [--steps N] [--modes M] [--repeat R]
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--steps", type=int, default=232_600, help="40 Hz steps (232,600 = one 96.9 min orbit)")
     ap.add_argument("--modes", type=int, default=50)
+    ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)
     plant = synthetic_plant(args.modes)
     cfg = parse_section(ControlConfig, {"active": "phase3", "controllers": {"phase3": {"filters": [
@@ -68,18 +69,17 @@ def main(argv=None):
     linear_response(dp, k, loads[:1000], z3[:1000], z3[:1000], z3[:1000])
     nonlinear_response(dp, k, loads[:1000], np.zeros((1000, 3)), np.zeros((1000, 3)), np.zeros((1000, 3)))
 
-    t0 = time.perf_counter()
-    y_fast = np.hstack(linear_response(dp, k, loads, z3, z3, z3))
-    t_fast = time.perf_counter() - t0
+    def best(fn):  # the machine is shared: best of `--repeat` runs
+        times, out = [], None
+        for _ in range(args.repeat):
+            t0 = time.perf_counter()
+            out = fn()
+            times.append(time.perf_counter() - t0)
+        return min(times), out
 
-    t0 = time.perf_counter()
-    th, om, tau, _ = nonlinear_response(dp, k, loads, np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)))
-    t_step = time.perf_counter() - t0
-    y_step = np.hstack([th, om, tau])
-
-    t0 = time.perf_counter()
-    ref = control.forced_response(sys9, T=t, U=w.T)
-    t_ref = time.perf_counter() - t0
+    t_fast, y_fast = best(lambda: np.hstack(linear_response(dp, k, loads, z3, z3, z3)))
+    t_step, y_step = best(lambda: np.hstack(nonlinear_response(dp, k, loads, z3, z3, z3)[:3]))
+    t_ref, ref = best(lambda: control.forced_response(sys9, T=t, U=w.T))
     y_ref = np.asarray(ref.outputs).T
 
     def err(y):

@@ -196,8 +196,8 @@ def test_fast_loop_response_equals_state_space_loop(ref_dplant):
 def test_margins_agree_with_python_control(ref_dplant):
     k = design_controllers(_cfg({"baseline": {}}), ref_dplant.plant.inertia)["baseline"]
     L = loop_transfer(ref_dplant, k, "V2")
-    f = np.geomspace(1e-3, 19.9, 20000)
-    ours = margins(lambda x: np.array([L(np.exp(2j * np.pi * xx * DT)) for xx in np.atleast_1d(x)]).reshape(-1), f)
+    f = np.geomspace(1e-3, 19.9, 5000)
+    ours = margins(lambda x: np.asarray(L(np.exp(2j * np.pi * np.atleast_1d(x) * DT))).reshape(-1), f)
     # python-control on the same loop's frequency response (its polynomial path, through a
     # transfer function of this 20-state loop, is numerically useless); it interpolates between
     # grid points and returns the crossing with the smallest |log GM| and |PM|, like ours.

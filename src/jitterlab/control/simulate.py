@@ -94,17 +94,19 @@ def _lin_kernel(Ad, gam, phi_rot, Ac, Bc, Cc, gforce, n_th, n_om, q, v, xc, th, 
     xc2 = np.empty(nc)
     y = np.empty(6)
     u = np.empty(3)
+    # attitude and rate of the initial state; afterwards they are accumulated in the modal update
+    ct = np.zeros(3)
+    co = np.zeros(3)
+    for a in range(3):
+        for i in range(n):
+            ct[a] += phi_rot[a, i] * q[i]
+            co[a] += phi_rot[a, i] * v[i]
     for s in range(N):
         for a in range(3):
-            acc_t = 0.0
-            acc_o = 0.0
-            for i in range(n):
-                acc_t += phi_rot[a, i] * q[i]
-                acc_o += phi_rot[a, i] * v[i]
-            th[s, a] = acc_t
-            om[s, a] = acc_o
-            y[a] = acc_t + n_th[s, a]
-            y[3 + a] = acc_o + n_om[s, a]
+            th[s, a] = ct[a]
+            om[s, a] = co[a]
+            y[a] = ct[a] + n_th[s, a]
+            y[3 + a] = co[a] + n_om[s, a]
         for a in range(3):
             acc = 0.0
             for j in range(nc):
@@ -118,11 +120,33 @@ def _lin_kernel(Ad, gam, phi_rot, Ac, Bc, Cc, gforce, n_th, n_om, q, v, xc, th, 
                 xc2[j] = acc
             for j in range(nc):
                 xc[a, j] = xc2[j]
+        t0 = 0.0
+        t1 = 0.0
+        t2 = 0.0
+        o0 = 0.0
+        o1 = 0.0
+        o2 = 0.0
         for i in range(n):
-            g = gforce[s, i] + phi_rot[0, i] * u[0] + phi_rot[1, i] * u[1] + phi_rot[2, i] * u[2]
+            r0 = phi_rot[0, i]
+            r1 = phi_rot[1, i]
+            r2 = phi_rot[2, i]
+            g = gforce[s, i] + r0 * u[0] + r1 * u[1] + r2 * u[2]
             qn = Ad[i, 0, 0] * q[i] + Ad[i, 0, 1] * v[i] + gam[i, 0] * g
-            v[i] = Ad[i, 1, 0] * q[i] + Ad[i, 1, 1] * v[i] + gam[i, 1] * g
+            vn = Ad[i, 1, 0] * q[i] + Ad[i, 1, 1] * v[i] + gam[i, 1] * g
             q[i] = qn
+            v[i] = vn
+            t0 += r0 * qn
+            t1 += r1 * qn
+            t2 += r2 * qn
+            o0 += r0 * vn
+            o1 += r1 * vn
+            o2 += r2 * vn
+        ct[0] = t0
+        ct[1] = t1
+        ct[2] = t2
+        co[0] = o0
+        co[1] = o1
+        co[2] = o2
 
 
 def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads, dtau, n_theta, n_omega,
