@@ -341,6 +341,8 @@ def _observed_temporal(rec: _Record, lo: float, hi: float):
     ev, a = rec.ev, rec.cat.analysis
     s = ev.series
     p = band_power(s, lo, hi, noise_psd=ev.spectrum.floor if ev.spectrum is not None else None)
+    if not p.max() > 0:
+        return "mixed", {}, "no power above the noise in the band's time history", p
     med = float(np.median(p))
     ratio = float(p.max() / med) if med > 0 else math.inf
     vals = {"peak_to_median": ratio}
@@ -427,6 +429,9 @@ def _condition(rec: _Record, src: Source, energetic: list) -> Check | None:
         return Check("condition", "undetermined", True, "no time series: the conditions cannot be checked")
     p = _disturbance_power(rec, energetic)
     tot = float(p.sum())
+    if not tot > 0:
+        return Check("condition", "undetermined", True,
+                     "no disturbance power above the noise in its bands' time history to compare with the conditions")
     active = np.ones(s.t.shape, bool)
     missing, texts, vals = [], [], {}
     for cond in src.conditions:
