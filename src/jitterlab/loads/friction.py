@@ -343,6 +343,10 @@ def _kernel(model, t_drive, x_drive, v_surf, m, k, c, Fs, Fc, vs, delta, s2, s0,
         x = x_new
         v = v_new
     if slipping:
+        if n_ev == ev.shape[0]:
+            ev2 = np.empty((ev.shape[0] + 1, 5))
+            ev2[:n_ev] = ev[:n_ev]
+            ev = ev2
         ev[n_ev, 0] = slip_t0
         ev[n_ev, 1] = t0 + n_steps * dt
         ev[n_ev, 2] = slip_size
