@@ -219,3 +219,15 @@ def test_cli_out_writes_dataset_and_figures(tmp_path, capsys):
     assert names == ["fig17_temperatures.png", "fig18_gradient_orbit.png", "fig19_gradient_sun_entry.png",
                      "fig20_gradient_rate.png"]
     assert json.loads((out / "summary.json").read_text())["nodes_per_sleeve"] == 6
+
+
+def test_stage_metrics_same_through_crank_nicolson_and_solve_ivp_bdf(hst1990):
+    cn = hst1990.cases["seams_away"].metrics
+    sc = load_scenario("hst-1990", {"thermal.solver.method": "bdf", "thermal.cases": ["seams_away"]})
+    bdf = simulate_case(sc.thermal, orbit_geometry(sc.orbit), "seams_away").metrics
+    assert bdf["integrator"] == "solve_ivp-BDF" and cn["integrator"] == "crank-nicolson"
+    # both integrate to ~0.01-0.04 K (benchmarks/RESULTS.md); metrics agree well inside that
+    assert bdf["max_gradient_K"] == pytest.approx(cn["max_gradient_K"], abs=0.1)
+    assert bdf["gradient_30s_after_light_K"] == pytest.approx(cn["gradient_30s_after_light_K"], abs=0.1)
+    assert bdf["rise_time_s"] == pytest.approx(cn["rise_time_s"], abs=0.5)
+    assert bdf["max_gradient_rate_K_per_s"] == pytest.approx(cn["max_gradient_rate_K_per_s"], rel=0.02)

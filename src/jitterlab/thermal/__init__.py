@@ -49,7 +49,7 @@ import xarray as xr
 from jitterlab.thermal.bistem import BoomModel, build_boom
 from jitterlab.thermal.config import SolverConfig, ThermalConfig
 from jitterlab.thermal.metrics import cross_section_gradient, gradient_rate, sun_entry_metrics
-from jitterlab.thermal.network import TransientResult, periodic_state, steady_state
+from jitterlab.thermal.network import TransientResult, integrate_ivp, periodic_state, steady_state
 
 __all__ = ["run_stage", "simulate_case", "ThermalResult", "CaseResult", "output_times", "ThermalConfig"]
 
@@ -156,9 +156,15 @@ def simulate_case(cfg: ThermalConfig, geom, case: str) -> CaseResult:
     # the slow shielded boom, so that few orbits are needed
     t_mean = np.linspace(0.0, P, 720, endpoint=False)
     T0 = steady_state(net, np.mean([model.loads(x) for x in t_mean], axis=0))
-    res, k = periodic_state(net, model.loads, P, T0, tol=s.periodic_tol, max_periods=s.max_orbits,
-                            theta=s.theta, atol=s.atol, dt_max=s.dt_max, dt_min=s.dt_min,
-                            breakpoints=model.loads.breakpoints(0.0, P), windows=_windows(geom, s))
+    bps = model.loads.breakpoints(0.0, P)
+    if s.method == "bdf":
+        res, k = periodic_state(net, model.loads, P, T0, tol=s.periodic_tol, max_periods=s.max_orbits,
+                                integrator=integrate_ivp, method="BDF", rtol=s.ivp_rtol, atol=s.atol,
+                                max_step=min(s.dt_max, s.dt_after_sun_entry * 10), breakpoints=bps)
+    else:
+        res, k = periodic_state(net, model.loads, P, T0, tol=s.periodic_tol, max_periods=s.max_orbits,
+                                theta=s.theta, atol=s.atol, dt_max=s.dt_max, dt_min=s.dt_min,
+                                breakpoints=bps, windows=_windows(geom, s))
     t = output_times(geom, s)
     T = res.sample(t)[:, : model.n_nodes]
     g = cross_section_gradient(T[:, model.boom])
@@ -170,7 +176,7 @@ def simulate_case(cfg: ThermalConfig, geom, case: str) -> CaseResult:
     met.update(max_gradient_K=float(g[k_max]), max_gradient_time_s=float(t[k_max]),
                max_gradient_rate_K_per_s=float(np.max(np.abs(rate))),
                min_temperature_K=float(T[:, model.boom].min()), max_temperature_K=float(T[:, model.boom].max()),
-               n_orbits=k, n_steps=res.n_steps, n_rejected=res.n_rejected, energy_error=res.energy_error)
+               n_orbits=k, n_steps=res.n_steps, integrator=res.method, n_rejected=res.n_rejected, energy_error=res.energy_error)
     return CaseResult(model=model, transient=res, n_orbits=k, t=t, T=T, gradient=g, metrics=met)
 
 
@@ -212,6 +218,7 @@ def _case_summary(m: dict) -> dict:
         "min_temperature_K": m["min_temperature_K"],
         "max_temperature_K": m["max_temperature_K"],
         "orbits_to_periodic": m["n_orbits"],
+        "integrator": m["integrator"],
         "steps_per_orbit": m["n_steps"],
         "energy_balance_error": m["energy_error"],
     }

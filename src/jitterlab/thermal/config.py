@@ -133,7 +133,11 @@ class ShieldConfig:
 class SolverConfig:
     """Transient solver settings (Crank-Nicolson with Newton and step control)."""
 
+    method: str = param("crank-nicolson", choices=("crank-nicolson", "bdf"),
+                        doc="transient integrator: implicit theta-method with Newton, or the scipy solve_ivp "
+                            "BDF reference path (sparse analytic Jacobian)")
     theta: float = param(0.5, ge=0.5, le=1.0, doc="0.5 Crank-Nicolson, 1 backward Euler")
+    ivp_rtol: float = param(1e-6, gt=0.0, lt=1.0, doc="relative tolerance of the solve_ivp path (its atol is `atol`)")
     atol: float = param(0.01, unit="K", gt=0.0, doc="local error tolerance per step")
     dt_max: float = param(60.0, unit="s", gt=0.0, doc="largest step")
     dt_min: float = param(1e-3, unit="s", gt=0.0, doc="smallest step (Newton failure there raises)")

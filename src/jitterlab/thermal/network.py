@@ -582,9 +582,9 @@ class TransientResult:
 
     @property
     def energy_error(self) -> float:
-        """max |residual| / max |absorbed per step| (dimensionless)."""
+        """max |residual| / max |absorbed per step| (dimensionless); NaN without a ledger."""
         if self.residual.size == 0:
-            return 0.0
+            return math.nan
         scale = max(float(np.max(np.abs(self.absorbed))), float(np.max(np.abs(self.stored))), 1e-300)
         return float(np.max(np.abs(self.residual)) / scale)
 
@@ -1019,7 +1019,7 @@ def steady_state(net: ThermalNetwork, Q, T_guess=None, *, tol: float = 1e-9, max
 
 
 def periodic_state(net: ThermalNetwork, loads, period: float, T0, *, tol: float = 1e-3,
-                   max_periods: int = 30, t0: float = 0.0, **kw):
+                   max_periods: int = 30, t0: float = 0.0, integrator=None, **kw):
     """Repeat one period until the temperatures come back to within `tol` [K].
 
     Parameters
@@ -1033,8 +1033,11 @@ def periodic_state(net: ThermalNetwork, loads, period: float, T0, *, tol: float 
         max |T(t0 + P) − T(t0)| for convergence.
     max_periods : int
     t0 : float [s]
+    integrator : callable, optional
+        ``integrator(net, T0, t0, t1, loads, **kw) -> TransientResult``; default `integrate`
+        (`integrate_ivp` gives the solve_ivp reference path).
     **kw
-        Passed to `integrate` (breakpoints are shifted by nothing: give them for [t0, t0+P]).
+        Passed to the integrator (breakpoints are not shifted: give them for [t0, t0+P]).
 
     Returns
     -------
@@ -1070,7 +1073,7 @@ def periodic_state(net: ThermalNetwork, loads, period: float, T0, *, tol: float 
     T = _check_T0(net, T0)
     d_prev = None
     for k in range(1, max_periods + 1):
-        res = integrate(net, T, t0, t0 + period, loads, **kw)
+        res = (integrator or integrate)(net, T, t0, t0 + period, loads, **kw)
         step = res.T[-1] - res.T[0]
         d = float(np.max(np.abs(step)))
         if d < tol:
