@@ -520,8 +520,18 @@ def test_cli_analyze_document(tmp_path, capsys):
     assert main(["diagnose", str(p), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert {e["source"]: e["verdict"] for e in out["ranking"]}["solar_arrays"] == "eliminated"
+    # the document plus the record it came from: the time-domain tests run too
+    t, rate, sun = array_wheel_record(duration=2400.0, t_sunset=1800.0)
+    tlm = tmp_path / "tlm.csv"
+    _write_csv(tlm, t, rate, sun=sun)
+    assert main(["diagnose", str(p), "--telemetry", str(tlm), "--antialiased", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    fgs = {e["source"]: e for e in out["ranking"]}["fine_guidance_sensors"]
+    assert any(x["test"] == "frequency" and "anti-alias" in x["text"] for x in fgs["tests"])
+    assert main(["diagnose", str(tlm), "--telemetry", str(tlm)]) == 2  # --telemetry needs a .json FILE
     p.write_text("{not json")
     assert main(["diagnose", str(p), "--json"]) == 2
+    assert "Traceback" not in capsys.readouterr().err
 
 
 def test_html_fragment(array_wheel_diagnosis):

@@ -294,7 +294,7 @@ class Catalog:
     spacecraft: Spacecraft = param(Spacecraft(), doc="mass properties for the level test")
     analysis: AnalysisSettings = param(AnalysisSettings(), doc="thresholds of the tests")
     sources: dict[str, Source] = param(None, doc="the candidates, by identifier")
-    origin: str = dataclasses.field(default="", compare=False)
+    origin: str = dataclasses.field(default="", compare=False, init=False)
 
     def __post_init__(self):
         if not self.sources:
@@ -329,7 +329,8 @@ def parse_catalog(table: Mapping, where: str) -> Catalog:
     jitterlab.errors.InputError: x.toml sources.w bands[0]: inverted band: low_hz (1 Hz) must be below high_hz (0.4 Hz)
     """
     cat = parse_section(Catalog, table, where)
-    return dataclasses.replace(cat, origin=where)
+    object.__setattr__(cat, "origin", where)  # provenance, not a key of the file
+    return cat
 
 
 def _builtin_dir():
