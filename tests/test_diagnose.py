@@ -147,6 +147,16 @@ def test_arrays_rank_first_wheels_present_but_not_dominant(array_wheel_diagnosis
     assert d.dominant_frequencies_hz["V2"] == pytest.approx(0.1, abs=1.0 / 512)
 
 
+@pytest.mark.parametrize("seed, wheel_amp", [(1, 2e-8), (2, 1e-8), (3, 4e-8)])
+def test_ranking_is_not_a_lucky_seed(seed, wheel_amp):
+    t, rate, sun = array_wheel_record(seed=seed, wheel_amp=wheel_amp)
+    d = diagnose(evidence_from_series(series_from_arrays(t, rate, sun=sun)), HST)
+    assert d.ranking[0].source == "solar_arrays" and d.ranking[0].verdict == "consistent"
+    wheels = d.verdict("reaction_wheels")
+    assert wheels.verdict == "consistent" and not wheels.dominant
+    assert wheels.score < d.ranking[0].score
+
+
 def test_antialiased_telemetry_eliminates_sources_above_nyquist():
     import dataclasses
 
