@@ -1,6 +1,5 @@
 """Thermal network solver: analytic transients, energy balance, CN vs solve_ivp, bad input."""
 
-import math
 
 import numpy as np
 import pytest

@@ -40,7 +40,8 @@ import numpy as np
 
 from jitterlab.errors import InputError
 from jitterlab.thermal.config import ThermalConfig
-from jitterlab.thermal.materials import constant_material, ss304, tabulate
+from jitterlab.thermal.materials import (constant_material, ss304, ss304_conductivity, ss304_specific_heat,
+                                         tabulate)
 from jitterlab.thermal.network import ThermalNetwork, build_network
 from jitterlab.thermal.viewfactors import arc_view_factors, gray_exchange
 
@@ -296,7 +297,7 @@ def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: 
     starts_a = np.array(starts)
     space = nb
 
-    steel = tabulate("ss304", lambda T: ss304().conductivity(T), lambda T: ss304().specific_heat(T), cfg.density)
+    steel = tabulate("ss304", ss304_conductivity, ss304_specific_heat, cfg.density)
     materials = [steel]
     mat = np.zeros(nb + 1, dtype=np.int64)
     if sh.enabled:

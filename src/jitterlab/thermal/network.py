@@ -366,7 +366,6 @@ def build_network(
 
 def _kernel_args(net: ThermalNetwork):
     """Arrays passed to the compiled kernels (see `jitterlab.thermal._kernels`)."""
-    tab = net._pattern[0]
     pos = net._pattern[7]
     return (net.g_i, net.g_j, net.g0, net.g_mat, net.g_floor, net.r_i, net.r_j, net.gr, net.mat, net.mass,
             net.boundary, pos)
