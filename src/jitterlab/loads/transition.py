@@ -170,7 +170,8 @@ def beat_period(t, x, f0: float, band: float = 0.4) -> float:
     """Period [s] of the beating of `x` near `f0`: the dominant period of its envelope.
 
     The record is band-passed to f0·(1 ± band) in the frequency domain, its Hilbert envelope is
-    taken, and the envelope's own dominant frequency f_b (between 2/T and f0/2) gives 1/f_b.
+    taken, and the dominant frequency f_b (between 2/T and f0/2) of its logarithm, less the
+    linear trend of a damped decay, gives 1/f_b.
     NaN if the record is shorter than two beats or shows none.
 
     Examples
@@ -194,7 +195,11 @@ def beat_period(t, x, f0: float, band: float = 0.4) -> float:
     te, ee = t[edge:-edge], env[edge:-edge]
     if te.size < 16 or np.ptp(ee) < 1e-3 * np.max(ee):
         return float("nan")
-    fb = dominant_frequency(te, ee, f_min=2.0 / T)
+    # damping makes the envelope decay: work on its logarithm with the linear trend (the
+    # exponential decay) removed, so that only the beating remains periodic
+    le = np.log(np.maximum(ee, 1e-12 * np.max(ee)))
+    le = scipy.signal.detrend(le)
+    fb = dominant_frequency(te, le, f_min=2.0 / T)
     if not (2.0 / T <= fb <= 0.5 * f0):
         return float("nan")
     return 1.0 / fb
