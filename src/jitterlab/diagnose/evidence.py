@@ -6,10 +6,11 @@ steady or comes in events locked to the terminators, how it decays, whether it f
 channels (array orientation, antenna gimbal, FGS state), and whether the control torques
 oppose and lag the rates (the controller reacts) or lead them (the controller drives).
 
-The coupling to the telemetry stage is only the DESIGN contract: a raw time series in the
-telemetry schema (`Series`: ``t, v1..v3`` and optional ``sun``, ``torque_v1..3`` and any other
-numeric column as a context channel) and/or the ``analyze --json`` document
-(`evidence_from_analysis`).
+The coupling to the telemetry stage is the DESIGN contract -- a record in the telemetry schema
+(`Series`: ``t, v1..v3`` and optional ``sun``, ``torque_v1..3`` and any other numeric column as
+a context channel) and/or the ``analyze --json`` document (`evidence_from_analysis`) -- plus
+the telemetry stage's public functions: its reader, Welch estimator, peak and beat finders and
+terminator events are called, not re-implemented.
 
 Offers
 ------
@@ -29,7 +30,7 @@ terminator_share(t, power, terms, w)   share of band energy in the windows after
 condition_mask(series, condition)      when a catalog condition holds (or None: no channel)
 controller_phase(series, axis, f)      phase and normalised power of torque vs rate at f
 torque_balance(series, axis, f, J)     share of J dw/dt that the control torque does not explain
-decay_of(series, lo, hi, f, smooth_s)  decay (or growth) rate of a band's envelope
+decay_of(series, lo, hi, f, ...)       decay (or growth) rate of a band's envelope
 evidence_from_series(series)           all of the above for one record
 evidence_from_analysis(doc, series)    adapter from the ``analyze --json`` document
 
