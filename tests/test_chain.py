@@ -209,6 +209,8 @@ def test_analyze_run_recovers_the_model_modes(hst):
     found = sorted(round(m["nearest_model_hz"], 3) for m in out["modes"])
     assert {0.1, 0.12, 0.6} <= set(found)
     assert out["max_relative_error"] < 0.01
+    assert out["lowest_modes_recovered_1pct"] == {"0.1000": True, "0.1200": True}
+    assert out["fraction_within_2pct"] == 1.0
     assert chain.analyze_run(res) is None
 
 

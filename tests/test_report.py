@@ -139,6 +139,18 @@ def test_paper_checks_hst_1990_verdicts():
     assert r["orbital period"].status == "pass"
 
 
+def test_paper_check_of_the_identified_modes():
+    def row(frac, low):
+        doc = {"scenario": "hst-1990", "telemetry_analysis": {"modes": [{"frequency_hz": 0.11}] * 4,
+                                                               "fraction_within_2pct": frac,
+                                                               "lowest_modes_recovered_1pct": low}}
+        return _rows(doc)["analyze recovers the model's modes"].status
+
+    assert row(0.75, {"0.1116": True, "0.1244": True}) == "pass"
+    assert row(0.5, {"0.1116": True, "0.1244": True}) == "fail"
+    assert row(1.0, {"0.1116": True, "0.1244": False}) == "fail"
+
+
 def test_paper_checks_missing_numbers_are_not_passes():
     rows = paper_checks({"scenario": "hst-1990"})
     assert rows and all(r.status == "n/a" and r.ours == "n/a" for r in rows)

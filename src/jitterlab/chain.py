@@ -416,8 +416,14 @@ def analyze_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0):
         near = float(f_model[np.argmin(np.abs(f_model - f))])
         modes.append({**m, "nearest_model_hz": near, "relative_error": abs(f - near) / near})
     peaks = {a: [p["frequency_hz"] for p in v.get("peaks", [])] for a, v in an.summary.get("axes", {}).items()}
+    f_id = np.array([m["frequency_hz"] for m in modes])
+    lowest = sorted(set(np.round(f_model, 6)))[:2]
+    recovered = {f"{f:.4f}": bool(f_id.size and np.min(np.abs(f_id - f)) <= 0.01 * f) for f in lowest}
     return {"modes": modes, "peaks_hz": peaks,
             "max_relative_error": max((m["relative_error"] for m in modes), default=None),
+            "fraction_within_2pct": (float(np.mean([m["relative_error"] <= 0.02 for m in modes]))
+                                     if modes else None),
+            "lowest_modes_recovered_1pct": recovered,
             "warnings": list(an.summary.get("warnings", []))}
 
 

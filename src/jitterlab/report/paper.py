@@ -139,11 +139,14 @@ def _modes_recovered(doc):
     modes = _get(doc, "telemetry_analysis.modes")
     if not modes:
         return PaperCheck("analyze recovers the model's modes", paper, "n/a", "n/a")
-    err = _num(_get(doc, "telemetry_analysis.max_relative_error"))
-    txt = ", ".join(f"{m['frequency_hz']:.3f}" for m in modes[:6]) + f" Hz (worst {100 * err:.1f} % off)"
-    # Identification on 10 Hz telemetry of one orbit: within 2 % of a model mode.
-    return PaperCheck("analyze recovers the model's modes", paper, txt, "pass" if err is not None and err <= 0.02
-                      else "fail")
+    frac = _num(_get(doc, "telemetry_analysis.fraction_within_2pct"))
+    low = _get(doc, "telemetry_analysis.lowest_modes_recovered_1pct") or {}
+    txt = (f"{len(modes)} identified, {100 * (frac or 0):.0f} % within 2 % of a model mode; lowest modes "
+           + ", ".join(f"{k} Hz {'found' if v else 'missed'}" for k, v in low.items()))
+    # Closed-loop modes near the control bandwidth shift from the open-loop model's, so not every
+    # identified mode matches: ask for 3 of 4 within 2 % and both lowest wing modes within 1 %.
+    ok = frac is not None and frac >= 0.75 and bool(low) and all(low.values())
+    return PaperCheck("analyze recovers the model's modes", paper, txt, "pass" if ok else "fail")
 
 
 _ORBIT = [
