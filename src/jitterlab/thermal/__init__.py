@@ -173,6 +173,13 @@ def simulate_case(cfg: ThermalConfig, geom, case: str) -> CaseResult:
     met = sun_entry_metrics(t, g, t_light)
     rate = gradient_rate(t, g)
     k_max = int(np.argmax(g))
+    Tb = T[k_max, model.boom]
+    ids = np.flatnonzero(model.boom)
+    hot, cold = int(ids[np.argmax(Tb)]), int(ids[np.argmin(Tb)])
+    met.update(hottest_node_at_max={"sleeve": str(model.sleeve[hot]), "phi_deg": round(math.degrees(model.phi[hot]), 6),
+                                    "temperature_K": float(T[k_max, hot])},
+               coolest_node_at_max={"sleeve": str(model.sleeve[cold]), "phi_deg": round(math.degrees(model.phi[cold]), 6),
+                                    "temperature_K": float(T[k_max, cold])})
     met.update(max_gradient_K=float(g[k_max]), max_gradient_time_s=float(t[k_max]),
                max_gradient_rate_K_per_s=float(np.max(np.abs(rate))),
                min_temperature_K=float(T[:, model.boom].min()), max_temperature_K=float(T[:, model.boom].max()),
@@ -215,6 +222,8 @@ def _case_summary(m: dict) -> dict:
         "t90_after_first_light_s": m["t90_after_light_s"],
         "quarter_sine_buildup_s": m["quarter_sine_buildup_s"],
         "quarter_sine_rms_fraction": m["quarter_sine_rms_fraction"],
+        "hottest_node_at_max": m["hottest_node_at_max"],
+        "coolest_node_at_max": m["coolest_node_at_max"],
         "min_temperature_K": m["min_temperature_K"],
         "max_temperature_K": m["max_temperature_K"],
         "orbits_to_periodic": m["n_orbits"],
