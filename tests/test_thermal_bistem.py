@@ -171,9 +171,12 @@ def test_hst1993_enables_the_shield():
 def test_unknown_surface_name_is_an_input_error():
     with pytest.raises(InputError, match=r"outer.outside: unknown surface 'chrome'"):
         load_scenario("hst-1990", {"thermal.outer.outside": "chrome"})
-    with pytest.raises(InputError, match=r"absorptance"):
-        ThermalConfig(surfaces={"x": SurfaceConfig(absorptance=0.5)}) and load_scenario(
-            "hst-1990", {"thermal.surfaces.x": {"absorptance": 1.5, "emittance": 0.1}})
+    # a user surface is usable by name, and its values are range-checked
+    cfg = ThermalConfig(surfaces={"gold": SurfaceConfig(absorptance=0.25, emittance=0.03)},
+                        outer=SleeveConfig(outside="gold"))
+    assert cfg.surfaces["gold"].emittance == 0.03 and "bare_ss" in cfg.surfaces
+    with pytest.raises(InputError, match=r"surfaces.x absorptance: expected a value <= 1"):
+        load_scenario("hst-1990", {"thermal.surfaces.x": {"absorptance": 1.5, "emittance": 0.1}})
 
 
 # ------------------------------------------------------------------------------------ CLI
