@@ -498,9 +498,11 @@ def test_cli_json_ranking(tmp_path, capsys):
     assert decay["status"] == "pass" and "identified modes" in decay["text"]
     # simulated zeta 0.01 (0.100 Hz) recovered by ERA on the free decays within 10 %
     assert decay["values"]["damping_ratio_0.1hz"] == pytest.approx(0.01, rel=0.1)
-    # human output
-    assert main(["diagnose", str(p), "--no-modes"]) == 0
+    # human output, and the report's HTML section
+    frag = tmp_path / "diag.html"
+    assert main(["diagnose", str(p), "--no-modes", "--html", str(frag)]) == 0
     assert "Solar arrays" in capsys.readouterr().out
+    assert frag.read_text().startswith('<section class="jitterlab-diagnose">')
 
 
 @pytest.mark.parametrize("content, needle", [

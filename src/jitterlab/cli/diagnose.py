@@ -25,6 +25,8 @@ def register(app: typer.Typer) -> None:
                                       "test then uses the band envelopes)."),
         antialiased: bool = typer.Option(False, "--antialiased", help="The telemetry was low-pass filtered before "
                                          "sampling: nothing above Nyquist is aliased into it."),
+        html_out: Path = typer.Option(None, "--html", help="Also write the diagnosis as an HTML fragment "
+                                      "(the report's section) to this file."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
     ):
         """Weigh every candidate source of the catalog against the telemetry evidence.
@@ -58,6 +60,15 @@ def register(app: typer.Typer) -> None:
 
             ev = _dc.replace(ev, antialiased=True)
         result = diagnose(ev, cat)
+        if html_out is not None:
+            from jitterlab.diagnose import render_html
+            from jitterlab.io import atomic_path
+
+            try:
+                with atomic_path(html_out) as tmp:
+                    tmp.write_text(render_html(result), encoding="utf-8")
+            except OSError as exc:
+                raise InputError(f"--html: cannot write {html_out} ({exc})") from None
         if json_out:
             emit_json(result.to_dict())
             return
