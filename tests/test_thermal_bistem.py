@@ -234,3 +234,30 @@ def test_stage_metrics_same_through_crank_nicolson_and_solve_ivp_bdf(hst1990):
     assert bdf["gradient_30s_after_light_K"] == pytest.approx(cn["gradient_30s_after_light_K"], abs=0.1)
     assert bdf["rise_time_s"] == pytest.approx(cn["rise_time_s"], abs=0.5)
     assert bdf["max_gradient_rate_K_per_s"] == pytest.approx(cn["max_gradient_rate_K_per_s"], rel=0.02)
+
+
+def test_closed_bonded_sleeves_reduce_to_the_thin_tube_formula():
+    # no seams, perfect contact, no interior radiation, full Sun: the two sleeves act as one tube
+    # of wall t_o + t_i (verification.md: T1 = (αS/2) / (k h/R² + 4εσT̄³), εσT̄⁴ = αS/π)
+    from jitterlab.constants import STEFAN_BOLTZMANN as SIGMA
+    from jitterlab.thermal.config import PSI, ContactConfig
+    from jitterlab.thermal.materials import ss304_conductivity
+    from jitterlab.thermal.network import steady_state
+
+    t, N = 1e-4, 36
+    cfg = ThermalConfig(nodes_per_sleeve=N, outer=SleeveConfig(seam_gap=0.0, thickness=t),
+                        inner=SleeveConfig(seam_gap=0.0, thickness=t), internal_radiation=False,
+                        contact=ContactConfig(mean_conductance=1e6, pressure_profile=(0.074 * PSI,),
+                                              radiation_floor=False))
+    m = build_boom(cfg, GEOM, "seams_away")
+    T = steady_state(m.network, m.loads.q_direct, np.full(m.network.n, 350.0))[:-1]
+    outer = m.sleeve == "outer"
+    a, e, S, R = 0.5, 0.13, GEOM.solar_constant, cfg.diameter / 2
+    T_mean = (a * S / (math.pi * e * SIGMA)) ** 0.25
+    # emitted = absorbed exactly: the radiating area and the projected width are consistent
+    assert np.mean(T[outer] ** 4) ** 0.25 == pytest.approx(T_mean, rel=1e-9)
+    T1 = 2.0 / N * np.sum(T[outer] * np.cos(m.phi[outer]))
+    k = float(ss304_conductivity(T_mean))
+    T1_lin = (a * S / 2) / (k * 2 * t / (R - t) ** 2 + 4 * e * SIGMA * T_mean**3)
+    # 1.5 %: linearisation, k(T) varying by ±T1 around the tube, mid-wall radii R - t/2, R - 3t/2
+    assert T1 == pytest.approx(T1_lin, rel=0.015)
