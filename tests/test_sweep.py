@@ -242,3 +242,14 @@ def test_cli_sweep_bad_spec_file(tmp_path, capsys):
     assert rc == 2 and "orbit.beta" in err and "Traceback" not in err
     rc = main(["sweep", str(tmp_path / "missing.toml")])
     assert rc == 2 and "not found" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("path", sorted((TESTS.parent / "examples").glob("sweep-*.toml")), ids=lambda p: p.name)
+def test_example_specs_validate(path):
+    """Every example spec parses and its first and last cases are valid scenarios."""
+    from jitterlab.config import load_scenario
+
+    s = load_spec(path)
+    assert s.n_cases >= 2
+    for i in (0, s.n_cases - 1):
+        load_scenario(s.scenario, overrides=case_overrides(s, i))
