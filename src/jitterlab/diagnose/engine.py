@@ -357,8 +357,8 @@ def _observed_temporal(rec: _Record, lo: float, hi: float):
         return "transient", vals, f"transient (peak/median {rtxt}); no terminator in the record", p
     e_share, t_share = terminator_share(s.t, p, ev.terminators, a.terminator_window_s)
     vals.update(terminator_energy_share=e_share, terminator_time_share=t_share)
-    where = (f"{_pct(e_share)} of its energy falls within {a.terminator_window_s:g} s after the "
-             f"{len(ev.terminators)} terminator(s), which cover {_pct(t_share)} of the record")
+    where = (f"{_pct(e_share)} of its energy falls between 60 s before and {a.terminator_window_s:g} s after the "
+             f"{len(ev.terminators)} terminator(s); these windows cover {_pct(t_share)} of the record")
     if e_share >= a.lock_fraction and e_share >= 2.0 * t_share:
         return "terminator-locked", vals, f"terminator-locked: {where}", p
     return "event-driven", vals, f"transient but not locked to terminators: {where}", p
@@ -376,7 +376,7 @@ def _events_temporal(rec: _Record):
     locked = [e for e in transients
               if any(t.t_start_s - 60.0 <= e.t_start_s <= t.t_end_s + a.terminator_window_s for t in terms)]
     share = len(locked) / len(transients)
-    txt = (f"{len(locked)} of {len(transients)} transient event(s) start within {a.terminator_window_s:g} s "
+    txt = (f"{len(locked)} of {len(transients)} transient event(s) start between 60 s before and {a.terminator_window_s:g} s "
            f"after one of {len(terms)} terminator(s)")
     return ("terminator-locked" if share >= a.lock_fraction else "event-driven"), {"locked_event_share": share}, txt
 
