@@ -46,66 +46,89 @@ def _errors(freqs, zetas):
     return max(ef), max(ez)
 
 
-def _row(name, dt, ef, ez, ref_dt=None):
-    ratio = f"{dt / ref_dt:6.2f}x" if ref_dt else "   ref"
-    print(f"  {name:28s} {dt:8.3f} s {ratio}   max |df/f| {100 * ef:7.4f} %   max |dzeta/zeta| {100 * ez:6.2f} %")
+class _Acc:
+    """Mean time and mean / worst of the per-record max errors over several noise seeds."""
+
+    def __init__(self):
+        self.dt, self.ef, self.ez = [], [], []
+
+    def add(self, dt, ef, ez):
+        self.dt.append(dt)
+        self.ef.append(ef)
+        self.ez.append(ez)
+
+    def row(self, name, ref=None):
+        ratio = f"{np.mean(self.dt) / np.mean(ref.dt):6.2f}x" if ref else "   ref"
+        print(f"  {name:32s} {np.mean(self.dt):7.3f} s {ratio}   |df/f| mean {100 * np.mean(self.ef):7.4f} % "
+              f"worst {100 * np.max(self.ef):7.4f} %   |dzeta/zeta| mean {100 * np.mean(self.ez):6.2f} % "
+              f"worst {100 * np.max(self.ez):6.2f} %")
 
 
-def bench_era(fs=2.5, duration=800.0, noise=0.02, seed=1):
-    t = np.arange(0, duration, 1 / fs)
-    y = modal_free_decay(t, amplitudes=[1.0, 0.7, 0.5], phases=[0.3, 1.1, 2.0])
-    y = y + noise * np.random.default_rng(seed).standard_normal(y.shape)
-    print(f"ERA, free decay: {duration:g} s at {fs:g} Hz, 3 outputs, noise {100 * noise:g} % of the initial amplitude")
-    t0 = time.perf_counter()
-    res = modal_id.identify(y, fs, "era", orders=range(6, 31, 2), fmin_hz=0.03, fmax_hz=1.0, decimate=False)
-    dt_j = time.perf_counter() - t0
-    ef, ez = _errors([m.frequency_hz for m in res.modes], [m.damping_ratio for m in res.modes])
-    _row("jitterlab ERA (orders 6-30)", dt_j, ef, ez)
+def bench_era(fs=2.5, duration=800.0, noise=0.02, seeds=range(1, 6)):
+    print(f"ERA, free decay: {duration:g} s at {fs:g} Hz, 3 outputs, noise {100 * noise:g} % of the initial "
+          f"amplitude, {len(seeds)} noise seeds (max error over the 3 modes per record)")
     try:
         import pyyeti.era as pera
     except ImportError:
-        print("  pyyeti not installed: skipped")
-        return
-    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
-        warnings.simplefilter("ignore")
+        pera = None
+    jl, py = _Acc(), _Acc()
+    t = np.arange(0, duration, 1 / fs)
+    for seed in seeds:
+        y = modal_free_decay(t, amplitudes=[1.0, 0.7, 0.5], phases=[0.3, 1.1, 2.0])
+        y = y + noise * np.random.default_rng(seed).standard_normal(y.shape)
         t0 = time.perf_counter()
-        e = pera.ERA(y, fs, auto=True, show_plot=False, verbose=False)
-        dt_p = time.perf_counter() - t0
-    ef, ez = _errors(e.freqs_hz, e.zeta)
-    _row("pyyeti ERA (auto)", dt_p, ef, ez, dt_j)
+        res = modal_id.identify(y, fs, "era", orders=range(6, 31, 2), fmin_hz=0.03, fmax_hz=1.0, decimate=False)
+        jl.add(time.perf_counter() - t0, *_errors([m.frequency_hz for m in res.modes],
+                                                  [m.damping_ratio for m in res.modes]))
+        if pera is not None:
+            with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+                warnings.simplefilter("ignore")
+                t0 = time.perf_counter()
+                e = pera.ERA(y, fs, auto=True, show_plot=False, verbose=False)
+                py.add(time.perf_counter() - t0, *_errors(e.freqs_hz, e.zeta))
+    jl.row("jitterlab ERA (orders 6-30)")
+    if pera is None:
+        print("  pyyeti not installed: skipped")
+    else:
+        py.row("pyyeti ERA (auto)", jl)
 
 
-def bench_ssi(fs=2.5, duration=20000.0, noise=0.05, seed=2):
-    n = int(duration * fs)
-    y = modal_ambient(n, fs, seed=seed) + noise * np.random.default_rng(seed + 1).standard_normal((3, n))
-    print(f"SSI-cov, ambient: {duration:g} s at {fs:g} Hz, 3 outputs, white measurement noise {100 * noise:g} %")
+def bench_ssi(fs=2.5, duration=20000.0, noise=0.05, seeds=range(2, 5)):
     br = int(60 * fs)  # 60 s of lags per block row for both (3 periods of 0.05 Hz)
-    t0 = time.perf_counter()
-    res = modal_id.identify(y, fs, "ssi", orders=range(6, 41, 2), fmin_hz=0.05, fmax_hz=1.0, decimate=False,
-                            n_block_rows=br)
-    dt_j = time.perf_counter() - t0
-    ef, ez = _errors([m.frequency_hz for m in res.modes], [m.damping_ratio for m in res.modes])
-    _row(f"jitterlab SSI-cov (br {br})", dt_j, ef, ez)
+    print(f"SSI-cov, ambient: {duration:g} s at {fs:g} Hz, 3 outputs, white measurement noise {100 * noise:g} %, "
+          f"{len(seeds)} seeds, {br} block rows for both")
     try:
         from pyoma2.algorithms import SSI
         from pyoma2.setup import SingleSetup
+
+        logging.getLogger("pyoma2").setLevel(logging.ERROR)
     except ImportError:
-        print("  pyOMA2 not installed: skipped")
-        return
-    logging.getLogger("pyoma2").setLevel(logging.ERROR)
-    with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
-        warnings.simplefilter("ignore")
+        SSI = None
+    jl, po = _Acc(), _Acc()
+    n = int(duration * fs)
+    for seed in seeds:
+        y = modal_ambient(n, fs, seed=seed) + noise * np.random.default_rng(seed + 100).standard_normal((3, n))
         t0 = time.perf_counter()
-        ss = SingleSetup(y.T.copy(), fs=fs)
-        alg = SSI(name="SSIcov", method="cov", br=br, ordmax=40)
-        ss.add_algorithms(alg)
-        ss.run_by_name("SSIcov")
-        # pyOMA2 needs the user to pick the poles; give it the true frequencies (its best case)
-        ss.mpe("SSIcov", sel_freq=[f for f, _ in TRUTH_HST], order_in=40)
-        dt_p = time.perf_counter() - t0
-    r = alg.result
-    ef, ez = _errors(np.ravel(r.Fn), np.ravel(r.Xi))
-    _row(f"pyOMA2 SSI-cov (br {br}, ord 40)", dt_p, ef, ez, dt_j)
+        res = modal_id.identify(y, fs, "ssi", orders=range(6, 41, 2), fmin_hz=0.05, fmax_hz=1.0, decimate=False,
+                                n_block_rows=br)
+        jl.add(time.perf_counter() - t0, *_errors([m.frequency_hz for m in res.modes],
+                                                  [m.damping_ratio for m in res.modes]))
+        if SSI is not None:
+            with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()):
+                warnings.simplefilter("ignore")
+                t0 = time.perf_counter()
+                ss = SingleSetup(y.T.copy(), fs=fs)
+                alg = SSI(name="SSIcov", method="cov", br=br, ordmax=40)
+                ss.add_algorithms(alg)
+                ss.run_by_name("SSIcov")
+                # pyOMA2 needs the user to pick poles: give it the true frequencies (its best case)
+                ss.mpe("SSIcov", sel_freq=[f for f, _ in TRUTH_HST], order_in=40)
+                po.add(time.perf_counter() - t0, *_errors(np.ravel(alg.result.Fn), np.ravel(alg.result.Xi)))
+    jl.row("jitterlab SSI-cov (orders 6-40)")
+    if SSI is None:
+        print("  pyOMA2 not installed: skipped")
+    else:
+        po.row("pyOMA2 SSI-cov (order 40, picked)", jl)
 
 
 def _peak_mem(fn):
@@ -185,9 +208,9 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller records (a smoke run)")
     a = ap.parse_args()
-    bench_era(duration=400.0 if a.quick else 800.0)
+    bench_era(duration=400.0 if a.quick else 800.0, seeds=range(1, 3) if a.quick else range(1, 6))
     print()
-    bench_ssi(duration=8000.0 if a.quick else 20000.0)
+    bench_ssi(duration=8000.0 if a.quick else 20000.0, seeds=range(2, 3) if a.quick else range(2, 5))
     print()
     bench_welch(n=400_000 if a.quick else 4_000_000)
 

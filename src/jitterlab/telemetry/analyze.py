@@ -197,7 +197,8 @@ def _jitter(tel, att, segments, phase, requirement, window):
 
 def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, orbit=None,
             t_noon_s: float | None = None, expected_hz=(), seg_s: float = 512.0, n_peaks: int = 6,
-            identify_modes: bool = True) -> Analysis:
+            identify_modes: bool = True, transition_s: float = 300.0,
+            manoeuvre_threshold: float = 1e-5) -> Analysis:
     """Analyse validated telemetry.
 
     Parameters
@@ -210,6 +211,8 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
     seg_s : float [s]               Welch segment length (512 s resolves 0.10/0.12 Hz)
     n_peaks : int                   peaks reported per axis
     identify_modes : bool           run ERA/SSI
+    transition_s : float [s]        transition phase after a terminator
+    manoeuvre_threshold : float [rad/s]   slew detection (see `events.detect_manoeuvres`)
 
     Returns
     -------
@@ -218,7 +221,8 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
     warnings = list(tel.warnings)
     fs = tel.sample_rate_hz
     rates = tel.rates
-    evs = ev_mod.find_events(tel.t, np.nan_to_num(rates), tel.valid, sun=tel.sun, orbit=orbit, t_noon_s=t_noon_s)
+    evs = ev_mod.find_events(tel.t, np.nan_to_num(rates), tel.valid, sun=tel.sun, orbit=orbit, t_noon_s=t_noon_s,
+                             transition_s=transition_s, manoeuvre_threshold=manoeuvre_threshold)
     if evs.of_kind("manoeuvre"):
         warnings.append(f"{len(evs.of_kind('manoeuvre'))} manoeuvre(s) masked (with 60 s settling margins)")
     segments = tel.segments(min_samples=16, mask=evs.usable)
@@ -241,6 +245,8 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
         f, p, navg = spectra.welch_segments(x, [s for s in segments if s[1] - s[0] >= nperseg], fs, nperseg)
         spec[ax] = (f, p)
         raw[ax] = spectra.raw_periodogram(x[lseg[0]:lseg[1]], fs)
+        fr_, ar_ = raw[ax]
+        raw_peak = float(fr_[1:][np.argmax(ar_[1:])]) if fr_.size > 1 else None
         ps = spectra.find_spectral_peaks(f, p, fs, nperseg, n_max=n_peaks, fmin_hz=2 * fs / nperseg)
         all_peaks += [pk.frequency_hz for pk in ps.peaks]
         warnings += spectra.aliasing_warnings(f, p, fs, ps, expected_hz=expected_hz if k == 0 else (), axis=ax)
@@ -254,6 +260,7 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
             "resolution_hz": ps.resolution_hz,
             "bin_hz": ps.bin_hz,
             "welch_averages": navg,
+            "raw_periodogram_peak_hz": raw_peak,
         }
     # distinct peak frequencies (within one resolution) across axes
     uniq: list[float] = []
