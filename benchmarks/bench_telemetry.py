@@ -71,7 +71,7 @@ def bench_era(fs=2.5, duration=800.0, noise=0.02, seeds=range(1, 6)):
         import pyyeti.era as pera
     except ImportError:
         pera = None
-    jl, py = _Acc(), _Acc()
+    jl, jl3, py = _Acc(), _Acc(), _Acc()
     t = np.arange(0, duration, 1 / fs)
     for seed in seeds:
         y = modal_free_decay(t, amplitudes=[1.0, 0.7, 0.5], phases=[0.3, 1.1, 2.0])
@@ -80,13 +80,19 @@ def bench_era(fs=2.5, duration=800.0, noise=0.02, seeds=range(1, 6)):
         res = modal_id.identify(y, fs, "era", orders=range(6, 31, 2), fmin_hz=0.03, fmax_hz=1.0, decimate=False)
         jl.add(time.perf_counter() - t0, *_errors([m.frequency_hz for m in res.modes],
                                                   [m.damping_ratio for m in res.modes]))
+        t0 = time.perf_counter()
+        res = modal_id.identify(y, fs, "era", orders=range(6, 31, 2), fmin_hz=0.03, fmax_hz=1.0, decimate=False,
+                                n_rows=t.size // 3)
+        jl3.add(time.perf_counter() - t0, *_errors([m.frequency_hz for m in res.modes],
+                                                   [m.damping_ratio for m in res.modes]))
         if pera is not None:
             with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
                 warnings.simplefilter("ignore")
                 t0 = time.perf_counter()
                 e = pera.ERA(y, fs, auto=True, show_plot=False, verbose=False)
                 py.add(time.perf_counter() - t0, *_errors(e.freqs_hz, e.zeta))
-    jl.row("jitterlab ERA (orders 6-30)")
+    jl.row("jitterlab ERA (default, 600 rows)")
+    jl3.row("jitterlab ERA (n/3 block rows)", jl)
     if pera is None:
         print("  pyyeti not installed: skipped")
     else:

@@ -142,8 +142,9 @@ def era_poles(y, dt: float, orders=range(2, 41, 2), n_rows: int | None = None, f
     orders : iterable of int
         Model orders (state dimensions) to realise; even numbers (one per mode pair).
     n_rows : int, optional
-        Block rows of the Hankel matrix (default: about 300 rows in all, at most n // 3);
-        columns use the rest of the record.
+        Block rows of the Hankel matrix (default: about 600 rows in all, at most n/(m+1), where
+        the Hankel matrix is square); columns use the rest of the record. More rows average
+        noise better (a square Hankel matrix is best) at a cost of O(min(p·m, q)² · max(p·m, q)).
     fmin_hz, fmax_hz : float
         Frequency band of physical poles (default 0 .. 0.95 Nyquist).
     zeta_max : float
@@ -171,29 +172,46 @@ def era_poles(y, dt: float, orders=range(2, 41, 2), n_rows: int | None = None, f
     y = _check_y(y)
     m, n = y.shape
     fmax_hz = 0.95 / (2 * dt) if fmax_hz is None else fmax_hz
-    p = n_rows or max(2, min(n // 3, 300 // m))
+    p = n_rows or max(2, min(n // (m + 1), 600 // m))
     q = n - p - 1
     if q < 2:
         raise InputError(f"ERA: record too short ({n} samples) for {p} block rows")
     idx = np.arange(p)[:, None] + np.arange(q)[None, :]
     h0 = y[:, idx].transpose(1, 0, 2).reshape(p * m, q)
     h1 = y[:, idx + 1].transpose(1, 0, 2).reshape(p * m, q)
-    # SVD of the wide H(0) through the small Gram matrix H0 H0ᵀ (p·m square): same U and S for
-    # the retained orders (singular values well above sqrt(eps) of the largest), much faster.
-    ev, u = np.linalg.eigh(h0 @ h0.T)
-    o = np.argsort(ev)[::-1]
-    s2, u = np.clip(ev[o], 0.0, None), u[:, o]
-    s = np.sqrt(s2)
-    pm = u.T @ (h1 @ h0.T) @ u
-    x0_all = u.T @ h0[:, 0]
+    # SVD of H(0) through the Gram matrix of its smaller side (same U, S, V for the retained
+    # orders, whose singular values are far above sqrt(eps) of the largest), much faster.
+    if p * m <= q:
+        ev, u = np.linalg.eigh(h0 @ h0.T)
+        o = np.argsort(ev)[::-1]
+        s, u = np.sqrt(np.clip(ev[o], 0.0, None)), u[:, o]
+        pm = u.T @ (h1 @ h0.T) @ u            # Uᵀ H1 H0ᵀ U = (Uᵀ H1 V) S
+        c_all = u[:m]                          # C = U_r S_r^½  (scaled below)
+        x0_all = u.T @ h0[:, 0]                # S Vᵀ e_0
+        wide = True
+    else:
+        ev, v = np.linalg.eigh(h0.T @ h0)
+        o = np.argsort(ev)[::-1]
+        s, v = np.sqrt(np.clip(ev[o], 0.0, None)), v[:, o]
+        pm = v.T @ (h0.T @ h1) @ v            # Vᵀ H0ᵀ H1 V = S (Uᵀ H1 V)
+        c_all = h0[:m] @ v                     # = U S (first block row)
+        x0_all = v[0]                          # Vᵀ e_0
+        wide = False
     out = []
     for r in orders:
         r = int(min(r, s.size))
         if r < 1 or s[r - 1] <= s[0] * 1e-7:
             continue
-        a = pm[:r, :r] / np.sqrt(s[:r])[:, None] / (s[:r] ** 1.5)[None, :]
-        c = u[:m, :r] * np.sqrt(s[:r])
-        x0 = (x0_all[:r] / np.sqrt(s[:r]))[:, None]  # initial state (first Hankel column)
+        sr = s[:r]
+        # A = S^-½ Uᵀ H1 V S^-½ ; both branches hold S·(Uᵀ H1 V) in pm (left or right factor S)
+        if wide:
+            a = pm[:r, :r] / np.sqrt(sr)[:, None] / (sr ** 1.5)[None, :]
+            c = c_all[:, :r] * np.sqrt(sr)
+            x0 = (x0_all[:r] / np.sqrt(sr))[:, None]
+        else:
+            a = pm[:r, :r] / (sr ** 1.5)[:, None] / np.sqrt(sr)[None, :]
+            c = c_all[:, :r] / np.sqrt(sr)
+            x0 = (np.sqrt(sr) * x0_all[:r])[:, None]
         out.append(_poles_from_A(a, c, x0, dt, r, fmin_hz, fmax_hz, zeta_max, mpc_min, contribution_min))
     return out
 
