@@ -184,13 +184,15 @@ def lu_solve(LU, piv, b):
 
 
 @njit(cache=True)
-def newton_step(x, T_full, H_old, rhs_old, Q, dt, theta, tol, max_iter,
+def newton_step(x, T_full, H_old, rhs_old, Q, dt, theta, tol, max_iter, A, piv, reuse,
                 g_i, g_j, g0, g_mat, g_floor, r_i, r_j, gr, mat, mass, boundary, pos, free,
                 T0s, dTs, lasts, cp, k, h):
-    """Newton iteration of one θ-step on the free nodes (dense LU).
+    """Simplified-Newton iteration of one θ-step on the free nodes (dense LU).
 
-    Solves H(x) − H_old − dt (θ F(x) + rhs_old) = 0 (free nodes). Returns
-    (x, converged, iterations, F, H, C, to_boundary, residual max-norm) at the final x.
+    Solves H(x) − H_old − dt (θ F(x) + rhs_old) = 0 (free nodes). `A`, `piv` hold the LU
+    factors of the iteration matrix C − dt θ ∂F/∂T; with `reuse` those of an earlier step with
+    the same dt are used until three iterates have not converged, then refreshed. Returns
+    (x, converged, iterations, F, H, C, to_boundary, residual max-norm, refreshed) at the final x.
     """
     n = T_full.size
     nf = free.size
@@ -199,19 +201,22 @@ def newton_step(x, T_full, H_old, rhs_old, Q, dt, theta, tol, max_iter,
     F = np.zeros(n)
     H = np.zeros(n)
     C = np.zeros(n)
-    A = np.zeros((nf, nf))
     R = np.zeros(nf)
     ok = False
     it = 0
-    piv = np.zeros(nf, dtype=np.int64)
     delta = np.zeros(nf)
+    refreshed = False
+    age = 0
     for it in range(1, max_iter + 1):
         for a in range(nf):
             T[free[a]] = x[a]
-        # simplified Newton: the Jacobian of the first iterate serves the whole step (the
-        # step's temperature change is small, so convergence stays fast); refresh it every
-        # fourth iterate in case it does not
-        fresh = (it - 1) % 4 == 0
+        # simplified Newton: one factorisation serves several iterates (and, with `reuse`,
+        # several steps); the step's temperature change is small, so convergence stays fast
+        fresh = (it == 1 and not reuse) or age >= 3
+        if fresh:
+            age = 0
+            refreshed = True
+        age += 1
         evaluate(T, Q, fresh, J, F, H, C, g_i, g_j, g0, g_mat, g_floor, r_i, r_j, gr, mat, mass,
                  boundary, pos, T0s, dTs, lasts, cp, k, h)
         for a in range(nf):
@@ -255,4 +260,4 @@ def newton_step(x, T_full, H_old, rhs_old, Q, dt, theta, tol, max_iter,
             rmax = r
         if x[a] <= 0.0:
             ok = False
-    return x, ok, it, F, H, C, to_b, rmax
+    return x, ok, it, F, H, C, to_b, rmax, refreshed

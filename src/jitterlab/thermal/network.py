@@ -637,7 +637,7 @@ def integrate(
     breakpoints: Sequence[float] = (),
     windows: Sequence[tuple[float, float, float]] = (),
     adaptive: bool = True,
-    newton_tol: float = 1e-9,
+    newton_tol: float = 1e-11,
     newton_max_iter: int = 12,
 ) -> TransientResult:
     """Integrate the network from `t0` to `t1` with the implicit θ-method and Newton.
@@ -693,6 +693,10 @@ def integrate(
     T = _check_T0(net, T0)
     free = net.free
     dense = net.n_free <= DENSE_LIMIT
+    if dense:   # iteration-matrix factors kept across steps of equal dt
+        LU = np.zeros((net.n_free, net.n_free))
+        piv = np.zeros(net.n_free, dtype=np.int64)
+    lu_dt = None
     kargs = _kernel_args(net)
     targs = _table_args(net)
     bps = np.array(sorted(b for b in breakpoints if t0 < b < t1) + [t1])
@@ -748,10 +752,11 @@ def integrate(
         ok = False
         R = None
         if dense:
-            x, ok, its, Fn, Hn, Cn, out_n, rmax = _kernels.newton_step(
+            x, ok, its, Fn, Hn, Cn, out_n, rmax, refreshed = _kernels.newton_step(
                 np.ascontiguousarray(x), T, H[free], rhs_old, Qn, dt, theta, newton_tol, newton_max_iter,
-                *kargs[:11], kargs[11], free, *targs)
+                LU, piv, lu_dt is not None and abs(dt - lu_dt) <= 0.3 * lu_dt, *kargs, free, *targs)
             n_newton += its
+            lu_dt = (dt if refreshed else lu_dt) if ok else None
             Tf = T.copy()
             Tf[free] = x
         else:
