@@ -75,6 +75,22 @@ def test_case_enumeration_is_grid_times_samples():
     assert case_seed(7, 5) != case_seed(8, 5)
 
 
+def test_grid_over_an_array_parameter():
+    """The wings' frequency split is an array parameter: grid values replace it whole."""
+    from jitterlab.config import load_scenario
+
+    s = load_spec({"grid": {"structure.wing_stiffness_scale": [[1.0, 0.7], [1.0, 0.9]]}})
+    assert [case_overrides(s, i) for i in range(2)] == [{"structure.wing_stiffness_scale": [1.0, 0.7]},
+                                                        {"structure.wing_stiffness_scale": [1.0, 0.9]}]
+    sc = load_scenario("hst-1990", overrides=case_overrides(s, 1))
+    assert tuple(sc.structure.wing_stiffness_scale) == (1.0, 0.9)
+    # The spec goes to workers and into the store as JSON: the round trip keeps it identical.
+    from jitterlab.sweep import SweepSpec
+
+    back = SweepSpec.from_dict(json.loads(json.dumps(s.to_dict())))
+    assert back.fingerprint() == s.fingerprint() and case_overrides(back, 1) == case_overrides(s, 1)
+
+
 def test_monte_carlo_draws_follow_the_distribution():
     s = load_spec({"monte_carlo": {"samples": 2000, "params": {"orbit.albedo": {"dist": "normal", "mean": 0.3,
                                                                                 "std": 0.02}}}})

@@ -34,6 +34,7 @@ Spec format
 
     [grid]                          # cartesian product over dotted scenario keys
     "orbit.beta" = ["0 deg", "20 deg", "40 deg"]
+    "structure.wing_stiffness_scale" = [[1.0, 0.7], [1.0, 0.9]]   # array values replace whole
 
     [monte_carlo]                   # optional: `samples` random draws per grid point
     samples = 50
@@ -163,7 +164,9 @@ class SweepSpec:
 def _check_value(v, what):
     if isinstance(v, bool) or isinstance(v, (int, float, str)):
         return v
-    raise InputError(f"{what}: expected a number or a string with units, got {v!r}")
+    if isinstance(v, list) and v and all(isinstance(x, (int, float, str)) and not isinstance(x, bool) for x in v):
+        return tuple(v)  # a whole array value, e.g. structure.wing_stiffness_scale = [1.0, 0.7]
+    raise InputError(f"{what}: expected a number, a string with units or a list of them, got {v!r}")
 
 
 def load_spec(spec: str | Path | Mapping, where: str | None = None) -> SweepSpec:
@@ -311,7 +314,7 @@ def case_overrides(spec: SweepSpec, case_id: int) -> dict[str, Any]:
     out: dict[str, Any] = {}
     if spec.grid:
         point = next(itertools.islice(itertools.product(*[v for _, v in spec.grid]), g, None))
-        out.update({k: v for (k, _), v in zip(spec.grid, point)})
+        out.update({k: list(v) if isinstance(v, tuple) else v for (k, _), v in zip(spec.grid, point)})
     if spec.distributions:
         rng = np.random.default_rng(case_seed(spec.seed, case_id))
         for key, tbl in spec.distributions:
