@@ -89,6 +89,13 @@ def test_every_figure_renders_from_the_synthetic_run(full_result):
     assert set(figs) == {name for name, _, _ in FIGURES}
     for name, (_, _, png) in figs.items():
         assert png[:8] == b"\x89PNG\r\n\x1a\n", name
+    # Jitter before/after: another controller's run adds a curve (a different image).
+    from jitterlab.report.figures import figure_png, jitter_figure
+
+    one = jitter_figure(full_result)
+    two = jitter_figure(full_result, {"phase3": full_result})
+    assert len(one.axes[0].lines) + 1 == len(two.axes[0].lines)
+    assert figure_png(one, dpi=30) != figure_png(two, dpi=30)
 
 
 def test_report_renders_in_headless_chromium(full_result, tmp_path):

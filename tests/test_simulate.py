@@ -158,3 +158,32 @@ def test_cli_bad_input_exits_2(tmp_path, capsys, monkeypatch, args, word):
     err = capsys.readouterr().err
     assert rc == 2 and word in err and "Traceback" not in err
     assert not list(tmp_path.iterdir())  # nothing written
+
+
+def test_cli_writes_telemetry_that_the_reader_accepts(tmp_path, capsys, monkeypatch, chain_result):
+    """The command end to end, with the chain's control stage replaced by the stand-in (so
+    the test does not depend on the control stage's cost); the gyro file and its axes file
+    are what ``analyze --gyro-axes`` reads."""
+    import json
+
+    from jitterlab import chain
+
+    readers = pytest.importorskip("jitterlab.telemetry.readers")
+    fake = chain_result.control
+    monkeypatch.setattr(chain, "RUNNERS", {"orbit": chain.RUNNERS["orbit"],
+                                           "structure": lambda sc, up: _FakeControl(xr.Dataset()),
+                                           "control": lambda sc, up: fake})
+    monkeypatch.setattr(chain, "_NEEDS_TABLE", ("orbit",))
+    out = tmp_path / "tlm.nc"
+    rc = main(["simulate-telemetry", "hst-1990", "--out", str(out), "--rate-hz", "4", "--duration-s", "250",
+               "--gyros", "--seed", "3", "--json"])
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    doc = json.loads(cap.out)
+    assert doc["n_samples"] == 1001 and doc["files"] == [str(out), str(out) + ".axes.csv"]
+    tlm = readers.read_telemetry(out, gyro_axes=out.with_name(out.name + ".axes.csv"))
+    w = _truth(doc["t0_from_noon_s"] + tlm.t)
+    # ARW 1e-5 deg/√h at 4 Hz: 5.8e-9 rad/s per gyro, ~0.6 of that per axis from six gyros;
+    # 6 sigma of it bounds the difference from the truth.
+    sigma = 1e-5 * math.radians(1) / 60 * math.sqrt(4.0)
+    assert np.max(np.abs(tlm.rates.T - w)) < 6 * sigma
