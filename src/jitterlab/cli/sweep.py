@@ -18,7 +18,7 @@ def register(app: typer.Typer) -> None:
                                       "default: a local cluster."),
         workers: int = typer.Option(2, "--workers", help="Worker processes of the local cluster (>= 1)."),
         out: Path = typer.Option(None, "--out", help="Result store (directory of per-case Parquet files); "
-                                 "default: <spec name>.sweep beside the working directory."),
+                                 "default: <spec name>.sweep in the working directory."),
         resume: bool = typer.Option(False, "--resume", help="Skip the cases already in the store."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
     ):
