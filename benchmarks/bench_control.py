@@ -39,6 +39,8 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=232_600, help="40 Hz steps (232,600 = one 96.9 min orbit)")
     ap.add_argument("--modes", type=int, default=50)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--dense-loads", action="store_true",
+                    help="white noise on every load DOF at every step (no zero loads to skip)")
     args = ap.parse_args(argv)
     plant = synthetic_plant(args.modes)
     cfg = parse_section(ControlConfig, {"active": "phase3", "controllers": {"phase3": {"filters": [
@@ -56,11 +58,15 @@ def main(argv=None):
         m = (t >= t0) & (t < t0 + 60.0)
         loads[m, :3] += np.sin(0.5 * np.pi * (t[m] - t0) / 60.0)[:, None] * 1e-2
         loads[t >= t0 + 60.0, :3] += 1e-2
-    loads += 1e-4 * rng.standard_normal(loads.shape) * (rng.random(loads.shape) < 1e-3)
+    if args.dense_loads:
+        loads += 1e-4 * rng.standard_normal(loads.shape)
+    else:
+        loads += 1e-4 * rng.standard_normal(loads.shape) * (rng.random(loads.shape) < 1e-3)
     A, B, C = (np.asarray(x) for x in (cl.sys.A, cl.sys.B, cl.sys.C))
     w = np.hstack([loads, np.zeros((n, 9))])
     C9 = C[:9]
     sys9 = control.ss(A, B, C9, np.zeros((9, B.shape[1])), k.dt)
+    print(f"loads: {'dense white noise on every DOF' if args.dense_loads else '3 quarter-sine DOFs + sparse impulses'}")
     print(f"closed loop: {A.shape[0]} states, {B.shape[1]} inputs, {n} steps; plant {plant.n_modes} modes "
           f"({plant.n_flexible} flexible)")
 
@@ -69,25 +75,34 @@ def main(argv=None):
     linear_response(dp, k, loads[:1000], z3[:1000], z3[:1000], z3[:1000])
     nonlinear_response(dp, k, loads[:1000], np.zeros((1000, 3)), np.zeros((1000, 3)), np.zeros((1000, 3)))
 
-    def best(fn):  # the machine is shared: best of `--repeat` runs
-        times, out = [], None
-        for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            out = fn()
-            times.append(time.perf_counter() - t0)
-        return min(times), out
+    def best(fn):
+        """Best of `--repeat` runs, wall clock and process CPU time (all threads).
 
-    t_fast, y_fast = best(lambda: np.hstack(linear_response(dp, k, loads, z3, z3, z3)))
-    t_step, y_step = best(lambda: np.hstack(nonlinear_response(dp, k, loads, z3, z3, z3)[:3]))
-    t_ref, ref = best(lambda: control.forced_response(sys9, T=t, U=w.T))
+        The development machine is shared by several engineers (load average often > 4 on 2
+        cores), so wall times swing; the CPU time of this process is the steadier measure.
+        """
+        wall, cpu, out = [], [], None
+        for _ in range(args.repeat):
+            t0, c0 = time.perf_counter(), time.process_time()
+            out = fn()
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+        return min(wall), min(cpu), out
+
+    t_fast, c_fast, y_fast = best(lambda: np.hstack(linear_response(dp, k, loads, z3, z3, z3)))
+    t_step, c_step, y_step = best(lambda: np.hstack(nonlinear_response(dp, k, loads, z3, z3, z3)[:3]))
+    t_ref, c_ref, ref = best(lambda: control.forced_response(sys9, T=t, U=w.T))
     y_ref = np.asarray(ref.outputs).T
 
     def err(y):
         return float(np.max(np.abs(y - y_ref)) / np.max(np.abs(y_ref)))
 
-    print(f"control.forced_response : {t_ref:8.3f} s")
-    print(f"jitterlab linear (modal): {t_fast:8.3f} s   ratio {t_ref / t_fast:6.1f}x   max rel. error {err(y_fast):.2e}")
-    print(f"jitterlab step-by-step  : {t_step:8.3f} s   ratio {t_ref / t_step:6.1f}x   max rel. error {err(y_step):.2e}")
+    print(f"{'':24s}  wall [s]  cpu [s]  ratio wall  ratio cpu  max rel. error vs forced_response")
+    print(f"control.forced_response : {t_ref:8.3f} {c_ref:8.3f}")
+    print(f"jitterlab linear (modal): {t_fast:8.3f} {c_fast:8.3f} {t_ref / t_fast:10.1f}x {c_ref / c_fast:9.1f}x  "
+          f"{err(y_fast):.2e}")
+    print(f"jitterlab step-by-step  : {t_step:8.3f} {c_step:8.3f} {t_ref / t_step:10.1f}x {c_ref / c_step:9.1f}x  "
+          f"{err(y_step):.2e}")
     ds = simulate_closed_loop(dp, k, t[:4000], loads=loads[:4000])
     assert ds.sizes["time"] == 4000
 

@@ -86,21 +86,28 @@ def _check_inputs(dplant, t, loads, torque_disturbance, dt):
     return t, loads, torque_disturbance
 
 
-@numba.njit(cache=True)
-def _lin_kernel(Ad, gam, phi_rot, Ac, Bc, Cc, gforce, n_th, n_om, q, v, xc, th, om, tau):  # pragma: no cover
-    N = gforce.shape[0]
-    n = Ad.shape[0]
+@numba.njit(cache=True, fastmath=True)
+def _lin_kernel(a00, a01, a10, a11, g0, g1, r0, r1, r2, Ac, Bc, Cc, loads, phiL, phiT, dtau, n_th, n_om, q, v,
+                xc, th, om, tau):  # pragma: no cover - compiled
+    # Per-mode coefficients are separate contiguous vectors so the loops over modes vectorise;
+    # the loads' generalised force is formed in the step (no N × n intermediate in memory).
+    N = loads.shape[0]
+    n = a00.shape[0]
+    k = loads.shape[1]
+    gf = np.empty(n)
     nc = Ac.shape[1]
     xc2 = np.empty(nc)
     y = np.empty(6)
     u = np.empty(3)
-    # attitude and rate of the initial state; afterwards they are accumulated in the modal update
     ct = np.zeros(3)
     co = np.zeros(3)
-    for a in range(3):
-        for i in range(n):
-            ct[a] += phi_rot[a, i] * q[i]
-            co[a] += phi_rot[a, i] * v[i]
+    for i in range(n):
+        ct[0] += r0[i] * q[i]
+        ct[1] += r1[i] * q[i]
+        ct[2] += r2[i] * q[i]
+        co[0] += r0[i] * v[i]
+        co[1] += r1[i] * v[i]
+        co[2] += r2[i] * v[i]
     for s in range(N):
         for a in range(3):
             th[s, a] = ct[a]
@@ -120,6 +127,30 @@ def _lin_kernel(Ad, gam, phi_rot, Ac, Bc, Cc, gforce, n_th, n_om, q, v, xc, th, 
                 xc2[j] = acc
             for j in range(nc):
                 xc[a, j] = xc2[j]
+        u0 = u[0] + dtau[s, 0]
+        u1 = u[1] + dtau[s, 1]
+        u2 = u[2] + dtau[s, 2]
+        fs = loads[s]
+        nnz = 0
+        for l in range(k):
+            if fs[l] != 0.0:
+                nnz += 1
+        if 4 * nnz < k:  # few loads act at this step: add their rows
+            for i in range(n):
+                gf[i] = 0.0
+            for l in range(k):
+                f = fs[l]
+                if f != 0.0:
+                    row = phiL[l]
+                    for i in range(n):
+                        gf[i] += row[i] * f
+        else:  # dense: one dot product per mode (vectorised reduction)
+            for i in range(n):
+                acc = 0.0
+                col = phiT[i]
+                for l in range(k):
+                    acc += col[l] * fs[l]
+                gf[i] = acc
         t0 = 0.0
         t1 = 0.0
         t2 = 0.0
@@ -127,20 +158,19 @@ def _lin_kernel(Ad, gam, phi_rot, Ac, Bc, Cc, gforce, n_th, n_om, q, v, xc, th, 
         o1 = 0.0
         o2 = 0.0
         for i in range(n):
-            r0 = phi_rot[0, i]
-            r1 = phi_rot[1, i]
-            r2 = phi_rot[2, i]
-            g = gforce[s, i] + r0 * u[0] + r1 * u[1] + r2 * u[2]
-            qn = Ad[i, 0, 0] * q[i] + Ad[i, 0, 1] * v[i] + gam[i, 0] * g
-            vn = Ad[i, 1, 0] * q[i] + Ad[i, 1, 1] * v[i] + gam[i, 1] * g
+            g = gf[i] + r0[i] * u0 + r1[i] * u1 + r2[i] * u2
+            qi = q[i]
+            vi = v[i]
+            qn = a00[i] * qi + a01[i] * vi + g0[i] * g
+            vn = a10[i] * qi + a11[i] * vi + g1[i] * g
             q[i] = qn
             v[i] = vn
-            t0 += r0 * qn
-            t1 += r1 * qn
-            t2 += r2 * qn
-            o0 += r0 * vn
-            o1 += r1 * vn
-            o2 += r2 * vn
+            t0 += r0[i] * qn
+            t1 += r1[i] * qn
+            t2 += r2[i] * qn
+            o0 += r0[i] * vn
+            o1 += r1[i] * vn
+            o2 += r2[i] * vn
         ct[0] = t0
         ct[1] = t1
         ct[2] = t2
@@ -149,16 +179,14 @@ def _lin_kernel(Ad, gam, phi_rot, Ac, Bc, Cc, gforce, n_th, n_om, q, v, xc, th, 
         co[2] = o2
 
 
-def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads, dtau, n_theta, n_omega,
-                    block: int = 16384):
+def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads, dtau, n_theta, n_omega):
     """The linear closed loop, exploiting the plant's modal structure.
 
     The exactly discretised plant is diagonal in its modes (2×2 blocks, `DiscretePlant`), and
     the loop closes only through the three torques (the controller is block diagonal per axis).
-    So the generalised forces of the loads and
-    of the torque disturbance, f = Φ_loadsᵀF + Φ_rotᵀd, are formed for a block of time by one
-    matrix product (BLAS), and the recursion per step costs O(n) for the modes plus O(n_c²) for
-    the controller instead of the O((2n + n_c)²) of a dense state-space step.
+    So one step costs O(n·k) for the loads' generalised force f = Φ_loadsᵀF (skipping loads that
+    are zero at that step), O(n) for the modes and O(n_c²) for the controller, instead of the
+    O((2n + n_c)² + (2n + n_c)·k) of a dense state-space step.
 
     Returns
     -------
@@ -173,15 +201,16 @@ def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads
     q = np.zeros(n)
     v = np.zeros(n)
     xc = np.zeros((3, Ac.shape[1]))
+    Ad, gm = dplant.Ad, dplant.gamma
+    coef = tuple(np.ascontiguousarray(x) for x in (Ad[:, 0, 0], Ad[:, 0, 1], Ad[:, 1, 0], Ad[:, 1, 1],
+                                                    gm[:, 0], gm[:, 1], R[0], R[1], R[2]))
     th = np.empty((N, 3))
     om = np.empty((N, 3))
     tau = np.empty((N, 3))
-    for k0 in range(0, N, block):
-        k1 = min(N, k0 + block)
-        gf = loads[k0:k1] @ P.phi_loads + dtau[k0:k1] @ R
-        _lin_kernel(dplant.Ad, dplant.gamma, R, Ac, Bc, Cc, np.ascontiguousarray(gf),
-                    np.ascontiguousarray(n_theta[k0:k1]), np.ascontiguousarray(n_omega[k0:k1]),
-                    q, v, xc, th[k0:k1], om[k0:k1], tau[k0:k1])
+    _lin_kernel(*coef, Ac, Bc, Cc, np.ascontiguousarray(loads, dtype=float),
+                np.ascontiguousarray(P.phi_loads, dtype=float), np.ascontiguousarray(P.phi_loads.T, dtype=float),
+                np.ascontiguousarray(dtau, dtype=float),
+                np.ascontiguousarray(n_theta), np.ascontiguousarray(n_omega), q, v, xc, th, om, tau)
     return th, om, tau
 
 
