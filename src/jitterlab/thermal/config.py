@@ -141,8 +141,8 @@ class SolverConfig:
     atol: float = param(0.01, unit="K", gt=0.0, doc="local error tolerance per step")
     dt_max: float = param(60.0, unit="s", gt=0.0, doc="largest step")
     dt_min: float = param(1e-3, unit="s", gt=0.0, doc="smallest step (Newton failure there raises)")
-    penumbra_steps: int = param(20, ge=1, doc="at least this many steps through each penumbra ramp")
-    dt_after_sun_entry: float = param(2.0, unit="s", gt=0.0,
+    penumbra_steps: int = param(10, ge=1, doc="at least this many steps through each penumbra ramp")
+    dt_after_sun_entry: float = param(5.0, unit="s", gt=0.0,
                                       doc="step cap for `fine_window` after sun entry (resolves the gradient build-up)")
     fine_window: float = param(300.0, unit="s", ge=0.0, doc="window after the penumbra with finer output and steps")
     periodic_tol: float = param(1e-3, unit="K", gt=0.0, doc="orbit-to-orbit change for a converged periodic state")
