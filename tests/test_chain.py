@@ -98,7 +98,9 @@ def test_summary_keys_follow_design(hst):
 
 def test_dataset_prefixes_each_stage(hst):
     t1, t2 = np.arange(3.0), np.arange(5.0)
-    th = _R({}, xr.Dataset({"gradient": ("time", t1 * 2, {"units": "K"})}, coords={"time": t1}))
+    th = _R({}, xr.Dataset({"gradient": ("time", t1 * 2, {"units": "K"})}, coords={"time": t1},
+                           attrs={"sun_entry_s": 3975.7, "boom_axis_B": [1.0, 0.0, 0.0], "shield": False,
+                                  "cases": {"a": 1}}))
     ct = _R({}, xr.Dataset({"attitude_V2": ("time", t2, {"units": "rad"}),
                             "phase": ("time", np.array(["day"] * 5))}, coords={"time": t2}))
     res = ChainResult(scenario=hst, orbit=RUNNERS["orbit"](hst, {}), thermal=th, control=ct)
@@ -107,6 +109,9 @@ def test_dataset_prefixes_each_stage(hst):
     assert ds.sizes["control_time"] == 5 and ds.sizes["thermal_time"] == 3
     assert "orbit_f" in ds and ds.attrs["scenario"] == "hst-1990"
     assert "control_phase" not in ds  # text labels are not written to NetCDF
+    # Stage attributes survive, prefixed, as NetCDF-storable values.
+    assert ds.attrs["thermal_sun_entry_s"] == 3975.7 and ds.attrs["thermal_shield"] == 0
+    assert list(ds.attrs["thermal_boom_axis_B"]) == [1.0, 0.0, 0.0] and ds.attrs["thermal_cases"] == "{'a': 1}"
 
 
 def test_broken_stage_module_is_reported_not_fatal(monkeypatch):

@@ -232,13 +232,17 @@ class ChainResult:
         different time grids coexist.
         """
         parts = []
+        attrs: dict = {}
         for name in STAGES:
             ds = getattr(getattr(self, name), "dataset", None)
             if isinstance(ds, xr.Dataset):
                 ds = ds.drop_vars([v for v in ds.data_vars if ds[v].dtype.kind in "OU"] or [])
                 renames = {v: f"{name}_{v}" for v in ds.variables}
                 parts.append(ds.rename(renames))
+                attrs.update({f"{name}_{k}": _netcdf_attr(v) for k, v in ds.attrs.items()})
         merged = xr.merge(parts, compat="no_conflicts", join="outer") if parts else xr.Dataset()
+        merged.attrs.clear()  # the first stage's attributes would otherwise pose as the run's
+        merged.attrs.update(attrs)
         merged.attrs.update({"scenario": self.scenario.name, "source": self.scenario.source,
                              "stages_missing": ",".join(self.missing) or "none"})
         return merged
@@ -452,6 +456,18 @@ def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, c
     sun = frame["sun"].to_numpy() if "sun" in frame else None
     series = series_from_arrays(frame["t"].to_numpy(), rates, sun=sun, torque_B=torque, where="simulated telemetry")
     return diagnose(evidence_from_series(series), load_catalog(catalog))
+
+
+def _netcdf_attr(v):
+    """A NetCDF-storable attribute value (numbers, strings, numeric arrays; else its text)."""
+    if isinstance(v, (bool, np.bool_)):
+        return int(v)
+    if isinstance(v, (int, float, str, np.integer, np.floating)):
+        return v
+    arr = np.asarray(v) if isinstance(v, (list, tuple, np.ndarray)) else None
+    if arr is not None and arr.dtype.kind in "if" and arr.ndim == 1:
+        return arr
+    return str(v)
 
 
 def _finite(x) -> bool:
