@@ -92,6 +92,14 @@ def transient_case(n_modes=100, rate_hz=40.0, duration_s=5815.0):
         q, qd = modal_foh_response(w, z, h, f)
         best = min(best, time.perf_counter() - t0)
     t0, t1 = 0.0, best
+    from jitterlab.structure.transient import _recur, foh_coefficients
+
+    Phi, G0, G1 = foh_coefficients(w, z, h)
+    kernel = np.inf
+    for _ in range(3):  # the compiled recursion alone, into already-touched output arrays
+        t4 = time.perf_counter()
+        _recur(np.ascontiguousarray(Phi), G0, G1, f, np.zeros((n_modes, 2)), q, qd)
+        kernel = min(kernel, time.perf_counter() - t4)
     A = np.zeros((2 * n_modes, 2 * n_modes))
     B = np.zeros((2 * n_modes, n_modes))
     for j in range(n_modes):
@@ -107,7 +115,7 @@ def transient_case(n_modes=100, rate_hz=40.0, duration_s=5815.0):
     ours[:, 0::2], ours[:, 1::2] = q, qd
     err = float(np.max(np.abs(ours - y)) / np.max(np.abs(y)))
     return {"n_modes": n_modes, "n_steps": len(t), "jitterlab_s": t1 - t0, "lsim_s": t3 - t2,
-            "speedup": (t3 - t2) / (t1 - t0), "max_diff_rel_to_peak": err}
+            "speedup": (t3 - t2) / (t1 - t0), "max_diff_rel_to_peak": err, "kernel_s": kernel}
 
 
 def _sub(fn, *args):
@@ -118,6 +126,12 @@ def _sub(fn, *args):
 
 if __name__ == "__main__":
     big = "--big" in sys.argv
+    if "--transient-only" in sys.argv:
+        r = transient_case()
+        print(f"transient {r['n_modes']} modes x {r['n_steps']} steps: jitterlab {r['jitterlab_s']:.3f} s, lsim "
+              f"{r['lsim_s']:.2f} s, speedup {r['speedup']:.0f}x, max diff {r['max_diff_rel_to_peak']:.1e} of peak; "
+              f"recursion kernel alone {r['kernel_s']:.3f} s ({r['lsim_s'] / r['kernel_s']:.0f}x)")
+        sys.exit(0)
     cases = [(200, 12)] + ([(1000, 30)] if big else [])
     for ne, ns in cases:
         r = _sub("cb_case", ne, ns)
@@ -129,4 +143,6 @@ if __name__ == "__main__":
           f"{r['max_rel_diff_free_freq']:.1e}")
     r = transient_case()
     print(f"transient {r['n_modes']} modes x {r['n_steps']} steps: jitterlab {r['jitterlab_s']:.3f} s, lsim "
-          f"{r['lsim_s']:.2f} s, speedup {r['speedup']:.0f}x, max diff {r['max_diff_rel_to_peak']:.1e} of peak")
+          f"{r['lsim_s']:.2f} s, speedup {r['speedup']:.0f}x, max diff {r['max_diff_rel_to_peak']:.1e} of peak; "
+          f"recursion kernel alone {r['kernel_s']:.3f} s ({r['lsim_s'] / r['kernel_s']:.0f}x)")
+

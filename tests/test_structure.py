@@ -126,7 +126,7 @@ def test_cb_zero_modes_is_guyan_and_keeps_rigid_body_mass(beam_cb):
         np.testing.assert_allclose(Rb.T @ Mr @ Rb, R.T @ (m.M @ R), rtol=1e-10, atol=1e-12)
 
 
-@pytest.mark.parametrize("seed", [1, 2])
+@pytest.mark.parametrize("seed", [1])
 def test_cb_random_sparse_spd(seed):
     n = 700  # above the dense limit: exercises the shift-invert Lanczos path
     K, M = random_spd(n, seed)

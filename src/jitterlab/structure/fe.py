@@ -198,6 +198,7 @@ class FEAssembler:
 
     def __init__(self):
         self._names: list[str] = []
+        self._index: dict[str, int] = {}
         self._xyz: list = []
         self._k: list = []   # (dofs (ne, nd), mats (ne, nd, nd))
         self._kg: list = []  # geometric (pre-stress) stiffness, kept apart for the co-rotational correction
@@ -207,8 +208,9 @@ class FEAssembler:
 
     # ---------------------------------------------------------------- nodes
     def add_node(self, name: str, xyz) -> int:
-        if name in self._names:
+        if name in self._index:
             raise ValueError(f"duplicate node name {name!r}")
+        self._index[name] = len(self._names)
         self._names.append(name)
         self._xyz.append(np.asarray(xyz, dtype=float).reshape(3))
         return len(self._names) - 1
@@ -217,7 +219,7 @@ class FEAssembler:
         return np.array([self.add_node(n, x) for n, x in zip(names, np.asarray(xyz, dtype=float))], dtype=int)
 
     def xyz(self, idx):
-        return np.array([self._xyz[i] for i in np.atleast_1d(idx)])
+        return np.array(self._xyz)[np.atleast_1d(idx)]
 
     # ---------------------------------------------------------------- elements
     @staticmethod
@@ -280,7 +282,7 @@ class FEAssembler:
 
     def fix(self, node, comps=COMPONENTS):
         """Single-point constraints: fix components `comps` of `node` (name or index)."""
-        n = self._names.index(node) if isinstance(node, str) else int(node)
+        n = self._index[node] if isinstance(node, str) else int(node)
         for c in comps:
             self._fixed.add(6 * n + COMPONENTS.index(c))
 
@@ -353,7 +355,7 @@ class FEAssembler:
                         dof_node=indep // 6, dof_comp=indep % 6, T=T)
         if corotational_node is not None and Kgf is not None:
             Kg = (T.T @ Kgf @ T).tocsr()
-            node = self._names.index(corotational_node)
+            node = self._index[corotational_node]
             S = np.array([model.dof_index(corotational_node, c) for c in COMPONENTS])
             R = model.rigid_body_modes(xyz[node])
             G = sp.csr_matrix(Kg @ R)                       # (n, 6), rows only where unbalanced
