@@ -14,8 +14,18 @@ from jitterlab.telemetry import modal_id as mi
 from jitterlab.telemetry.synthetic import TRUTH_HST, modal_free_decay
 
 
+def _import_pyyeti_era():
+    # pyyeti sets np.set_printoptions(legacy="1.13") on import, which would change every later
+    # doctest's float repr in this session: restore numpy's print options right away.
+    saved = np.get_printoptions()
+    try:
+        return pytest.importorskip("pyyeti.era")
+    finally:
+        np.set_printoptions(**saved)
+
+
 def test_era_agrees_with_pyyeti_on_a_noise_free_decay():
-    pera = pytest.importorskip("pyyeti.era")
+    pera = _import_pyyeti_era()
     fs = 2.0
     t = np.arange(0, 300, 1 / fs)
     y = modal_free_decay(t, amplitudes=[1.0, 0.7, 0.5], phases=[0.3, 1.1, 2.0])

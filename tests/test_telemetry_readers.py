@@ -23,7 +23,7 @@ def _frame(n=200, fs=2.0, seed=0):
 def _write(df, path):
     suf = path.suffix
     if suf == ".csv":
-        df.to_csv(path, index=False)
+        df.to_csv(path, index=False, float_format="%.17g")  # explicit: immune to global print options
     elif suf == ".parquet":
         df.to_parquet(path)
     elif suf == ".nc":
@@ -45,7 +45,7 @@ def test_round_trip_every_format(tmp_path, suffix):
     df = _frame()
     tel = read_telemetry(_write(df, tmp_path / f"x{suffix}"))
     np.testing.assert_allclose(tel.t, df["t"].to_numpy())
-    # CSV text round trip of float64 is exact with pandas' repr (17 significant digits)
+    # CSV text round trip of float64 is exact with 17 significant digits
     np.testing.assert_allclose(tel.rates, df[["v1", "v2", "v3"]].to_numpy().T, rtol=1e-15)
     np.testing.assert_array_equal(tel.sun, df["sun"].to_numpy())
     assert tel.sample_rate_hz == pytest.approx(2.0)
