@@ -59,6 +59,7 @@ def register(app: typer.Typer) -> None:
                 ("gradient 30 s after first light", f"{summary['gradient_30s_after_first_light_K']:.2f} K"),
                 ("quarter-sine build-up time", f"{summary['quarter_sine_buildup_s']:.1f} s"),
                 ("temperature range", f"{summary['min_temperature_K']:.1f} .. {summary['max_temperature_K']:.1f} K"),
+                ("energy ledger residual", f"{summary['energy_balance_error']:.1e} (relative, per step)"),
             ],
         )
 
