@@ -187,3 +187,25 @@ def test_cli_writes_telemetry_that_the_reader_accepts(tmp_path, capsys, monkeypa
     # 6 sigma of it bounds the difference from the truth.
     sigma = 1e-5 * math.radians(1) / 60 * math.sqrt(4.0)
     assert np.max(np.abs(tlm.rates.T - w)) < 6 * sigma
+
+
+def test_whole_orbit_history_repeats_for_longer_records(chain_result):
+    """A control history covering one whole orbit from noon is extended periodically."""
+    e = chain_result.orbit.geometry.eclipse
+    t = np.arange(0.0, e.period, 0.5)
+    w = _truth(t)
+    ds = xr.Dataset({f"rate_V{k + 1}": ("time", w[:, k]) for k in range(3)}, coords={"time": t})
+    res = dataclasses.replace(chain_result, control=_FakeControl(ds))
+    df, _ = telemetry_from_chain(res, duration_s=2.5 * e.period, rate_hz=0.5, noise=None)
+    assert df["t"].iloc[-1] == pytest.approx(2.5 * e.period, abs=2.0)
+    v = df["v2"].to_numpy()
+    n_orbit = np.searchsorted(df["t"].to_numpy(), e.period)
+    # A sample in the second orbit is the first orbit's history at the same orbit time (exact
+    # up to rounding of t mod T), and the illumination repeats with it.
+    tt = df["t"].to_numpy()
+    j = np.searchsorted(tt, tt[:100] + e.period)
+    assert np.allclose(v[j], np.interp(np.mod(tt[j], e.period), t, w[:, 1]), atol=1e-12)
+    assert n_orbit > 0 and np.all(df["sun"].to_numpy()[j] == pytest.approx(df["sun"].to_numpy()[:100], abs=1e-9))
+    # A partial history cannot be extended.
+    with pytest.raises(InputError, match="--duration-s"):
+        telemetry_from_chain(chain_result, duration_s=2 * e.period)

@@ -216,7 +216,9 @@ def telemetry_from_chain(result, *, duration_s: float | None = None, rate_hz: fl
         ``rate_V1..3`` [rad/s] (or, failing those, ``attitude_V1..3`` [rad], differentiated),
         optional ``torque_V1..3`` [N·m]. ``sun`` is the orbit stage's visible fraction.
     duration_s : float, optional [s]
-        Record length (default: the whole simulated span from `t_start_s`).
+        Record length (default: the whole simulated span from `t_start_s`). Longer than the
+        span is allowed when the history is one whole orbit from orbital noon: the orbit then
+        repeats (periodic loads and illumination; the closed loop is in its periodic state).
     rate_hz : float [Hz]
         Telemetry sample rate (> 0, at most the simulation's own rate).
     t_start_s : float, optional [s from orbital noon]
@@ -254,16 +256,30 @@ def telemetry_from_chain(result, *, duration_s: float | None = None, rate_hz: fl
         duration_s = span
     if not (math.isfinite(duration_s) and duration_s > 0):
         raise InputError(f"--duration-s: expected a positive duration, got {duration_s:g}")
-    if duration_s > span * (1 + 1e-9) + 1e-9:
+    orb = getattr(result, "orbit", None)
+    period = orb.geometry.period if orb is not None else None
+    dt_src = float(np.median(np.diff(t_src)))
+    # A history of one whole orbit repeats: loads and illumination are periodic, and the
+    # transients of each terminator die out within the orbit (checked: the wrap jump is small).
+    periodic = (period is not None and t_src[0] <= 1e-9 and t_src[-1] >= period - 1.5 * dt_src)
+    if duration_s > span * (1 + 1e-9) + 1e-9 and not periodic:
         raise InputError(f"--duration-s: the simulation covers {span:g} s from {t0:g} s; got {duration_s:g} s")
     n = int(math.floor(duration_s * rate_hz + 1e-9)) + 1
     t_abs = t0 + np.arange(n) / rate_hz
-    t_abs = t_abs[t_abs <= t_src[-1] + 1e-9]
-    r = sample_history(t_src, rates, t_abs)
-    torque = _find(ds, _TORQUE_NAMES)
-    tq = sample_history(t_src, torque, t_abs) if torque is not None else None
+    if periodic and duration_s > span * (1 + 1e-9) + 1e-9:
+        t_src_p = np.append(t_src[t_src < period - 1e-9], period)
+        keep = t_src < period - 1e-9
+        t_eval = np.mod(t_abs, period)
+        r = sample_history(t_src_p, np.vstack([rates[keep], rates[:1]]), t_eval)
+        torque = _find(ds, _TORQUE_NAMES)
+        tq = (sample_history(t_src_p, np.vstack([torque[keep], torque[:1]]), t_eval)
+              if torque is not None else None)
+    else:
+        t_abs = t_abs[t_abs <= t_src[-1] + 1e-9]
+        r = sample_history(t_src, rates, t_abs)
+        torque = _find(ds, _TORQUE_NAMES)
+        tq = sample_history(t_src, torque, t_abs) if torque is not None else None
     sun = None
-    orb = getattr(result, "orbit", None)
     if orb is not None:
         sun = orb.geometry.visible_fraction(t_abs)
     axes = None
