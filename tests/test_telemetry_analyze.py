@@ -147,3 +147,32 @@ def test_welch_on_dask_from_parquet(tmp_path):
     f, psd, n = welch_parquet_dask(p, "v3", seg_s=128.0, scheduler="sync", blocksize_rows=1700)
     f0, p0 = spectra.welch_psd(d["v3"], 4.0, 512)
     np.testing.assert_allclose(psd, p0, rtol=1e-10)
+
+
+def test_cli_stream_mode(tmp_path, capsys):
+    p = tmp_path / "big.parquet"
+    pd.DataFrame(synthetic_telemetry(duration_s=3000.0, fs=2.0, seed=6)).to_parquet(p, row_group_size=1000)
+    assert main(["analyze", str(p), "--json", "--stream", "--chunk-rows", "1500"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert DESIGN_KEYS <= set(doc)
+    assert doc["modes"] == [] and any("streaming mode" in w for w in doc["warnings"])
+    f = sorted(q["frequency_hz"] for q in doc["axes"]["V3"]["peaks"][:3])
+    np.testing.assert_allclose(f, [0.1, 0.12, 0.6], atol=2 * doc["axes"]["V3"]["bin_hz"])
+
+
+def test_cli_terminators_from_orbit(tmp_path, capsys):
+    from jitterlab.orbit import OrbitConfig, orbit_geometry
+
+    d = synthetic_telemetry(duration_s=6000.0, fs=2.0, seed=7)
+    del d["sun"]
+    p = tmp_path / "nosun.csv"
+    pd.DataFrame(d).to_csv(p, index=False)
+    ecl = orbit_geometry(OrbitConfig(altitude=611.16e3, beta=0.0)).eclipse
+    noon = 1500.0 - ecl.umbra_start  # put the umbra entry at record time 1500 s
+    assert main(["analyze", str(p), "--json", "--altitude-km", "611.16", "--beta-deg", "0",
+                 "--noon-s", str(noon)]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    sunset = [e for e in doc["events"] if e["kind"] == "sunset"]
+    assert len(sunset) == 1 and sunset[0]["t_end_s"] == pytest.approx(1500.0, abs=1.0)
+    assert main(["analyze", str(p), "--altitude-km", "611.16"]) == 2
+    assert "--noon-s" in capsys.readouterr().err
