@@ -127,3 +127,24 @@ def test_run_stage_takes_the_loads_history_by_dof_name(toy):
     sim = res.summary["simulation"]
     assert sim["loads"] == "loads stage" and sim["unmatched_load_dofs"] == ["somewhere:V1"]
     assert sim["peak_attitude_arcsec"]["V2"] > 10 * sim["peak_attitude_arcsec"]["V1"]
+
+
+def test_run_stage_labels_orbital_phases_for_the_pointing_stage(tmp_path):
+    from jitterlab.chain import OrbitStage, _run_orbit
+    from jitterlab.control import run_stage
+
+    p = tmp_path / "toy_orbit.toml"
+    p.write_text(TOML.replace('simulation_duration = "120 s"\n', "")
+                 + '\n[orbit]\naltitude = "611.2 km"\nbeta = "0 deg"\n')
+    sc = load_scenario(str(p))
+    orbit = _run_orbit(sc, {})
+    assert isinstance(orbit, OrbitStage)
+    res = run_stage(sc, {"orbit": orbit})
+    e = orbit.geometry.eclipse
+    ds = res.dataset
+    assert ds["time"].values[-1] == pytest.approx(e.period, abs=0.025)       # one orbit by default
+    ph = ds["phase"].values
+    # two terminator crossings, each penumbra + the 300 s transition_duration
+    assert np.mean(ph == "transition") == pytest.approx(2 * (e.penumbra + 300.0) / e.period, abs=2e-3)
+    assert np.mean(ph == "night") == pytest.approx((e.umbra - 300.0) / e.period, abs=2e-3)
+    assert set(res.summary["simulation"]["limit_cycles"]) == {"V1", "V2", "V3"}
