@@ -201,12 +201,13 @@ class ChainResult:
     def summary(self) -> dict:
         """The ``summary.json`` document (``run --json``).
 
-        Keys: ``scenario``; one key per stage that ran with that stage's ``summary`` (the
+        Keys: ``scenario``, ``description``, ``scenario_source``; one key per stage that ran with that stage's ``summary`` (the
         structure stage's modes also as top-level ``modes``, per DESIGN.md); the pointing
         stage's ``dominant_frequencies_hz`` lifted to the top level, else `dominant_frequencies`;
         ``stages_missing`` and ``stages_missing_reasons``.
         """
-        out: dict = {"scenario": self.scenario.name}
+        out: dict = {"scenario": self.scenario.name, "description": self.scenario.description,
+                     "scenario_source": self.scenario.source}
         for name in STAGES:
             res = getattr(self, name)
             if res is None:

@@ -110,6 +110,9 @@ def render_html(summary: Mapping, figures: Mapping[str, tuple[str, str, bytes]] 
              f"<meta name='viewport' content='width=device-width,initial-scale=1'>"
              f"<title>{html.escape(title)}</title><style>{_CSS}</style></head><body>",
              f"<h1>{html.escape(title)}</h1>"]
+    if summary.get("description"):
+        parts.append(f"<p>{html.escape(str(summary['description']))} "
+                     f"<span class='na'>({html.escape(str(summary.get('scenario_source', '')))})</span></p>")
     missing = summary.get("stages_missing") or []
     if missing:
         parts.append(f"<p class='na'>Stages not run: {html.escape(', '.join(map(str, missing)))}.</p>")
