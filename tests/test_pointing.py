@@ -93,6 +93,8 @@ def test_per_phase_statistics():
     assert ph["quiet"]["rms_arcsec"]["V2"] == pytest.approx(0.001 / np.sqrt(2), rel=1e-2)
     assert ph["transition"]["rms_arcsec"]["V2"] == pytest.approx(0.05 / np.sqrt(2), rel=1e-2)
     assert ph["transition"]["fraction_within_requirement"] == 0.0
+    # windows entirely inside the transition half: LOS rms = 0.05/sqrt(2) arcsec
+    assert ph["transition"]["median_window_rms_arcsec"] == pytest.approx(0.05 / np.sqrt(2), rel=1e-2)
     # A quiet centre whose window reaches d seconds past 600 s sees rms ~ (0.05/sqrt 2) sqrt(d/60);
     # that exceeds 0.007 once d > 60 (0.007 / 0.03536)^2 = 2.35 s, so quiet centres 30..572.35 s
     # are within: 542.35/570 (tolerance: one 0.5-s sample either way, the quiet part's own rms).

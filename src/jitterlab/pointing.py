@@ -248,8 +248,10 @@ def jitter_metrics(t, attitude: Mapping[str, np.ndarray], requirement: float = 3
         Centred window length.
     phase : array of str (n,), optional
         Label per sample, each one of `PHASES`; adds per-phase statistics: ``fraction_of_time``,
-        ``rms_arcsec{V1,V2,V3}`` (about the phase's mean), ``fraction_within_requirement`` and
-        ``worst_window_rms_arcsec`` over the phase's full-window samples (None where it has none).
+        ``rms_arcsec{V1,V2,V3}`` (about the phase's mean, so slow drift counts),
+        ``fraction_within_requirement``, ``median_window_rms_arcsec`` and
+        ``worst_window_rms_arcsec`` of the windowed LOS rms over the phase's full-window samples
+        (None where it has none).
 
     Returns
     -------
@@ -319,6 +321,7 @@ def jitter_metrics(t, attitude: Mapping[str, np.ndarray], requirement: float = 3
                 "fraction_of_time": float(np.mean(sel)),
                 "rms_arcsec": {a: float(np.std(att[a][sel])) / ARCSEC for a in AXES},
                 "fraction_within_requirement": float(np.mean(within[selw])) if np.any(selw) else None,
+                "median_window_rms_arcsec": float(np.median(los[selw])) / ARCSEC if np.any(selw) else None,
                 "worst_window_rms_arcsec": float(np.max(los[selw])) / ARCSEC if np.any(selw) else None,
             }
     return JitterMetrics(requirement=float(requirement), window=float(window), rms=rms, peak=peak,
