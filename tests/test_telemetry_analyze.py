@@ -176,3 +176,28 @@ def test_cli_terminators_from_orbit(tmp_path, capsys):
     assert len(sunset) == 1 and sunset[0]["t_end_s"] == pytest.approx(1500.0, abs=1.0)
     assert main(["analyze", str(p), "--altitude-km", "611.16"]) == 2
     assert "--noon-s" in capsys.readouterr().err
+
+
+def test_transfer_key_with_injected_torque(tmp_path):
+    # a test torque on V2 into a rigid body + 0.1 Hz mode, no other excitation
+    from scipy import signal
+
+    fs, n = 2.0, 24000
+    rng = np.random.default_rng(8)
+    u = 0.5 * rng.standard_normal(n)
+    w = 2 * np.pi * 0.1
+    num = np.polyadd(np.polymul([1 / 8e4], [1, 2 * 0.01 * w, w * w]), np.polymul([3e-5, 0], [1, 0]))
+    den = np.polymul([1, 0], [1, 2 * 0.01 * w, w * w])
+    bd, ad, _ = signal.cont2discrete((num, den), 1 / fs, method="zoh")
+    y = signal.lfilter(np.ravel(bd), ad, u)
+    t = np.arange(n) / fs
+    df = pd.DataFrame({"t": t, "v1": 1e-9 * rng.standard_normal(n), "v2": y, "v3": 1e-9 * rng.standard_normal(n),
+                       "torque_v2": u})
+    p = tmp_path / "tf.parquet"
+    df.to_parquet(p)
+    s = analyze(read_telemetry(p), identify_modes=False, manoeuvre_threshold=1.0).summary
+    modes = s["transfer"]["V2"]["modes"]
+    assert len(modes) == 1
+    assert modes[0]["frequency_hz"] == pytest.approx(0.1, rel=0.005)
+    assert modes[0]["damping_ratio"] == pytest.approx(0.01, rel=0.3)
+    assert "V1" not in s["transfer"]  # no torque column for V1

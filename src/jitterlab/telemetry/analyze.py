@@ -4,7 +4,7 @@ Sequence (no physics here, only calls): events (terminators, transients, manoeuv
 contiguous usable segments -> per-axis Welch spectra, peaks, beats, aliasing -> modal
 identification (ERA on the largest transients' free decays; SSI-cov on the longest segment when
 there is no transient) -> attitude and jitter per window (`jitterlab.pointing`, the same code as
-the pointing stage).
+the pointing stage) -> with torque columns, the transfer-function test (``transfer`` key).
 
 Files larger than memory go through `stream_summary`: Parquet/CSV batches (bounded memory),
 streaming Welch (`spectra.welch_stream` kernel) and tumbling-window jitter. `welch_parquet_dask`
@@ -195,6 +195,40 @@ def _jitter(tel, att, segments, phase, requirement, window):
     }
 
 
+def _transfer(tel: Telemetry, seg, warnings: list[str]) -> dict | None:
+    """Transfer-function test per axis from the torque columns (input) to the rates (output).
+
+    H1 is unbiased only when the torque holds an injected test signal independent of the
+    disturbances (the paper's on-orbit test); with a pure feedback torque it estimates the
+    controller's inverse instead. Stated in the result's ``note``.
+    """
+    from jitterlab.telemetry.transfer import fit_modal_frf, frf_estimate
+
+    i0, i1 = seg
+    out = {"note": "H1 = G_uy/G_uu from torque_v* to v*; valid for an injected test torque, "
+                   "biased under pure feedback"}
+    for k, ax in enumerate(AXES):
+        u = tel.torque[k, i0:i1]
+        y = tel.rates[k, i0:i1]
+        if not (np.all(np.isfinite(u)) and np.std(u) > 0):
+            continue
+        # long segments: a lightly damped mode's half-power band (2 zeta f, 0.002 Hz at 0.1 Hz
+        # and 1 %) must span several bins or window bias flattens the resonance
+        nps = (i1 - i0) // 8
+        if nps < 64:
+            continue
+        fr = frf_estimate(u, y, tel.sample_rate_hz, nps)
+        entry = {"median_coherence": float(np.median(fr.coherence[1:])), "n_averages": fr.n_averages}
+        try:
+            fit = fit_modal_frf(fr)
+            entry.update(modes=list(fit.modes), inertia_kg_m2=fit.inertia, delay_s=fit.delay_s,
+                         band_hz=list(fit.band_hz))
+        except InputError as exc:
+            warnings.append(f"transfer function {ax}: {exc}")
+        out[ax] = entry
+    return out
+
+
 def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, orbit=None,
             t_noon_s: float | None = None, expected_hz=(), seg_s: float = 512.0, n_peaks: int = 6,
             identify_modes: bool = True, transition_s: float = 300.0,
@@ -284,6 +318,7 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
                     pass
     att = integrate_rates(tel.t, np.nan_to_num(rates), segments)
     jit = _jitter(tel, att, segments, evs.phase, requirement, window)
+    transfer = _transfer(tel, lseg, warnings) if tel.torque is not None else None
     summary = {
         "source": tel.source,
         "sample_rate_hz": fs,
@@ -297,6 +332,8 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
         "jitter": jit,
         "warnings": warnings,
     }
+    if transfer is not None:
+        summary["transfer"] = transfer
     return Analysis(summary=summary, telemetry=tel, attitude=att, spectra=spec, raw_spectra=raw,
                     identification=ident, events=evs, segments=segments, nperseg=nperseg)
 
