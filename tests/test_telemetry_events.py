@@ -70,3 +70,12 @@ def test_phase_without_sun_is_transition_or_quiet():
     es = ev.find_events(t, r, np.ones(t.size, bool))
     assert set(np.unique(es.phase)) == {"transition", "quiet"}
     assert es.phase[850] == "transition" and es.phase[100] == "quiet"
+
+
+def test_close_manoeuvre_crossings_merge():
+    t = np.arange(0.0, 1000.0, 1.0)
+    r = np.zeros((3, t.size))
+    for t0 in (100, 130, 160):  # three bursts 30 s apart (< 60 s margin): one manoeuvre
+        r[0, t0:t0 + 15] = 1e-4
+    man, usable = ev.detect_manoeuvres(t, r, np.ones(t.size, bool))
+    assert len(man) == 1 and man[0].t_start_s < 100 and man[0].t_end_s > 170

@@ -113,3 +113,8 @@ def test_spectrogram_shows_the_tone_switch():
     f, tt, s = sp.spectrogram(x, fs, 256)
     assert f[np.argmax(s[:, tt < 900].mean(axis=1))] == pytest.approx(0.1, abs=fs / 256)
     assert f[np.argmax(s[:, tt > 1100].mean(axis=1))] == pytest.approx(0.3, abs=fs / 256)
+
+
+def test_weak_close_peaks_are_not_a_beat():
+    ps = sp.PeakSet((sp.Peak(0.1, 1.0, 1.0), sp.Peak(0.45, 0.05, 0.01), sp.Peak(0.5, 0.04, 0.01)), 0.002, 0.004)
+    assert sp.detect_beats(ps, 4000.0) == []  # 0.45/0.50 are 5 % of the main line

@@ -160,8 +160,9 @@ def detect_manoeuvres(t, rates, valid, threshold: float = 1e-5, window: float = 
 
     The 0.1 Hz jitter averages out over 10 s; a slew does not. Default threshold 1e-5 rad/s
     (2 arcsec/s): far above the paper's jitter rates (0.1-0.2 arcsec at 0.1 Hz, ~0.1 arcsec/s)
-    and far below HST slews (~0.1 deg/s = 1.7e-3 rad/s). Returns ``(events, usable_mask)``,
-    the mask False within `margin_s` of a manoeuvre (settling).
+    and far below HST slews (~0.1 deg/s = 1.7e-3 rad/s). Crossings closer than `margin_s` are
+    one manoeuvre. Returns ``(events, usable_mask)``, the mask False within `margin_s` of a
+    manoeuvre (settling).
     """
     t = np.asarray(t, float)
     rates = np.atleast_2d(np.asarray(rates, float))
@@ -179,8 +180,14 @@ def detect_manoeuvres(t, rates, valid, threshold: float = 1e-5, window: float = 
         cnt = np.concatenate(([0], np.cumsum(valid.astype(int))))
         n = np.maximum(cnt[hi] - cnt[lo], 1)
         moving |= np.abs((c[hi] - c[lo]) / n) > threshold
+    spans: list[list[float]] = []
     for i0, i1 in runs(moving):
         t0, t1 = float(t[i0]), float(t[i1 - 1])
+        if spans and t0 - spans[-1][1] <= margin_s:  # within the settling margin: one manoeuvre
+            spans[-1][1] = t1
+        else:
+            spans.append([t0, t1])
+    for t0, t1 in spans:
         events.append(Event(t0, t1, "manoeuvre"))
         usable &= ~((t >= t0 - margin_s) & (t <= t1 + margin_s))
     return events, usable

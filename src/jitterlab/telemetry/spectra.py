@@ -337,11 +337,13 @@ class Beat:
 
 
 def detect_beats(peaks: PeakSet, duration_s: float, max_relative_separation: float = 0.35,
-                 min_amplitude_ratio: float = 0.1) -> list[Beat]:
+                 min_amplitude_ratio: float = 0.1, min_fraction_of_max: float = 0.1) -> list[Beat]:
     """Pairs of resolved peaks close enough to beat: |f1-f2| < max_relative_separation·f_low.
 
-    The weaker peak must be at least `min_amplitude_ratio` of the stronger, the separation at
-    least the stated resolution, and the beat period shorter than the record.
+    The weaker peak must be at least `min_amplitude_ratio` of the stronger, both at least
+    `min_fraction_of_max` of the strongest peak of the spectrum (a beat must be visible in the
+    time history), the separation at least the stated resolution, and the beat period shorter
+    than the record.
 
     References
     ----------
@@ -353,7 +355,8 @@ def detect_beats(peaks: PeakSet, duration_s: float, max_relative_separation: flo
     >>> [(b.frequencies_hz, round(b.beat_period_s, 6)) for b in detect_beats(ps, 4000.0)]
     [((0.1, 0.12), 50.0)]
     """
-    pk = sorted(peaks.peaks, key=lambda q: q.frequency_hz)
+    top = max((q.amplitude for q in peaks.peaks), default=0.0)
+    pk = sorted((q for q in peaks.peaks if q.amplitude >= min_fraction_of_max * top), key=lambda q: q.frequency_hz)
     out = []
     used = set()
     for i in range(len(pk)):
