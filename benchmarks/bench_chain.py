@@ -5,8 +5,9 @@ Measures, in one invocation on the same machine:
 1. ``jitterlab run SCENARIO --out DIR`` as a subprocess: wall time and peak resident memory
    (``ru_maxrss`` of the child), averaged over ``--repeat`` runs.
 2. A sweep of ``--cases`` cases (grid over beta x Monte Carlo over altitude, ``compute`` =
-   ``--compute``) three ways: a plain in-process loop (`jitterlab.sweep.run_serial`, the peer:
-   no Dask), a LocalCluster with 1 worker and with 2 workers. Prints the ratios and the
+   ``--compute``): a plain in-process loop (`jitterlab.sweep.run_serial`, the peer: no Dask),
+   then a LocalCluster with 1 and with 2 workers, each with one case per task and with
+   ``--batch`` cases per task. Cluster start-up is timed apart. Prints the ratios and the
    2-worker scaling efficiency ``T1 / (2 T2)``.
 
 Usage::
@@ -40,7 +41,7 @@ def bench_run(scenario: str, repeat: int) -> tuple[float, float]:
     return min(walls), max(peaks)
 
 
-def bench_sweep(n_cases: int, compute: str):
+def bench_sweep(n_cases: int, compute: str, batch: int):
     from jitterlab.sweep import load_spec, run_serial, run_sweep
 
     n_beta = 5
@@ -50,6 +51,9 @@ def bench_sweep(n_cases: int, compute: str):
                                       "params": {"orbit.altitude": {"dist": "uniform", "low": 590, "high": 615,
                                                                     "unit": "km"}}}})
     times = {}
+    from jitterlab.sweep import run_case
+
+    run_case(spec, 0)  # imports and first validation, as the workers' warm-up below
     t0 = time.perf_counter()
     run_serial(spec)
     times["serial loop (no Dask)"] = time.perf_counter() - t0
@@ -63,12 +67,14 @@ def bench_sweep(n_cases: int, compute: str):
                               dashboard_address=None,
                               scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"}) as cl, \
                     Client(cl) as client:
-                client.run(lambda: __import__("jitterlab.chain"))  # workers import the package once
+                # workers import the package and validate a scenario once (as the serial loop did)
+                client.run(lambda: __import__("jitterlab.sweep").sweep.run_case(spec.to_dict(), 0))
                 startup[w] = time.perf_counter() - t0
-                t0 = time.perf_counter()
-                rep = run_sweep(spec, Path(d) / "s", client=client)
-                times[f"LocalCluster, {w} worker{'s' if w > 1 else ''}"] = time.perf_counter() - t0
-            assert rep.n_run == spec.n_cases
+                for b in sorted({1, batch}):
+                    t0 = time.perf_counter()
+                    rep = run_sweep(spec, Path(d) / f"s{b}", client=client, batch=b)
+                    times[f"LocalCluster, {w} worker{'s' if w > 1 else ''}, batch {b}"] = time.perf_counter() - t0
+                    assert rep.n_run == spec.n_cases
     return spec.n_cases, times, startup
 
 
@@ -78,20 +84,22 @@ def main():
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--cases", type=int, default=200)
     ap.add_argument("--compute", default="orbit", help="chain stage each sweep case runs up to")
+    ap.add_argument("--batch", type=int, default=20, help="cases per task, besides 1")
     ap.add_argument("--skip-run", action="store_true")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} CPUs, python {sys.version.split()[0]}")
     if not args.skip_run:
         wall, peak = bench_run(args.scenario, args.repeat)
         print(f"jitterlab run {args.scenario}: wall {wall:.2f} s (best of {args.repeat}), peak RSS {peak:.0f} MiB")
-    n, times, startup = bench_sweep(args.cases, args.compute)
+    n, times, startup = bench_sweep(args.cases, args.compute, args.batch)
     print(f"sweep of {n} cases, compute={args.compute!r} (cluster start-up excluded: "
           f"{startup[1]:.1f} s for 1 worker, {startup[2]:.1f} s for 2):")
     base = times["serial loop (no Dask)"]
     for k, v in times.items():
-        print(f"  {k:<26} {v:8.2f} s   ratio to serial loop {v / base:6.2f}")
-    t1, t2 = times["LocalCluster, 1 worker"], times["LocalCluster, 2 workers"]
-    print(f"  speed-up 2 vs 1 worker: {t1 / t2:.2f}x; scaling efficiency T1/(2 T2) = {t1 / (2 * t2):.0%}")
+        print(f"  {k:<36} {v:8.2f} s   ratio to serial loop {v / base:6.2f}")
+    for b in sorted({1, args.batch}):
+        t1, t2 = times[f"LocalCluster, 1 worker, batch {b}"], times[f"LocalCluster, 2 workers, batch {b}"]
+        print(f"  batch {b}: speed-up 2 vs 1 worker {t1 / t2:.2f}x; scaling efficiency T1/(2 T2) = {t1 / (2 * t2):.0%}")
 
 
 if __name__ == "__main__":

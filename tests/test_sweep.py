@@ -189,7 +189,7 @@ def test_sweep_on_cluster_equals_serial_and_resumes(cluster, tmp_path):
     # Resume: drop three finished cases, run again: only those three are computed.
     for cid in (1, 6, 11):
         (store / f"case-{cid:06d}.parquet").unlink()
-    rep2 = run_sweep(s, store, scheduler=cluster["address"], resume=True)
+    rep2 = run_sweep(s, store, scheduler=cluster["address"], resume=True, batch=2)
     assert (rep2.n_skipped, rep2.n_run) == (9, 3)
     _frames_equal(read_store(store), serial)
 
@@ -201,7 +201,7 @@ def test_sweep_on_cluster_equals_serial_and_resumes(cluster, tmp_path):
 
 def test_killing_a_worker_mid_sweep_stores_every_case_once(cluster, tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(TESTS))  # the client checks the compute function imports
-    s = _spec(compute="test_sweep:slow_orbit_case", samples=10)  # 30 cases x 0.15 s
+    s = _spec(compute="test_sweep:slow_orbit_case", samples=10)  # 30 cases x 0.15 s, 2 per task
     store = tmp_path / "k.sweep"
     victim = cluster["workers"][0]
     stored = []
@@ -211,7 +211,7 @@ def test_killing_a_worker_mid_sweep_stores_every_case_once(cluster, tmp_path, mo
         if len(stored) == 6:
             victim.send_signal(signal.SIGKILL)  # the worker started by the fixture, by its pid
 
-    rep = run_sweep(s, store, scheduler=cluster["address"], on_case=on_case)
+    rep = run_sweep(s, store, scheduler=cluster["address"], on_case=on_case, batch=2)
     assert victim.wait(timeout=10) == -signal.SIGKILL
     assert rep.n_run == s.n_cases == 30
     assert sorted(stored) == list(range(30))                      # each reported once
@@ -240,6 +240,7 @@ def test_cli_sweep_local_cluster(tmp_path, capsys):
 @pytest.mark.parametrize("args, word", [
     (["--workers", "0"], "--workers"),
     (["--scheduler", "nonsense"], "--scheduler"),
+    (["--batch", "0"], "--batch"),
 ])
 def test_cli_sweep_bad_options(tmp_path, capsys, args, word):
     spec = tmp_path / "spec.toml"

@@ -17,6 +17,7 @@ load_spec           TOML path or mapping -> SweepSpec
 case_overrides      the dotted-key overrides of one case (grid point + Monte Carlo draw)
 case_seed           per-case integer seed
 run_case            compute one case's record (runs anywhere: client, worker, serial)
+run_cases           several cases in one task
 run_serial          all cases in this process (the reference for a distributed run)
 run_sweep           all cases on Dask (LocalCluster or a scheduler address), stored as they finish
 read_store          the store as one pandas DataFrame, sorted by case id
@@ -74,6 +75,7 @@ __all__ = [
     "case_overrides",
     "case_seed",
     "run_case",
+    "run_cases",
     "run_serial",
     "run_sweep",
     "read_store",
@@ -492,6 +494,13 @@ def read_store(store: str | Path):
 
 
 # ------------------------------------------------------------------------------ execution
+def run_cases(spec: SweepSpec | Mapping, case_ids) -> list[dict]:
+    """`run_case` for several cases in one task (see `run_sweep`'s ``batch``)."""
+    if isinstance(spec, Mapping):
+        spec = SweepSpec.from_dict(spec)
+    return [run_case(spec, int(i)) for i in case_ids]
+
+
 def run_serial(spec: SweepSpec, case_ids=None) -> list[dict]:
     """Every case (or `case_ids`) computed in this process, in order; nothing stored."""
     ids = range(spec.n_cases) if case_ids is None else case_ids
@@ -526,7 +535,7 @@ class SweepReport:
 
 def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = None, workers: int = 2,
               resume: bool = False, on_case: Callable[[dict], None] | None = None,
-              max_in_flight: int | None = None, client=None) -> SweepReport:
+              max_in_flight: int | None = None, client=None, batch: int = 1) -> SweepReport:
     """Run every case not yet stored on Dask and store each record as soon as it finishes.
 
     Parameters
@@ -545,8 +554,12 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
     on_case : callable, optional
         Called with each stored record (progress).
     max_in_flight : int, optional
-        Cases submitted ahead of completion (default 4 per worker): bounds memory on the
+        Tasks submitted ahead of completion (default 4 per worker): bounds memory on the
         scheduler for large sweeps.
+    batch : int
+        Cases per Dask task (default 1). Cases of a few milliseconds (orbit summaries) spend
+        most of their time in task overhead; batches of 10-50 amortise it. Records are still
+        stored one file per case, when their task finishes.
     client : distributed.Client, optional
         An existing client to use (and leave open) instead of `scheduler` / a LocalCluster.
 
@@ -561,6 +574,8 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
     store = Path(store)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError(f"--workers: expected a positive integer, got {workers!r}")
+    if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
+        raise InputError(f"--batch: expected a positive integer, got {batch!r}")
     _case_function(spec.compute)  # fail fast on an unimportable compute function
     done = _open_store(store, spec, resume)
     todo = [i for i in range(spec.n_cases) if i not in done]
@@ -587,24 +602,30 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
         n_workers = max(1, len(client.scheduler_info().get("workers", {})) or workers)
         limit = max_in_flight or 4 * n_workers
         spec_d = spec.to_dict()
-        pending = iter(todo)
+        fp = spec.fingerprint()
+        batches = iter([todo[k:k + batch] for k in range(0, len(todo), batch)])
+
+        def submit(ids):
+            return client.submit(run_cases, spec_d, ids, key=f"jitterlab-cases-{fp}-{ids[0]}-{ids[-1]}", pure=False)
+
         ac = as_completed()
-        for i in itertools.islice(pending, limit):
-            ac.add(client.submit(run_case, spec_d, i, key=f"jitterlab-case-{spec.fingerprint()}-{i}", pure=False))
+        for ids in itertools.islice(batches, limit):
+            ac.add(submit(ids))
         for fut in ac:
-            rec = fut.result()
+            recs = fut.result()
             fut.release()
-            cid = int(rec["case_id"])
-            if cid not in stored:  # a case is stored once even if a retry reported it twice
+            for rec in recs:
+                cid = int(rec["case_id"])
+                if cid in stored:  # a case is stored once even if a retry reported it twice
+                    continue
                 _store_record(store, rec)
                 stored.add(cid)
                 n_err += bool(rec.get("error"))
                 if on_case is not None:
                     on_case(rec)
-            nxt = next(pending, None)
+            nxt = next(batches, None)
             if nxt is not None:
-                ac.add(client.submit(run_case, spec_d, nxt, key=f"jitterlab-case-{spec.fingerprint()}-{nxt}",
-                                     pure=False))
+                ac.add(submit(nxt))
     finally:
         if own_client:
             client.close()

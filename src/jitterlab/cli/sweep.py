@@ -20,6 +20,7 @@ def register(app: typer.Typer) -> None:
         out: Path = typer.Option(None, "--out", help="Result store (directory of per-case Parquet files); "
                                  "default: <spec name>.sweep in the working directory."),
         resume: bool = typer.Option(False, "--resume", help="Skip the cases already in the store."),
+        batch: int = typer.Option(1, "--batch", help="Cases per Dask task (>= 1); 10-50 for cases of milliseconds."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
     ):
         """Run a parameter sweep / Monte Carlo; every case is stored as soon as it finishes."""
@@ -29,6 +30,8 @@ def register(app: typer.Typer) -> None:
         spec = load_spec(spec_file, where=str(spec_file))
         if workers < 1:
             raise InputError(f"--workers: expected a positive integer, got {workers}")
+        if batch < 1:
+            raise InputError(f"--batch: expected a positive integer, got {batch}")
         if scheduler is not None and "://" not in scheduler:
             raise InputError(f"--scheduler: expected an address such as tcp://127.0.0.1:8786, got {scheduler!r}")
         store = out if out is not None else Path(f"{spec.name}.sweep")
@@ -36,7 +39,8 @@ def register(app: typer.Typer) -> None:
             def on_case(rec):
                 advance(1)
 
-            rep = run_sweep(spec, store, scheduler=scheduler, workers=workers, resume=resume, on_case=on_case)
+            rep = run_sweep(spec, store, scheduler=scheduler, workers=workers, resume=resume, on_case=on_case,
+                            batch=batch)
         if rep.n_errors:
             stderr_console.print(f"{rep.n_errors} case(s) failed validation; see the 'error' field of their records")
         if json_out:
