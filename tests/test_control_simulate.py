@@ -157,3 +157,31 @@ def test_time_grid_must_be_at_the_control_rate(setup):
     p, dp, k = setup
     with pytest.raises(InputError, match="control period"):
         simulate_closed_loop(dp, k, np.arange(10) * 0.1)
+
+
+def test_anti_windup_limits_the_overshoot_after_saturation():
+    """A 5 s torque pulse beyond the wheel limit: without anti-windup the wound-up integrator drives
+    the saturated loop into a growing oscillation; with it the loop recovers (conditional
+    integration, Åström & Hägglund §3.5)."""
+    from jitterlab.control.simulate import nonlinear_response
+
+    p = build_plant(reference_modal_model(ReferencePlantConfig(inertia=(1e4, 0, 0, 0, 1e4, 0, 0, 0, 1e4))))
+    k = design_controller(ControllerConfig(), "pid", p.inertia, DT)
+    dp = discretize_plant(p, DT)
+    n = int(200 / DT)
+    t = np.arange(n) * DT
+    d = np.zeros((n, 3))
+    d[(t > 10) & (t < 15), 0] = 1.0      # 1 N·m against a 0.5 N·m wheel
+    act = ActuatorConfig(torque_limit=0.5)
+    z = np.zeros((n, 3))
+    th_aw, _, tau_aw, _ = nonlinear_response(dp, k, np.zeros((n, 0)), d, z, z, act, anti_windup=True)
+    th_wu, _, tau_wu, _ = nonlinear_response(dp, k, np.zeros((n, 0)), d, z, z, act, anti_windup=False)
+    assert np.max(np.abs(tau_aw[:, 0])) == pytest.approx(0.5) and np.max(np.abs(tau_wu[:, 0])) == pytest.approx(0.5)
+    during = t <= 15.0
+    np.testing.assert_allclose(th_aw[during, 0], th_wu[during, 0], rtol=1e-9, atol=0)  # saturated alike
+    # rigid-body bound on the excursion: 0.5 N·m net for 5 s, then braking at 0.5 N·m
+    a = 0.5 / 1e4
+    assert th_aw[:, 0].max() == pytest.approx(0.5 * a * 25 + (a * 5) ** 2 / (2 * a), rel=0.15)
+    assert abs(th_aw[-1, 0]) < 1e-3 * th_aw[:, 0].max()                 # recovers and settles
+    late = t > 100
+    assert np.abs(th_wu[late, 0]).max() > 10 * th_aw[:, 0].max()        # wound up: growing oscillation

@@ -296,7 +296,9 @@ def design_controller(cfg: ControllerConfig, name: str, inertia, dt: float, dela
         shapings.append(tuple(parts))
         Jii = J[i, i]
         gains[i] = (Jii * kp, Jii * kd, Jii * ki)
-        # PID row: x+ = x + T θ ; u = Ki x + (Kp + Ki T/2) θ + Kd ω   (Tustin integral)
+        # PID row: x+ = x + T θ ; u = Ki x + (Kp + Ki T/2) θ + Kd ω   (Tustin integral). The
+        # series products below append the sections' states after it, so the integrator is
+        # state 0 of each axis block (the nonlinear loop's anti-windup relies on that).
         if ki > 0:
             chain = control.ss([[1.0]], [[dt, 0.0]], [[Jii * ki]], [[Jii * (kp + ki * dt / 2.0), Jii * kd]], dt)
         else:  # PD: no integrator state (it would leave an unobservable pole at z = 1)

@@ -215,15 +215,15 @@ def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads
 
 
 @numba.njit(cache=True)
-def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, loads, dtau, n_th, n_om,
+def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th, n_om,
                lsb_th, lsb_om, lsb_tau, tau_max, fric, fric_eps, Iw, wheel0, dt):  # pragma: no cover - compiled
     N = loads.shape[0]
     n = Ad.shape[0]
     k = loads.shape[1]
-    nc = Ac.shape[0]
+    nc = Ac.shape[1]
     q = np.zeros(n)
     v = np.zeros(n)
-    xc = np.zeros(nc)
+    xc = np.zeros((3, nc))
     xc2 = np.zeros(nc)
     W = wheel0.copy()
     th = np.zeros((N, 3))
@@ -231,7 +231,6 @@ def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, loads, dtau, n_th, n_om,
     tau = np.zeros((N, 3))
     ws = np.zeros((N, 3))
     y = np.zeros(6)
-    u = np.zeros(3)
     tb = np.zeros(3)
     for s in range(N):
         for a in range(3):
@@ -250,29 +249,37 @@ def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, loads, dtau, n_th, n_om,
                 mo = lsb_om * np.round(mo / lsb_om)
             y[a] = mt
             y[3 + a] = mo
-        # controller output (strictly proper: from the state), then state update
         for a in range(3):
-            acc = 0.0
+            # controller output (strictly proper: from the state), then the actuator
+            c = 0.0
             for j in range(nc):
-                acc += Cc[a, j] * xc[j]
-            u[a] = acc
-        for j in range(nc):
-            acc = 0.0
-            for l in range(nc):
-                acc += Ac[j, l] * xc[l]
-            for l in range(6):
-                acc += Bc[j, l] * y[l]
-            xc2[j] = acc
-        for j in range(nc):
-            xc[j] = xc2[j]
-        for a in range(3):
-            c = u[a]
+                c += Cc[a, j] * xc[a, j]
             if lsb_tau > 0.0:
                 c = lsb_tau * np.round(c / lsb_tau)
+            sat = 0
             if c > tau_max:
                 c = tau_max
+                sat = 1
             elif c < -tau_max:
                 c = -tau_max
+                sat = -1
+            for j in range(nc):
+                acc = Bc[a, j, 0] * y[a] + Bc[a, j, 1] * y[3 + a]
+                for l in range(nc):
+                    acc += Ac[a, j, l] * xc[a, l]
+                xc2[j] = acc
+            i0 = integ[a]
+            if sat != 0 and i0 >= 0:
+                # anti-windup by conditional integration: hold the integrator when its step
+                # would drive the torque further into the limit. The integrator state
+                # accumulates B[0,0]·θ and the law is τ = −J K_i ∫θ, so its torque moves with
+                # −sign(B[0,0]) times its step.
+                step = xc2[i0] - xc[a, i0]
+                push = step * (-1.0 if Bc[a, i0, 0] > 0 else 1.0)
+                if push * sat > 0:
+                    xc2[i0] = xc[a, i0]
+            for j in range(nc):
+                xc[a, j] = xc2[j]
             f = 0.0
             if fric > 0.0:
                 f = fric * np.tanh(W[a] / fric_eps)
@@ -295,22 +302,27 @@ def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, loads, dtau, n_th, n_om,
 
 
 def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, loads, dtau, n_theta, n_omega,
-                       actuators: ActuatorConfig | None = None, sensors: SensorConfig | None = None):
+                       actuators: ActuatorConfig | None = None, sensors: SensorConfig | None = None,
+                       anti_windup: bool = True):
     """Step-by-step closed loop with the nonlinear elements (see the module docstring).
+
+    With `anti_windup`, the PID integrator is held while the torque is saturated and its next
+    step would push it further into the limit (conditional integration; Åström & Hägglund,
+    *Advanced PID Control*, 2006, §3.5).
 
     Returns
     -------
     theta, omega, tau, wheel_speed : ndarray (N, 3)
     """
-    K = controller.sys
+    Ac, Bc, Cc = (np.ascontiguousarray(x) for x in controller.axis_blocks())
+    has_int = controller.config.integral_ratio > 0 and anti_windup
+    integ = np.full(3, 0 if has_int else -1, dtype=np.int64)  # the integrator is each block's state 0
     act = actuators if actuators is not None else ActuatorConfig(torque_limit=np.inf)
     sen = sensors if sensors is not None else SensorConfig(gyro_arw=0.0, fgs_noise=0.0)
     fric_eps = 1e-3  # rad/s: regularisation of sign(Ω) in the Coulomb friction
     return _nl_kernel(np.ascontiguousarray(dplant.Ad), np.ascontiguousarray(dplant.gamma),
                       np.ascontiguousarray(dplant.plant.phi_rot), np.ascontiguousarray(dplant.plant.phi_loads),
-                      np.ascontiguousarray(np.asarray(K.A, dtype=float)),
-                      np.ascontiguousarray(np.asarray(K.B, dtype=float)),
-                      np.ascontiguousarray(np.asarray(K.C, dtype=float)),
+                      Ac, Bc, Cc, integ,
                       np.ascontiguousarray(loads), np.ascontiguousarray(dtau),
                       np.ascontiguousarray(n_theta), np.ascontiguousarray(n_omega),
                       float(sen.fgs_lsb), float(sen.gyro_lsb), float(act.torque_lsb), float(act.torque_limit),
