@@ -98,7 +98,8 @@ def transient_case(n_modes=100, rate_hz=40.0, duration_s=5815.0):
     kernel = np.inf
     for _ in range(3):  # the compiled recursion alone, into already-touched output arrays
         t4 = time.perf_counter()
-        _recur(np.ascontiguousarray(Phi), G0, G1, f, np.zeros((n_modes, 2)), q, qd)
+        _recur(np.ascontiguousarray(Phi), np.ascontiguousarray(G0), np.ascontiguousarray(G1), f,
+               np.zeros((n_modes, 2)), q, qd)
         kernel = min(kernel, time.perf_counter() - t4)
     A = np.zeros((2 * n_modes, 2 * n_modes))
     B = np.zeros((2 * n_modes, n_modes))

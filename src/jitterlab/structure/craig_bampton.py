@@ -169,11 +169,10 @@ def validate_matrices(K, M, boundary, names=("stiffness", "mass", "boundary")):
                 raise InputError(f"{nm}: indefinite (smallest eigenvalue {lo:.3g} < 0); expected a "
                                  "positive (semi-)definite matrix")
     b = np.asarray(boundary)
-    if b.ndim != 1 or (b.size and not np.issubdtype(b.dtype, np.integer)):
-        if b.size and np.all(np.mod(b, 1) == 0):
-            b = b.astype(int)
-        else:
-            raise InputError(f"{bn}: expected a list of zero-based integer DOF indices")
+    integral = b.size == 0 or np.issubdtype(b.dtype, np.integer) or (
+        np.issubdtype(b.dtype, np.floating) and np.all(np.mod(b, 1) == 0))
+    if b.ndim != 1 or not integral:
+        raise InputError(f"{bn}: expected a list of zero-based integer DOF indices")
     b = b.astype(int)
     if b.size == 0:
         raise InputError(f"{bn}: expected at least one boundary DOF index")

@@ -222,12 +222,6 @@ class FEAssembler:
         return np.array(self._xyz)[np.atleast_1d(idx)]
 
     # ---------------------------------------------------------------- elements
-    @staticmethod
-    def _dofs(nodes, comps):
-        nodes = np.asarray(nodes, dtype=int)
-        return (6 * nodes[..., None] + np.asarray(comps)[None, :]).reshape(len(nodes), -1) if nodes.ndim == 2 \
-            else 6 * nodes[:, None] + np.asarray(comps)[None, :]
-
     def add_beams(self, n1, n2, section: BeamSection, orientation, axial_force=0.0, mass="consistent"):
         """Beam elements between node arrays `n1`, `n2` (local y in the plane of `orientation`).
 

@@ -79,7 +79,9 @@ def foh_coefficients(omega, zeta, h):
 
 @numba.njit(cache=True)
 def _recur(Phi, G0, G1, f, x0, q, qd):  # pragma: no cover - compiled
-    # time outer, modes inner: rows of f, q, qd are contiguous (cache-friendly, vectorisable)
+    # Time outer, modes inner: rows of f, q, qd are contiguous (cache-friendly, vectorisable).
+    # |x| < 1e-280 is flushed to 0: a free decay over an orbit reaches subnormal numbers, which
+    # slow the loop ~50-fold, and such values are ~1e-270 below any physical response.
     nt, n = f.shape
     for j in range(n):
         q[0, j] = x0[j, 0]
@@ -90,8 +92,10 @@ def _recur(Phi, G0, G1, f, x0, q, qd):  # pragma: no cover - compiled
             x2 = qd[k, j]
             fk = f[k, j]
             fk1 = f[k + 1, j]
-            q[k + 1, j] = Phi[j, 0, 0] * x1 + Phi[j, 0, 1] * x2 + G0[j, 0] * fk + G1[j, 0] * fk1
-            qd[k + 1, j] = Phi[j, 1, 0] * x1 + Phi[j, 1, 1] * x2 + G0[j, 1] * fk + G1[j, 1] * fk1
+            y1 = Phi[j, 0, 0] * x1 + Phi[j, 0, 1] * x2 + G0[j, 0] * fk + G1[j, 0] * fk1
+            y2 = Phi[j, 1, 0] * x1 + Phi[j, 1, 1] * x2 + G0[j, 1] * fk + G1[j, 1] * fk1
+            q[k + 1, j] = y1 if abs(y1) > 1e-280 else 0.0
+            qd[k + 1, j] = y2 if abs(y2) > 1e-280 else 0.0
 
 
 def modal_foh_response(omega, zeta, h, f, q0=None, qd0=None):
