@@ -54,6 +54,7 @@ def test_modes_beats_events_against_truth(result):
     beat = [b for b in s["beats"] if b["axis"] == "V2"][0]
     assert beat["beat_period_s"] == pytest.approx(50.0, rel=0.02)
     assert beat["envelope_period_s"] == pytest.approx(50.0, rel=0.05)
+    assert beat["beat_period_from_modes_s"] == pytest.approx(50.0, rel=0.002)  # from ERA frequencies
     kinds = [e["kind"] for e in s["events"]]
     assert kinds.count("sunset") == 1 and kinds.count("sunrise") == 1 and kinds.count("transient") == 2
     assert s["warnings"] == []

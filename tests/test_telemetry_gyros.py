@@ -1,5 +1,7 @@
 """Gyro least squares: any >= 3 non-coplanar gyros, failed (NaN) gyros drop out; axes files."""
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -9,7 +11,7 @@ from jitterlab.errors import InputError
 from jitterlab.telemetry.gyros import gyro_rates_to_body, hst_gyro_axes, read_gyro_axes
 from jitterlab.telemetry.readers import read_telemetry
 
-EXAMPLE = "examples/hst_gyro_axes.csv"
+EXAMPLE = str(Path(__file__).resolve().parents[1] / "examples" / "hst_gyro_axes.csv")
 
 
 def _truth(n=500, seed=0):

@@ -316,6 +316,12 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
                         bandwidth_hz=min(0.3, 0.5 * sep / md["frequency_hz"]) * md["frequency_hz"])
                 except InputError:
                     pass
+    for b in beats:  # the identified modes give the pair (and so the beat) more precisely
+        res = 2 * fs / nperseg
+        pair = [min(modes, key=lambda m: abs(m["frequency_hz"] - f), default=None) for f in b["frequencies_hz"]]
+        ok = all(m is not None and abs(m["frequency_hz"] - f) <= res for m, f in zip(pair, b["frequencies_hz"]))
+        b["beat_period_from_modes_s"] = (1.0 / abs(pair[1]["frequency_hz"] - pair[0]["frequency_hz"])
+                                         if ok and pair[0] is not pair[1] else None)
     att = integrate_rates(tel.t, np.nan_to_num(rates), segments)
     jit = _jitter(tel, att, segments, evs.phase, requirement, window)
     transfer = _transfer(tel, lseg, warnings) if tel.torque is not None else None
