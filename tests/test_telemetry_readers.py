@@ -158,3 +158,16 @@ def test_csv_reader_fuzz_never_crashes(tmp_path, header, rows, sep):
     assert np.all(np.diff(tel.t) > 0)
     assert tel.rates.shape == (3, tel.t.size)
     assert np.all(np.isfinite(tel.rates[:, tel.valid]))
+
+
+def test_netcdf_with_cf_time(tmp_path):
+    import xarray as xr
+
+    n = 50
+    times = pd.date_range("2026-01-01T00:00:00", periods=n, freq="500ms")
+    ds = xr.Dataset({"v1": ("time", np.zeros(n)), "v2": ("time", np.full(n, 1e-7)), "v3": ("time", np.zeros(n))},
+                    coords={"time": times})
+    p = tmp_path / "cf.nc"
+    ds.to_netcdf(p)
+    tel = read_telemetry(p)
+    assert tel.t[-1] == pytest.approx(24.5) and tel.epoch.startswith("2026-01-01T00:00:00")

@@ -264,7 +264,7 @@ def _read_netcdf(path: Path) -> pd.DataFrame:
     import xarray as xr
 
     try:
-        ds = xr.open_dataset(path, decode_times=False)
+        ds = xr.open_dataset(path)  # CF "seconds since ..." times decode to datetime64
     except Exception as exc:
         raise InputError(f"{path}: not a readable NetCDF file ({exc})") from None
     with ds:
