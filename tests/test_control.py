@@ -120,6 +120,21 @@ def test_translations_are_dropped_and_gyros_project_rates():
     np.testing.assert_allclose(H[7], (H[3] + H[4]) / np.sqrt(2), rtol=1e-12)  # gyro at 45° in V1-V2
 
 
+def test_internal_loads_do_not_drive_the_rigid_body():
+    """Self-equilibrated array loads (the loads stage's) have no rigid-body generalised force."""
+    phi = np.zeros((6, 4))
+    phi[3:, :3] = np.eye(3) / 100.0
+    phi[4, 3] = 0.01
+    m = ModalModel(frequencies_hz=np.array([0, 0, 0, 0.1]), damping_ratio=np.zeros(4), labels=tuple("abcd"),
+                   phi_cg=phi, load_dofs=("tip:V3",), phi_loads=np.array([[0.5, 0.2, 0.1, 1.0]]))
+    internal = build_plant(m)
+    external = build_plant(m, internal_loads=False)
+    s = 0.05j
+    # internal: only the flexible mode responds, so the DC attitude stays finite (no 1/s² drift)
+    assert abs(internal.sys(1e-6j)[1, 3]) == pytest.approx(0.01 * 1.0 / (2 * np.pi * 0.1) ** 2, rel=1e-6)
+    assert abs(external.sys(s)[1, 3]) > 10 * abs(internal.sys(s)[1, 3])
+
+
 def test_plant_without_rigid_rotations_is_refused():
     m = ModalModel(frequencies_hz=np.array([1.0]), damping_ratio=np.zeros(1), labels=("a",),
                    phi_cg=np.array([[0], [0], [0], [0.1], [0], [0]]), load_dofs=(), phi_loads=np.zeros((0, 1)))

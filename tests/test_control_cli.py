@@ -147,4 +147,8 @@ def test_run_stage_labels_orbital_phases_for_the_pointing_stage(tmp_path):
     # two terminator crossings, each penumbra + the 300 s transition_duration
     assert np.mean(ph == "transition") == pytest.approx(2 * (e.penumbra + 300.0) / e.period, abs=2e-3)
     assert np.mean(ph == "night") == pytest.approx((e.umbra - 300.0) / e.period, abs=2e-3)
-    assert set(res.summary["simulation"]["limit_cycles"]) == {"V1", "V2", "V3"}
+    assert res.summary["simulation"]["limit_cycles"] is None          # linear path: none possible
+    nl = run_stage(load_scenario(str(p), overrides={"control.nonlinear": True,
+                                                    "control.simulation_duration": "300 s"}), {"orbit": orbit})
+    assert nl.summary["simulation"]["path"].startswith("nonlinear")
+    assert set(nl.summary["simulation"]["limit_cycles"]) == {"V1", "V2", "V3"}

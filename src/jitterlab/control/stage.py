@@ -228,7 +228,9 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
         if ph is not None:
             sim["phase"] = ("time", ph, {"long_name": "orbital phase (transition, day, night)"})
         att = {a: sim[f"attitude_{a}"].values for a in AXES}
-        lcs = {a: detect_limit_cycle(t, att[a]) for a in AXES}
+        # limit cycles exist only in the nonlinear loop (a stable linear loop only shows the
+        # forced response); under steady forcing a sustained forced oscillation also counts
+        lcs = {a: detect_limit_cycle(t, att[a]) for a in AXES} if cfg.nonlinear else None
         summary["simulation"] = {
             "controller": cfg.active,
             "path": sim.attrs["path"],
@@ -238,9 +240,9 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
             "unmatched_load_dofs": unmatched,
             "peak_attitude_arcsec": {a: float(np.max(np.abs(att[a] - att[a].mean())) / ARCSEC) for a in AXES},
             "rms_attitude_arcsec": {a: float(np.std(att[a]) / ARCSEC) for a in AXES},
-            "limit_cycles": {a: {"detected": lc.detected, "amplitude_arcsec": lc.amplitude / ARCSEC,
-                                 "period_s": lc.period_s, "growth_ratio": lc.growth_ratio}
-                             for a, lc in lcs.items()},
+            "limit_cycles": None if lcs is None else {
+                a: {"detected": lc.detected, "amplitude_arcsec": lc.amplitude / ARCSEC,
+                    "period_s": lc.period_s, "growth_ratio": lc.growth_ratio} for a, lc in lcs.items()},
         }
         ds = xr.merge([ds, sim], combine_attrs="drop_conflicts")
     return ControlResult(summary=summary, dataset=ds, plant=plant, controllers=ctrls, analyses=analyses)
