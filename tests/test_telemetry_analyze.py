@@ -202,3 +202,25 @@ def test_transfer_key_with_injected_torque(tmp_path):
     assert modes[0]["frequency_hz"] == pytest.approx(0.1, rel=0.005)
     assert modes[0]["damping_ratio"] == pytest.approx(0.01, rel=0.3)
     assert "V1" not in s["transfer"]  # no torque column for V1
+
+
+def test_degenerate_records(tmp_path, capsys):
+    """All-zero rates, a record shorter than a window, gaps everywhere: results or exit 2, no warnings
+    (the suite turns warnings into errors) and no traceback."""
+    rng = np.random.default_rng(0)
+    cases = {
+        "zeros": pd.DataFrame({"t": np.arange(500.0), "v1": 0.0, "v2": 0.0, "v3": 0.0}),
+        "short": pd.DataFrame({"t": np.arange(20.0), "v1": rng.random(20) * 1e-7, "v2": 1e-7, "v3": 0.0}),
+        "gappy": pd.DataFrame({"t": np.r_[np.arange(0, 100.0), np.arange(200, 230.0), np.arange(400, 1000.0)],
+                               **{f"v{k}": 1e-8 * rng.standard_normal(730) for k in (1, 2, 3)}}),
+    }
+    for name, df in cases.items():
+        p = tmp_path / f"{name}.csv"
+        df.to_csv(p, index=False)
+        assert main(["analyze", str(p), "--json", "--out", str(tmp_path / name)]) == 0, name
+        doc = json.loads(capsys.readouterr().out)
+        assert DESIGN_KEYS <= set(doc)
+    p = tmp_path / "tiny.csv"
+    pd.DataFrame({"t": [0.0, 1.0, 2.0], "v1": [0, 1e-7, 0], "v2": 0.0, "v3": 0.0}).to_csv(p, index=False)
+    assert main(["analyze", str(p), "--json"]) == 2
+    assert "at least 16 usable samples" in capsys.readouterr().err

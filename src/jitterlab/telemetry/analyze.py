@@ -376,11 +376,14 @@ def write_figures(an: Analysis, outdir) -> list[Path]:
 
     fig = Figure(figsize=(10, 7))
     a1, a2 = fig.subplots(2, 1, sharex=True)
+    def _pos(y):  # log axes need positive values (an all-zero channel stays plottable)
+        return np.maximum(y, max(float(np.max(y)) * 1e-12, 1e-300))
+
     for ax in AXES:
         f, p = an.spectra[ax]
-        a1.semilogy(f[1:], p[1:], lw=0.8, label=ax)
+        a1.semilogy(f[1:], _pos(p[1:]), lw=0.8, label=ax)
         fr, amp = an.raw_spectra[ax]
-        a2.semilogy(fr[1:], amp[1:], lw=0.6, label=ax)
+        a2.semilogy(fr[1:], _pos(amp[1:]), lw=0.6, label=ax)
     a1.set_ylabel("Welch PSD [(rad/s)²/Hz]")
     a2.set_ylabel("raw periodogram [rad/s]")
     a2.set_xlabel("frequency [Hz]")
@@ -393,7 +396,8 @@ def write_figures(an: Analysis, outdir) -> list[Path]:
     i0, i1 = max(an.segments, key=lambda s: s[1] - s[0])
     nps = max(16, min(an.nperseg // 4, (i1 - i0) // 4))
     f, tt, sxx = spectra.spectrogram(tel.rates[k, i0:i1], tel.sample_rate_hz, nps)
-    axs.pcolormesh(tt + tel.t[i0], f, 10 * np.log10(np.maximum(sxx, sxx.max() * 1e-12)), shading="auto")
+    axs.pcolormesh(tt + tel.t[i0], f, 10 * np.log10(np.maximum(sxx, max(float(sxx.max()) * 1e-12, 1e-300))),
+                   shading="auto")
     axs.set_xlabel("time [s]")
     axs.set_ylabel("frequency [Hz]")
     axs.set_title(f"spectrogram, {AXES[k]} rate [dB]")
