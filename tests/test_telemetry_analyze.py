@@ -51,6 +51,9 @@ def test_modes_beats_events_against_truth(result):
         assert m["damping_ratio"] == pytest.approx(z, rel=0.30)
         assert m["method"] == "era"
     assert modes[2]["axis"] == "V3"  # paper: 0.6 Hz dominant in V3
+    # the isolated 0.6 Hz decay: envelope and log-decrement damping agree with the truth too
+    assert modes[2]["damping_ratio_hilbert"] == pytest.approx(0.005, rel=0.3)
+    assert modes[2]["damping_ratio_log_decrement"] == pytest.approx(0.005, rel=0.3)
     beat = [b for b in s["beats"] if b["axis"] == "V2"][0]
     assert beat["beat_period_s"] == pytest.approx(50.0, rel=0.02)
     assert beat["envelope_period_s"] == pytest.approx(50.0, rel=0.05)

@@ -283,7 +283,7 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
         raw_peak = float(fr_[1:][np.argmax(ar_[1:])]) if fr_.size > 1 else None
         ps = spectra.find_spectral_peaks(f, p, fs, nperseg, n_max=n_peaks, fmin_hz=2 * fs / nperseg)
         all_peaks += [pk.frequency_hz for pk in ps.peaks]
-        warnings += spectra.aliasing_warnings(f, p, fs, ps, expected_hz=expected_hz if k == 0 else (), axis=ax)
+        warnings += spectra.aliasing_warnings(f, p, fs, ps, axis=ax)
         for bt in spectra.detect_beats(ps, tel.duration_s):
             env = spectra.envelope_beat_period(x[lseg[0]:lseg[1]], fs, *bt.frequencies_hz)
             beats.append({"axis": ax, "frequencies_hz": list(bt.frequencies_hz), "beat_period_s": bt.beat_period_s,
@@ -296,6 +296,8 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
             "welch_averages": navg,
             "raw_periodogram_peak_hz": raw_peak,
         }
+    f0 = spec["V1"][0]
+    warnings += spectra.aliasing_warnings(f0, np.zeros_like(f0), fs, None, expected_hz=expected_hz)
     # distinct peak frequencies (within one resolution) across axes
     uniq: list[float] = []
     for fpk in sorted(all_peaks):
@@ -304,18 +306,21 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
     modes, ident = ([], None)
     if identify_modes:
         modes, ident = _identify(tel, rates, evs, segments, uniq, warnings)
-        for md in modes:  # independent damping from the Hilbert envelope where the mode is isolated
+        for md in modes:  # independent damping of isolated decays: Hilbert envelope, log decrement
             near = [u for u in uniq if abs(u - md["frequency_hz"]) > 0.05 * md["frequency_hz"]]
             sep = min((abs(u - md["frequency_hz"]) for u in near), default=np.inf)
             md["damping_ratio_hilbert"] = None
+            md["damping_ratio_log_decrement"] = None
             if md["method"] == "era" and sep > 0.5 * md["frequency_hz"]:
                 k = AXES.index(md["axis"])
-                try:
-                    md["damping_ratio_hilbert"] = modal_id.hilbert_damping(
-                        tel.t[lseg[0]:lseg[1]], rates[k, lseg[0]:lseg[1]], md["frequency_hz"],
-                        bandwidth_hz=min(0.3, 0.5 * sep / md["frequency_hz"]) * md["frequency_hz"])
-                except InputError:
-                    pass
+                bw = min(0.3, 0.5 * sep / md["frequency_hz"]) * md["frequency_hz"]
+                for key, fn in (("damping_ratio_hilbert", modal_id.hilbert_damping),
+                                ("damping_ratio_log_decrement", modal_id.log_decrement_damping)):
+                    try:
+                        md[key] = fn(tel.t[lseg[0]:lseg[1]], rates[k, lseg[0]:lseg[1]], md["frequency_hz"],
+                                     bandwidth_hz=bw)
+                    except InputError:
+                        pass
     for b in beats:  # the identified modes give the pair (and so the beat) more precisely
         res = 2 * fs / nperseg
         pair = [min(modes, key=lambda m: abs(m["frequency_hz"] - f), default=None) for f in b["frequencies_hz"]]
