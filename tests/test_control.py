@@ -49,7 +49,7 @@ def test_scenario_table_parses_with_named_controllers():
     from jitterlab.config import load_scenario
 
     c = load_scenario("hst-1990").control
-    assert set(c.controllers) == {"baseline", "phase1", "phase3"} and c.active == "baseline"
+    assert set(c.controllers) == {"baseline", "phase1-initial", "phase1", "phase3"} and c.active == "baseline"
     assert c.sample_rate_hz == 40.0 and c.delay_samples == 1
     assert load_scenario("hst-1993").control.active == "phase3"
 

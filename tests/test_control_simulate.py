@@ -185,3 +185,34 @@ def test_anti_windup_limits_the_overshoot_after_saturation():
     assert abs(th_aw[-1, 0]) < 1e-3 * th_aw[:, 0].max()                 # recovers and settles
     late = t > 100
     assert np.abs(th_wu[late, 0]).max() > 10 * th_aw[:, 0].max()        # wound up: growing oscillation
+
+
+def test_first_phase1_design_limit_cycles_under_saturation_and_the_second_does_not():
+    """Paper: the initial phase-1 compensator 'showed undesirable limit-cycle behavior under some
+    conditions'; the second phase-1 design did not. Here the §2.3 dipole (phase1-initial) makes
+    the loop conditionally stable with a lower gain margin of ~9 dB near 0.18 Hz; a torque pulse
+    that saturates the 0.8 N·m wheels lowers the describing-function gain below it and the loop
+    locks into a ~9 s (≈0.11 Hz) limit cycle, while the phase-rotated resonant phase1 recovers."""
+    from jitterlab.config import load_scenario
+    from jitterlab.control import analyze_controller
+    from jitterlab.control.simulate import nonlinear_response
+
+    cfg = load_scenario("hst-1990").control
+    p = build_plant(reference_modal_model(cfg.reference_plant))
+    dp = discretize_plant(p, DT)
+    ks = design_controllers(cfg, p.inertia)
+    n = int(1500 / DT)
+    t = np.arange(n) * DT
+    d = np.zeros((n, 3))
+    d[(t > 10) & (t < 20), 1] = 5.0
+    z = np.zeros((n, 3))
+    act = ActuatorConfig(torque_limit=0.8)
+    res = {}
+    for name in ("phase1-initial", "phase1"):
+        th, _, _, _ = nonlinear_response(dp, ks[name], np.zeros((n, p.n_loads)), d, z, z, act)
+        res[name] = detect_limit_cycle(t, th[:, 1])
+    lower = analyze_controller(dp, ks["phase1-initial"], cfg).summary["lower_gain_margin_db"]
+    assert -12.0 < lower < -6.0
+    lc = res["phase1-initial"]
+    assert lc.detected and 7.0 < lc.period_s < 11.0 and lc.amplitude > 1e-6   # sustained, ≈0.1 Hz
+    assert not res["phase1"].detected
