@@ -99,7 +99,7 @@ def bench_era(fs=2.5, duration=800.0, noise=0.02, seeds=range(1, 6)):
         py.row("pyyeti ERA (auto)", jl)
 
 
-def bench_ssi(fs=2.5, duration=20000.0, noise=0.05, seeds=range(2, 5)):
+def bench_ssi(fs=2.5, duration=20000.0, noise=0.05, seeds=range(2, 12)):
     br = int(60 * fs)  # 60 s of lags per block row for both (3 periods of 0.05 Hz)
     print(f"SSI-cov, ambient: {duration:g} s at {fs:g} Hz, 3 outputs, white measurement noise {100 * noise:g} %, "
           f"{len(seeds)} seeds, {br} block rows for both")
@@ -216,7 +216,7 @@ def main():
     a = ap.parse_args()
     bench_era(duration=400.0 if a.quick else 800.0, seeds=range(1, 3) if a.quick else range(1, 6))
     print()
-    bench_ssi(duration=8000.0 if a.quick else 20000.0, seeds=range(2, 3) if a.quick else range(2, 5))
+    bench_ssi(duration=8000.0 if a.quick else 20000.0, seeds=range(2, 3) if a.quick else range(2, 12))
     print()
     bench_welch(n=400_000 if a.quick else 4_000_000)
 
