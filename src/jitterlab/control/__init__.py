@@ -1,5 +1,15 @@
 """Pointing control: plant, controllers, loop analysis, closed-loop simulation (issue 6).
 
+For the chain: ``run_stage(scenario, upstream) -> ControlResult`` (``.summary`` is the
+``jitterlab control --json`` document plus ``simulation{...}``; ``.dataset`` holds the loop
+responses and the closed-loop history ``attitude_V*`` [rad], ``rate_V*`` [rad/s], ``torque_V*``
+[N·m], ``phase``), and the closed-loop simulation with the loads stage's forces::
+
+    simulate_closed_loop(plant, controller, t, loads=None, torque_disturbance=None,
+                         sensors=None, actuators=None, nonlinear=False, seed=None) -> xarray.Dataset
+
+(`jitterlab.control.simulate` documents the arguments).
+
 Offers
 ------
 ControlConfig, ControllerConfig, FilterConfig, SensorConfig, ActuatorConfig   the [control] table
