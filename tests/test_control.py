@@ -263,3 +263,21 @@ def test_compensators_meet_the_issue_targets_on_the_reference_plant(ref_dplant):
     for n in ("baseline", "phase1", "phase3"):
         assert abs(res[n]["gain_margin_db"]) >= 6.0 and res[n]["phase_margin_deg"] >= 30.0, n
         assert res[n]["meets_margin_requirements"]
+
+
+@pytest.mark.slow
+def test_compensators_meet_the_issue_targets_on_the_coupled_structure():
+    """The same targets on the structure stage's coupled HST model (75 flexible modes)."""
+    from jitterlab.config import load_scenario
+    from jitterlab.control import control_summary
+
+    res = control_summary(load_scenario("hst-1990"))
+    assert res.summary["plant_source"] == "structure"
+    c = res.summary["controllers"]
+    fd = res.summary["disturbance_frequencies_hz"]
+    i01, i06 = fd.index(0.1), fd.index(0.6)
+    assert c["phase1"]["sensitivity_db"][i01] <= c["baseline"]["sensitivity_db"][i01] - 10.0
+    assert c["phase3"]["sensitivity_db"][i01] <= c["baseline"]["sensitivity_db"][i01] - 10.0
+    assert c["phase3"]["sensitivity_db"][i06] <= c["baseline"]["sensitivity_db"][i06] - 10.0
+    for n in ("baseline", "phase1", "phase3"):
+        assert abs(c[n]["gain_margin_db"]) >= 6.0 and c[n]["phase_margin_deg"] >= 30.0, n
