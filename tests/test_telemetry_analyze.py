@@ -227,3 +227,20 @@ def test_degenerate_records(tmp_path, capsys):
     pd.DataFrame({"t": [0.0, 1.0, 2.0], "v1": [0, 1e-7, 0], "v2": 0.0, "v3": 0.0}).to_csv(p, index=False)
     assert main(["analyze", str(p), "--json"]) == 2
     assert "at least 16 usable samples" in capsys.readouterr().err
+
+
+def test_ambient_segment_ssi(tmp_path):
+    # no transients at all: 8000 s of white-noise-driven response -> SSI on the ambient record
+    from jitterlab.telemetry.synthetic import modal_ambient
+
+    fs = 2.5
+    n = int(8000 * fs)
+    y = 3e-8 * modal_ambient(n, fs, seed=3) + 1e-9 * np.random.default_rng(4).standard_normal((3, n))
+    p = tmp_path / "amb.parquet"
+    pd.DataFrame({"t": np.arange(n) / fs, "v1": y[0], "v2": y[1], "v3": y[2]}).to_parquet(p)
+    s = analyze(read_telemetry(p)).summary
+    assert s["modes"] and all(m["method"] == "ssi" for m in s["modes"])
+    assert s["modes_ambient_ssi"]
+    f = sorted(m["frequency_hz"] for m in s["modes"])
+    for f0, _ in TRUTH_HST:  # frequencies within 0.5 % (damping needs hours of ambient data)
+        assert min(abs(np.array(f) / f0 - 1)) < 0.005

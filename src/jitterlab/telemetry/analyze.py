@@ -2,8 +2,9 @@
 
 Sequence (no physics here, only calls): events (terminators, transients, manoeuvres masked) ->
 contiguous usable segments -> per-axis Welch spectra, peaks, beats, aliasing -> modal
-identification (ERA on the largest transients' free decays; SSI-cov on the longest segment when
-there is no transient) -> attitude and jitter per window (`jitterlab.pointing`, the same code as
+identification (ERA on the largest transients' free decays -> ``modes``; SSI-cov on the longest
+ambient segment, outside transients and transitions -> ``modes_ambient_ssi``, and ``modes`` too
+when there is no free decay) -> attitude and jitter per window (`jitterlab.pointing`, the same code as
 the pointing stage) -> with torque columns, the transfer-function test (``transfer`` key).
 
 Files larger than memory go through `stream_summary`: Parquet/CSV batches (bounded memory),
@@ -106,7 +107,7 @@ def _identify(tel: Telemetry, rates, evs, segments, peaks_hz: list[float], warni
     fs = tel.sample_rate_hz
     if not peaks_hz:
         warnings.append("modal identification skipped: no spectral peaks")
-        return [], None
+        return [], None, []
     fmin = max(0.3 * min(peaks_hz), 2.0 / tel.duration_s)
     fmax = min(1.5 * max(peaks_hz), 0.95 * fs / 2)
     period = 1.0 / min(peaks_hz)
@@ -133,18 +134,31 @@ def _identify(tel: Telemetry, rates, evs, segments, peaks_hz: list[float], warni
         found += [("era", m) for m in res.modes]
         if ident is None or len(res.modes) > len(ident.modes):
             ident = res
-    if not found:
-        longest = max(segments, key=lambda s: s[1] - s[0]) if segments else None
-        if longest is not None and (longest[1] - longest[0]) / fs >= 50 * period:
-            y = rates[:, longest[0]:longest[1]]
-            res = modal_id.identify(y, fs, "ssi", orders=range(2, 41, 2), fmin_hz=fmin, fmax_hz=fmax,
-                                    min_period_s=3 * period)
+    # ambient segments: usable, outside transients and transition phases
+    amb_mask = np.zeros(tel.t.size, bool)
+    for a, b in segments:
+        amb_mask[a:b] = True
+    amb_mask &= evs.phase != "transition"
+    for e in transients:
+        amb_mask &= ~((tel.t >= e.t_start_s) & (tel.t <= e.t_end_s))
+    ambient = [r for r in ev_mod.runs(amb_mask)]
+    longest_amb = max(ambient, key=lambda s: s[1] - s[0]) if ambient else None
+    ssi_modes: list[dict] = []
+    if longest_amb is not None and (longest_amb[1] - longest_amb[0]) / fs >= 50 * period:
+        y = rates[:, longest_amb[0]:longest_amb[1]]
+        res = modal_id.identify(y, fs, "ssi", orders=range(2, 41, 2), fmin_hz=fmin, fmax_hz=fmax,
+                                min_period_s=3 * period)
+        ssi_modes = _merge_modes([("ssi", m) for m in res.modes])
+        for m in ssi_modes:
+            m["t_start_s"] = float(tel.t[longest_amb[0]])
+            m["t_end_s"] = float(tel.t[longest_amb[1] - 1])
+        if not found:
             found = [("ssi", m) for m in res.modes]
             ident = res
-        else:
-            warnings.append("modal identification skipped: no free decay long enough for ERA and no segment of "
-                            f"50 periods ({50 * period:.0f} s) for SSI")
-    return _merge_modes(found), ident
+    elif not found:
+        warnings.append("modal identification skipped: no free decay long enough for ERA and no ambient "
+                        f"segment of 50 periods ({50 * period:.0f} s) for SSI")
+    return _merge_modes(found), ident, ssi_modes
 
 
 def _jitter(tel, att, segments, phase, requirement, window):
@@ -303,9 +317,9 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
     for fpk in sorted(all_peaks):
         if not uniq or fpk - uniq[-1] > 2 * fs / nperseg:
             uniq.append(fpk)
-    modes, ident = ([], None)
+    modes, ident, modes_ssi = ([], None, [])
     if identify_modes:
-        modes, ident = _identify(tel, rates, evs, segments, uniq, warnings)
+        modes, ident, modes_ssi = _identify(tel, rates, evs, segments, uniq, warnings)
         for md in modes:  # independent damping of isolated decays: Hilbert envelope, log decrement
             near = [u for u in uniq if abs(u - md["frequency_hz"]) > 0.05 * md["frequency_hz"]]
             sep = min((abs(u - md["frequency_hz"]) for u in near), default=np.inf)
@@ -338,6 +352,7 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
         "gyros_used": list(tel.gyros_used),
         "axes": axes,
         "modes": modes,
+        "modes_ambient_ssi": modes_ssi,
         "beats": beats,
         "events": [e.as_dict() for e in evs.events],
         "jitter": jit,
