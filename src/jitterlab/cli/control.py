@@ -57,8 +57,9 @@ def register(app: typer.Typer) -> None:
                 ("disturbance frequencies", ", ".join(f"{f:g} Hz" for f in summary["disturbance_frequencies_hz"]))]
         for name, c in summary["controllers"].items():
             s = ", ".join(f"{x:.1f}" for x in c["sensitivity_db"])
-            rows.append((name, f"GM {c['gain_margin_db']:.1f} dB @ {c['gain_margin_frequency_hz']:.3g} Hz, "
-                               f"PM {c['phase_margin_deg']:.1f} deg, |S| [{s}] dB"))
+            rows.append((name, f"GM {c['lower_gain_margin_db']:.1f}/+{c['upper_gain_margin_db']:.1f} dB, "
+                               f"PM {c['phase_margin_deg']:.1f} deg @ {c['phase_margin_frequency_hz']:.3g} Hz, "
+                               f"|S| [{s}] dB"))
         print_table(f"Pointing control, {sc.name}", rows)
 
 
