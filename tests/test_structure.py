@@ -172,6 +172,12 @@ def test_bad_inputs_named():
         validate_matrices(Kd, Md, [3, 3])
     with pytest.raises(InputError, match="modes: expected at most"):
         craig_bampton(Kd, Md, [0], 60)
+    # larger models skip the dense check; the reduction itself reports the indefinite mass
+    K5, M5 = random_spd(500, 6)
+    M5 = M5.tolil()
+    M5[10, 11] = M5[11, 10] = 5.0
+    with pytest.raises(InputError, match="mass matrix is indefinite"):
+        craig_bampton(K5, M5.tocsc(), [0, 250], 5)
     # a mechanism: a free chain held at one end only by ... nothing (boundary on a detached piece)
     Kf, Mf = random_spd(40, 5, free=True)
     Kmech = sp.block_diag([Kf, Kf]).tocsc()

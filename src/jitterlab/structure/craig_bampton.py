@@ -130,8 +130,10 @@ def _as_sparse(A, name):
 
 
 def validate_matrices(K, M, boundary, names=("stiffness", "mass", "boundary")):
-    """Check K and M (square, same size, symmetric, M > 0 on its diagonal, K and M not
-    indefinite where it can be checked) and the boundary indices (integers, in range, unique).
+    """Check K and M (square, same size, symmetric, non-negative diagonals; for n ≤ 400 also
+    no negative eigenvalue) and the boundary indices (integers, in range, unique). For larger
+    models `craig_bampton` catches indefiniteness through negative fixed-interface eigenvalues,
+    non-positive modal masses and a reduced mass matrix that is not positive definite.
 
     Returns
     -------
@@ -161,9 +163,9 @@ def validate_matrices(K, M, boundary, names=("stiffness", "mass", "boundary")):
         raise InputError(f"{mn}: indefinite (negative diagonal entry at DOF {int(np.argmin(dM))})")
     if np.any(dK < 0):
         raise InputError(f"{kn}: indefinite (negative diagonal entry at DOF {int(np.argmin(dK))})")
-    if n <= 3000:
+    if n <= 400:  # dense check for small models; larger ones are caught by the reduction's own checks
         for A, nm in ((K, kn), (M, mn)):
-            lo = scipy.linalg.eigvalsh(A.toarray(), subset_by_index=[0, 0])[0]
+            lo = np.linalg.eigvalsh(A.toarray())[0]
             hi = abs(A).max() * n
             if lo < -1e-9 * hi:
                 raise InputError(f"{nm}: indefinite (smallest eigenvalue {lo:.3g} < 0); expected a "
@@ -267,7 +269,11 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True) -> CraigB
         phi = np.zeros((ni, 0))
         lam = np.zeros(0)
     elif ni <= _DENSE_LIMIT or n_modes >= ni - 1:
-        lam, phi = scipy.linalg.eigh(Kii.toarray(), Mii.toarray(), subset_by_index=[0, n_modes - 1])
+        try:
+            lam, phi = scipy.linalg.eigh(Kii.toarray(), Mii.toarray(), subset_by_index=[0, n_modes - 1])
+        except np.linalg.LinAlgError:
+            raise InputError("mass matrix is indefinite (or singular) on the interior DOFs; expected a "
+                             "positive definite interior mass matrix") from None
     else:
         op = spla.LinearOperator((ni, ni), matvec=lu.solve, dtype=float)
         # a Lanczos basis of 3N (ARPACK's default is 2N+1) converges much faster on the clusters of
