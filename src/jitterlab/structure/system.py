@@ -7,7 +7,8 @@ free-free problem and packs the result into a `jitterlab.modal.ModalModel` with:
 - six rigid-body modes (0 Hz, labelled ``"rigid x_V1"`` … ``"rigid rot_V3"``) and the flexible
   modes up to ``max_frequency_hz`` (at most ``max_flexible_modes``), labelled by the wing that
   carries most of their kinetic energy and its dominant direction, e.g.
-  ``"+V2 wing out-of-plane 1"``, ``"both wings in-plane 2"``;
+  ``"+V2 wing out-of-plane 1"``, ``"both wings in-plane 2"``, and ``"-V2 wing blanket
+  out-of-plane 1"`` for modes of the tensioned blankets alone (>90 % of the kinetic energy in the strips);
 - damping ``damping_ratio`` (or ``damping_ratios`` per mode) on the flexible modes, 0 on rigid;
 - ``load_dofs`` (forces [N] / moments [N·m] in body axes; ``phi_loads`` rows are the
   displacements [m] / rotations [rad] there):
@@ -130,6 +131,8 @@ def _labels(csys, freqs, Phi, keep, n_rigid=6):
         e = {}
         for nm, ax in (("n", wing.normal_axis), ("w", wing.width_axis), ("l", wing.length_axis)):
             e[nm] = sum((Md[comp == c][:, None] * u[comp == c] ** 2).sum(0) * ax[c] ** 2 for c in range(3))
+        strip = np.array(["/strip" in wing.fe.node_names[k] for k in wing.fe.dof_node])
+        e["strip"] = (Md[strip][:, None] * u[strip] ** 2).sum(0)
         ener.append(e)
     for j, idx in enumerate(keep):
         if idx < n_rigid:
@@ -142,6 +145,8 @@ def _labels(csys, freqs, Phi, keep, n_rigid=6):
         s = sum(dirs.values()) or 1.0
         kind = ("out-of-plane" if dirs["n"] / s > 0.6 else "in-plane" if dirs["w"] / s > 0.6
                 else "axial" if dirs["l"] / s > 0.6 else "mixed")
+        if (ener[0]["strip"][j] + ener[1]["strip"][j]) / s > 0.9:
+            kind = f"blanket {kind}"   # the tensioned membrane alone (string modes), booms nearly still
         counts[(wing, kind)] += 1
         labels.append(f"{wing} {kind} {counts[(wing, kind)]}")
     return tuple(labels)
