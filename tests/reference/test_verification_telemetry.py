@@ -51,14 +51,14 @@ def test_0p6_hz_at_1_hz_sampling_appears_at_0p4_hz_and_is_flagged():
 
 
 def test_free_decay_era_beats_short_ambient_ssi_on_damping():
-    # the same 4000 s at 5 Hz: a free decay vs white-noise-driven response
-    fs = 5.0
+    # the same 4000 s at 2.5 Hz: a free decay vs white-noise-driven response
+    fs = 2.5
     t = np.arange(0, 4000, 1 / fs)
     rng = np.random.default_rng(7)
     yd = modal_free_decay(t, amplitudes=[1, 0.7, 0.5]) + 0.02 * rng.standard_normal((3, t.size))
     ya = modal_ambient(t.size, fs, seed=7) + 0.05 * rng.standard_normal((3, t.size))
-    era = mi.identify(yd, fs, "era", orders=range(6, 31, 2), fmin_hz=0.05, fmax_hz=1.0).modes
-    ssi = mi.identify(ya, fs, "ssi", orders=range(6, 41, 2), fmin_hz=0.05, fmax_hz=1.0).modes
+    era = mi.identify(yd, fs, "era", orders=range(6, 31, 2), fmin_hz=0.05, fmax_hz=1.0, decimate=False).modes
+    ssi = mi.identify(ya, fs, "ssi", orders=range(6, 41, 2), fmin_hz=0.05, fmax_hz=1.0, decimate=False).modes
 
     def zerr(modes):
         m = min(modes, key=lambda md: abs(md.frequency_hz - 0.1))
