@@ -10,7 +10,9 @@ spectra    raw periodogram, Welch (in memory, streaming, Dask), spectrogram, pea
 modal_id   ERA (free decay), SSI-cov (ambient), stabilisation, clustering, log-decrement/Hilbert
 events     terminators (sun column or orbit), transients, manoeuvres, phase segments
 transfer   H1/H2 frequency responses with coherence, modal fit
-analyze    the whole analysis -> `Analysis` (``.summary`` = ``analyze --json``)
+analyze    the whole analysis -> `Analysis` (``.summary`` = ``analyze --json``); streaming and Dask
+config     the ``[telemetry]`` scenario table (`TelemetryConfig`)
+synthetic  records with known truth (0.100/0.120/0.600 Hz) for tests, benchmarks and examples
 """
 
 from jitterlab.telemetry.readers import Telemetry, read_telemetry
