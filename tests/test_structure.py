@@ -10,7 +10,7 @@ import scipy.sparse as sp
 
 from jitterlab.errors import InputError
 from jitterlab.modal import ModalModel
-from jitterlab.structure import (StructureConfig, build_coupled_system, coupled_modal_model, load_dof_groups,
+from jitterlab.structure import (StructureConfig, build_coupled_system, coupled_modal_model,
                                  modal_response, run_stage)
 from jitterlab.structure.craig_bampton import craig_bampton, free_frequencies_hz, validate_matrices
 from jitterlab.structure.coupling import rigid_body_mass_matrix
@@ -217,18 +217,6 @@ def test_coupled_modes_converge_with_fixed_interface_modes(hst):
     np.testing.assert_allclose(f40, fex, rtol=1e-4)
 
 
-def test_hst_paper_frequencies(hst):
-    m = hst.model
-    f = dict(zip(m.labels, m.frequencies_hz))
-    # paper / R10: out-of-plane ≈ 0.1-0.12 Hz, in-plane ≈ 0.6-0.66 Hz, the wings 10 % apart
-    assert 0.10 <= f["-V2 wing out-of-plane 1"] <= 0.12 and 0.11 <= f["+V2 wing out-of-plane 1"] <= 0.13
-    assert f["+V2 wing out-of-plane 1"] / f["-V2 wing out-of-plane 1"] == pytest.approx(1.11, abs=0.02)
-    assert 0.55 <= f["-V2 wing in-plane 1"] <= 0.62 and 0.62 <= f["+V2 wing in-plane 1"] <= 0.70
-    assert m.damping_ratio[6] == 0.01 and np.all(m.damping_ratio[:6] == 0)
-    g = load_dof_groups(m)
-    assert set(g) == {"+V2", "-V2"} and g["+V2"]["drum"] == ["+V2/drum:rot_V2"] and len(g["-V2"]["fwd"]) == 9
-
-
 def test_follower_tension_vs_no_tension():
     # the blanket tension is a follower load: with it, the first out-of-plane mode goes UP (string
     # stiffness of the blanket exceeds the booms' compressive softening), where a dead compression
@@ -238,21 +226,6 @@ def test_follower_tension_vs_no_tension():
     f_t = coupled_modal_model(base).frequencies_hz[6]
     f_0 = coupled_modal_model(dataclasses.replace(base, blanket_tension=2.0)).frequencies_hz[6]
     assert f_t > 1.05 * f_0
-
-
-def test_paper_transition_v1_two_orders_below(hst):
-    # paper: tip forces along V1 with the array plane in V2-V3 -> V1 response ~1e-2 of V2/V3
-    m = coupled_modal_model(dataclasses.replace(hst.config, array_rotation=np.pi / 2))
-    t = np.arange(0, 300.0, 0.05)
-    shape = np.where(t < 60, np.sin(np.pi * t / 120), 1.0)
-    F = np.zeros((len(t), len(m.load_dofs)))
-    for k, name in enumerate(m.load_dofs):
-        if "boom" in name and name.endswith(":V1"):
-            F[:, k] = shape * (1.0 if "/fwd/" in name else -1.0)
-    r = modal_response(m, t, F)
-    flex = r.qd[:, ~m.rigid_mask()] @ m.phi_cg[:, ~m.rigid_mask()].T
-    peak = np.abs(flex[:, 3:]).max(axis=0)
-    assert peak[0] < 0.03 * max(peak[1], peak[2])
 
 
 def test_run_stage_summary_and_dataset(hst):

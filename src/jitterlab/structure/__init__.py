@@ -13,6 +13,8 @@ FEAssembler, FEModel, BeamSection    the FE core (`fe`, `beams`)
 build_wing, WingModel                the solar-array wing builder (`wing`)
 StructureConfig                      the ``[structure]`` scenario table (`config`)
 read_matrix, read_boundary           user matrices (.mtx, .npy, .npz, .op4) (`matrices_io`)
+modes_summary(model)                 ``[{frequency_hz, damping_ratio, label}]`` for JSON
+plots.plot_mode_shapes               the array mode-shape figure (paper Fig. 14)
 
 Load DOFs of the coupled model
 ------------------------------
@@ -41,6 +43,7 @@ from jitterlab.modal import CG_DOFS, ModalModel
 from jitterlab.structure.config import StructureConfig
 from jitterlab.structure.craig_bampton import CraigBamptonModel, craig_bampton
 from jitterlab.structure.fe import BeamSection, FEAssembler, FEModel
+from jitterlab.structure.matrices_io import read_boundary, read_matrix
 from jitterlab.structure.system import (CoupledArraySystem, build_coupled_system, load_dof_groups,
                                         load_dof_names)
 from jitterlab.structure.transient import ModalResponse, modal_foh_response
@@ -66,6 +69,8 @@ __all__ = [
     "wing_axes",
     "StructureConfig",
     "modes_summary",
+    "read_matrix",
+    "read_boundary",
 ]
 
 
