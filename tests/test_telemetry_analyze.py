@@ -131,6 +131,10 @@ def test_stream_summary_equals_in_memory_welch(tmp_path):
     assert s["jitter"]["n_windows"] == jw.size
     assert s["jitter"]["fraction_within_requirement"] == pytest.approx(np.mean(jw <= 3.4e-8))
     assert any(b["beat_period_s"] == pytest.approx(50, rel=0.03) for b in s["beats"])
+    # terminators from the sun column, across batch boundaries: the 8.5-s linear penumbrae end at
+    # 1500 s (sunset) and 3600 s (sunrise); illumination crosses 0.5 at 1495.75 / 3595.75 s, so the
+    # first 4-Hz sample on the new side is 1496.0 s (0.47 < 0.5) and 3595.75 s (exactly 0.5)
+    assert [(e["kind"], e["t_end_s"]) for e in s["events"]] == [("sunset", 1496.0), ("sunrise", 3595.75)]
 
 
 def test_stream_summary_restarts_at_gaps(tmp_path):

@@ -480,14 +480,19 @@ def stream_summary(path, rate_unit: str = "rad/s", batch_rows: int = 1 << 18, se
 
     Memory is O(batch_rows + nperseg) per axis, whatever the file length: Welch sums are
     accumulated per batch (same kernel as `spectra.welch_psd`), jitter over tumbling windows
-    (`window_jitter`). Gaps restart the accumulation (reported). Returns the ``analyze --json``
-    keys; ``modes`` is empty (identification needs the record in memory; a warning says so).
+    (`window_jitter`). Gaps restart the accumulation (reported). Terminators come from a ``sun``
+    column (the two samples around each 0.5 crossing). Returns the ``analyze --json`` keys;
+    ``modes`` is empty (identification needs the record in memory; a warning says so).
     """
     from jitterlab.telemetry.readers import rate_unit_factor
 
     factor = rate_unit_factor(rate_unit)
-    warnings = ["streaming mode: modal identification and events not computed (record not held in memory)"]
-    batches = iter_batches(path, ("t", "v1", "v2", "v3"), batch_rows)
+    from jitterlab.telemetry.readers import file_columns
+
+    warnings = ["streaming mode: modal identification and transient events not computed (record not held in "
+                "memory); terminators from the sun column only"]
+    has_sun = "sun" in file_columns(path)
+    batches = iter_batches(path, ("t", "v1", "v2", "v3", "sun") if has_sun else ("t", "v1", "v2", "v3"), batch_rows)
     first = next(batches, None)
     if first is None or first["t"].size < 2:
         raise InputError(f"{path}: no data rows")
@@ -509,7 +514,21 @@ def stream_summary(path, rate_unit: str = "rad/s", batch_rows: int = 1 << 18, se
     n_gaps = 0
     n_nan = 0
 
-    state = {"prev_ok": False}
+    state = {"prev_ok": False, "sun_t": None, "sun_day": None}
+    terminators: list[dict] = []
+
+    def sun_events(t, sun):
+        ok = np.isfinite(sun)
+        tt, day = t[ok], sun[ok] >= 0.5
+        if tt.size == 0:
+            return
+        if state["sun_day"] is not None:
+            tt = np.concatenate(([state["sun_t"]], tt))
+            day = np.concatenate(([state["sun_day"]], day))
+        for i in np.flatnonzero(day[1:] != day[:-1]):
+            terminators.append({"t_start_s": float(tt[i] - t_first), "t_end_s": float(tt[i + 1] - t_first),
+                                "kind": "sunset" if day[i] else "sunrise"})
+        state["sun_t"], state["sun_day"] = tt[-1], bool(day[-1])
 
     def flush():
         for ax in AXES:
@@ -520,6 +539,8 @@ def stream_summary(path, rate_unit: str = "rad/s", batch_rows: int = 1 << 18, se
     def consume(b):
         nonlocal n_total, t_last, n_gaps, n_nan
         t = b["t"]
+        if has_sun:
+            sun_events(t, b["sun"])
         r = {ax: b[f"v{k + 1}"] * factor for k, ax in enumerate(AXES)}
         ok = np.all([np.isfinite(r[ax]) for ax in AXES], axis=0)
         n_nan += int((~ok).sum())
@@ -587,7 +608,7 @@ def stream_summary(path, rate_unit: str = "rad/s", batch_rows: int = 1 << 18, se
         "axes": axes,
         "modes": [],
         "beats": beats,
-        "events": [],
+        "events": terminators,
         "jitter": {"window_s": window, "requirement_arcsec": requirement / ARCSEC,
                    "rms_arcsec": None,
                    "fraction_within_requirement": float(np.mean(jw <= requirement)) if jw.size else None,

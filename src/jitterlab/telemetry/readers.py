@@ -23,6 +23,7 @@ read_frame        path -> raw pandas DataFrame with canonical column names (no v
 validate_frame    DataFrame -> Telemetry (the one place where validation happens)
 rate_unit_factor  "deg/s" -> multiplier to rad/s (pint, at this boundary only)
 iter_batches      bounded-memory batches of a Parquet or CSV file (canonical names)
+file_columns      canonical column names of a Parquet/CSV file, from its header only
 """
 
 from __future__ import annotations
@@ -570,6 +571,21 @@ def read_telemetry(path, rate_unit: str = "rad/s", gyro_axes=None, max_rate: flo
         axes = read_gyro_axes(gyro_axes) if isinstance(gyro_axes, (str, Path)) else np.asarray(gyro_axes, float)
     df = read_frame(path)
     return validate_frame(df, source=str(path), rate_unit=rate_unit, gyro_axes=axes, max_rate=max_rate)
+
+
+def file_columns(path) -> list[str]:
+    """Canonical names of the schema columns of a Parquet or CSV file (header/schema only)."""
+    path = Path(path)
+    fmt = FORMATS.get(path.suffix.lower())
+    if fmt == "parquet":
+        import pyarrow.parquet as pq
+
+        names = pq.ParquetFile(path).schema_arrow.names
+    elif fmt == "csv":
+        names = list(pd.read_csv(path, nrows=0, comment="#", skipinitialspace=True).columns)
+    else:
+        raise InputError(f"{path}: chunked reading supports Parquet and CSV, got {path.suffix!r}")
+    return [c for c in (canonical_name(n) for n in names) if c is not None]
 
 
 def iter_batches(path, columns=("t", "v1", "v2", "v3"), batch_rows: int = 1 << 18) -> Iterator[dict]:
