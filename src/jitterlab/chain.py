@@ -411,6 +411,9 @@ def analyze_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0):
     from jitterlab.simulate import telemetry_from_chain
 
     frame, _ = telemetry_from_chain(result, rate_hz=rate_hz, seed=seed)
+    # Modes only: without the torque columns `analyze` skips its torque-to-rate transfer fit,
+    # which costs most of its time and says nothing about the structure's modes.
+    frame = frame.drop(columns=[c for c in frame.columns if c.startswith("torque_")])
     an = analyze(validate_frame(frame, source="simulated telemetry"))
     f_model = np.asarray(model.frequencies_hz)[~model.rigid_mask()]
     modes = []
@@ -422,7 +425,10 @@ def analyze_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0):
         modes.append({**m, "nearest_model_hz": near, "relative_error": abs(f - near) / near})
     peaks = {a: [p["frequency_hz"] for p in v.get("peaks", [])] for a, v in an.summary.get("axes", {}).items()}
     f_id = np.array([m["frequency_hz"] for m in modes])
-    lowest = sorted(set(np.round(f_model, 6)))[:2]
+    lowest: list[float] = []  # the two lowest model frequencies more than 2 % apart (e.g. one per wing)
+    for f in np.sort(f_model):
+        if len(lowest) < 2 and all(abs(f - g) > 0.02 * g for g in lowest):
+            lowest.append(float(f))
     recovered = {f"{f:.4f}": bool(f_id.size and np.min(np.abs(f_id - f)) <= 0.01 * f) for f in lowest}
     return {"modes": modes, "peaks_hz": peaks,
             "max_relative_error": max((m["relative_error"] for m in modes), default=None),
