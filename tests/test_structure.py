@@ -281,3 +281,33 @@ def test_modal_response_input_checks(hst):
         modal_response(m, np.array([0, 0.1, 0.3]), np.zeros((3, len(m.load_dofs))))
     q, qd = modal_response(m, t, np.zeros((10, m.n_modes)), generalized=True)
     assert q.shape == (10, m.n_modes)
+
+
+def _cantilever_with_tension(P_beam, P_cable, ne=20, L=5.9, EI=80.7, tip=8.0):
+    """Cantilever boom with tip mass; optional tension cable from the tip back to the root point."""
+    fe = FEAssembler()
+    nodes = fe.add_nodes([f"n{i}" for i in range(ne + 1)], [(L * i / ne, 0, 0) for i in range(ne + 1)])
+    sec = BeamSection(E=EI, G=EI, A=1e4, Iy=1.0, Iz=1.0, J=1.0, mass_per_length=0.05, polar_inertia_per_length=1e-4)
+    fe.add_beams(nodes[:-1], nodes[1:], sec, orientation=(0, 1, 0), axial_force=-P_beam)
+    fe.add_point_mass(nodes[-1], tip)
+    if P_cable:
+        anchor = fe.add_node("anchor", (0, 0, 0.0))
+        fe.add_trusses([anchor], [nodes[-1]], 1e6, axial_force=P_cable)
+        fe.fix("anchor")
+    fe.fix("n0")
+    m = fe.build()
+    lam = scipy.linalg.eigh(m.K.toarray(), m.M.toarray(), eigvals_only=True)
+    return lam[0]  # ω² of the first bending mode
+
+
+def test_tension_reacted_by_a_cable_is_a_follower_load():
+    # hst-parameters.md §5.2 note: a compression reacted by a tension cable from tip to root
+    # (the blanket) does not soften the boom the way a dead load does. For a tip-mass cantilever
+    # the dead load removes ≈1.2 P/L of tip stiffness, the cable gives back P/L, so the follower
+    # case keeps ~5/6 of what the dead load takes away (cubic shape: (1.2 - 1)/1.2 = 1/6 loss)
+    P = 4.0   # N, 70 % of the Euler load π²EI/(4L²) = 5.7 N
+    w0, wd, wf = (_cantilever_with_tension(P_b, P_c) for P_b, P_c in ((0, 0), (P, 0), (P, P)))
+    assert wd < wf <= w0
+    # ω² loss ratio follower/dead: 1/6 for a cubic tip-mass shape; distributed boom mass and the
+    # true deflected shape shift it slightly (0.174 measured), so ±0.03
+    assert (w0 - wf) / (w0 - wd) == pytest.approx(1.0 / 6.0, abs=0.03)
