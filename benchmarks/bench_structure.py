@@ -1,4 +1,7 @@
-"""Benchmarks of the structure stage (run: .venv/bin/python benchmarks/bench_structure.py [--big]).
+"""Benchmarks of the structure stage.
+
+Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_structure.py [--big] [--transient-only]``
+(one BLAS thread keeps the timings stable on a shared, oversubscribed machine).
 
 1. Craig–Bampton of refined HST wing models (~20k and, with --big, ~200k DOF; 50 fixed-interface
    modes): wall time and peak resident memory (each case in a fresh subprocess); against
