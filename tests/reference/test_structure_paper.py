@@ -42,3 +42,16 @@ def test_paper_transition_v1_two_orders_below(hst):
     flex = r.qd[:, ~m.rigid_mask()] @ m.phi_cg[:, ~m.rigid_mask()].T
     peak = np.abs(flex[:, 3:]).max(axis=0)
     assert peak[0] < 0.03 * max(peak[1], peak[2])
+
+
+def test_axes_of_the_paper_telemetry(hst):
+    # paper (Figs. 10-12): ~0.1 Hz dominant about V1 and V2, ~0.6 Hz about V3. With the arrays
+    # facing +V3 (array_rotation 0), out-of-plane wing modes rotate the body about V1 (fwd/aft
+    # in phase) or V2 (anti-phase), in-plane modes about V3.
+    m = hst.model
+    for j, label in enumerate(m.labels):
+        rot = np.abs(m.phi_cg[3:, j]) / np.abs(m.phi_cg[3:, j]).max()
+        if label.endswith(("wing out-of-plane 1", "wing out-of-plane 2")):
+            assert rot[2] < 0.05 and max(rot[0], rot[1]) == 1.0
+        if label.endswith("wing in-plane 1"):
+            assert rot[2] == 1.0 and rot[0] < 0.1 and rot[1] < 0.1
