@@ -50,6 +50,8 @@ def test_axes_of_the_paper_telemetry(hst):
     # in phase) or V2 (anti-phase), in-plane modes about V3.
     m = hst.model
     for j, label in enumerate(m.labels):
+        if label.startswith("rigid"):
+            continue
         rot = np.abs(m.phi_cg[3:, j]) / np.abs(m.phi_cg[3:, j]).max()
         if label.endswith(("wing out-of-plane 1", "wing out-of-plane 2")):
             assert rot[2] < 0.05 and max(rot[0], rot[1]) == 1.0
