@@ -119,6 +119,7 @@ def test_invalid_case_is_recorded_not_fatal():
     s = load_spec({"grid": {"orbit.albedo": [0.3, 1.5]}, "outputs": ["orbit.eclipse_s"]})
     recs = run_serial(s)
     assert recs[0]["error"] == "" and "albedo" in recs[1]["error"] and "<= 1" in recs[1]["error"]
+    assert recs[1]["error"].startswith("InputError: ") and "orbit.eclipse_s" not in recs[1]
 
 
 @pytest.mark.parametrize("bad, word", [

@@ -67,7 +67,7 @@ from typing import Any
 
 import numpy as np
 
-from jitterlab.errors import InputError
+from jitterlab.errors import ConvergenceError, InputError
 
 __all__ = [
     "SweepSpec",
@@ -393,8 +393,8 @@ def run_case(spec: SweepSpec | Mapping, case_id: int) -> dict[str, Any]:
     dict
         Flat record: ``case_id`` [-], ``seed`` [-], ``param.<dotted key>`` (the override as given
         or drawn, as text), and the flattened results (``orbit.eclipse_s`` ...). A case whose
-        scenario is invalid gets ``error`` (the message) instead of results, so one bad corner
-        of a grid does not lose the sweep.
+        scenario is invalid or whose solver does not converge gets ``error`` (the message)
+        instead of results, so one bad corner of a grid does not lose the sweep.
 
     Examples
     --------
@@ -422,10 +422,10 @@ def run_case(spec: SweepSpec | Mapping, case_id: int) -> dict[str, Any]:
             res = {o: res[o] for o in spec.outputs}
         rec.update(res)
         rec["error"] = ""
-    except InputError as exc:
-        if "outputs:" in str(exc) or "compute:" in str(exc):
+    except (InputError, ConvergenceError) as exc:  # a bad corner of the grid, not a bad sweep
+        if isinstance(exc, InputError) and ("outputs:" in str(exc) or "compute:" in str(exc)):
             raise
-        rec["error"] = str(exc)
+        rec["error"] = f"{type(exc).__name__}: {exc}"
     return rec
 
 
