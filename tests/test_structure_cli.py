@@ -65,6 +65,8 @@ def test_reduce_bad_input(tmp_path, capsys):
     assert "repeated" in _bad(tmp_path, capsys, base + ["--stiffness", str(tmp_path / "k.npy"), "--boundary", str(tmp_path / "rep.txt")])
     assert "--stiffness" in _bad(tmp_path, capsys, base + ["--stiffness", str(tmp_path / "k5.npy"), "--boundary", str(tmp_path / "ok.txt")])
     assert "not found" in _bad(tmp_path, capsys, base + ["--stiffness", str(tmp_path / "nope.mtx"), "--boundary", str(tmp_path / "ok.txt")])
+    assert "--modes" in _bad(tmp_path, capsys, ["reduce", "--mass", str(tmp_path / "m.npy"), "--modes", "30",
+                                                 "--stiffness", str(tmp_path / "k.npy"), "--boundary", str(tmp_path / "ok.txt")])
     assert not list(tmp_path.glob("*.npz"))
 
 

@@ -36,6 +36,8 @@ def register(app: typer.Typer) -> None:
         K = read_matrix(stiffness, "--stiffness")
         b = read_boundary(boundary)
         K, M, b = validate_matrices(K, M, b, names=("--stiffness", "--mass", "--boundary"))
+        if modes > K.shape[0] - len(b):
+            raise InputError(f"--modes: expected at most {K.shape[0] - len(b)} (the number of interior DOFs), got {modes}")
         cb = craig_bampton(K, M, b, modes, check=False)
         f_free = cb.free_frequencies_hz()
         summary = {
