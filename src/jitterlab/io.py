@@ -4,6 +4,9 @@ Offers
 ------
 atomic_path(path)     context manager yielding a temporary path beside `path`, renamed onto it
                       only if the block succeeds (nothing half-written on failure)
+staged_directory(dir) context manager yielding a private staging folder beside `dir`; on success
+                      every file in it is moved into `dir` (one atomic rename each), on failure
+                      nothing reaches `dir`
 write_json(path, obj) atomic JSON write (numpy scalars/arrays converted)
 to_jsonable(obj)      numpy/NaN-safe conversion for ``json.dumps`` (NaN/inf -> None)
 """
@@ -14,12 +17,13 @@ import contextlib
 import json
 import math
 import os
+import shutil
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_path", "write_json", "to_jsonable"]
+__all__ = ["atomic_path", "staged_directory", "write_json", "to_jsonable"]
 
 
 @contextlib.contextmanager
@@ -49,6 +53,55 @@ def atomic_path(path, suffix: str | None = None):
         with contextlib.suppress(FileNotFoundError):
             tmp.unlink()
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@contextlib.contextmanager
+def staged_directory(out_dir):
+    """Stage several output files, then move them all into `out_dir` only if the block succeeds.
+
+    Yields a fresh folder on the same file system as `out_dir`; write every output there. On
+    success each file is renamed into `out_dir` (created if needed) with the usual permissions;
+    if the block raises, `out_dir` is left as it was. The staging folder is always removed.
+
+    Raises
+    ------
+    InputError
+        If `out_dir` exists and is not a directory.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp()) / "out"
+    >>> with staged_directory(d) as stage:
+    ...     _ = (stage / "a.txt").write_text("1")
+    >>> sorted(p.name for p in d.iterdir())
+    ['a.txt']
+    """
+    from jitterlab.errors import InputError
+
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"--out: {out_dir} exists and is not a directory")
+    parent = out_dir.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=parent))
+    try:
+        yield stage
+        rel = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
+        mode = 0o666 & ~_umask()  # mkdtemp/mkstemp files are private (0600); results get the usual mode
+        out_dir.mkdir(parents=True, exist_ok=True)
+        for r in rel:  # same file system: each move is an atomic rename
+            os.chmod(stage / r, mode)
+            (out_dir / r).parent.mkdir(parents=True, exist_ok=True)
+            os.replace(stage / r, out_dir / r)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
 
 
 def to_jsonable(obj):

@@ -3,10 +3,6 @@ open-loop transition response of the coupled vehicle."""
 
 from __future__ import annotations
 
-import contextlib
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import typer
@@ -66,21 +62,10 @@ def register(app: typer.Typer) -> None:
 
 def _write(out: Path, res, summary: dict) -> None:
     """All-or-nothing: stage every file beside `out`, then move them in."""
-    from jitterlab.io import write_json
+    from jitterlab.io import staged_directory, write_json
     from jitterlab.loads.figures import write_figures
 
-    parent = out.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=parent))
-    try:
+    with staged_directory(out) as stage:
         res.dataset.to_netcdf(stage / "loads.nc")
         write_json(stage / "summary.json", summary)
         write_figures(res, stage / "figures")
-        rel = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
-        out.mkdir(parents=True, exist_ok=True)
-        for r in rel:
-            (out / r).parent.mkdir(parents=True, exist_ok=True)
-            os.replace(stage / r, out / r)
-    finally:
-        with contextlib.suppress(OSError):
-            shutil.rmtree(stage)
