@@ -17,6 +17,7 @@ param(default, unit=..., gt/ge/lt/le=..., choices=..., doc=..., source=...)  a v
 parse_section(cls, table, where)        validate one table into a dataclass instance
 Scenario                                the whole scenario: one field per stage
 load_scenario(name_or_path, overrides)  built-in name or a user's TOML path -> Scenario
+read_named_toml(...)                    read a built-in-or-path TOML document (scenarios, catalogs)
 builtin_scenarios()                     names and one-line descriptions of the built-ins
 SECTIONS                                table name -> "module:Class" of its dataclass
 
@@ -53,6 +54,7 @@ __all__ = [
     "builtin_scenarios",
     "SECTIONS",
     "apply_overrides",
+    "read_named_toml",
 ]
 
 #: Table name -> "module:Class" of the dataclass that validates it. A stage adds its entry here
@@ -289,30 +291,62 @@ def builtin_scenarios() -> dict[str, str]:
     return out
 
 
-def _read_raw(name_or_path: str | Path, _seen: tuple = ()) -> tuple[dict, str]:
+def read_named_toml(name_or_path: str | Path, builtin_dir, kind: str, builtin_names,
+                    option: str = "") -> tuple[dict, str, Path | None]:
+    """Read a TOML document given as a built-in name or a file path (scenarios, catalogs).
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A name of ``builtin_dir/NAME.toml`` or the path of a TOML file.
+    builtin_dir : importlib.resources.abc.Traversable
+        Folder of the built-in documents.
+    kind : str
+        What the document is, for messages ("scenario", "catalog").
+    builtin_names : iterable of str
+        The built-in names, listed when `name_or_path` is neither.
+    option : str
+        CLI option to name in messages (``"--catalog"``), or empty.
+
+    Returns
+    -------
+    data : dict
+    source : str
+        ``"builtin:NAME"`` or the path.
+    base_dir : Path or None
+        The file's folder (None for a built-in), for relative references inside it.
+
+    Raises
+    ------
+    InputError
+        Unknown name, unreadable file or invalid TOML, naming the source.
+    """
     text_name = str(name_or_path)
-    builtin = _builtin_dir() / f"{text_name}.toml"
+    prefix = f"{option}: " if option else ""
+    builtin = builtin_dir / f"{text_name}.toml"
     if not text_name.endswith(".toml") and builtin.is_file():
-        source = f"builtin:{text_name}"
-        text = builtin.read_text(encoding="utf-8")
-        base_dir = None
+        source, text, base_dir = f"builtin:{text_name}", builtin.read_text(encoding="utf-8"), None
     else:
         path = Path(text_name)
         if not path.is_file():
-            names = ", ".join(builtin_scenarios())
+            names = ", ".join(builtin_names)
             raise InputError(
-                f"unknown scenario {text_name!r}: expected a built-in name ({names}) or the path of a TOML file"
+                f"{prefix}unknown {kind} {text_name!r}: expected a built-in name ({names}) or the path of a TOML file"
             )
-        source = str(path)
+        source, base_dir = str(path), path.parent
         try:
             text = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise InputError(f"{source}: cannot read the file ({exc})") from None
-        base_dir = path.parent
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{source}: not valid TOML ({exc})") from None
+    return data, source, base_dir
+
+
+def _read_raw(name_or_path: str | Path, _seen: tuple = ()) -> tuple[dict, str]:
+    data, source, base_dir = read_named_toml(name_or_path, _builtin_dir(), "scenario", builtin_scenarios())
     if source in _seen:
         raise InputError(f"{source}: 'extends' forms a cycle ({' -> '.join(_seen + (source,))})")
     parent = data.get("extends")

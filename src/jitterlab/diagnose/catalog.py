@@ -54,7 +54,7 @@ import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 
-from jitterlab.config import param, parse_section
+from jitterlab.config import param, parse_section, read_named_toml
 from jitterlab.errors import InputError
 
 __all__ = [
@@ -367,24 +367,5 @@ def load_catalog(name_or_path: str | Path = "hst") -> Catalog:
     >>> sorted(cat.sources)[:3]
     ['aperture_door', 'data_recorders', 'fine_guidance_sensors']
     """
-    text_name = str(name_or_path)
-    builtin = _builtin_dir() / f"{text_name}.toml"
-    if not text_name.endswith(".toml") and builtin.is_file():
-        where, text = f"builtin:{text_name}", builtin.read_text(encoding="utf-8")
-    else:
-        path = Path(text_name)
-        if not path.is_file():
-            raise InputError(
-                f"--catalog: unknown catalog {text_name!r}: expected a built-in name "
-                f"({', '.join(builtin_catalogs())}) or the path of a TOML file"
-            )
-        where = str(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"{where}: cannot read the catalog ({exc})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{where}: not valid TOML ({exc})") from None
+    data, where, _ = read_named_toml(name_or_path, _builtin_dir(), "catalog", builtin_catalogs(), option="--catalog")
     return parse_catalog(data, where)

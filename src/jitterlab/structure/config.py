@@ -128,7 +128,10 @@ class StructureConfig:
                                  source="EST: 0.005-0.02 for deployed arrays (hst-parameters.md §3.2)")
     damping_ratios: tuple[float, ...] = param((), ge=0.0, lt=1.0, estimate=True,
                                               doc="per-mode damping of the first flexible modes, overriding "
-                                              "damping_ratio for as many modes as given")
+                                              "damping_ratio for as many modes as given",
+                                              source="EST: empty by default (every mode takes damping_ratio); for "
+                                              "measured values, e.g. from the transfer-function test "
+                                              "(jitterlab.telemetry.transfer), as hst-parameters.md §3.2 has none")
 
     def __post_init__(self):
         if len(self.telescope_inertia) != 9:
