@@ -216,3 +216,71 @@ def test_first_phase1_design_limit_cycles_under_saturation_and_the_second_does_n
     lc = res["phase1-initial"]
     assert lc.detected and 7.0 < lc.period_s < 11.0 and lc.amplitude > 1e-6   # sustained, ≈0.1 Hz
     assert not res["phase1"].detected
+
+
+# --- initial state: the closed loop's equilibrium under the first sample's loads -------------
+
+def _const_loads(p, n):
+    loads = np.zeros((n, p.n_loads))
+    loads[:, 0] = 0.02      # a static modal load (e.g. thermal bending) present from t = 0
+    loads[:, 2] = -0.01
+    dtau = np.zeros((n, 3))
+    dtau[:, 1] = 1e-3       # and a constant body torque (gravity gradient, say)
+    return loads, dtau
+
+
+@pytest.mark.parametrize("nonlinear", [False, True])
+def test_equilibrium_start_gives_a_flat_response_to_a_constant_load(setup, nonlinear):
+    p, dp, k = setup
+    n = 4000
+    t = np.arange(n) * DT
+    loads, dtau = _const_loads(p, n)
+    eq = simulate_closed_loop(dp, k, t, loads=loads, torque_disturbance=dtau, initial="equilibrium",
+                              nonlinear=nonlinear)
+    rest = simulate_closed_loop(dp, k, t, loads=loads, torque_disturbance=dtau, nonlinear=nonlinear)
+    for a in ("V1", "V2", "V3"):
+        th_eq = eq[f"attitude_{a}"].values
+        th_rest = rest[f"attitude_{a}"].values
+        # from rest the step rings (a physical start-up transient, ≫ 1e-9 rad) ...
+        swing_rest = np.ptp(th_rest)
+        # ... from the fixed point nothing moves: only rounding of (I − A)⁻¹ B u0 (1e-12 relative)
+        assert np.ptp(th_eq) < 1e-9 * swing_rest, a
+        assert np.ptp(eq[f"torque_{a}"].values) < 1e-9 * max(np.ptp(rest[f"torque_{a}"].values), 1e-30), a
+    assert swing_rest > 0
+    # the integrator holds the attitude at zero and the torque balances the body torque
+    assert np.max(np.abs(eq.attitude_V2.values)) < 1e-12
+    assert eq.torque_V2.values[0] == pytest.approx(-1e-3, rel=1e-9)
+    # from rest the lightly damped modes (ζ = 0.005) still ring after 100 s: torque swings ≫ 1 mN·m
+    assert np.ptp(rest.torque_V2.values[n // 2:]) > 10 * 1e-3
+    assert eq.attrs["initial_state"] == "equilibrium" and rest.attrs["initial_state"] == "rest"
+
+
+def test_equilibrium_start_makes_a_slow_periodic_load_periodic_from_the_first_cycle(setup):
+    p, dp, k = setup
+    P = 200.0                       # [s] load period, ≫ the loop's ~30 s slowest time constant
+    n = int(round(2 * P / DT))
+    t = np.arange(n) * DT
+    loads = np.zeros((n, p.n_loads))
+    # a large static part plus a slow periodic part (like thermal bending around the orbit)
+    loads[:, 0] = 0.02 + 0.005 * np.cos(2 * np.pi * t / P)
+    eq = simulate_closed_loop(dp, k, t, loads=loads, initial="equilibrium")
+    rest = simulate_closed_loop(dp, k, t, loads=loads)
+    m = n // 2
+    for key in ("attitude_V2", "torque_V2"):
+        x, r = eq[key].values, rest[key].values
+        # cycle 1 vs cycle 2: from rest the step of the static load rings the 0.11 Hz mode
+        # (ζ = 0.005, ~300 s decay) into the second cycle; from the fixed point only the
+        # quasi-static lag of the slow part is missing, three orders of magnitude less
+        # (measured ratio ~1e-3 for the attitude, 3e-4 for the torque)
+        d_eq = np.max(np.abs(x[:m] - x[m:2 * m]))
+        d_rest = np.max(np.abs(r[:m] - r[m:2 * m]))
+        assert d_eq < 1e-2 * d_rest, key
+        # and cycle 2 of the equilibrium start stays within its own swing of cycle 1
+        assert d_eq <= np.ptp(x[m:]) * 1.0 + 1e-12, key
+
+
+def test_initial_state_option_is_checked(setup):
+    p, dp, k = setup
+    t = np.arange(10) * DT
+    with pytest.raises(InputError, match="initial"):
+        simulate_closed_loop(dp, k, t, initial="periodic-ish")

@@ -222,6 +222,9 @@ class ControlConfig:
     simulation_duration: float = param(0.0, unit="s", ge=0.0, doc="closed-loop simulation length [s] "
                                        "(0: the loads' span, else one orbit, else 600 s)")
     nonlinear: bool = param(False, doc="simulate with the nonlinear elements (step-by-step path)")
+    initial_state: str = param("equilibrium", choices=("equilibrium", "rest"),
+                               doc="closed-loop simulation start: 'equilibrium' = the loop's fixed point "
+                                   "under the first sample's loads (no start-up transient), 'rest' = from zero")
     transition_duration: float = param(300.0, unit="s", gt=0.0,
                                        doc="time after a terminator crossing labelled 'transition' [s]",
                                        source="PUB: paper, transition events lasted 3-5 min")

@@ -3,7 +3,8 @@
 Signature for the chain (and users)::
 
     simulate_closed_loop(plant, controller, t, loads=None, torque_disturbance=None,
-                         sensors=None, actuators=None, nonlinear=False, seed=None) -> xarray.Dataset
+                         sensors=None, actuators=None, nonlinear=False, seed=None,
+                         initial="rest") -> xarray.Dataset
 
 ``plant`` is a `jitterlab.control.plant.Plant` (discretised here at the controller's rate) or a
 `DiscretePlant`; ``t`` [s] is uniformly spaced at the controller's period; ``loads`` is an
@@ -30,6 +31,7 @@ Offers
 ------
 simulate_closed_loop    the function above
 sensor_noise            white attitude/rate noise histories from a SensorConfig
+InitialState, equilibrium_state   the loop's fixed point under the first sample's loads
 LimitCycle, detect_limit_cycle   sustained oscillation: amplitude, period, growth ratio
 
 References
@@ -56,7 +58,7 @@ from jitterlab.control.sensors import sensor_noise
 from jitterlab.errors import InputError
 
 __all__ = ["simulate_closed_loop", "sensor_noise", "LimitCycle", "detect_limit_cycle",
-           "linear_response", "nonlinear_response"]
+           "linear_response", "nonlinear_response", "InitialState", "equilibrium_state"]
 
 
 def _check_inputs(dplant, t, loads, torque_disturbance, dt):
@@ -179,7 +181,8 @@ def _lin_kernel(a00, a01, a10, a11, g0, g1, r0, r1, r2, Ac, Bc, Cc, loads, phiL,
         co[2] = o2
 
 
-def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads, dtau, n_theta, n_omega):
+def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads, dtau, n_theta, n_omega,
+                    x0=None):
     """The linear closed loop, exploiting the plant's modal structure.
 
     The exactly discretised plant is diagonal in its modes (2×2 blocks, `DiscretePlant`), and
@@ -187,6 +190,11 @@ def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads
     So one step costs O(n·k) for the loads' generalised force f = Φ_loadsᵀF (skipping loads that
     are zero at that step), O(n) for the modes and O(n_c²) for the controller, instead of the
     O((2n + n_c)² + (2n + n_c)·k) of a dense state-space step.
+
+    Parameters
+    ----------
+    x0 : InitialState, optional
+        Initial modal coordinates, rates and controller states (None: at rest).
 
     Returns
     -------
@@ -198,9 +206,10 @@ def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads
     R = np.ascontiguousarray(P.phi_rot)
     N = loads.shape[0]
     n = P.n_modes
-    q = np.zeros(n)
-    v = np.zeros(n)
-    xc = np.zeros((3, Ac.shape[1]))
+    if x0 is None:
+        q, v, xc = np.zeros(n), np.zeros(n), np.zeros((3, Ac.shape[1]))
+    else:
+        q, v, xc = x0.q.copy(), x0.v.copy(), x0.xc.copy()
     Ad, gm = dplant.Ad, dplant.gamma
     coef = tuple(np.ascontiguousarray(x) for x in (Ad[:, 0, 0], Ad[:, 0, 1], Ad[:, 1, 0], Ad[:, 1, 1],
                                                     gm[:, 0], gm[:, 1], R[0], R[1], R[2]))
@@ -216,14 +225,15 @@ def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads
 
 @numba.njit(cache=True)
 def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th, n_om,
-               lsb_th, lsb_om, lsb_tau, tau_max, fric, fric_eps, Iw, wheel0, dt):  # pragma: no cover - compiled
+               lsb_th, lsb_om, lsb_tau, tau_max, fric, fric_eps, Iw, wheel0, dt,
+               q0, v0, xc0):  # pragma: no cover - compiled
     N = loads.shape[0]
     n = Ad.shape[0]
     k = loads.shape[1]
     nc = Ac.shape[1]
-    q = np.zeros(n)
-    v = np.zeros(n)
-    xc = np.zeros((3, nc))
+    q = q0.copy()
+    v = v0.copy()
+    xc = xc0.copy()
     xc2 = np.zeros(nc)
     W = wheel0.copy()
     th = np.zeros((N, 3))
@@ -303,8 +313,10 @@ def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th
 
 def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, loads, dtau, n_theta, n_omega,
                        actuators: ActuatorConfig | None = None, sensors: SensorConfig | None = None,
-                       anti_windup: bool = True):
+                       anti_windup: bool = True, x0=None):
     """Step-by-step closed loop with the nonlinear elements (see the module docstring).
+
+    `x0` (an `InitialState`, None: at rest) is the initial plant and controller state.
 
     With `anti_windup`, the PID integrator is held while the torque is saturated and its next
     step would push it further into the limit (conditional integration; Åström & Hägglund,
@@ -320,6 +332,11 @@ def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, lo
     act = actuators if actuators is not None else ActuatorConfig(torque_limit=np.inf)
     sen = sensors if sensors is not None else SensorConfig(gyro_arw=0.0, fgs_noise=0.0)
     fric_eps = 1e-3  # rad/s: regularisation of sign(Ω) in the Coulomb friction
+    n = dplant.plant.n_modes
+    if x0 is None:
+        q0, v0, xc0 = np.zeros(n), np.zeros(n), np.zeros((3, Ac.shape[1]))
+    else:
+        q0, v0, xc0 = x0.q, x0.v, x0.xc
     return _nl_kernel(np.ascontiguousarray(dplant.Ad), np.ascontiguousarray(dplant.gamma),
                       np.ascontiguousarray(dplant.plant.phi_rot), np.ascontiguousarray(dplant.plant.phi_loads),
                       Ac, Bc, Cc, integ,
@@ -327,12 +344,89 @@ def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, lo
                       np.ascontiguousarray(n_theta), np.ascontiguousarray(n_omega),
                       float(sen.fgs_lsb), float(sen.gyro_lsb), float(act.torque_lsb), float(act.torque_limit),
                       float(act.friction_torque), fric_eps, float(act.wheel_inertia),
-                      np.full(3, float(act.wheel_bias_speed)), float(dplant.dt))
+                      np.full(3, float(act.wheel_bias_speed)), float(dplant.dt),
+                      np.ascontiguousarray(q0, dtype=float), np.ascontiguousarray(v0, dtype=float),
+                      np.ascontiguousarray(xc0, dtype=float))
+
+
+@dataclasses.dataclass(frozen=True)
+class InitialState:
+    """Initial state of the closed loop in the simulation kernels' layout.
+
+    Attributes
+    ----------
+    q, v : ndarray (n,)
+        Modal coordinates [m·√kg] and their rates of the plant's modes.
+    xc : ndarray (3, m)
+        Per-axis controller states, padded as `DiscreteController.axis_blocks`.
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    xc: np.ndarray
+
+
+def equilibrium_state(dplant: DiscretePlant, controller: DiscreteController, loads0, dtau0=None,
+                      cl=None) -> InitialState:
+    """The closed loop's fixed point under constant loads and torque disturbance.
+
+    For the discrete loop x_{k+1} = A x_k + B u (`closed_loop`), a constant input u0 is held by
+    x0 = (I − A)⁻¹ B u0, exact because the loop is stable (all eigenvalues of A inside the unit
+    circle, so I − A is regular even with rigid-body modes and an integrator). Started there, a
+    constant load gives a constant response from t = 0 instead of the start-up transient of a
+    step from rest; the flexible modes carry their static deflection, the rigid rotation and the
+    integrator cancel its attitude.
+
+    Parameters
+    ----------
+    dplant : DiscretePlant
+    controller : DiscreteController
+    loads0 : array_like (k,) [N or N·m]
+        The loads of the first sample.
+    dtau0 : array_like (3,), optional [N·m]
+        Body torque disturbance of the first sample.
+    cl : ClosedLoop, optional
+        Already assembled closed loop (saves the assembly).
+
+    Returns
+    -------
+    InitialState
+
+    Examples
+    --------
+    >>> from jitterlab.control.config import ReferencePlantConfig, ControllerConfig
+    >>> from jitterlab.control.plant import build_plant, reference_modal_model
+    >>> from jitterlab.control.controllers import design_controller
+    >>> p = discretize_plant(build_plant(reference_modal_model(ReferencePlantConfig())), 0.025)
+    >>> k = design_controller(ControllerConfig(), "baseline", p.plant.inertia, 0.025)
+    >>> x0 = equilibrium_state(p, k, np.zeros(0), [0.0, 1e-3, 0.0])
+    >>> bool(np.all(x0.v == 0) or np.allclose(x0.v, 0, atol=1e-15))   # at rest at equilibrium
+    True
+    """
+    if cl is None:
+        cl = closed_loop(dplant, controller)
+    A = np.asarray(cl.sys.A)
+    B = np.asarray(cl.sys.B)
+    k = dplant.plant.n_loads
+    u0 = np.zeros(B.shape[1])
+    u0[:k] = np.asarray(loads0, dtype=float).reshape(k)
+    if dtau0 is not None:
+        u0[k:k + 3] = np.asarray(dtau0, dtype=float).reshape(3)
+    x = np.linalg.solve(np.eye(A.shape[0]) - A, B @ u0)
+    n = dplant.plant.n_modes
+    m = max(s.nstates for s in controller.axis_systems)
+    xc = np.zeros((3, m))
+    off = 2 * n
+    for a, s in enumerate(controller.axis_systems):
+        xc[a, :s.nstates] = x[off:off + s.nstates]
+        off += s.nstates
+    return InitialState(q=x[:n].copy(), v=x[n:2 * n].copy(), xc=xc)
 
 
 def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, torque_disturbance=None,
                          sensors: SensorConfig | None = None, actuators: ActuatorConfig | None = None,
-                         nonlinear: bool = False, seed: int | None = None) -> xr.Dataset:
+                         nonlinear: bool = False, seed: int | None = None,
+                         initial: str = "rest") -> xr.Dataset:
     """Simulate the closed pointing loop at the control rate (see the module docstring).
 
     Parameters
@@ -351,6 +445,13 @@ def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, t
         Step-by-step path with the nonlinear elements.
     seed : int, optional
         Noise seed (default ``sensors.seed``).
+    initial : {"rest", "equilibrium"}
+        Initial state. ``"rest"``: plant and controller at zero, so loads already present at
+        t[0] act as a step (a start-up transient). ``"equilibrium"``: the closed loop's fixed
+        point under the loads and torque disturbance of the first sample (`equilibrium_state`;
+        on the nonlinear path the wheel friction at the initial wheel speed is included in the
+        torque), so a constant load gives a flat response from t[0] and a slowly varying one
+        starts on its quasi-static response. The chain uses ``"equilibrium"``.
 
     Returns
     -------
@@ -389,13 +490,23 @@ def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, t
         n_th, n_om = sensor_noise(sensors, n, dt, seed)
     else:
         n_th, n_om = np.zeros((n, 3)), np.zeros((n, 3))
+    if initial not in ("rest", "equilibrium"):
+        raise InputError(f"initial: expected 'rest' or 'equilibrium', got {initial!r}")
     cl = closed_loop(dplant, controller)  # refuses an unstable design
     G = dplant.plant.gyro_axes
+    x0 = None
+    if initial == "equilibrium":
+        d0 = dtau[0].copy()
+        if nonlinear and actuators is not None and actuators.friction_torque > 0:
+            # same regularised friction as the kernel, at the initial wheel speed, on the body
+            d0 += actuators.friction_torque * np.tanh(actuators.wheel_bias_speed / 1e-3)
+        x0 = equilibrium_state(dplant, controller, loads[0], d0, cl=cl)
     if nonlinear:
-        th, om, tau, ws = nonlinear_response(dplant, controller, loads, dtau, n_th, n_om, actuators, sensors)
+        th, om, tau, ws = nonlinear_response(dplant, controller, loads, dtau, n_th, n_om, actuators, sensors,
+                                             x0=x0)
         path = "nonlinear (step-by-step)"
     else:
-        th, om, tau = linear_response(dplant, controller, loads, dtau, n_th, n_om)
+        th, om, tau = linear_response(dplant, controller, loads, dtau, n_th, n_om, x0=x0)
         ws = None
         path = "linear (modal recursion)"
     data = {}
@@ -409,7 +520,7 @@ def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, t
         data[f"gyro_{j + 1}"] = ("time", om @ G[j], {"units": "rad/s", "long_name": f"gyro {j + 1} rate"})
     return xr.Dataset(data, coords={"time": ("time", t, {"units": "s"})},
                       attrs={"controller": controller.name, "path": path, "dt_s": dt,
-                             "closed_loop_spectral_radius": cl.spectral_radius})
+                             "closed_loop_spectral_radius": cl.spectral_radius, "initial_state": initial})
 
 
 @dataclasses.dataclass(frozen=True)

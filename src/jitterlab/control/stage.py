@@ -223,7 +223,7 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
             loads = np.column_stack([np.interp(t, th, F[:, j], left=0.0, right=F[-1, j])
                                      for j in range(F.shape[1])]) if F.shape[1] else None
         sim = simulate_closed_loop(dplant, k, t, loads=loads, sensors=cfg.sensors, actuators=cfg.actuators,
-                                   nonlinear=cfg.nonlinear)
+                                   nonlinear=cfg.nonlinear, initial=cfg.initial_state)
         ph = _phases(t, orbit, cfg.transition_duration)
         if ph is not None:
             sim["phase"] = ("time", ph, {"long_name": "orbital phase (transition, day, night)"})
@@ -234,6 +234,7 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
         summary["simulation"] = {
             "controller": cfg.active,
             "path": sim.attrs["path"],
+            "initial_state": cfg.initial_state,
             "duration_s": float(t[-1] - t[0]),
             "steps": int(n),
             "loads": "loads stage" if hist is not None else "none (sensor noise only)",
