@@ -2,21 +2,17 @@
 
 Writes ``DIR/summary.json``, ``DIR/results.nc``, ``DIR/figures/*.png`` and ``DIR/report.html``.
 All of them are first written into a staging directory beside ``DIR`` and moved into place only
-when every one exists, so a failure leaves nothing half-written (and no new ``DIR``).
+when every one exists (`jitterlab.io.staged_directory`), so a failure leaves nothing
+half-written (and no new ``DIR``).
 """
 
 from __future__ import annotations
 
-import contextlib
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import typer
 
 from jitterlab.cli._common import emit_json, progress, stderr_console
-
 
 _CMP_KEYS = ("fraction_within_requirement", "worst_window_rms_arcsec", "rms_arcsec", "peak_arcsec")
 
@@ -34,12 +30,6 @@ def _compare_controllers(result, advance) -> dict:
             advance(0, description=f"controller {name} on the same loads")
             out[name] = rerun(result, {"control.active": name})
     return out
-
-
-def _umask() -> int:
-    current = os.umask(0)
-    os.umask(current)
-    return current
 
 
 def _diagnosis_summary(diag) -> dict:
@@ -78,16 +68,10 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
     comparisons : dict, optional
         Controller name -> ChainResult with that controller, for the report's jitter figure.
     """
-    from jitterlab.errors import InputError
-    from jitterlab.io import write_json
+    from jitterlab.io import staged_directory, write_json
 
     out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"--out: {out_dir} exists and is not a directory")
-    parent = out_dir.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=parent))
-    try:
+    with staged_directory(out_dir) as stage:
         summary = result.summary() | dict(extra or {})
         result.dataset().to_netcdf(stage / "results.nc")
         write_json(stage / "summary.json", summary)
@@ -96,17 +80,7 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
 
             write_report(result, stage, summary=summary, diagnosis_html=diagnosis_html, comparisons=comparisons)
         rel = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
-        mode = 0o666 & ~_umask()  # temporary files are private (0600); results get the usual mode
-        for r in rel:
-            os.chmod(stage / r, mode)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        for r in rel:  # same file system: each move is an atomic rename
-            (out_dir / r).parent.mkdir(parents=True, exist_ok=True)
-            os.replace(stage / r, out_dir / r)
-        return [out_dir / r for r in rel]
-    finally:
-        with contextlib.suppress(OSError):
-            shutil.rmtree(stage)
+    return [out_dir / r for r in rel]
 
 
 def register(app: typer.Typer) -> None:
