@@ -158,6 +158,18 @@ def test_paper_check_of_the_identified_modes():
     assert row(1.0, {"0.1116": True, "0.1244": False}) == "fail"
 
 
+def test_paper_check_of_the_controller_improvement():
+    def row(f1, w1):
+        doc = {"scenario": "hst-1990-phase1", "controllers_compared": {
+            "baseline": {"fraction_within_requirement": 0.06, "worst_window_rms_arcsec": 0.34, "flown": False},
+            "phase1": {"fraction_within_requirement": f1, "worst_window_rms_arcsec": w1, "flown": True}}}
+        return _rows(doc)["improvement over the baseline controller"].status
+
+    assert row(0.12, 0.096) == "pass"
+    assert row(0.05, 0.096) == "fail" and row(0.12, 0.5) == "fail"
+    assert _rows({"scenario": "hst-1990-phase1"})["improvement over the baseline controller"].status == "n/a"
+
+
 def test_paper_checks_missing_numbers_are_not_passes():
     rows = paper_checks({"scenario": "hst-1990"})
     assert rows and all(r.status == "n/a" and r.ours == "n/a" for r in rows)

@@ -149,6 +149,24 @@ def _modes_recovered(doc):
     return PaperCheck("analyze recovers the model's modes", paper, txt, "pass" if ok else "fail")
 
 
+def _improves_on_baseline(doc):
+    """The flown controller against the baseline flown on the same loads (controllers_compared)."""
+    paper = "the control-system changes attenuated the disturbance (before/after)"
+    cmp_ = _get(doc, "controllers_compared") or {}
+    base = cmp_.get("baseline")
+    flown = next((k for k, v in cmp_.items() if isinstance(v, Mapping) and v.get("flown")), None)
+    if not isinstance(base, Mapping) or flown is None or flown == "baseline":
+        return PaperCheck("improvement over the baseline controller", paper, "n/a", "n/a")
+    f0, f1 = _num(base.get("fraction_within_requirement")), _num(cmp_[flown].get("fraction_within_requirement"))
+    w0, w1 = _num(base.get("worst_window_rms_arcsec")), _num(cmp_[flown].get("worst_window_rms_arcsec"))
+    if None in (f0, f1, w0, w1):
+        return PaperCheck("improvement over the baseline controller", paper, "n/a", "n/a")
+    txt = (f"{flown}: worst window {w1:.3g} vs {w0:.3g} arcsec, within {100 * f1:.1f} % vs {100 * f0:.1f} % "
+           "(baseline on the same loads)")
+    return PaperCheck("improvement over the baseline controller", paper, txt,
+                      "pass" if f1 > f0 and w1 < w0 else "fail")
+
+
 _ORBIT = [
     _range_check("orbital period", "~96.9 min at 330 n mi", "orbit.period_s", 96.5 * 60, 97.3 * 60,
                  fmt="{:.1f} s"),
@@ -165,8 +183,9 @@ CHECKS: dict[str, list[Callable[[Mapping], PaperCheck]]] = {
     "hst-1990": _ORBIT + _THERMAL + [_peak_transition, _dominant("V1", 0.1, 0.03), _dominant("V2", 0.1, 0.03),
                                      _dominant("V3", 0.6, 0.1), _beating, _modes_recovered,
                                      _blames_arrays],
-    "hst-1990-phase1": _ORBIT + [_within(0.5, "for a larger part of the orbit than the baseline")],
-    "hst-1990-phase3": _ORBIT + [_within(0.90, "for ~95 % of the orbit")],
+    "hst-1990-phase1": _ORBIT + [_improves_on_baseline],
+    # "~95 %" read as at least 90 %.
+    "hst-1990-phase3": _ORBIT + [_within(0.90, "for ~95 % of the orbit"), _improves_on_baseline],
     "hst-1993": [_within(0.95, "for >= 95 % of the orbit"), _worst_below(0.012)],
 }
 
