@@ -281,3 +281,21 @@ def test_compensators_meet_the_issue_targets_on_the_coupled_structure():
     assert c["phase3"]["sensitivity_db"][i06] <= c["baseline"]["sensitivity_db"][i06] - 10.0
     for n in ("baseline", "phase1", "phase3"):
         assert abs(c[n]["gain_margin_db"]) >= 6.0 and c[n]["phase_margin_deg"] >= 30.0, n
+
+
+@pytest.mark.slow
+def test_phase3_attenuates_the_second_out_of_plane_pair_more_than_phase1():
+    """phase3's wider 0.11 Hz filter (ζ 0.3) and narrower 0.62 Hz filter (ζ 0.06) lower |S| at the
+    0.226/0.236 Hz out-of-plane pair that the drum slips ring, instead of raising it above phase1's."""
+    from jitterlab.config import load_scenario
+    from jitterlab.control import control_summary
+
+    res = control_summary(load_scenario("hst-1990"))
+    f = res.analyses["phase3"].response.f_hz
+    i = np.argmin(np.abs(f - 0.236))
+    s3 = 20 * np.log10(np.abs(res.analyses["phase3"].response.sensitivity[i]))
+    s1 = 20 * np.log10(np.abs(res.analyses["phase1"].response.sensitivity[i]))
+    # measured: phase3 −11.7 dB, phase1 −9.3 dB on V2 (the former ζ 0.2 / 0.12 pair: −6.5 dB)
+    assert np.all(s3 <= s1 - 1.5), (s3, s1)
+    c = res.summary["controllers"]["phase3"]
+    assert c["gain_margin_db"] >= 6.0 and c["phase_margin_deg"] >= 30.0
