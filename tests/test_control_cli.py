@@ -152,3 +152,27 @@ def test_run_stage_labels_orbital_phases_for_the_pointing_stage(tmp_path):
                                                     "control.simulation_duration": "300 s"}), {"orbit": orbit})
     assert nl.summary["simulation"]["path"].startswith("nonlinear")
     assert set(nl.summary["simulation"]["limit_cycles"]) == {"V1", "V2", "V3"}
+
+
+def test_run_stage_starts_at_equilibrium_so_a_load_present_from_t0_does_not_ring(toy, tmp_path):
+    """The chain's start: a constant load from t = 0 (static thermal bending) gives no transient
+    with the default initial_state = 'equilibrium'; initial_state = 'rest' keeps the step."""
+    from jitterlab.control import run_stage
+
+    t = np.arange(0.0, 121.0, 0.5)
+    f = np.full(t.size, 0.1)        # constant generalised force on the 0.11 Hz mode from t = 0
+    da = xr.DataArray(f[:, None], dims=("time", "load_dof"), coords={"time": t, "load_dof": ["mode 4:modal"]})
+    up = {"loads": types.SimpleNamespace(forces=da)}
+    eq = run_stage(load_scenario(str(toy)), up)
+    assert eq.summary["simulation"]["initial_state"] == "equilibrium"
+    rest_toml = tmp_path / "rest.toml"
+    rest_toml.write_text(toy.read_text().replace("[control]\n", "[control]\ninitial_state = \"rest\"\n", 1))
+    rest = run_stage(load_scenario(str(rest_toml)), up)
+    assert rest.summary["simulation"]["initial_state"] == "rest"
+    p_eq = eq.summary["simulation"]["peak_attitude_arcsec"]["V2"]
+    p_rest = rest.summary["simulation"]["peak_attitude_arcsec"]["V2"]
+    p_noise = run_stage(load_scenario(str(toy)), {}).summary["simulation"]["peak_attitude_arcsec"]["V2"]
+    # from rest the 0.1 N step rings the mode (0.6 arcsec, ≫ the 2 mas sensor-noise floor); at
+    # equilibrium the load adds nothing to the noise response (linear: the load part is flat)
+    assert p_rest > 100 * p_noise
+    assert abs(p_eq - p_noise) < 1e-6 * p_rest
