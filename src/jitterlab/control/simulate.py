@@ -27,6 +27,12 @@ quantisation, torque saturation and Coulomb friction of the reaction wheels (a w
 regularised sign, speed integrated at the control rate). With those elements off the two paths
 agree to rounding.
 
+Initial state (``initial``): ``"rest"`` starts plant and controller at zero, so loads already
+present at t[0] (the static thermal bending of an orbit record) act as a step and ring the
+lightly damped modes for minutes; ``"equilibrium"`` (the chain's choice, ``[control]
+initial_state``) starts at the closed loop's fixed point under the first sample's loads,
+x0 = (I − A)⁻¹ B u0 (`equilibrium_state`), on both paths.
+
 Offers
 ------
 simulate_closed_loop    the function above
