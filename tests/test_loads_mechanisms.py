@@ -187,3 +187,32 @@ def test_thermal_dataset_missing_case_is_an_input_error():
     ds = _fake_thermal_dataset(20.0, 8.0).sel(case=["seams_away"])
     with pytest.raises(InputError, match="seams_toward"):
         boom_thermal_from_dataset(ds, LoadsConfig())
+
+
+def test_a_drum_slip_steps_the_tip_loads_by_the_released_tension(sa1):
+    """The path from a drum slip to the pointing (calibration of issue 9): a slip releases the
+    drum torque step τ = 2 r ΔT, so each blanket's tension changes by ΔT = τ/(2r); each of its
+    two boom tips takes ΔT/2 along the boom and, through the boom-to-blanket offset e, ΔT e/(2L)
+    out of plane (+V3 at array rotation 0). That out-of-plane step drives the 0.11 Hz and
+    0.23 Hz out-of-plane modes: with e = 0 the chain's hst-1990 V2 rms falls from 0.065 to
+    0.002 arcsec."""
+    cfg, r = sa1
+    t = r.time
+    dofs = list(r.load_dofs)
+    col_n = r.loads[:, dofs.index("+V2/fwd/boom-outboard-tip:V3")]
+    col_a = r.loads[:, dofs.index("+V2/fwd/boom-outboard-tip:V1")]
+    slips = [e for e in r.slip_events if e["mechanism"] == "+V2/drum"]
+    # isolated slips (no other slip within 5 s), so the step is one event's
+    times = np.array([e["t_s"] for e in r.slip_events])
+    iso = [e for e in slips if np.sum(np.abs(times - e["t_s"]) < 5.0) == 1][:8]
+    assert len(iso) >= 3
+    for e in iso:
+        before = np.interp(e["t_s"] - 0.3, t, col_n), np.interp(e["t_s"] - 0.3, t, col_a)
+        after = (np.interp(e["t_s"] + e["duration_s"] + 0.3, t, col_n),
+                 np.interp(e["t_s"] + e["duration_s"] + 0.3, t, col_a))
+        dT = abs(e["load_step"]) / (2 * cfg.drum.radius)
+        # 10 %: the thermal tip force drifts ≲ 1e-4 N over the 1 s and the drum rings after the
+        # slip (ζ = 0.05 at ≈1.4 Hz), so the post-slip sample is not exactly settled
+        np.testing.assert_allclose(abs(after[0] - before[0]), 0.5 * dT * cfg.tension_offset / cfg.boom_length,
+                                   rtol=0.1)
+        np.testing.assert_allclose(abs(after[1] - before[1]), 0.5 * dT, rtol=0.1)
