@@ -284,10 +284,11 @@ def _builtin_dir():
 def builtin_scenarios() -> dict[str, str]:
     """Names of the built-in scenarios with their one-line descriptions, sorted by name."""
     out = {}
-    for entry in sorted(_builtin_dir().iterdir(), key=lambda e: e.name):
-        if entry.name.endswith(".toml"):
-            data = tomllib.loads(entry.read_text(encoding="utf-8"))
-            out[entry.name[: -len(".toml")]] = str(data.get("description", "")).strip().splitlines()[0] if data.get("description") else ""
+    entries = [e for e in _builtin_dir().iterdir() if e.name.endswith(".toml")]
+    for entry in sorted(entries, key=lambda e: e.name[: -len(".toml")]):
+        data = tomllib.loads(entry.read_text(encoding="utf-8"))
+        desc = str(data.get("description", "")).strip()
+        out[entry.name[: -len(".toml")]] = desc.splitlines()[0] if desc else ""
     return out
 
 
