@@ -95,12 +95,35 @@ def test_builtin_scenarios_are_listed():
         assert load_scenario(n).name == n
 
 
+#: Checks against the paper that the built-in scenarios meet (jitterlab.report.paper). The
+#: others are known gaps, reported in the report's table: the hst-1990 transition peak (0.41 vs
+#: 0.1-0.2 arcsec) and the phase3 fraction within 0.007 arcsec (0.73 vs ~0.95).
+MEETS_PAPER = {
+    "hst-1990": ["orbital period", "penumbra, one crossing", "largest boom gradient", "dominant frequency V1",
+                 "dominant frequency V2", "dominant frequency V3", "beat period",
+                 "analyze recovers the model's modes", "diagnosis of the simulated telemetry"],
+    "hst-1990-phase1": ["improvement over the baseline controller"],
+    "hst-1990-phase3": ["improvement over the baseline controller"],
+    "hst-1993": ["fraction of orbit within 0.007 arcsec", "worst windowed LOS rms"],
+}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["hst-1990", "hst-1990-phase1", "hst-1990-phase3", "hst-1993"])
-def test_full_builtin_scenario_runs(tmp_path, capsys, name):
-    rc = main(["run", name, "--out", str(tmp_path / name), "--json"])
-    doc = json.loads(capsys.readouterr().out)
-    assert rc == 0 and doc["scenario"] == name
+@pytest.mark.parametrize("name", sorted(MEETS_PAPER))
+def test_full_builtin_scenario_runs_and_meets_the_paper(tmp_path, capsys, name):
+    from jitterlab.report import paper_checks
+
+    out = tmp_path / name
+    rc = main(["run", name, "--out", str(out), "--json"])
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err[-2000:]
+    doc = json.loads(cap.out)
+    assert doc["scenario"] == name and doc["stages_missing"] == []
     for key in ("requirement_arcsec", "window_s", "rms_arcsec", "peak_arcsec", "fraction_within_requirement",
                 "worst_window_rms_arcsec"):
         assert key in doc["pointing"]
+    assert set(doc["dominant_frequencies_hz"]) == {"V1", "V2", "V3"} and doc["modes"]
+    rows = {r.quantity: r for r in paper_checks(doc)}
+    for q in MEETS_PAPER[name]:
+        assert rows[q].status == "pass", (q, rows[q])
+    assert "data:image/png;base64," in (out / "report.html").read_text()
