@@ -240,3 +240,20 @@ def test_rerun_reuses_the_upstream_stages(hst, monkeypatch):
     assert other.scenario.name == hst.name
     with pytest.raises(InputError, match="from_stage"):
         chain.rerun(base, {}, from_stage="nope")
+
+
+def test_transition_peaks_use_only_the_transition_samples(hst):
+    from jitterlab.constants import ARCSEC
+
+    t = np.arange(0.0, 100.0, 0.5)
+    phase = np.where((t >= 20) & (t < 40), "transition", "day")
+    v2 = np.where(phase == "transition", 0.15 * np.sin(2 * np.pi * 0.1 * t), 0.0) * ARCSEC
+    v2[-1] = 0.5 * ARCSEC  # a day-time excursion larger than the transition's: not counted
+    ds = xr.Dataset({"attitude_V1": ("time", np.zeros_like(t)), "attitude_V2": ("time", v2),
+                     "attitude_V3": ("time", 0.01 * v2), "phase": ("time", phase)}, coords={"time": t})
+    tp = ChainResult(scenario=hst, control=_R({}, ds)).summary()["transition_peak_arcsec"]
+    x = v2[phase == "transition"] / ARCSEC
+    assert tp["V2"] == pytest.approx(np.max(np.abs(x - x.mean())), rel=1e-12) and tp["V2"] < 0.2
+    assert tp["V1"] == 0.0 and tp["V3"] == pytest.approx(0.01 * tp["V2"])
+    no_phase = ChainResult(scenario=hst, control=_R({}, ds.drop_vars("phase"))).summary()
+    assert "transition_peak_arcsec" not in no_phase

@@ -96,10 +96,11 @@ def test_builtin_scenarios_are_listed():
 
 
 #: Checks against the paper that the built-in scenarios meet (jitterlab.report.paper). The
-#: others are known gaps, reported in the report's table: the hst-1990 transition peak (0.41 vs
-#: 0.1-0.2 arcsec) and the phase3 fraction within 0.007 arcsec (0.73 vs ~0.95).
+#: other is a known gap, reported in the report's table: the phase3 fraction within 0.007 arcsec
+#: (0.73 vs ~0.95).
 MEETS_PAPER = {
-    "hst-1990": ["orbital period", "penumbra, one crossing", "largest boom gradient", "dominant frequency V1",
+    "hst-1990": ["orbital period", "penumbra, one crossing", "largest boom gradient",
+                 "transition disturbance, peak V2/V3", "dominant frequency V1",
                  "dominant frequency V2", "dominant frequency V3", "beat period",
                  "diagnosis of the simulated telemetry"],
     "hst-1990-phase1": ["improvement over the baseline controller"],

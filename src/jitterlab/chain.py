@@ -38,7 +38,7 @@ from jitterlab.config import Scenario
 from jitterlab.errors import InputError
 
 __all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "LazyStage", "StageUnavailable", "diagnose_run", "analyze_run", "rerun",
-           "body_rates", "dominant_frequencies",
+           "body_rates", "dominant_frequencies", "transition_peaks",
 ]
 
 STAGES = ("orbit", "thermal", "loads", "structure", "control", "pointing")
@@ -204,6 +204,7 @@ class ChainResult:
         Keys: ``scenario``, ``description``, ``scenario_source``; one key per stage that ran with that stage's ``summary`` (the
         structure stage's modes also as top-level ``modes``, per DESIGN.md); the pointing
         stage's ``dominant_frequencies_hz`` lifted to the top level, else `dominant_frequencies`;
+        ``transition_peak_arcsec`` (`transition_peaks`);
         ``stages_missing`` and ``stages_missing_reasons``.
         """
         out: dict = {"scenario": self.scenario.name, "description": self.scenario.description,
@@ -222,6 +223,9 @@ class ChainResult:
             dom = dominant_frequencies(self)
             if dom is not None:
                 out["dominant_frequencies_hz"] = dom
+        tp = transition_peaks(self)
+        if tp is not None:
+            out["transition_peak_arcsec"] = tp
         out["stages_missing"] = list(self.missing)
         out["stages_missing_reasons"] = dict(self.why_missing)
         return out
@@ -357,6 +361,28 @@ def body_rates(result: ChainResult):
         da = ds["orbit_rate"].transpose("time", ...)
         return np.asarray(ds["time"].values, float), np.asarray(da.values, float).T, "open loop"
     return None
+
+
+def transition_peaks(result: ChainResult) -> dict | None:
+    """Largest closed-loop attitude excursion [arcsec] per axis within the terminator
+    transitions (samples the control stage labels ``phase == "transition"``), about each axis'
+    mean over those samples: the paper's "transition disturbances of 0.1-0.2 arcsec".
+
+    None when the control history has no phase labels or no transition samples.
+    """
+    from jitterlab.constants import ARCSEC
+
+    ds = getattr(result.control, "dataset", None)
+    if not isinstance(ds, xr.Dataset) or "phase" not in ds:
+        return None
+    m = np.asarray(ds["phase"].values).astype(str) == "transition"
+    if not m.any() or not all(f"attitude_{a}" in ds for a in ("V1", "V2", "V3")):
+        return None
+    out = {}
+    for a in ("V1", "V2", "V3"):
+        x = np.asarray(ds[f"attitude_{a}"].values, float)[m]
+        out[a] = float(np.max(np.abs(x - x.mean())) / ARCSEC)
+    return out
 
 
 def dominant_frequencies(result: ChainResult, f_min_hz: float = 0.02) -> dict | None:

@@ -69,8 +69,9 @@ def _range_check(quantity, paper, path, lo, hi, fmt="{:.3g}"):
 
 
 def _peak_transition(doc):
-    """Largest per-axis peak about the mean, LOS axes V2/V3 (paper: 0.1-0.2 arcsec)."""
-    pk = _get(doc, "pointing.peak_arcsec") or {}
+    """Largest excursion in the terminator transitions, LOS axes V2/V3 (paper: 0.1-0.2 arcsec);
+    the whole-orbit peak when the run has no transition labels."""
+    pk = _get(doc, "transition_peak_arcsec") or _get(doc, "pointing.peak_arcsec") or {}
     vals = [_num(pk.get(a)) for a in ("V2", "V3")]
     vals = [v for v in vals if v is not None]
     paper = "0.1-0.2 arcsec transition disturbances"
