@@ -12,6 +12,7 @@ from jitterlab.loads.mechanisms import (
     lumped_temperature,
     paper_boom_thermal,
     simulate_mechanisms,
+    tension_offset,
 )
 from jitterlab.orbit import OrbitConfig, orbit_geometry
 
@@ -213,6 +214,21 @@ def test_a_drum_slip_steps_the_tip_loads_by_the_released_tension(sa1):
         dT = abs(e["load_step"]) / (2 * cfg.drum.radius)
         # 10 %: the thermal tip force drifts ≲ 1e-4 N over the 1 s and the drum rings after the
         # slip (ζ = 0.05 at ≈1.4 Hz), so the post-slip sample is not exactly settled
-        np.testing.assert_allclose(abs(after[0] - before[0]), 0.5 * dT * cfg.tension_offset / cfg.boom_length,
+        np.testing.assert_allclose(abs(after[0] - before[0]), 0.5 * dT * tension_offset(cfg) / cfg.boom_length,
                                    rtol=0.1)
         np.testing.assert_allclose(abs(after[1] - before[1]), 0.5 * dT, rtol=0.1)
+
+
+def test_one_boom_offset_serves_structure_and_loads():
+    """The blanket-to-boom offset is one geometric quantity: without a [loads] value the loads use
+    the [structure] boom_offset that the FE model is built with; an explicit value wins."""
+    import dataclasses
+
+    from jitterlab.config import load_scenario
+    from jitterlab.loads.config import LoadsConfig
+    from jitterlab.structure.config import StructureConfig
+
+    assert tension_offset(LoadsConfig(), StructureConfig(boom_offset=0.25)) == 0.25
+    assert tension_offset(dataclasses.replace(LoadsConfig(), tension_offset=0.05), StructureConfig()) == 0.05
+    sc = load_scenario("hst-1990", overrides={"structure.boom_offset": "0.2 m"})
+    assert tension_offset(sc.loads, sc.structure) == 0.2

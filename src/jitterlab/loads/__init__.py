@@ -210,7 +210,7 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
     geom = getattr(orb, "geometry", None) or orbit_geometry(scenario.require("orbit"))
     rotation = float(getattr(scenario.structure, "array_rotation", 0.0) or 0.0)
     thermal = _thermal(scenario, upstream, geom, cfg)
-    mech = simulate_mechanisms(geom, thermal, cfg, array_rotation=rotation)
+    mech = simulate_mechanisms(geom, thermal, cfg, array_rotation=rotation, structure=scenario.structure)
     notes = []
     if thermal.source != "thermal stage":
         notes.append("no thermal stage: boom gradients follow the paper's quarter-sine assumption")

@@ -135,10 +135,12 @@ class LoadsConfig:
     bow_tip_deflection: float = param(0.5, unit="m", ge=0.0, estimate=True,
                                       doc="tip offset of that bow (out of the array plane)",
                                       source="EST: a 12 deg twist (PUB) across the 2.5 m spreader bar ≈ 0.5 m")
-    tension_offset: float = param(0.1, unit="m", ge=0.0, estimate=True,
-                                  doc="offset between the boom axis and the blanket base (paper Fig. 2): a "
-                                  "tension change ΔT puts ΔT·offset/L out of plane at the tip",
-                                  source="EST: the drum radius, as [structure] boom_offset")
+    tension_offset: float | None = param(None, unit="m", ge=0.0, estimate=True,
+                                         doc="offset between the boom axis and the blanket base (paper Fig. 2): a "
+                                         "tension change ΔT puts ΔT·offset/L out of plane at the tip; absent: "
+                                         "the [structure] boom_offset, the same geometric offset, so that one "
+                                         "value serves both stages",
+                                         source="EST: the drum radius, via [structure] boom_offset")
     # ---- the paper's transition assumption (Fig. 21)
     transition_gradient: float = param(28.0, unit="K", gt=0.0,
                                        doc="boom gradient (hottest minus coldest node) after sun entry, "

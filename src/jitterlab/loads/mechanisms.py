@@ -388,7 +388,26 @@ def _events(res, name, unit, t_lo, t_hi, P):
     return out
 
 
-def simulate_mechanisms(geom, thermal: BoomThermal, cfg: LoadsConfig, array_rotation: float = 0.0) -> MechanismsResult:
+def tension_offset(cfg: LoadsConfig, structure=None) -> float:
+    """Boom-axis to blanket-base offset [m]: ``[loads] tension_offset`` if given, else the
+    ``[structure] boom_offset`` of `structure` (a `StructureConfig`), else its default.
+
+    Examples
+    --------
+    >>> tension_offset(LoadsConfig())
+    0.1
+    """
+    if cfg.tension_offset is not None:
+        return float(cfg.tension_offset)
+    if structure is None:
+        from jitterlab.structure.config import StructureConfig
+
+        structure = StructureConfig()
+    return float(structure.boom_offset)
+
+
+def simulate_mechanisms(geom, thermal: BoomThermal, cfg: LoadsConfig, array_rotation: float = 0.0,
+                        structure=None) -> MechanismsResult:
     """Simulate drum and spreader-bar stick-slip of both wings over one orbit (after warm-up).
 
     Parameters
@@ -400,6 +419,8 @@ def simulate_mechanisms(geom, thermal: BoomThermal, cfg: LoadsConfig, array_rota
     cfg : LoadsConfig
     array_rotation : float [rad]
         Rotation of the arrays about V2 (the structure stage's ``array_rotation``).
+    structure : StructureConfig, optional
+        The scenario's ``[structure]`` table, for the boom offset (see `tension_offset`).
 
     Returns
     -------
@@ -407,6 +428,7 @@ def simulate_mechanisms(geom, thermal: BoomThermal, cfg: LoadsConfig, array_rota
     """
     P = geom.period
     L = cfg.boom_length
+    offset = tension_offset(cfg, structure)
     nw = cfg.warmup_orbits
     t0 = -nw * P
     # drive grid: 0.5 s is far finer than the thermal time constants (tens of s)
@@ -490,7 +512,7 @@ def simulate_mechanisms(geom, thermal: BoomThermal, cfg: LoadsConfig, array_rota
                 pt = f"{w}/{bl}/boom-{bm}-tip"
                 book.add(pt, -a, 0.5 * dT)
                 # offset of boom and blanket base: one blanket pulled toward the Sun, one away (paper)
-                book.add(pt, sgn_n * n, 0.5 * dT * cfg.tension_offset / L)
+                book.add(pt, sgn_n * n, 0.5 * dT * offset / L)
             # (the pull on the drum is reacted by the stiff spar; the structure has no drum force DOF)
             # ---- compensator
             x_d = 0.5 * (dL[f"{w}/{bl}/inboard"] - dL[f"{w}/{bl}/outboard"])
