@@ -44,6 +44,31 @@ def _enthalpy(m, T, T0s, dTs, lasts, cp, h):
 
 
 @njit(cache=True)
+def _exchange(i, j, q, dqi, dqj, want_jac, F, J, boundary, pos):
+    """Book the heat q [W] flowing i -> j through one conductor: net heats, the dense Jacobian
+    (dq/dT_i = dqi, dq/dT_j = dqj, free nodes only) and the return value, the heat this
+    conductor carries into boundary nodes."""
+    F[i] -= q
+    F[j] += q
+    if want_jac:
+        pi = pos[i]
+        pj = pos[j]
+        if pi >= 0:
+            J[pi, pi] -= dqi
+            if pj >= 0:
+                J[pi, pj] -= dqj
+        if pj >= 0:
+            J[pj, pj] += dqj
+            if pi >= 0:
+                J[pj, pi] += dqi
+    if boundary[j] and not boundary[i]:
+        return q
+    if boundary[i] and not boundary[j]:
+        return -q
+    return 0.0
+
+
+@njit(cache=True)
 def evaluate(T, Q, want_jac, J, F, H, C,
              g_i, g_j, g0, g_mat, g_floor, r_i, r_j, gr, mat, mass, boundary, pos,
              T0s, dTs, lasts, cp, k, h):
@@ -82,25 +107,7 @@ def evaluate(T, Q, want_jac, J, F, H, C,
             dG = 12.0 * SIGMA * g_floor[e] * Tm * Tm
         d = Ti - Tj
         q = G * d
-        F[i] -= q
-        F[j] += q
-        if boundary[j] and not boundary[i]:
-            to_b += q
-        elif boundary[i] and not boundary[j]:
-            to_b -= q
-        if want_jac:
-            dqi = G + 0.5 * dG * d
-            dqj = -G + 0.5 * dG * d
-            pi = pos[i]
-            pj = pos[j]
-            if pi >= 0:
-                J[pi, pi] -= dqi
-                if pj >= 0:
-                    J[pi, pj] -= dqj
-            if pj >= 0:
-                J[pj, pj] += dqj
-                if pi >= 0:
-                    J[pj, pi] += dqi
+        to_b += _exchange(i, j, q, G + 0.5 * dG * d, -G + 0.5 * dG * d, want_jac, F, J, boundary, pos)
     for e in range(r_i.size):
         i = r_i[e]
         j = r_j[e]
@@ -109,25 +116,8 @@ def evaluate(T, Q, want_jac, J, F, H, C,
         Ti2 = Ti * Ti
         Tj2 = Tj * Tj
         q = SIGMA * gr[e] * (Ti2 * Ti2 - Tj2 * Tj2)
-        F[i] -= q
-        F[j] += q
-        if boundary[j] and not boundary[i]:
-            to_b += q
-        elif boundary[i] and not boundary[j]:
-            to_b -= q
-        if want_jac:
-            dqi = 4.0 * SIGMA * gr[e] * Ti2 * Ti
-            dqj = -4.0 * SIGMA * gr[e] * Tj2 * Tj
-            pi = pos[i]
-            pj = pos[j]
-            if pi >= 0:
-                J[pi, pi] -= dqi
-                if pj >= 0:
-                    J[pi, pj] -= dqj
-            if pj >= 0:
-                J[pj, pj] += dqj
-                if pi >= 0:
-                    J[pj, pi] += dqi
+        to_b += _exchange(i, j, q, 4.0 * SIGMA * gr[e] * Ti2 * Ti, -4.0 * SIGMA * gr[e] * Tj2 * Tj,
+                          want_jac, F, J, boundary, pos)
     return to_b
 
 
