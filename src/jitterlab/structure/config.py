@@ -89,7 +89,7 @@ class StructureConfig:
     blanket_shear_stiffness: float = param(460.0, unit="N/m", ge=0.0, estimate=True,
                                            doc="effective in-plane membrane shear stiffness G·t of the "
                                            "blanket (cells on hinged, tension-stabilised panels)",
-                                           source="EST, chosen to put the first in-plane wing modes near the "
+                                           source="EST, CHOSEN TO MATCH: puts the first in-plane wing modes near the "
                                            "paper's 0.6-0.66 Hz; no published value")
     n_strips: int = param(4, ge=1, doc="tensioned strips modelling one blanket across its width")
     # ---- booms (BI-STEM)
