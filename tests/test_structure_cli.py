@@ -110,3 +110,11 @@ def test_unknown_matrix_format(tmp_path, capsys):
     err = _bad(tmp_path, capsys, ["reduce", "--mass", str(tmp_path / "k.csv"), "--stiffness", str(tmp_path / "k.csv"),
                                   "--boundary", str(tmp_path / "b.txt"), "--modes", "1"])
     assert "unknown format" in err
+
+
+def test_modes_out_naming_a_file_exits_2_and_leaves_it(tmp_path, capsys):
+    f = tmp_path / "afile"
+    f.write_text("keep")
+    rc = main(["modes", "hst-1990", "--out", str(f)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--out" in err and "Traceback" not in err and f.read_text() == "keep"

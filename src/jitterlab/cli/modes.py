@@ -19,7 +19,7 @@ def register(app: typer.Typer) -> None:
     ):
         """Coupled free-free modes: modes: [{frequency_hz, damping_ratio, label}]."""
         from jitterlab.config import load_scenario
-        from jitterlab.io import write_json
+        from jitterlab.io import staged_directory, write_json
         from jitterlab.structure import build_coupled_system, modes_summary
 
         sc = load_scenario(scenario)
@@ -28,9 +28,9 @@ def register(app: typer.Typer) -> None:
         if out is not None:
             from jitterlab.structure.plots import plot_mode_shapes
 
-            out.mkdir(parents=True, exist_ok=True)
-            write_json(out / "modes.json", doc)
-            plot_mode_shapes(cs, out / "mode_shapes.png")
+            with staged_directory(out) as stage:  # all-or-nothing; --out naming a file is a user error
+                write_json(stage / "modes.json", doc)
+                plot_mode_shapes(cs, stage / "mode_shapes.png")
         if json_out:
             emit_json(doc)
             return
