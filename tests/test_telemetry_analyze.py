@@ -248,3 +248,11 @@ def test_ambient_segment_ssi(tmp_path):
     f = sorted(m["frequency_hz"] for m in s["modes"])
     for f0, _ in TRUTH_HST:  # frequencies within 0.5 % (damping needs hours of ambient data)
         assert min(abs(np.array(f) / f0 - 1)) < 0.005
+
+
+def test_cli_out_naming_a_file_exits_2_and_leaves_it(record, tmp_path, capsys):
+    f = tmp_path / "afile"
+    f.write_text("keep")
+    rc = main(["analyze", str(record), "--out", str(f)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--out" in err and "Traceback" not in err and f.read_text() == "keep"

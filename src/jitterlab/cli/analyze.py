@@ -38,7 +38,7 @@ def register(app: typer.Typer) -> None:
     ):
         """Analyse gyro telemetry: spectra, peaks, beats, modes (ERA/SSI), events, jitter."""
         from jitterlab.constants import ARCSEC
-        from jitterlab.io import write_json
+        from jitterlab.io import staged_directory, write_json
 
         if not (math.isfinite(window_s) and window_s > 0):
             raise InputError(f"--window-s: expected a positive window in s, got {window_s:g}")
@@ -79,9 +79,10 @@ def register(app: typer.Typer) -> None:
                          expected_hz=tuple(expected_hz or ()))
             summary = an.summary
         if out is not None:
-            if an is not None:
-                write_figures(an, Path(out) / "figures")
-            write_json(Path(out) / "analysis.json", summary)
+            with staged_directory(out) as stage:  # all-or-nothing; --out naming a file is a user error
+                if an is not None:
+                    write_figures(an, stage / "figures")
+                write_json(stage / "analysis.json", summary)
         if json_out:
             emit_json(summary)
             return
