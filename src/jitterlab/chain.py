@@ -53,8 +53,9 @@ REQUIRES: dict[str, tuple[str, ...]] = {
     "pointing": ("control",),
 }
 
-#: Stages that cannot run without their scenario table (the others have usable defaults).
-_NEEDS_TABLE = ("orbit", "thermal", "loads", "structure", "control")
+#: Scenario tables each stage cannot run without (the others have usable defaults).
+_NEEDS_TABLES = {"orbit": ("orbit",), "thermal": ("thermal", "spacecraft"), "loads": ("loads", "spacecraft"),
+                 "structure": ("spacecraft",), "control": ("control",)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,9 +83,9 @@ class OrbitStage:
 
 
 def _run_orbit(scenario: Scenario, upstream: dict) -> OrbitStage:
-    from jitterlab.orbit import orbit_geometry, orbit_summary, sun_earth_angle, time_grid
+    from jitterlab.orbit import orbit_summary, scenario_orbit_geometry, sun_earth_angle, time_grid
 
-    geom = orbit_geometry(scenario.require("orbit"))
+    geom = scenario_orbit_geometry(scenario)
     t = time_grid(geom, 0.0, geom.period, dt=10.0, dt_fine=0.25)
     ds = xr.Dataset(
         {
@@ -299,8 +300,9 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
             why[name] = "not available in this version"
         elif lacking:
             why[name] = f"needs {', '.join(lacking)}"
-        elif name in _NEEDS_TABLE and getattr(scenario, name, None) is None:
-            why[name] = f"the scenario has no [{name}] table"
+        elif any(getattr(scenario, t, None) is None for t in _NEEDS_TABLES.get(name, ())):
+            absent = [t for t in _NEEDS_TABLES[name] if getattr(scenario, t, None) is None]
+            why[name] = f"the scenario has no [{absent[0]}] table"
         else:
             if isinstance(runner, LazyStage):
                 try:

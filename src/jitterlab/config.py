@@ -55,18 +55,86 @@ __all__ = [
     "SECTIONS",
     "apply_overrides",
     "read_named_toml",
+    "MOVED_KEYS",
+    "scenario_from_raw",
 ]
 
 #: Table name -> "module:Class" of the dataclass that validates it. A stage adds its entry here
 #: when it lands; a table whose module is not importable is reported as unsupported.
 SECTIONS: dict[str, str] = {
+    "spacecraft": "jitterlab.spacecraft:SpacecraftConfig",
     "orbit": "jitterlab.orbit:OrbitConfig",
-    "thermal": "jitterlab.thermal.config:ThermalConfig",
+    "attitude": "jitterlab.orbit:AttitudeConfig",
+    "thermal": "jitterlab.thermal.config:ThermalSettings",
     "structure": "jitterlab.structure.config:StructureConfig",
-    "loads": "jitterlab.loads.config:LoadsConfig",
+    "loads": "jitterlab.loads.config:LoadsSettings",
     "control": "jitterlab.control.config:ControlConfig",
     "pointing": "jitterlab.pointing:PointingConfig",
     "telemetry": "jitterlab.telemetry.config:TelemetryConfig",
+    "references": "jitterlab.checks:ReferencesConfig",
+    "diagnosis": "jitterlab.diagnose.catalog:DiagnosisConfig",
+}
+
+#: Keys of the stage tables that describe the spacecraft itself: each is entered once, in
+#: ``[spacecraft]`` (or ``[attitude]``), and a scenario that also enters it here is refused with
+#: both names.
+MOVED_KEYS: dict[str, str] = {
+    **{f"structure.{k}": v for k, v in {
+        "telescope_mass": "spacecraft.bus.mass", "telescope_inertia": "spacecraft.bus.inertia",
+        "mass_properties_include_arrays": "spacecraft.bus.include_appendages",
+        "array_rotation": "attitude.sun_angle_from_v1 (the arrays track the Sun) or "
+                          "spacecraft.appendages.NAME.fixed_normal",
+        "attach_radius": "spacecraft.appendages.NAME.mount", "attach_v1": "spacecraft.appendages.NAME.mount",
+        "mast_length": "spacecraft.appendages.NAME.mast_length",
+        "mast_bending_stiffness": "spacecraft.appendages.NAME.mast_bending_stiffness",
+        "mast_mass": "spacecraft.appendages.NAME.mast_mass", "wing_mass": "spacecraft.appendages.NAME.mass",
+        "drum_length": "spacecraft.appendages.NAME.drum.length",
+        "drum_bending_stiffness": "spacecraft.appendages.NAME.drum.bending_stiffness",
+        "actuator_mass": "spacecraft.appendages.NAME.drum.actuator_mass",
+        "boom_offset": "spacecraft.appendages.NAME.boom_offset",
+        "blanket_length": "spacecraft.appendages.NAME.boom.length",
+        "blanket_areal_mass": "spacecraft.appendages.NAME.blanket.areal_mass",
+        "blanket_tension": "spacecraft.appendages.NAME.blanket.tension",
+        "blanket_axial_stiffness": "spacecraft.appendages.NAME.blanket.axial_stiffness",
+        "blanket_shear_stiffness": "spacecraft.appendages.NAME.blanket.shear_stiffness",
+        "n_strips": "spacecraft.appendages.NAME.blanket.n_strips",
+        "boom_diameter": "spacecraft.appendages.NAME.boom.diameter",
+        "boom_wall": "spacecraft.appendages.NAME.boom.outer.thickness / boom.inner.thickness",
+        "boom_modulus": "spacecraft.materials.NAME.youngs_modulus",
+        "boom_shear_modulus": "spacecraft.materials.NAME.shear_modulus",
+        "boom_density": "spacecraft.materials.NAME.density",
+        "boom_torsion_factor": "spacecraft.appendages.NAME.boom.torsion_factor",
+        "spreader_bar_mass": "spacecraft.appendages.NAME.spreader_bar_mass",
+        "spreader_bar_bending_stiffness": "spacecraft.appendages.NAME.spreader_bar_bending_stiffness",
+        "wing_stiffness_scale": "spacecraft.appendages.NAME.stiffness_knockdown",
+        "damping_ratio": "spacecraft.appendages.NAME.damping_ratio"}.items()},
+    **{f"thermal.{k}": v for k, v in {
+        "diameter": "spacecraft.appendages.NAME.boom.diameter", "outer": "spacecraft.appendages.NAME.boom.outer",
+        "inner": "spacecraft.appendages.NAME.boom.inner", "contact": "spacecraft.appendages.NAME.boom.contact",
+        "shield": "spacecraft.appendages.NAME.boom.shield", "surfaces": "spacecraft.surfaces",
+        "density": "spacecraft.materials.NAME.density",
+        "boom_axis": "spacecraft.appendages.NAME (the boom axis follows from the wing's frame)"}.items()},
+    **{f"loads.{k}": v for k, v in {
+        "boom_modulus": "spacecraft.materials.NAME.youngs_modulus",
+        "boom_expansion": "spacecraft.materials.NAME.expansion",
+        "boom_length": "spacecraft.appendages.NAME.boom.length",
+        "section_radius": "spacecraft.appendages.NAME.boom.diameter",
+        "section_wall": "spacecraft.appendages.NAME.boom.outer.thickness",
+        "seams_away_blanket": "spacecraft.appendages.NAME.seams_away_blanket",
+        "bowed_boom": "spacecraft.appendages.NAME.bowed_boom",
+        "bow_tip_deflection": "spacecraft.appendages.NAME.bow_tip_deflection",
+        "tension_offset": "spacecraft.appendages.NAME.boom_offset",
+        "blanket_length": "spacecraft.appendages.NAME.boom.length",
+        "blanket_expansion": "spacecraft.appendages.NAME.blanket.expansion",
+        "blanket_absorptance": "spacecraft.appendages.NAME.blanket.absorptance",
+        "blanket_emittance": "spacecraft.appendages.NAME.blanket.emittance",
+        "blanket_heat_capacity": "spacecraft.appendages.NAME.blanket.specific_heat",
+        "boom_absorptance": "spacecraft.surfaces (the boom's outer.outside finish)",
+        "boom_emittance": "spacecraft.surfaces (the boom's outer.outside finish)",
+        "boom_heat_capacity": "spacecraft.materials.NAME.specific_heat",
+        "drum": "spacecraft.appendages.NAME.drum", "compensator": "spacecraft.appendages.NAME.compensator"}.items()},
+    "orbit.sun_angle_from_v3": "attitude.sun_angle_from_v1",
+    "orbit.roll_about_sun": "attitude.roll_about_sun",
 }
 
 _TOP_LEVEL_KEYS = {"name", "description", "extends"}
@@ -395,14 +463,26 @@ class Scenario:
         ``"builtin:NAME"`` or the path it was read from.
     raw : Mapping
         The merged TOML document (after ``extends`` and overrides), for sweeps and provenance.
+    spacecraft : jitterlab.spacecraft.SpacecraftConfig or None
+        The bus and its appendages, read by every stage.
+    attitude : jitterlab.orbit.AttitudeConfig
+        The Sun direction in the body frame (default: along +V3).
     orbit, thermal, structure, loads, control, pointing, telemetry : dataclass or None
         Each stage's validated table, ``None`` when the scenario has no such table.
+    references : jitterlab.checks.ReferencesConfig or None
+        The reference observations the scenario declares (checks with bands).
+    diagnosis : jitterlab.diagnose.catalog.DiagnosisConfig or None
+        Which candidate-source catalog diagnoses the scenario's telemetry.
     """
 
     name: str
     description: str
     source: str
     raw: Mapping = dataclasses.field(repr=False)
+    spacecraft: Any = None
+    attitude: Any = None
+    references: Any = None
+    diagnosis: Any = None
     orbit: Any = None
     thermal: Any = None
     structure: Any = None
@@ -419,8 +499,27 @@ class Scenario:
         return value
 
 
+def _refuse_moved_keys(data: Mapping, source: str) -> None:
+    for table, body in data.items():
+        if not isinstance(body, Mapping):
+            continue
+        for key in body:
+            target = MOVED_KEYS.get(f"{table}.{key}")
+            if target is not None:
+                raise InputError(f"{source}: [{table}] {key}: this value is part of the spacecraft, entered once "
+                                 f"as {target}; remove {table}.{key}")
+
+
 def scenario_from_raw(data: Mapping, source: str, default_name: str = "scenario") -> Scenario:
-    """Validate a raw (already merged) scenario mapping into a `Scenario`."""
+    """Validate a raw (already merged) scenario mapping into a `Scenario`.
+
+    Appendage templates are resolved first (`jitterlab.spacecraft.expand_templates`); a stage
+    table that enters a value of the spacecraft again (`MOVED_KEYS`) is refused.
+    """
+    from jitterlab.spacecraft import expand_templates
+
+    data = expand_templates(data, source)
+    _refuse_moved_keys(data, source)
     for key in data:
         if key not in _TOP_LEVEL_KEYS and key not in SECTIONS:
             allowed = ", ".join(sorted(_TOP_LEVEL_KEYS | set(SECTIONS)))
@@ -436,6 +535,10 @@ def scenario_from_raw(data: Mapping, source: str, default_name: str = "scenario"
     desc = data.get("description", "")
     if not isinstance(name, str) or not isinstance(desc, str):
         raise InputError(f"{source}: name and description must be strings")
+    if "attitude" not in kwargs:
+        from jitterlab.orbit import AttitudeConfig
+
+        kwargs["attitude"] = AttitudeConfig()
     return Scenario(name=name, description=desc, source=source, raw=types.MappingProxyType(dict(data)), **kwargs)
 
 

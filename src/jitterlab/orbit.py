@@ -32,8 +32,9 @@ Time ``t = 0`` is orbital noon unless a caller shifts it. The Earth disk has ang
 between, where the visible fraction of the solar disk is the disk-overlap area fraction.
 
 The body frame (V1, V2, V3) is inertially fixed over an orbit (a telescope holds its target).
-The HST attitude law keeps the Sun in the V1–V3 plane, ``s_B = (sin a, 0, cos a)`` with ``a`` the
-Sun's angle from +V3 toward +V1, and the arrays turn about V2 to face it (paper, Fig. 1). The
+The HST attitude law keeps the Sun in the V1–V3 plane, ``s_B = (cos a, 0, sin a)`` with ``a`` the
+Sun's angle from +V1 toward +V3 (`AttitudeConfig`), and the arrays turn about their drive axes
+to face it (paper, Fig. 1). The
 remaining freedom, a rotation about the Sun line, is ``roll_about_sun`` (orbit normal's
 component perpendicular to the Sun along +V2 at zero).
 
@@ -59,6 +60,9 @@ from jitterlab.errors import InputError
 
 __all__ = [
     "OrbitConfig",
+    "AttitudeConfig",
+    "sun_direction_body",
+    "scenario_orbit_geometry",
     "orbital_period",
     "mean_motion",
     "earth_angular_radius",
@@ -102,16 +106,42 @@ class OrbitConfig:
                             source="EST: global mean OLR 237 W/m^2 (typical LEO thermal practice)")
     atmosphere_height: float = param(0.0, unit="m", ge=0.0, le=200e3,
                                      doc="height added to the Earth radius for the shadow (0: geometric, no atmosphere)")
-    sun_angle_from_v3: float = param(0.0, unit="rad", ge=-math.pi, le=math.pi,
-                                     doc="Sun direction in the V1-V3 plane, angle from +V3 toward +V1 (HST attitude law)")
-    roll_about_sun: float = param(0.0, unit="rad", ge=-2 * math.pi, le=2 * math.pi,
-                                  doc="rotation of the body about the Sun line (places the orbit normal)")
 
     def __post_init__(self):
         if self.beta is None and (self.epoch is None or self.raan is None):
             raise InputError("beta: give beta, or both epoch and raan so that beta can be computed")
         if self.epoch is not None:
             _parse_epoch(self.epoch)
+
+
+@dataclasses.dataclass(frozen=True)
+class AttitudeConfig:
+    """The ``[attitude]`` table: where the Sun is in the body frame, held over the orbit.
+
+    The Sun lies in the V1-V3 plane at ``sun_angle_from_v1`` from +V1 toward +V3 (the paper's
+    convention, Fig. 1): ``s_B = (cos a, 0, sin a)``. Every appendage's illumination, a
+    Sun-tracking array's normal and so the thermoelastic tip-force directions follow from it.
+    """
+
+    sun_angle_from_v1: float = param(math.pi / 2, unit="rad", ge=-math.pi, le=math.pi,
+                                     doc="Sun direction in the V1-V3 plane, angle from +V1 toward +V3")
+    roll_about_sun: float = param(0.0, unit="rad", ge=-2 * math.pi, le=2 * math.pi,
+                                  doc="rotation of the body about the Sun line (places the orbit normal; 0: the "
+                                  "orbit normal's component normal to the Sun along +V2)")
+
+
+def sun_direction_body(attitude: AttitudeConfig | None = None) -> np.ndarray:
+    """Unit Sun vector in the body frame (V1, V2, V3).
+
+    Examples
+    --------
+    >>> sun_direction_body(AttitudeConfig(sun_angle_from_v1=0.0)).tolist()
+    [1.0, 0.0, 0.0]
+    """
+    a = (attitude or AttitudeConfig()).sun_angle_from_v1
+    c, s = math.cos(a), math.sin(a)
+    c, s = (0.0 if abs(c) < 1e-12 else c), (0.0 if abs(s) < 1e-12 else s)
+    return np.array([c, 0.0, s]) + 0.0
 
 
 # --------------------------------------------------------------------------- Kepler / geometry
@@ -448,7 +478,7 @@ def _unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def _body_from_orbit(beta: float, sun_angle_from_v3: float, roll_about_sun: float) -> np.ndarray:
+def _body_from_orbit(beta: float, s_B, roll_about_sun: float) -> np.ndarray:
     """Direction-cosine matrix C_BO (v_B = C_BO v_O) of the inertially held body frame."""
     s_O = np.array([math.cos(beta), 0.0, math.sin(beta)])
     h_O = np.array([0.0, 0.0, 1.0])
@@ -457,7 +487,7 @@ def _body_from_orbit(beta: float, sun_angle_from_v3: float, roll_about_sun: floa
         perp = np.array([0.0, 1.0, 0.0])
     e1, e2 = s_O, _unit(perp)
     e3 = np.cross(e1, e2)
-    s_B = np.array([math.sin(sun_angle_from_v3), 0.0, math.cos(sun_angle_from_v3)])
+    s_B = np.asarray(s_B, dtype=float)
     v2 = np.array([0.0, 1.0, 0.0])
     b2 = math.cos(roll_about_sun) * v2 + math.sin(roll_about_sun) * np.cross(s_B, v2)
     b3 = np.cross(s_B, b2)
@@ -521,8 +551,10 @@ class OrbitGeometry:
         return plate_fluxes(self, normals_B, t)
 
 
-def orbit_geometry(cfg: OrbitConfig) -> OrbitGeometry:
-    """Build the `OrbitGeometry` of a validated ``[orbit]`` table (beta from epoch if needed)."""
+def orbit_geometry(cfg: OrbitConfig, attitude: AttitudeConfig | None = None) -> OrbitGeometry:
+    """Build the `OrbitGeometry` of a validated ``[orbit]`` table (beta from epoch if needed)
+    and the ``[attitude]`` that places the Sun in the body frame (default: along +V3)."""
+    att = attitude or AttitudeConfig()
     beta = cfg.beta if cfg.beta is not None else beta_angle_from_epoch(cfg.epoch, cfg.inclination, cfg.raan)
     ecl = eclipse_times(cfg.altitude, beta, atmosphere_height=cfg.atmosphere_height)
     return OrbitGeometry(
@@ -535,8 +567,13 @@ def orbit_geometry(cfg: OrbitConfig) -> OrbitGeometry:
         albedo=cfg.albedo,
         earth_ir=cfg.earth_ir,
         eclipse=ecl,
-        C_BO=_body_from_orbit(beta, cfg.sun_angle_from_v3, cfg.roll_about_sun),
+        C_BO=_body_from_orbit(beta, sun_direction_body(att), att.roll_about_sun),
     )
+
+
+def scenario_orbit_geometry(scenario) -> OrbitGeometry:
+    """The `OrbitGeometry` of a scenario: its ``[orbit]`` with its ``[attitude]``."""
+    return orbit_geometry(scenario.require("orbit"), getattr(scenario, "attitude", None))
 
 
 def plate_fluxes(geom: OrbitGeometry, normals_B, t):

@@ -23,7 +23,7 @@ def register(app: typer.Typer) -> None:
         from jitterlab.structure import build_coupled_system, modes_summary
 
         sc = load_scenario(scenario)
-        cs = build_coupled_system(sc.require("structure"))
+        cs = build_coupled_system(sc)
         doc = {"scenario": sc.name, "modes": modes_summary(cs.model)}
         if out is not None:
             from jitterlab.structure.plots import plot_mode_shapes

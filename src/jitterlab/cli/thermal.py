@@ -33,8 +33,14 @@ def register(app: typer.Typer) -> None:
         with progress("thermal: boom cross-section over an orbit", total=None):
             res = run_stage(sc, {})
             unshielded = None
-            if out is not None and sc.require("thermal").shield.enabled:
-                unshielded = run_stage(load_scenario(scenario, {**overrides, "thermal.shield.enabled": False}), {})
+            if out is not None and res.config is not None and res.config.shield.enabled:
+                import dataclasses
+
+                from jitterlab.orbit import scenario_orbit_geometry
+                from jitterlab.thermal import simulate_config
+
+                bare = dataclasses.replace(res.config, shield=dataclasses.replace(res.config.shield, enabled=False))
+                unshielded = simulate_config(bare, scenario_orbit_geometry(sc))
         summary = dict(res.summary)
         summary["scenario"] = sc.name
         if unshielded is not None:

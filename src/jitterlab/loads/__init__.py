@@ -45,10 +45,12 @@ import xarray as xr
 from jitterlab.errors import InputError
 from jitterlab.loads.config import LoadsConfig
 from jitterlab.loads.mechanisms import (
+    section_EI,
     BoomThermal,
     MechanismsResult,
     boom_case,
     boom_thermal_from_nodes,
+    concat_boom_thermal,
     paper_boom_thermal,
     simulate_mechanisms,
 )
@@ -73,7 +75,9 @@ class LoadsResult:
     transition, transition_thermal, orbit_response : TransitionResult or None
         None when no structural model is available.
     config : LoadsConfig
-    array_rotation : float [rad]
+        The first wing's loads problem.
+    configs : dict
+        Wing name -> its `LoadsConfig` (derived from ``[spacecraft]`` by `loads_problem`).
     """
 
     summary: dict
@@ -84,7 +88,7 @@ class LoadsResult:
     transition_thermal: Any = None
     orbit_response: Any = None
     config: Any = None
-    array_rotation: float = 0.0
+    configs: Any = None
 
 
 def boom_thermal_from_dataset(ds: xr.Dataset, cfg: LoadsConfig) -> BoomThermal:
@@ -135,9 +139,12 @@ def boom_thermal_from_dataset(ds: xr.Dataset, cfg: LoadsConfig) -> BoomThermal:
     )
 
 
-def coupled_model(scenario):
-    """The structure stage's coupled free-free `ModalModel`, or None if that stage is not
-    available in this version (an `InputError` from a bad [structure] table propagates)."""
+def coupled_model(scenario, upstream=None):
+    """The structure stage's coupled free-free `ModalModel` (from ``upstream`` when it ran), or
+    None if that stage is not available in this version."""
+    st = (upstream or {}).get("structure")
+    if getattr(st, "model", None) is not None:
+        return st.model
     try:
         from jitterlab.structure import coupled_modal_model
     except ImportError:
@@ -145,19 +152,22 @@ def coupled_model(scenario):
     return coupled_modal_model(scenario)
 
 
-def _thermal(scenario, upstream, geom, cfg):
+def _thermal(scenario, upstream, geom, cfgs):
+    """Per wing: its booms' `BoomThermal` (thermal stage, else the paper's quarter sine)."""
     th = upstream.get("thermal")
-    ds = getattr(th, "dataset", None)
-    if ds is None and scenario.thermal is not None:
+    if th is None and scenario.thermal is not None:
         try:
             from jitterlab.thermal import run_stage as thermal_stage
         except ImportError:
             thermal_stage = None
         if thermal_stage is not None:
-            ds = thermal_stage(scenario, upstream).dataset
-    if isinstance(ds, xr.Dataset):
-        return boom_thermal_from_dataset(ds, cfg)
-    return paper_boom_thermal(geom, cfg)
+            th = thermal_stage(scenario, upstream)
+    out = {}
+    for w, cfg in cfgs.items():
+        res = (getattr(th, "by_appendage", None) or {}).get(w, th)
+        ds = getattr(res, "dataset", None)
+        out[w] = boom_thermal_from_dataset(ds, cfg) if isinstance(ds, xr.Dataset) else paper_boom_thermal(geom, cfg)
+    return out
 
 
 def _events_summary(events, limit=200):
@@ -196,7 +206,7 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
     >>> r.summary["slip_events"], r.summary["transition"], round(r.summary["max_tip_deflection_m"], 3)
     (0, None, 0.372)
     """
-    from jitterlab.orbit import orbit_geometry
+    from jitterlab.orbit import scenario_orbit_geometry
     from jitterlab.loads.transition import (
         mode_split_beat_period,
         quarter_sine_loads,
@@ -204,45 +214,63 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         transition_response,
     )
 
+    from jitterlab.loads.config import loads_problem
+    from jitterlab.loads.transition import merge_columns
+    from jitterlab.spacecraft import wings
+
     upstream = upstream or {}
-    cfg: LoadsConfig = scenario.require("loads")
+    st = scenario.require("loads")
     orb = upstream.get("orbit")
-    geom = getattr(orb, "geometry", None) or orbit_geometry(scenario.require("orbit"))
-    rotation = float(getattr(scenario.structure, "array_rotation", 0.0) or 0.0)
-    thermal = _thermal(scenario, upstream, geom, cfg)
-    mech = simulate_mechanisms(geom, thermal, cfg, array_rotation=rotation, structure=scenario.structure)
+    geom = getattr(orb, "geometry", None) or scenario_orbit_geometry(scenario)
+    names_w = list(wings(scenario.require("spacecraft")))
+    if not names_w:
+        raise InputError(f"{scenario.source}: [loads] needs a BI-STEM wing: the spacecraft has no appendage of "
+                         "kind 'bistem_wing'")
+    cfgs = {w: loads_problem(scenario, w) for w in names_w}
+    thermals = _thermal(scenario, upstream, geom, cfgs)
+    mech = simulate_mechanisms(geom, thermals, cfgs)
+    thermal = concat_boom_thermal(thermals.values())
     notes = []
     if thermal.source != "thermal stage":
         notes.append("no thermal stage: boom gradients follow the paper's quarter-sine assumption")
     by_mech: dict = {}
     for e in mech.slip_events:
         by_mech[e["mechanism"]] = by_mech.get(e["mechanism"], 0) + 1
-    t_tr = np.arange(0.0, cfg.transition_duration + 0.5 * cfg.transition_step, cfg.transition_step)
-    cfg_q = cfg
-    if cfg.transition_gradient_source == "thermal":
-        if thermal.source != "thermal stage":
-            raise InputError("[loads] transition_gradient_source = 'thermal' needs a [thermal] table")
-        away = [i for i, b in enumerate(thermal.booms) if boom_case(b, cfg) == "seams_away"]
-        toward = [i for i, b in enumerate(thermal.booms) if boom_case(b, cfg) != "seams_away"]
-        g_away = float(np.max(thermal.gradient[away]))
-        g_toward = float(np.max(thermal.gradient[toward]))
-        cfg_q = dataclasses.replace(cfg, transition_gradient=g_away,
-                                    seams_toward_ratio=min(1.0, g_toward / g_away) if g_away > 0 else 0.0)
-    names_q, F_q = quarter_sine_loads(t_tr, cfg_q, EI=float(thermal.EI[0, 0]), array_rotation=rotation)
+    t_tr = np.arange(0.0, st.transition_duration + 0.5 * st.transition_step, st.transition_step)
+    quarter, physical = [], []
+    t_entry = float(np.mod(geom.eclipse.penumbra_end, geom.period)) if math.isfinite(geom.eclipse.penumbra_end) else 0.0
+    g_used = st.transition_gradient
+    for w, cfg in cfgs.items():
+        th_w = thermals[w]
+        cfg_q = cfg
+        if st.transition_gradient_source == "thermal":
+            if th_w.source != "thermal stage":
+                raise InputError("[loads] transition_gradient_source = 'thermal' needs a [thermal] table")
+            away = [i for i, b in enumerate(th_w.booms) if boom_case(b, cfg) == "seams_away"]
+            toward = [i for i, b in enumerate(th_w.booms) if boom_case(b, cfg) != "seams_away"]
+            g_away = float(np.max(th_w.gradient[away]))
+            g_toward = float(np.max(th_w.gradient[toward])) if toward else 0.0
+            cfg_q = dataclasses.replace(cfg, transition_gradient=g_away,
+                                        seams_toward_ratio=min(1.0, g_toward / g_away) if g_away > 0 else 0.0)
+            g_used = g_away
+        quarter.append(quarter_sine_loads(t_tr, cfg_q))
+        physical.append(thermal_transition_loads(t_tr, th_w, t_entry - 20.0, cfg))
+    names_q, F_q = merge_columns(quarter)
     F0 = float(np.max(np.abs(F_q))) if F_q.size else 0.0
-    model = coupled_model(scenario) if scenario.structure is not None else None
+    model = coupled_model(scenario, upstream)
     tr = trt = orr = None
     mode_split = None
-    t_entry = float(np.mod(geom.eclipse.penumbra_end, geom.period)) if math.isfinite(geom.eclipse.penumbra_end) else 0.0
     if model is None:
         notes.append("no structural model (structure stage or [structure] table missing): no transition response")
     else:
         tr = transition_response(model, t_tr, names_q, F_q)
-        names_t, F_t = thermal_transition_loads(t_tr, thermal, t_entry - 20.0, cfg, array_rotation=rotation)
+        names_t, F_t = merge_columns(physical)
         trt = transition_response(model, t_tr, names_t, F_t)
         # over a whole orbit of slips an envelope period means nothing: no beat estimate there
         orr = transition_response(model, mech.time, mech.load_dofs, mech.loads - mech.loads[:1], beat_axis=None)
         mode_split = mode_split_beat_period(model, "V2")
+    cfg_q = dataclasses.replace(next(iter(cfgs.values())), transition_gradient=g_used)
+    cfg = next(iter(cfgs.values()))
     summary = {
         "max_tip_deflection_m": mech.max_tip_deflection,
         "slip_events": len(mech.slip_events),
@@ -262,7 +290,7 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
     }
     return LoadsResult(summary=summary, dataset=_dataset(mech, thermal, t_tr, tr, trt, orr, cfg),
                        mechanisms=mech, thermal=thermal, transition=tr, transition_thermal=trt, orbit_response=orr,
-                       config=cfg, array_rotation=rotation)
+                       config=cfg, configs=cfgs)
 
 
 def _dataset(mech: MechanismsResult, thermal: BoomThermal, t_tr, tr, trt, orr, cfg) -> xr.Dataset:
@@ -276,7 +304,8 @@ def _dataset(mech: MechanismsResult, thermal: BoomThermal, t_tr, tr, trt, orr, c
         "curvature": (("boom", "time", "section_axis"), thermal.at(mech.time)[0],
                       {"units": "1/m", "long_name": "thermal curvature of each boom (uniform along it): apply "
                        "to beam elements with jitterlab.loads.thermoelastic.element_thermal_loads",
-                       "bending_stiffness_N_m2": float(thermal.EI[0, 0]), "boom_length_m": cfg.boom_length}),
+                       "bending_stiffness_N_m2": float(section_EI(cfg, thermal.EI)[0, 0]),
+                       "boom_length_m": cfg.boom_length}),
         "mechanism_x": (("mechanism", "time"), np.array([mech.mechanism_histories[m]["x"] for m in mnames]),
                         {"units": "rad (drum) or m (compensator)", "long_name": "drum angle / slider position"}),
         "mechanism_force": (("mechanism", "time"), np.array([mech.mechanism_histories[m]["force"] for m in mnames]),

@@ -16,7 +16,8 @@ import math
 from jitterlab.config import param
 from jitterlab.errors import InputError
 
-__all__ = ["LoadsConfig", "DrumConfig", "CompensatorConfig", "WINGS", "BLANKETS", "BOOMS", "boom_names"]
+__all__ = ["LoadsConfig", "LoadsSettings", "loads_problem", "DrumConfig", "CompensatorConfig", "WINGS", "BLANKETS",
+           "BOOMS", "boom_names"]
 
 #: The two wings, the two blankets of a wing (rolled out forward, +V1, and aft from the central
 #: drum) and the two BI-STEM booms of a blanket (nearer / farther from the telescope along V2).
@@ -25,15 +26,18 @@ BLANKETS = ("fwd", "aft")
 BOOMS = ("inboard", "outboard")
 
 
-def boom_names() -> tuple[str, ...]:
-    """All eight booms as ``"WING/BLANKET/BOOM"``.
+def boom_names(wing: str | None = None, blankets=BLANKETS) -> tuple[str, ...]:
+    """The booms of one wing (or of HST's two wings) as ``"WING/BLANKET/BOOM"``.
 
     Examples
     --------
     >>> boom_names()[:2]
     ('+V2/fwd/inboard', '+V2/fwd/outboard')
+    >>> boom_names("solar", ("main",))
+    ('solar/main/inboard', 'solar/main/outboard')
     """
-    return tuple(f"{w}/{b}/{m}" for w in WINGS for b in BLANKETS for m in BOOMS)
+    ws = WINGS if wing is None else (wing,)
+    return tuple(f"{w}/{b}/{m}" for w in ws for b in blankets for m in BOOMS)
 
 
 def _check_friction(where: str, static: float, kinetic: float):
@@ -196,10 +200,22 @@ class LoadsConfig:
     output_step: float = param(0.1, unit="s", gt=0.0, le=10.0,
                                doc="sampling of the orbit force/torque histories")
     warmup_orbits: int = param(1, ge=0, le=5, doc="orbits simulated before the reported one (periodic state)")
+    # ---- the wing these loads act on (derived from [spacecraft] by `loads_problem`)
+    wing: str = param("+V2", doc="name of the wing")
+    blankets: tuple[str, ...] = param(BLANKETS, doc="its blankets (the first along +ℓ, the second along -ℓ)")
+    length_axis: tuple[float, ...] = param((1.0, 0.0, 0.0), doc="ℓ in the body frame")
+    width_axis: tuple[float, ...] = param((0.0, 1.0, 0.0), doc="w (drive axis) in the body frame")
+    normal_axis: tuple[float, ...] = param((0.0, 0.0, 1.0), doc="n (array normal) in the body frame")
+    stiffness_knockdown: float = param(1.0, gt=0.0, le=1.0, doc="factor on the booms' EI (as the FE beam's)")
+    seams_away_name: str = param("", doc="the blanket whose booms have their seams away from the Sun (any name)")
+    section_EI: tuple[float, ...] = param((), unit="N*m**2",
+                                          doc="the booms' section EI (s-s, s-p, p-s, p-p) of the FE beam, before "
+                                          "the knockdown; empty: from the closed tube of section_radius/wall")
 
     def __post_init__(self):
-        if self.bowed_boom and self.bowed_boom not in boom_names():
-            raise InputError(f"bowed_boom: expected '' or one of {', '.join(boom_names())}, got {self.bowed_boom!r}")
+        if self.bowed_boom and self.bowed_boom not in boom_names(self.wing, self.blankets):
+            raise InputError(f"bowed_boom: expected '' or one of {', '.join(boom_names(self.wing, self.blankets))}, "
+                             f"got {self.bowed_boom!r}")
         if self.output_step < self.friction_step:
             raise InputError(f"output_step ({self.output_step:g} s) must not be below friction_step "
                              f"({self.friction_step:g} s)")
@@ -208,3 +224,94 @@ class LoadsConfig:
                              f"transition_rise_time ({self.transition_rise_time:g} s)")
         if not math.isfinite(self.bow_tip_deflection) or self.bow_tip_deflection > self.boom_length:
             raise InputError("bow_tip_deflection: expected a value below boom_length")
+
+
+@dataclasses.dataclass(frozen=True)
+class LoadsSettings:
+    """The ``[loads]`` table: the paper's transition assumption and the integration settings.
+
+    The booms, blankets and mechanisms are described once in ``[spacecraft]``;
+    `loads_problem` combines one wing with these settings.
+    """
+
+    transition_gradient: float = param(28.0, unit="K", gt=0.0,
+                                       doc="boom gradient (hottest minus coldest node) after sun entry, "
+                                       "seams away from the Sun, behind the quarter-sine tip forces",
+                                       source="PUB: 'a nominal 28 °C thermal gradient' (paper, Fig. 21)")
+    transition_gradient_source: str = param(
+        "config", choices=("config", "thermal"),
+        doc="gradient behind the quarter-sine tip forces: 'config' = transition_gradient and seams_toward_ratio "
+        "(the paper's assumption); 'thermal' = the thermal stage's peak gradients of the two cases",
+        source="modelling choice")
+    seams_toward_ratio: float = param(0.6, ge=0.0, le=1.0, estimate=True,
+                                      doc="gradient of the seams-toward booms relative to seams-away",
+                                      source="EST: the paper says only that seams away is the worst case")
+    transition_rise_time: float = param(60.0, unit="s", gt=0.0,
+                                        doc="quarter-sine build-up time of the gradient and tip forces",
+                                        source="PUB: 'assumed to build up over a 60-s period' (paper, Fig. 21)")
+    transition_duration: float = param(600.0, unit="s", gt=0.0, le=86400.0,
+                                       doc="simulated span of the open-loop transition response")
+    transition_step: float = param(0.05, unit="s", gt=0.0, le=1.0,
+                                   doc="time step of the transition response (exact first-order hold)")
+    friction_model: str = param("karnopp", choices=("karnopp", "lugre"),
+                                doc="friction law of the orbit simulation (both are tested to agree)")
+    friction_step: float = param(2e-3, unit="s", gt=0.0, le=0.05, doc="integration step of the stick-slip simulation")
+    output_step: float = param(0.1, unit="s", gt=0.0, le=10.0, doc="sampling of the orbit force/torque histories")
+    warmup_orbits: int = param(1, ge=0, le=5, doc="orbits simulated before the reported one (periodic state)")
+
+    def __post_init__(self):
+        if self.output_step < self.friction_step:
+            raise InputError(f"output_step ({self.output_step:g} s) must not be below friction_step "
+                             f"({self.friction_step:g} s)")
+        if self.transition_duration < 2.0 * self.transition_rise_time:
+            raise InputError(f"transition_duration ({self.transition_duration:g} s) must be at least twice "
+                             f"transition_rise_time ({self.transition_rise_time:g} s)")
+
+
+def loads_problem(scenario, wing: str) -> LoadsConfig:
+    """The loads problem of one BI-STEM wing: its booms' material and section (the FE beam's EI),
+    blankets, mechanisms and frame from ``[spacecraft]`` with the ``[loads]`` settings."""
+    import numpy as np
+
+    from jitterlab.orbit import sun_direction_body
+    from jitterlab.spacecraft import appendage_frame, boom_section, material, surfaces
+
+    sc = scenario.require("spacecraft")
+    app = sc.appendages[wing]
+    st = getattr(scenario, "loads", None) or LoadsSettings()
+    mat = material(sc, app.boom.material)
+    frame = appendage_frame(wing, app, sun_direction_body(getattr(scenario, "attitude", None)), sc.bus.cg)
+    sec = boom_section(app.boom, mat)
+    finish = surfaces(sc)[app.boom.outer.outside]
+    bowed = f"{wing}/{app.bowed_boom}" if app.bowed_boom else ""
+    drum = DrumConfig(inertia=app.drum.inertia, radius=app.drum.radius, blanket_stiffness=app.drum.blanket_stiffness,
+                      static_torque=app.drum.static_torque, kinetic_torque=app.drum.kinetic_torque,
+                      stribeck_velocity=app.drum.stribeck_velocity, damping_ratio=app.drum.damping_ratio,
+                      brake=app.drum.brake)
+    c = app.compensator
+    comp = CompensatorConfig(kind=c.kind, slider_mass=c.slider_mass, spring_stiffness=c.spring_stiffness,
+                             bedspring_stiffness=c.bedspring_stiffness, static_force=c.static_force,
+                             kinetic_force=c.kinetic_force, stribeck_velocity=c.stribeck_velocity,
+                             damping_ratio=c.damping_ratio)
+    wall = float(np.sum(sec.thickness * sec.arc * sec.radius) / (2 * math.pi * float(np.mean(sec.radius))))
+    blankets = tuple(app.blankets)
+    seams_away = app.seams_away
+    return LoadsConfig(
+        boom_modulus=mat.youngs_modulus, boom_expansion=mat.expansion, boom_length=app.boom.length,
+        section_radius=0.5 * app.boom.diameter, section_wall=wall,
+        seams_away_blanket=seams_away if seams_away in ("fwd", "aft") else "aft",
+        bowed_boom=bowed, bow_tip_deflection=app.bow_tip_deflection, tension_offset=app.boom_offset,
+        transition_gradient=st.transition_gradient, transition_gradient_source=st.transition_gradient_source,
+        seams_toward_ratio=st.seams_toward_ratio, transition_rise_time=st.transition_rise_time,
+        transition_duration=st.transition_duration, transition_step=st.transition_step,
+        blanket_length=app.boom.length, blanket_expansion=app.blanket.expansion,
+        blanket_absorptance=app.blanket.absorptance, blanket_emittance=app.blanket.emittance,
+        blanket_heat_capacity=app.blanket.areal_mass * app.blanket.specific_heat,
+        boom_absorptance=finish.absorptance, boom_emittance=finish.emittance,
+        boom_heat_capacity=mat.density * mat.specific_heat * wall,
+        drum=drum, compensator=comp, friction_model=st.friction_model, friction_step=st.friction_step,
+        output_step=st.output_step, warmup_orbits=st.warmup_orbits, wing=wing, blankets=blankets,
+        length_axis=tuple(map(float, frame.length_axis)), width_axis=tuple(map(float, frame.width_axis)),
+        normal_axis=tuple(map(float, frame.normal_axis)), stiffness_knockdown=app.stiffness_knockdown,
+        section_EI=tuple(float(x) for x in np.asarray(sec.EI).ravel()),
+        seams_away_name=seams_away)

@@ -105,4 +105,7 @@ def write_figures(result, directory) -> list[Path]:
 
 def _quarter_sine_from(result, t, quarter_sine_loads):
     cfg = result.config
-    return quarter_sine_loads(t, cfg, EI=float(result.thermal.EI[0, 0]), array_rotation=result.array_rotation)
+    from jitterlab.loads.transition import merge_columns
+
+    cfgs = result.configs or {cfg.wing: cfg}
+    return merge_columns([quarter_sine_loads(t, c) for c in cfgs.values()])

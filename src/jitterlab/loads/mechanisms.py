@@ -62,6 +62,10 @@ __all__ = [
     "MechanismsResult",
     "simulate_mechanisms",
     "wing_axes",
+    "wing_frame",
+    "blanket_direction",
+    "section_EI",
+    "concat_boom_thermal",
     "boom_case",
     "chord_shortening",
     "quarter_sine",
@@ -95,7 +99,36 @@ def boom_case(boom: str, cfg: LoadsConfig) -> str:
     ('seams_away', 'seams_toward')
     """
     blanket = boom.split("/")[1]
-    return "seams_away" if blanket == cfg.seams_away_blanket else "seams_toward"
+    away = cfg.seams_away_name or cfg.seams_away_blanket
+    return "seams_away" if blanket == away else "seams_toward"
+
+
+def wing_frame(cfg: LoadsConfig):
+    """(ℓ, w, n) unit vectors of the wing of `cfg` in the body frame."""
+    return (np.asarray(cfg.length_axis, dtype=float), np.asarray(cfg.width_axis, dtype=float),
+            np.asarray(cfg.normal_axis, dtype=float))
+
+
+def blanket_direction(cfg: LoadsConfig, blanket: str):
+    """Unit vector along which `blanket` rolls out (+ℓ for the first, −ℓ for the second)."""
+    ell = np.asarray(cfg.length_axis, dtype=float)
+    return ell if blanket == cfg.blankets[0] else -ell
+
+
+def section_EI(cfg: LoadsConfig, fallback):
+    """The booms' EI (2×2) as the FE beam has it (section EI × knockdown), else `fallback`."""
+    EI = np.reshape(cfg.section_EI, (2, 2)) if len(cfg.section_EI) == 4 else np.asarray(fallback, dtype=float)
+    return cfg.stiffness_knockdown * EI
+
+
+def concat_boom_thermal(parts) -> "BoomThermal":
+    """One `BoomThermal` of several wings' booms (same time grid); EI of the first."""
+    parts = list(parts)
+    first = parts[0]
+    return dataclasses.replace(first, booms=tuple(b for p in parts for b in p.booms),
+                               curvature=np.concatenate([p.curvature for p in parts]),
+                               axial_strain=np.concatenate([p.axial_strain for p in parts]),
+                               gradient=np.concatenate([p.gradient for p in parts]))
 
 
 def quarter_sine(t, rise_time: float):
@@ -189,7 +222,7 @@ def boom_thermal_from_nodes(time, period, temperature_by_case, phi, arc, radius,
     out_k, out_e, out_g = [], [], []
     EI = None
     cache = {}
-    for boom in boom_names():
+    for boom in boom_names(cfg.wing, cfg.blankets):
         case = boom_case(boom, cfg)
         if case not in temperature_by_case:
             raise InputError(f"thermal data: no case {case!r} (have {', '.join(temperature_by_case)})")
@@ -203,7 +236,8 @@ def boom_thermal_from_nodes(time, period, temperature_by_case, phi, arc, radius,
         out_k.append(k)
         out_e.append(e)
         out_g.append(g)
-    return BoomThermal(time=np.asarray(time, dtype=float), period=float(period), booms=boom_names(),
+    return BoomThermal(time=np.asarray(time, dtype=float), period=float(period),
+                       booms=boom_names(cfg.wing, cfg.blankets),
                        curvature=np.array(out_k), axial_strain=np.array(out_e), EI=EI,
                        gradient=np.array(out_g), source=source)
 
@@ -406,77 +440,77 @@ def tension_offset(cfg: LoadsConfig, structure=None) -> float:
     return float(structure.boom_offset)
 
 
-def simulate_mechanisms(geom, thermal: BoomThermal, cfg: LoadsConfig, array_rotation: float = 0.0,
-                        structure=None) -> MechanismsResult:
-    """Simulate drum and spreader-bar stick-slip of both wings over one orbit (after warm-up).
+def simulate_mechanisms(geom, thermals, cfgs) -> MechanismsResult:
+    """Simulate drum and spreader-bar stick-slip of every wing over one orbit (after warm-up).
 
     Parameters
     ----------
     geom : jitterlab.orbit.OrbitGeometry
         Sunlight over the orbit (drives the blanket temperature).
-    thermal : BoomThermal
-        Boom curvature and axial strain over the orbit.
-    cfg : LoadsConfig
-    array_rotation : float [rad]
-        Rotation of the arrays about V2 (the structure stage's ``array_rotation``).
-    structure : StructureConfig, optional
-        The scenario's ``[structure]`` table, for the boom offset (see `tension_offset`).
+    thermals : Mapping[str, BoomThermal]
+        Per wing: its booms' curvature and axial strain over the orbit.
+    cfgs : Mapping[str, LoadsConfig]
+        Per wing: its loads problem (`jitterlab.loads.config.loads_problem`).
 
     Returns
     -------
     MechanismsResult
     """
     P = geom.period
-    L = cfg.boom_length
-    offset = tension_offset(cfg, structure)
-    nw = cfg.warmup_orbits
+    cfg0 = next(iter(cfgs.values()))
+    nw = cfg0.warmup_orbits
     t0 = -nw * P
     # drive grid: 0.5 s is far finer than the thermal time constants (tens of s)
     td = np.arange(t0, P + 0.25, 0.5)
-    kap, eps = thermal.at(td)
-    # blanket temperature (lumped plate facing the Sun)
     tb = np.arange(0.0, P, 1.0)
-    Tbl = lumped_temperature(tb, geom.visible_fraction(tb), cfg.blanket_absorptance * geom.solar_constant,
-                             cfg.blanket_emittance, cfg.blanket_heat_capacity, period=P)
-    Tbl_d = np.interp(np.mod(td, P), np.concatenate([tb, [P]]), np.concatenate([Tbl, Tbl[:1]]))
-    dL_blanket = cfg.blanket_expansion * cfg.blanket_length * (Tbl_d - Tbl.mean())
-    idx = {b: i for i, b in enumerate(thermal.booms)}
-    bow = 2.0 * cfg.bow_tip_deflection / L**2
-    # boom length change: axial strain minus the chord shortening of its (bow + thermal) curvature
-    dL = {}
-    for b in thermal.booms:
-        k_tot = kap[idx[b], :, 0] + (bow if b == cfg.bowed_boom else 0.0)
-        short = chord_shortening(np.hypot(k_tot, kap[idx[b], :, 1]), L)
-        dL[b] = eps[idx[b]] * L - (short - short.mean())
-
-    t_out = np.arange(0.0, P, cfg.output_step)
+    t_out = np.arange(0.0, P, cfg0.output_step)
     book = _LoadBook(len(t_out))
     events: list = []
     hist: dict = {}
     dissipated: dict = {}
-    comp = cfg.compensator
-    drum = cfg.drum
+    defls = []
+    for w, cfg in cfgs.items():
+        thermal = thermals[w]
+        L = cfg.boom_length
+        offset = float(cfg.tension_offset) if cfg.tension_offset is not None else 0.1
+        kap, eps = thermal.at(td)
+        # blanket temperature (lumped plate facing the Sun)
+        Tbl = lumped_temperature(tb, geom.visible_fraction(tb), cfg.blanket_absorptance * geom.solar_constant,
+                                 cfg.blanket_emittance, cfg.blanket_heat_capacity, period=P)
+        Tbl_d = np.interp(np.mod(td, P), np.concatenate([tb, [P]]), np.concatenate([Tbl, Tbl[:1]]))
+        dL_blanket = cfg.blanket_expansion * cfg.blanket_length * (Tbl_d - Tbl.mean())
+        idx = {b: i for i, b in enumerate(thermal.booms)}
+        bow = 2.0 * cfg.bow_tip_deflection / L**2
+        # boom length change: axial strain minus the chord shortening of its (bow + thermal) curvature
+        dL = {}
+        for b in thermal.booms:
+            k_tot = kap[idx[b], :, 0] + (bow if b == cfg.bowed_boom else 0.0)
+            short = chord_shortening(np.hypot(k_tot, kap[idx[b], :, 1]), L)
+            dL[b] = eps[idx[b]] * L - (short - short.mean())
+        comp = cfg.compensator
+        drum = cfg.drum
 
-    def run(name, drive, mass, k, fr: FrictionParams, zeta):
-        res = simulate_stick_slip(td, drive, mass=mass, stiffness=k, friction=fr, damping=2 * zeta * math.sqrt(k * mass),
-                                  model=cfg.friction_model, dt=cfg.friction_step, t_start=t0, t_end=P,
-                                  output_step=cfg.output_step, x0=float(drive[0]))
-        keep = res.time >= -1e-9
-        x = np.interp(t_out, res.time[keep], res.x[keep])
-        force = np.interp(t_out, res.time[keep], res.spring[keep])
-        fric = np.interp(t_out, res.time[keep], res.friction[keep])
-        dissipated[name] = float(res.dissipated)
-        return res, x, force, fric
+        def run(name, drive, mass, k, fr: FrictionParams, zeta, cfg=cfg):
+            res = simulate_stick_slip(td, drive, mass=mass, stiffness=k, friction=fr,
+                                      damping=2 * zeta * math.sqrt(k * mass), model=cfg.friction_model,
+                                      dt=cfg.friction_step, t_start=t0, t_end=P, output_step=cfg.output_step,
+                                      x0=float(drive[0]))
+            keep = res.time >= -1e-9
+            x = np.interp(t_out, res.time[keep], res.x[keep])
+            force = np.interp(t_out, res.time[keep], res.spring[keep])
+            fric = np.interp(t_out, res.time[keep], res.friction[keep])
+            dissipated[name] = float(res.dissipated)
+            return res, x, force, fric
 
-    # thermal equivalent tip forces (quasi-static), body frame
-    kap_o, _ = thermal.at(t_out)
-    defl = tip_deflection(kap_o, L)                      # (8, nt, 2)
-    F_s = equivalent_tip_force(thermal.EI, defl, L)      # (8, nt, 2)
-    for w in WINGS:
-        ell, width, n = wing_axes(w, array_rotation)
+        # thermal equivalent tip forces (quasi-static), body frame, with the FE beam's EI
+        kap_o, _ = thermal.at(t_out)
+        defl = tip_deflection(kap_o, L)                      # (nb, nt, 2)
+        defls.append(defl)
+        F_s = equivalent_tip_force(section_EI(cfg, thermal.EI), defl, L)      # (nb, nt, 2)
+        ell, width, n = wing_frame(cfg)
         u = {}
-        for bl in BLANKETS:
-            a = ell if bl == "fwd" else -ell
+        for bl in cfg.blankets:
+            a = blanket_direction(cfg, bl)
             p_hat = np.cross(n, a)
             for bm in BOOMS:
                 i = idx[f"{w}/{bl}/{bm}"]
@@ -484,27 +518,28 @@ def simulate_mechanisms(geom, thermal: BoomThermal, cfg: LoadsConfig, array_rota
                 book.add(pt, n, F_s[i, :, 0])
                 book.add(pt, p_hat, F_s[i, :, 1])
             u[bl] = 0.5 * (dL[f"{w}/{bl}/inboard"] + dL[f"{w}/{bl}/outboard"]) - dL_blanket
+        nb = len(cfg.blankets)
         # ---- drum
         r = drum.radius
         k_path = comp.bedspring_stiffness if comp.kind == "bedsprings" else drum.blanket_stiffness
+        theta_d = sum(u[bl] for bl in cfg.blankets) / (nb * r)
         if drum.brake:
-            tension = {bl: k_path * np.interp(t_out, td, u[bl]) for bl in BLANKETS}
-            hist[f"{w}/drum"] = {"x": np.zeros_like(t_out), "drive": np.interp(t_out, td, (u["fwd"] + u["aft"]) / (2 * r)),
+            tension = {bl: k_path * np.interp(t_out, td, u[bl]) for bl in cfg.blankets}
+            hist[f"{w}/drum"] = {"x": np.zeros_like(t_out), "drive": np.interp(t_out, td, theta_d),
                                  "force": np.zeros_like(t_out)}
         else:
             fr = FrictionParams(static=drum.static_torque, kinetic=drum.kinetic_torque,
                                 stribeck_velocity=drum.stribeck_velocity, stribeck_exponent=1.0)
-            theta_d = (u["fwd"] + u["aft"]) / (2.0 * r)
-            res, theta, torque, fric = run(f"{w}/drum", theta_d, drum.inertia, 2.0 * r * r * k_path, fr,
+            res, theta, torque, fric = run(f"{w}/drum", theta_d, drum.inertia, nb * r * r * k_path, fr,
                                            drum.damping_ratio)
             events += _events(res, f"{w}/drum", "rad", 0.0, P, P)
-            tension = {bl: k_path * (np.interp(t_out, td, u[bl]) - r * theta) for bl in BLANKETS}
+            tension = {bl: k_path * (np.interp(t_out, td, u[bl]) - r * theta) for bl in cfg.blankets}
             hist[f"{w}/drum"] = {"x": theta, "drive": np.interp(t_out, td, theta_d), "force": torque}
-            # the bearing friction reacts on the spar; the drum axis is the wing's width axis (±V2,
-            # outward), so the two wings' drums turn in mirror image
+            # the bearing friction reacts on the spar, about the drum axis (the wing's drive axis,
+            # outward), so two opposite wings' drums turn in mirror image
             book.add_moment(f"{w}/drum", width, -fric)
-        for bl in BLANKETS:
-            a = ell if bl == "fwd" else -ell
+        for bl in cfg.blankets:
+            a = blanket_direction(cfg, bl)
             dT = tension[bl] - tension[bl].mean()
             # tension change: pulls both tips toward the drum and the drum toward the blanket
             sgn_n = 1.0 if boom_case(f"{w}/{bl}/inboard", cfg) == "seams_toward" else -1.0
@@ -531,6 +566,7 @@ def simulate_mechanisms(geom, thermal: BoomThermal, cfg: LoadsConfig, array_rota
             book.add(f"{w}/{bl}/boom-outboard-tip", -a, force)
     names, loads = book.finish()
     events.sort(key=lambda e: e["t_s"])
+    allb = tuple(b for w in cfgs for b in thermals[w].booms)
     return MechanismsResult(time=t_out, load_dofs=names, loads=loads, slip_events=events, mechanism_histories=hist,
-                            tip_deflection=defl, booms=thermal.booms, dissipated=dissipated,
-                            thermal_source=thermal.source)
+                            tip_deflection=np.concatenate(defls), booms=allb, dissipated=dissipated,
+                            thermal_source=next(iter(thermals.values())).source)

@@ -39,8 +39,9 @@ import scipy.signal
 
 from jitterlab.constants import ARCSEC
 from jitterlab.errors import InputError
-from jitterlab.loads.config import BLANKETS, BOOMS, WINGS, LoadsConfig
-from jitterlab.loads.mechanisms import BoomThermal, boom_case, quarter_sine, wing_axes
+from jitterlab.loads.config import BOOMS, LoadsConfig
+from jitterlab.loads.mechanisms import (BoomThermal, blanket_direction, boom_case, quarter_sine, section_EI,
+                                        wing_frame)
 from jitterlab.loads.thermoelastic import cosine_section, equivalent_tip_force, section_properties, tip_deflection
 
 __all__ = [
@@ -57,25 +58,31 @@ __all__ = [
 AXES = ("V1", "V2", "V3")
 
 
-def _tip_load_columns(forces_sp, array_rotation):
-    """forces_sp: dict boom -> (nt, 2) (s, p) forces -> (names, (nt, k)) in body axes."""
+def _tip_load_columns(forces_sp, cfg: LoadsConfig):
+    """forces_sp: dict boom -> (nt, 2) (s, p) forces of the wing of `cfg` -> (names, (nt, k)) in body axes."""
     cols: dict[str, np.ndarray] = {}
-    for w in WINGS:
-        ell, _, n = wing_axes(w, array_rotation)
-        for bl in BLANKETS:
-            a = ell if bl == "fwd" else -ell
-            p_hat = np.cross(n, a)
-            for bm in BOOMS:
-                f = forces_sp[f"{w}/{bl}/{bm}"]
-                vec = f[:, :1] * n[None, :] + f[:, 1:2] * p_hat[None, :]
-                for j, ax in enumerate(AXES):
-                    if np.any(np.abs(vec[:, j]) > 0):
-                        cols[f"{w}/{bl}/boom-{bm}-tip:{ax}"] = vec[:, j]
+    _, _, n = wing_frame(cfg)
+    for bl in cfg.blankets:
+        a = blanket_direction(cfg, bl)
+        p_hat = np.cross(n, a)
+        for bm in BOOMS:
+            f = forces_sp[f"{cfg.wing}/{bl}/{bm}"]
+            vec = f[:, :1] * n[None, :] + f[:, 1:2] * p_hat[None, :]
+            for j, ax in enumerate(AXES):
+                if np.any(np.abs(vec[:, j]) > 0):
+                    cols[f"{cfg.wing}/{bl}/boom-{bm}-tip:{ax}"] = vec[:, j]
     names = tuple(sorted(cols))
     return names, np.column_stack([cols[k] for k in names]) if names else np.zeros((0, 0))
 
 
-def quarter_sine_loads(t, cfg: LoadsConfig, EI: float | None = None, array_rotation: float = 0.0):
+def merge_columns(parts):
+    """Join (names, loads) column sets of several wings (names are unique per wing)."""
+    names = tuple(n for p in parts for n in p[0])
+    arrays = [p[1] for p in parts if len(p[0])]
+    return names, (np.column_stack(arrays) if arrays else np.zeros((0, 0)))
+
+
+def quarter_sine_loads(t, cfg: LoadsConfig, EI: float | None = None):
     """The paper's transition loads: at every boom tip, the equivalent tip force of the boom's
     gradient, built up as a quarter sine over `transition_rise_time` (Fig. 21).
 
@@ -89,8 +96,8 @@ def quarter_sine_loads(t, cfg: LoadsConfig, EI: float | None = None, array_rotat
         From sun entry.
     cfg : LoadsConfig
     EI : float [N·m²], optional
-        Boom bending stiffness (default: the closed tube of `section_radius`, `section_wall`).
-    array_rotation : float [rad]
+        Boom bending stiffness (default: the FE beam's, ``cfg.section_EI`` with the knockdown,
+        else the closed tube of `section_radius`, `section_wall`).
 
     Returns
     -------
@@ -109,21 +116,21 @@ def quarter_sine_loads(t, cfg: LoadsConfig, EI: float | None = None, array_rotat
     R = cfg.section_radius
     if EI is None:
         phi, arc, r, h, _ = cosine_section(360, R, cfg.section_wall, 0.0, 0.0)
-        EI = float(section_properties(phi, arc, r, h, cfg.boom_modulus).EI[0, 0])
+        EI = float(section_EI(cfg, section_properties(phi, arc, r, h, cfg.boom_modulus).EI)[0, 0])
     shape = quarter_sine(t, cfg.transition_rise_time)
     forces = {}
-    for w in WINGS:
-        for bl in BLANKETS:
-            for bm in BOOMS:
-                b = f"{w}/{bl}/{bm}"
-                ratio = 1.0 if boom_case(b, cfg) == "seams_away" else cfg.seams_toward_ratio
-                kappa = cfg.boom_expansion * 0.5 * cfg.transition_gradient * ratio / R
-                F0 = float(equivalent_tip_force(EI, tip_deflection(kappa, cfg.boom_length), cfg.boom_length))
-                forces[b] = np.column_stack([F0 * shape, np.zeros_like(t)])
-    return _tip_load_columns(forces, array_rotation)
+    w = cfg.wing
+    for bl in cfg.blankets:
+        for bm in BOOMS:
+            b = f"{w}/{bl}/{bm}"
+            ratio = 1.0 if boom_case(b, cfg) == "seams_away" else cfg.seams_toward_ratio
+            kappa = cfg.boom_expansion * 0.5 * cfg.transition_gradient * ratio / R
+            F0 = float(equivalent_tip_force(EI, tip_deflection(kappa, cfg.boom_length), cfg.boom_length))
+            forces[b] = np.column_stack([F0 * shape, np.zeros_like(t)])
+    return _tip_load_columns(forces, cfg)
 
 
-def thermal_transition_loads(t, thermal: BoomThermal, t_entry: float, cfg: LoadsConfig, array_rotation: float = 0.0):
+def thermal_transition_loads(t, thermal: BoomThermal, t_entry: float, cfg: LoadsConfig):
     """Physics-derived transition loads: the equivalent tip forces of the booms' thermal
     curvature (from node temperatures) at times `t_entry + t`, relative to their value at t = 0.
 
@@ -135,9 +142,10 @@ def thermal_transition_loads(t, thermal: BoomThermal, t_entry: float, cfg: Loads
     t = np.asarray(t, dtype=float)
     kap, _ = thermal.at(t_entry + t)
     kap0, _ = thermal.at(np.array([t_entry + t[0]]))
-    F = equivalent_tip_force(thermal.EI, tip_deflection(kap - kap0, cfg.boom_length), cfg.boom_length)
+    F = equivalent_tip_force(section_EI(cfg, thermal.EI), tip_deflection(kap - kap0, cfg.boom_length),
+                             cfg.boom_length)
     forces = {b: F[i] for i, b in enumerate(thermal.booms)}
-    return _tip_load_columns(forces, array_rotation)
+    return _tip_load_columns(forces, cfg)
 
 
 def dominant_frequency(t, x, f_min: float = 0.02) -> float:

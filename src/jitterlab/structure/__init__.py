@@ -3,8 +3,8 @@ telescope, free-free system modes and the exact modal transient response (paper 
 
 Offers
 ------
-coupled_modal_model(scenario)        the free-free coupled HST system as a `jitterlab.modal.ModalModel`
-build_coupled_system(cfg)            the same with everything it was built from (wings, CB, matrices)
+coupled_modal_model(scenario)        the free-free coupled spacecraft as a `jitterlab.modal.ModalModel`
+build_coupled_system(scenario)       the same with everything it was built from (appendages, CB, matrices)
 modal_response(model, t, F, ...)     exact first-order-hold modal transient -> `ModalResponse`
 run_stage(scenario, upstream)        the chain's structure stage -> `StructureResult`
 load_dof_names, load_dof_groups      names of the load DOFs (by wing / blanket)
@@ -74,18 +74,13 @@ __all__ = [
 ]
 
 
-def _structure_config(scenario) -> StructureConfig:
-    if isinstance(scenario, StructureConfig):
-        return scenario
-    return scenario.require("structure")
-
-
 def coupled_modal_model(scenario) -> ModalModel:
     """The free-free coupled telescope + solar-array system of a scenario.
 
     Parameters
     ----------
-    scenario : jitterlab.config.Scenario or StructureConfig
+    scenario : jitterlab.config.Scenario
+        Its ``[spacecraft]``, ``[attitude]`` and ``[structure]``.
 
     Returns
     -------
@@ -102,7 +97,7 @@ def coupled_modal_model(scenario) -> ModalModel:
     >>> "+V2/drum:rot_V2" in m.load_dofs
     True
     """
-    return build_coupled_system(_structure_config(scenario)).model
+    return build_coupled_system(scenario).model
 
 
 def modal_response(model: ModalModel, t, F, q0=None, qd0=None, generalized: bool = False) -> ModalResponse:
@@ -193,8 +188,8 @@ class StructureResult:
 
 
 def run_stage(scenario, upstream: dict | None = None) -> StructureResult:
-    """The chain's structure stage: build the coupled model of the scenario's ``[structure]``."""
-    cs = build_coupled_system(_structure_config(scenario))
+    """The chain's structure stage: the coupled model of the scenario's ``[spacecraft]``."""
+    cs = build_coupled_system(scenario)
     m = cs.model
     summary = {
         "modes": modes_summary(m),

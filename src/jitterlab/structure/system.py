@@ -38,9 +38,9 @@ from jitterlab.modal import CG_DOFS, ModalModel
 from jitterlab.structure.coupling import Component, couple, free_free_modes, rigid_body_mass_matrix
 from jitterlab.structure.craig_bampton import craig_bampton
 from jitterlab.structure.fe import COMPONENTS
-from jitterlab.structure.wing import BLANKETS, SIDES, build_wing
+from jitterlab.structure.wing import build_wing
 
-__all__ = ["CoupledArraySystem", "build_coupled_system", "load_dof_names", "load_dof_groups"]
+__all__ = ["CoupledArraySystem", "build_coupled_system", "build_appendages", "load_dof_names", "load_dof_groups"]
 
 _AXES = ("V1", "V2", "V3")
 _POINT_KINDS = ("boom-inboard-tip", "boom-outboard-tip", "spreader-bar-mid")
@@ -119,10 +119,17 @@ def _point_rows(wing, cb, node, comps):
 
 
 def _labels(csys, freqs, Phi, keep, n_rigid=6):
+    """Mode labels and each appendage's share of each mode's kinetic energy (len(keep), n_app).
+
+    A flexible mode is labelled by the appendage that carries > 80 % of its kinetic energy
+    (``"+V2 wing out-of-plane 1"``, or ``"both wings"`` / ``"several appendages"`` otherwise)
+    and its dominant direction in the appendages' own axes.
+    """
     counts = collections.Counter()
     labels = []
     ener = []
-    for k, wing in enumerate(csys["wings"]):
+    wings = csys["wings"]
+    for k, wing in enumerate(wings):
         cb = csys["system"].components[k].cb
         z = csys["system"].T2(k) @ Phi[:, keep]
         u = cb.recovery(np.arange(cb.n_dof)) @ z
@@ -132,32 +139,76 @@ def _labels(csys, freqs, Phi, keep, n_rigid=6):
         for nm, ax in (("n", wing.normal_axis), ("w", wing.width_axis), ("l", wing.length_axis)):
             e[nm] = sum((Md[comp == c][:, None] * u[comp == c] ** 2).sum(0) * ax[c] ** 2 for c in range(3))
         strip = np.array(["/strip" in wing.fe.node_names[k] for k in wing.fe.dof_node])
-        e["strip"] = (Md[strip][:, None] * u[strip] ** 2).sum(0)
+        e["strip"] = (Md[strip][:, None] * u[strip] ** 2).sum(0) if strip.size else np.zeros(len(keep))
         ener.append(e)
+    shares = np.zeros((len(keep), len(wings)))
     for j, idx in enumerate(keep):
         if idx < n_rigid:
             labels.append(f"rigid {CG_DOFS[idx]}")
             continue
-        tot = [sum(e[nm][j] for nm in "nwl") for e in ener]
-        share = tot[0] / max(tot[0] + tot[1], 1e-300)
-        wing = "+V2 wing" if share > 0.8 else "-V2 wing" if share < 0.2 else "both wings"
-        dirs = {nm: ener[0][nm][j] + ener[1][nm][j] for nm in "nwl"}
+        tot = np.array([sum(e[nm][j] for nm in "nwl") for e in ener])
+        shares[j] = tot / max(tot.sum(), 1e-300)
+        top = int(np.argmax(shares[j]))
+        if shares[j, top] > 0.8:
+            who = f"{wings[top].side} {_kind_word(wings[top])}"
+        else:
+            who = "both wings" if len(wings) == 2 else "several appendages"
+        dirs = {nm: sum(e[nm][j] for e in ener) for nm in "nwl"}
         s = sum(dirs.values()) or 1.0
         kind = ("out-of-plane" if dirs["n"] / s > 0.6 else "in-plane" if dirs["w"] / s > 0.6
                 else "axial" if dirs["l"] / s > 0.6 else "mixed")
-        if (ener[0]["strip"][j] + ener[1]["strip"][j]) / s > 0.9:
+        if sum(e["strip"][j] for e in ener) / s > 0.9:
             kind = f"blanket {kind}"   # the tensioned membrane alone (string modes), booms nearly still
-        counts[(wing, kind)] += 1
-        labels.append(f"{wing} {kind} {counts[(wing, kind)]}")
-    return tuple(labels)
+        counts[(who, kind)] += 1
+        labels.append(f"{who} {kind} {counts[(who, kind)]}")
+    return tuple(labels), shares
 
 
-def build_coupled_system(cfg) -> CoupledArraySystem:
-    """Build the coupled rigid-telescope + two-wing system and its `ModalModel`.
+def _kind_word(model) -> str:
+    return getattr(model, "kind_word", "wing")
+
+
+def _sun_B(scenario) -> np.ndarray:
+    from jitterlab.orbit import AttitudeConfig, sun_direction_body
+
+    att = getattr(scenario, "attitude", None) or AttitudeConfig()
+    return sun_direction_body(att)
+
+
+def build_appendages(scenario, settings=None) -> tuple:
+    """The FE models of the scenario's appendages (`WingModel` or the panel / boom models)."""
+    from jitterlab.spacecraft import BistemWingConfig, HingedPanelsConfig, appendage_frame, material
+    from jitterlab.structure.config import StructureConfig
+
+    sc = scenario.require("spacecraft")
+    settings = settings if settings is not None else (getattr(scenario, "structure", None) or StructureConfig())
+    sun = _sun_B(scenario)
+    out = []
+    for name, app in sc.appendages.items():
+        frame = appendage_frame(name, app, sun, sc.bus.cg)
+        if isinstance(app, BistemWingConfig):
+            out.append(build_wing(app, frame, settings, material(sc, app.boom.material), name))
+        elif isinstance(app, HingedPanelsConfig):
+            from jitterlab.structure.appendages import panels_from_config
+
+            out.append(panels_from_config(app, frame, settings, name))
+        else:
+            from jitterlab.structure.appendages import tip_mass_boom_from_config
+
+            out.append(tip_mass_boom_from_config(app, frame, settings, material(sc, app.boom.material), name))
+    return tuple(out)
+
+
+def build_coupled_system(scenario, settings=None) -> CoupledArraySystem:
+    """Build the coupled rigid-bus + appendages system and its `ModalModel`.
 
     Parameters
     ----------
-    cfg : jitterlab.structure.config.StructureConfig
+    scenario : jitterlab.config.Scenario
+        Its ``[spacecraft]`` (bus, appendages), ``[attitude]`` (Sun direction: the arrays' normal)
+        and ``[structure]`` (mesh and truncation settings).
+    settings : StructureConfig, optional
+        Overrides the scenario's ``[structure]``.
 
     Returns
     -------
@@ -166,43 +217,55 @@ def build_coupled_system(cfg) -> CoupledArraySystem:
     Raises
     ------
     InputError
-        Inconsistent parameters (e.g. the arrays heavier than the vehicle's mass properties allow).
+        Inconsistent parameters (e.g. the appendages heavier than the vehicle's mass properties allow).
     """
-    wings = tuple(build_wing(cfg, side) for side in SIDES)
+    from jitterlab.structure.config import StructureConfig
+
+    cfg = settings if settings is not None else (getattr(scenario, "structure", None) or StructureConfig())
+    sc = scenario.require("spacecraft")
+    wings = build_appendages(scenario, cfg)
     comps = []
     for w in wings:
         b = [w.fe.dof_index(w.attach_node, c) for c in COMPONENTS]
         n_int = w.fe.n_dof - 6
         cb = craig_bampton(w.fe.K, w.fe.M, b, min(cfg.fixed_interface_modes, n_int), check=False)
         comps.append(Component(name=w.side, cb=cb, attach_point=w.attach_point))
-    M_body = rigid_body_mass_matrix(cfg.telescope_mass, cfg.inertia)
-    if cfg.mass_properties_include_arrays:
-        M_body = M_body - sum(c.rigid_mass_about_cg() for c in comps)
+    M_body = rigid_body_mass_matrix(sc.bus.mass, sc.bus.inertia_matrix)
+    if sc.bus.include_appendages:
+        M_body = M_body - sum((c.rigid_mass_about_cg() for c in comps), np.zeros((6, 6)))
         if np.linalg.eigvalsh(M_body).min() <= 0:
-            raise InputError("[structure] telescope_mass/telescope_inertia: smaller than the arrays' own rigid-body "
-                             "mass, so the telescope body alone would have non-positive mass properties")
+            raise InputError("[spacecraft.bus] mass/inertia: smaller than the appendages' own rigid-body "
+                             "mass, so the bus alone would have non-positive mass properties")
     system = couple(M_body, comps)
     freqs, Phi = free_free_modes(system)
     flex = np.flatnonzero((np.arange(len(freqs)) >= 6) & (freqs <= cfg.max_frequency_hz))
     if cfg.max_flexible_modes:
         flex = flex[:cfg.max_flexible_modes]
     keep = np.concatenate([np.arange(6), flex])
-    zeta = np.zeros(len(keep))
-    zeta[6:] = cfg.damping_ratio
-    nz = min(len(cfg.damping_ratios), len(keep) - 6)
-    zeta[6:6 + nz] = cfg.damping_ratios[:nz]
     names, rows = [], []
     for k, w in enumerate(wings):
         cb = comps[k].cb
         T2 = system.T2(k)
-        for blk in BLANKETS:
-            for p in _POINT_KINDS:
-                rows.append(_point_rows(w, cb, f"{w.side}/{blk}/{p}", ("ux", "uy", "uz")) @ T2)
-                names += [f"{w.side}/{blk}/{p}:{a}" for a in _AXES]
-        rows.append(_point_rows(w, cb, f"{w.side}/drum", ("ry",)) @ T2)
-        names.append(f"{w.side}/drum:rot_V2")
-    phi_loads = np.vstack(rows) @ Phi[:, keep]
-    labels = _labels({"wings": wings, "system": system}, freqs, Phi, keep)
+        for p in w.points:
+            if p.endswith("/attach"):
+                continue
+            if p.endswith("/drum"):
+                # the drum's moment about its axis (the drive axis w): body-axis components
+                for c, (comp, ax) in enumerate(zip(("rx", "ry", "rz"), _AXES)):
+                    if abs(w.width_axis[c]) > 1e-12:
+                        rows.append(_point_rows(w, cb, p, (comp,)) @ T2)
+                        names.append(f"{p}:rot_{ax}")
+                continue
+            rows.append(_point_rows(w, cb, p, ("ux", "uy", "uz")) @ T2)
+            names += [f"{p}:{a}" for a in _AXES]
+    phi_loads = np.vstack(rows) @ Phi[:, keep] if rows else np.zeros((0, len(keep)))
+    labels, shares = _labels({"wings": wings, "system": system}, freqs, Phi, keep)
+    zeta = np.zeros(len(keep))
+    damp = np.array([w.damping_ratio for w in wings])
+    if len(keep) > 6 and len(wings):
+        zeta[6:] = (shares[6:] @ damp) / np.maximum(shares[6:].sum(axis=1), 1e-300)
+    nz = min(len(cfg.damping_ratios), len(keep) - 6)
+    zeta[6:6 + nz] = cfg.damping_ratios[:nz]
     model = ModalModel(frequencies_hz=freqs[keep], damping_ratio=zeta, labels=labels,
                        phi_cg=Phi[:6, keep].copy(), load_dofs=tuple(names), phi_loads=phi_loads)
     return CoupledArraySystem(config=cfg, wings=wings, system=system, frequencies_hz=freqs, Phi=Phi,

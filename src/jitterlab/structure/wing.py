@@ -27,7 +27,7 @@ Named points (node names) for loads and outputs, per wing ``W`` in {"+V2", "-V2"
 Offers
 ------
 WingModel        the FE model of one wing plus its axes and named points
-build_wing       `StructureConfig` + side -> WingModel
+build_wing       a `jitterlab.spacecraft.BistemWingConfig` + its frame -> WingModel
 wing_axes        (length, width, normal) unit vectors of a wing in body axes
 """
 
@@ -90,6 +90,8 @@ class WingModel:
     normal_axis: np.ndarray
     points: tuple
     mass: float
+    blankets: tuple = ("fwd", "aft")
+    damping_ratio: float = 0.01
 
 
 def _stations(W, n_strips):
@@ -98,13 +100,20 @@ def _stations(W, n_strips):
     return allst, strips
 
 
-def build_wing(cfg, side: str) -> WingModel:
-    """Build the FE model of one wing from a `StructureConfig`.
+def build_wing(wing, frame, settings=None, mat=None, name: str | None = None) -> WingModel:
+    """Build the FE model of one BI-STEM blanket wing.
 
     Parameters
     ----------
-    cfg : jitterlab.structure.config.StructureConfig
-    side : {"+V2", "-V2"}
+    wing : jitterlab.spacecraft.BistemWingConfig
+    frame : jitterlab.spacecraft.AppendageFrame
+        Mount point and axes (ℓ, w, n) in the body frame, relative to the bus c.g.
+    settings : jitterlab.structure.config.StructureConfig, optional
+        Mesh settings (default: the table's defaults).
+    mat : jitterlab.spacecraft.MaterialConfig, optional
+        The booms' material (default: the built-in of ``wing.boom.material``).
+    name : str, optional
+        Node-name prefix (default: ``frame.name``).
 
     Returns
     -------
@@ -112,26 +121,31 @@ def build_wing(cfg, side: str) -> WingModel:
 
     Examples
     --------
-    >>> from jitterlab.structure.config import StructureConfig
-    >>> w = build_wing(StructureConfig(), "+V2")
-    >>> round(w.mass - StructureConfig().mast_mass, 6)        # = wing_mass
+    >>> from jitterlab.spacecraft import BistemWingConfig, BoomConfig, appendage_frame
+    >>> w = BistemWingConfig(mount=(0.5, 2.1, 0.0), drive_axis=(0, 1, 0), mass=159.0,
+    ...                      boom=BoomConfig(length=5.9, diameter=0.022))
+    >>> m = build_wing(w, appendage_frame("+V2", w, (0, 0, 1)))
+    >>> round(m.mass - w.mast_mass, 6)        # = the wing's mass
     159.0
-    >>> w.attach_point.tolist()
+    >>> m.attach_point.tolist()
     [0.5, 2.1, 0.0]
     """
-    if side not in SIDES:
-        raise InputError(f"side: expected one of {SIDES}, got {side!r}")
-    scale = cfg.wing_stiffness_scale[SIDES.index(side)]
-    ell, w, n = wing_axes(side, cfg.array_rotation)
-    A = np.array([cfg.attach_v1, (1.0 if side == "+V2" else -1.0) * cfg.attach_radius, 0.0])
-    W, L, ne = cfg.drum_length, cfg.blanket_length, cfg.boom_elements
-    T = cfg.blanket_tension
-    stations, strip_y = _stations(W, cfg.n_strips)
+    from jitterlab.spacecraft import MATERIALS, boom_section
+    from jitterlab.structure.config import StructureConfig
+
+    cfg = settings if settings is not None else StructureConfig()
+    mat = mat if mat is not None else MATERIALS[wing.boom.material]
+    p = name or frame.name
+    scale = wing.stiffness_knockdown
+    ell, w, n = frame.length_axis, frame.width_axis, frame.normal_axis
+    A = np.asarray(frame.mount, dtype=float)
+    W, L, ne = wing.drum.length, wing.boom.length, cfg.boom_elements
+    T = wing.blanket.tension
+    stations, strip_y = _stations(W, wing.blanket.n_strips)
     k_in, k_out = 0, len(stations) - 1
     k_mid = int(np.argmin(abs(stations - W / 2.0)))
-    D0 = A + w * cfg.mast_length
+    D0 = A + w * wing.mast_length
     fe = FEAssembler()
-    p = side
 
     def tube_section(EI, mass_per_length):
         return BeamSection(E=EI, G=0.77 * EI, A=1e3, Iy=1.0, Iz=1.0, J=1.0,  # EA huge (stiff members)
@@ -140,42 +154,50 @@ def build_wing(cfg, side: str) -> WingModel:
     # mast
     nm = 4
     mast = fe.add_nodes([f"{p}/attach"] + [f"{p}/mast/{i}" for i in range(1, nm)],
-                        [A + w * cfg.mast_length * i / nm for i in range(nm)])
+                        [A + w * wing.mast_length * i / nm for i in range(nm)])
     drum = fe.add_nodes([f"{p}/drum" if k == k_mid else f"{p}/drum/{k}" for k in range(len(stations))],
                         [D0 + w * y for y in stations])
     mast = np.append(mast, drum[0])
-    fe.add_beams(mast[:-1], mast[1:], tube_section(cfg.mast_bending_stiffness, cfg.mast_mass / cfg.mast_length),
+    fe.add_beams(mast[:-1], mast[1:], tube_section(wing.mast_bending_stiffness, wing.mast_mass / wing.mast_length),
                  orientation=n, mass=cfg.mass_matrix)
 
-    boom_sec = BeamSection.thin_tube(cfg.boom_modulus * scale, cfg.boom_shear_modulus, cfg.boom_density,
-                                     cfg.boom_diameter, cfg.boom_wall, timoshenko=cfg.timoshenko)
-    boom_sec = dataclasses.replace(boom_sec, J=cfg.boom_torsion_factor * boom_sec.J)
+    # the booms' section from the same sleeves and material as the thermal network and the loads;
+    # local y of a beam is along n, so Iz resists out-of-plane (along n = s) bending
+    sec = boom_section(wing.boom, mat)
+    E = mat.youngs_modulus
+    boom_sec = BeamSection(E=E * scale, G=mat.shear_modulus, A=sec.EA / E, Iy=float(sec.EI[1, 1]) / E,
+                           Iz=float(sec.EI[0, 0]) / E, J=sec.GJ / mat.shear_modulus,
+                           mass_per_length=sec.mass_per_length,
+                           polar_inertia_per_length=mat.density * float(sec.EI[0, 0] + sec.EI[1, 1]) / E,
+                           shear_area_y=0.5 * sec.area if cfg.timoshenko else None,
+                           shear_area_z=0.5 * sec.area if cfg.timoshenko else None)
+    nb = len(wing.blankets)
     m_boom = boom_sec.mass_per_length * L
-    m_blanket = cfg.blanket_areal_mass * W * L
-    m_drum = cfg.wing_mass - 2 * (m_blanket + 2 * m_boom + cfg.spreader_bar_mass) - 2 * cfg.actuator_mass
+    m_blanket = wing.blanket.areal_mass * W * L
+    m_drum = wing.mass - nb * (m_blanket + 2 * m_boom + wing.spreader_bar_mass) - 2 * wing.drum.actuator_mass
     if m_drum <= 0:
-        raise InputError(f"[structure] wing_mass: {cfg.wing_mass:g} kg is less than the blankets, booms, spreader "
-                         f"bars and actuators ({cfg.wing_mass - m_drum:g} kg)")
-    fe.add_beams(drum[:-1], drum[1:], tube_section(cfg.drum_bending_stiffness, m_drum / W),
+        raise InputError(f"[spacecraft.appendages.{p}] mass: {wing.mass:g} kg is less than the blankets, booms, "
+                         f"spreader bars and actuators ({wing.mass - m_drum:g} kg)")
+    fe.add_beams(drum[:-1], drum[1:], tube_section(wing.drum.bending_stiffness, m_drum / W),
                  orientation=n, mass=cfg.mass_matrix)
-    fe.add_point_mass(drum[k_in], cfg.actuator_mass)
-    fe.add_point_mass(drum[k_out], cfg.actuator_mass)
+    fe.add_point_mass(drum[k_in], wing.drum.actuator_mass)
+    fe.add_point_mass(drum[k_out], wing.drum.actuator_mass)
 
-    n_s = cfg.n_strips
+    n_s = wing.blanket.n_strips
     b = W / n_s
-    EA_strip = cfg.blanket_axial_stiffness * b
+    EA_strip = wing.blanket.axial_stiffness * b
     mpl_strip = m_blanket / (L * n_s)
-    Gt = cfg.blanket_shear_stiffness * scale * (n_s / (n_s - 1) if n_s > 1 else 0.0)
+    Gt = wing.blanket.shear_stiffness * scale * (n_s / (n_s - 1) if n_s > 1 else 0.0)
     a = L / ne
     d = np.hypot(a, b)
     EA_diag = Gt * d**3 / (2.0 * a * b)
     points = [f"{p}/attach", f"{p}/drum"]
-    for blk, sign in zip(BLANKETS, (1.0, -1.0)):
+    for blk, sign in zip(wing.blankets, (1.0, -1.0)):
         dirn = sign * ell
         q = f"{p}/{blk}"
         tip = fe.add_nodes([f"{q}/spreader-bar-mid" if k == k_mid else f"{q}/spreader/{k}"
                             for k in range(len(stations))], [D0 + w * y + dirn * L for y in stations])
-        fe.add_beams(tip[:-1], tip[1:], tube_section(cfg.spreader_bar_bending_stiffness, cfg.spreader_bar_mass / W),
+        fe.add_beams(tip[:-1], tip[1:], tube_section(wing.spreader_bar_bending_stiffness, wing.spreader_bar_mass / W),
                      orientation=n, mass=cfg.mass_matrix)
         # strips: root at the drum station, end at the spreader-bar station
         grid = []
@@ -194,18 +216,15 @@ def build_wing(cfg, side: str) -> WingModel:
         for edge, kst in (("inboard", k_in), ("outboard", k_out)):
             y = stations[kst]
             names = [f"{q}/boom-{edge}/{i}" for i in range(ne)] + [f"{q}/boom-{edge}-tip"]
-            nodes = fe.add_nodes(names, [D0 + w * y + dirn * L * i / ne - n * cfg.boom_offset for i in range(ne + 1)])
+            nodes = fe.add_nodes(names, [D0 + w * y + dirn * L * i / ne - n * wing.boom_offset for i in range(ne + 1)])
             fe.add_beams(nodes[:-1], nodes[1:], boom_sec, orientation=n, axial_force=-T / 2.0, mass=cfg.mass_matrix)
-            if cfg.boom_offset > 0:
-                fe.add_rigid_link(drum[kst], nodes[0])
-                fe.add_rigid_link(tip[kst], nodes[-1])
-            else:
-                raise InputError("[structure] boom_offset: expected a value > 0 m (the booms are offset from the "
-                                 "blanket plane and joined to drum and spreader bar by rigid links)")
+            fe.add_rigid_link(drum[kst], nodes[0])
+            fe.add_rigid_link(tip[kst], nodes[-1])
             points.append(f"{q}/boom-{edge}-tip")
         points.append(f"{q}/spreader-bar-mid")
     model = fe.build(corotational_node=f"{p}/attach")
     rb = model.rigid_body_modes(A)
     mass = float(rb[:, 0] @ (model.M @ rb[:, 0]))
-    return WingModel(side=side, fe=model, attach_node=f"{p}/attach", attach_point=A, length_axis=ell,
-                     width_axis=w, normal_axis=n, points=tuple(points), mass=mass)
+    return WingModel(side=p, fe=model, attach_node=f"{p}/attach", attach_point=A, length_axis=ell,
+                     width_axis=w, normal_axis=n, points=tuple(points), mass=mass, blankets=tuple(wing.blankets),
+                     damping_ratio=wing.damping_ratio)

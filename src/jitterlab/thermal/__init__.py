@@ -51,7 +51,7 @@ from jitterlab.thermal.config import SolverConfig, ThermalConfig
 from jitterlab.thermal.metrics import cross_section_gradient, gradient_rate, sun_entry_metrics
 from jitterlab.thermal.network import TransientResult, integrate_ivp, periodic_state, steady_state
 
-__all__ = ["run_stage", "simulate_case", "ThermalResult", "CaseResult", "output_times", "ThermalConfig"]
+__all__ = ["run_stage", "simulate_case", "simulate_config", "ThermalResult", "CaseResult", "output_times", "ThermalConfig"]
 
 
 def output_times(geom, solver: SolverConfig) -> np.ndarray:
@@ -206,6 +206,8 @@ class ThermalResult:
     summary: dict
     dataset: xr.Dataset
     cases: dict
+    by_appendage: dict = dataclasses.field(default_factory=dict)
+    config: ThermalConfig | None = None
 
 
 def _case_summary(m: dict) -> dict:
@@ -256,12 +258,38 @@ def run_stage(scenario, upstream: dict | None = None) -> ThermalResult:
     >>> r.summary["max_gradient_K"] > 0
     True
     """
-    from jitterlab.orbit import orbit_geometry
+    from jitterlab.orbit import scenario_orbit_geometry
+    from jitterlab.spacecraft import wings
+    from jitterlab.thermal.config import thermal_problem
 
     upstream = upstream or {}
-    cfg: ThermalConfig = scenario.require("thermal")
     orb = upstream.get("orbit")
-    geom = getattr(orb, "geometry", None) or orbit_geometry(scenario.require("orbit"))
+    geom = getattr(orb, "geometry", None) or scenario_orbit_geometry(scenario)
+    names = list(wings(scenario.require("spacecraft")))
+    if not names:
+        from jitterlab.errors import InputError
+
+        raise InputError(f"{scenario.source}: [thermal] needs a BI-STEM boom: the spacecraft has no "
+                         "appendage of kind 'bistem_wing'")
+    solved: dict = {}
+    by_app: dict = {}
+    for name in names:
+        cfg = thermal_problem(scenario, name)
+        key = repr(cfg)
+        if key not in solved:
+            solved[key] = simulate_config(cfg, geom)
+        by_app[name] = solved[key]
+    first = by_app[names[0]]
+    summary = dict(first.summary)
+    summary["appendages"] = {n: {k: r.summary[k] for k in ("max_gradient_K", "gradient_rise_time_s",
+                                                             "max_gradient_rate_K_per_s")}
+                             for n, r in by_app.items()}
+    return dataclasses.replace(first, summary=summary, by_appendage=by_app)
+
+
+def simulate_config(cfg: ThermalConfig, geom) -> ThermalResult:
+    """Every case of one boom's thermal problem over one orbit (`ThermalResult` without
+    ``by_appendage``)."""
     cases = {c: simulate_case(cfg, geom, c) for c in cfg.cases}
     first = cases[cfg.cases[0]]
     m0 = first.model
@@ -306,4 +334,4 @@ def run_stage(scenario, upstream: dict | None = None) -> ThermalResult:
         "sun_entry_s": float(e.penumbra_end),
         "cases": {c: _case_summary(cases[c].metrics) for c in cfg.cases},
     })
-    return ThermalResult(summary=summary, dataset=ds, cases=cases)
+    return ThermalResult(summary=summary, dataset=ds, cases=cases, config=cfg)

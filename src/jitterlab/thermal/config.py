@@ -25,7 +25,7 @@ from jitterlab.config import param
 from jitterlab.errors import InputError
 
 __all__ = ["SurfaceConfig", "SleeveConfig", "ContactConfig", "ShieldConfig", "SolverConfig",
-           "ThermalConfig", "DEFAULT_SURFACES", "default_pressure_profile"]
+           "ThermalConfig", "ThermalSettings", "thermal_problem", "DEFAULT_SURFACES", "default_pressure_profile"]
 
 PSI = 6894.757293168
 
@@ -212,3 +212,64 @@ class ThermalConfig:
         if self.shield.enabled and self.shield.diameter <= self.diameter * 1.05:
             raise InputError(f"shield.diameter ({self.shield.diameter:g} m) must exceed the boom diameter "
                              f"({self.diameter:g} m) by a visible gap")
+
+
+@dataclasses.dataclass(frozen=True)
+class ThermalSettings:
+    """The ``[thermal]`` table: how the boom cross-sections of the spacecraft are simulated.
+
+    The booms themselves (diameter, sleeves, optics, contact, shield, material) are described
+    once in ``[spacecraft]``; `thermal_problem` combines one boom with these settings.
+    """
+
+    nodes_per_sleeve: int = param(11, ge=2, le=2000, doc="nodes per sleeve (the paper: 11 of 30 deg)")
+    cases: tuple[str, ...] = param(_CASES, doc="boom configurations to simulate: seams_away, seams_toward")
+    worst_case: str = param("seams_away", choices=_CASES,
+                            doc="case reported in the summary (PUB: seams away from the Sun is the worst case)")
+    penumbra: str = param("disk", choices=("disk", "linear"),
+                          doc="solar flux through the penumbra: disk-overlap fraction, or a linear ramp (the paper's model)")
+    internal_radiation: bool = param(True, doc="radiation exchange inside the tube (crossed strings)")
+    space_temperature: float = param(2.7, unit="K", ge=0.0, doc="deep-space sink temperature")
+    solver: SolverConfig = param(SolverConfig(), doc="transient solver")
+
+    def __post_init__(self):
+        if not self.cases:
+            raise InputError("cases: expected at least one of 'seams_away', 'seams_toward'")
+        for c in self.cases:
+            if c not in _CASES:
+                raise InputError(f"cases: unknown case {c!r}; expected 'seams_away' or 'seams_toward'")
+        if len(set(self.cases)) != len(self.cases):
+            raise InputError("cases: each case at most once")
+        if self.worst_case not in self.cases:
+            raise InputError(f"worst_case: {self.worst_case!r} is not among cases {list(self.cases)}")
+
+
+def thermal_problem(scenario, appendage: str) -> ThermalConfig:
+    """The thermal problem of one appendage's boom: its ``[spacecraft]`` boom (diameter, sleeves,
+    optics, contact, shield, material) in its own frame (boom axis = the wing's length axis,
+    which faces the Sun as the array tracks it) with the scenario's ``[thermal]`` settings.
+    """
+    import numpy as np
+
+    from jitterlab.orbit import sun_direction_body
+    from jitterlab.spacecraft import appendage_frame, material, surfaces
+
+    sc = scenario.require("spacecraft")
+    app = sc.appendages[appendage]
+    boom = app.boom
+    settings = getattr(scenario, "thermal", None) or ThermalSettings()
+    frame = appendage_frame(appendage, app, sun_direction_body(getattr(scenario, "attitude", None)), sc.bus.cg)
+    mat = material(sc, boom.material)
+    if boom.section != "bistem":
+        raise InputError(f"[spacecraft.appendages.{appendage}] boom.section: the thermal network models BI-STEM "
+                         f"booms; got {boom.section!r}")
+    if mat.thermal_law != "ss304":
+        raise InputError(f"[spacecraft.appendages.{appendage}] boom.material: the thermal network has k(T), c_p(T) "
+                         f"for stainless steel only; got {boom.material!r}")
+    return ThermalConfig(diameter=boom.diameter, nodes_per_sleeve=settings.nodes_per_sleeve, outer=boom.outer,
+                         inner=boom.inner, surfaces=dict(surfaces(sc)), contact=boom.contact, shield=boom.shield,
+                         solver=settings.solver, density=mat.density, cases=settings.cases,
+                         worst_case=settings.worst_case, penumbra=settings.penumbra,
+                         boom_axis=tuple(float(x) for x in np.asarray(frame.length_axis)),
+                         internal_radiation=settings.internal_radiation,
+                         space_temperature=settings.space_temperature)
