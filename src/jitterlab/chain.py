@@ -466,11 +466,14 @@ def analyze_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0):
             "warnings": list(an.summary.get("warnings", []))}
 
 
-def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, catalog: str = "hst"):
+def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, catalog: str | None = None):
     """Diagnose a run's own simulated gyro telemetry, as a user would its flight telemetry.
 
     Sequencing only: `jitterlab.simulate.telemetry_from_chain` (noise included) ->
-    `jitterlab.diagnose` evidence -> verdicts against `catalog`.
+    `jitterlab.diagnose` evidence -> verdicts against `catalog`: a built-in name or TOML path,
+    or ``"auto"`` (the scenario's own appendages and modes,
+    `jitterlab.diagnose.catalog.catalog_from_scenario`); default: the scenario's
+    ``[diagnosis] catalog``, else ``"auto"``.
 
     Returns
     -------
@@ -490,7 +493,18 @@ def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, c
     torque = frame[["torque_v1", "torque_v2", "torque_v3"]].to_numpy().T if "torque_v1" in frame else None
     sun = frame["sun"].to_numpy() if "sun" in frame else None
     series = series_from_arrays(frame["t"].to_numpy(), rates, sun=sun, torque_B=torque, where="simulated telemetry")
-    return diagnose(evidence_from_series(series), load_catalog(catalog))
+    if catalog is None:
+        catalog = getattr(result.scenario.diagnosis, "catalog", None) or "auto"
+    if catalog == "auto":
+        from jitterlab.diagnose.catalog import catalog_from_scenario
+
+        model = getattr(result.structure, "model", None)
+        if model is None:
+            return None
+        cat = catalog_from_scenario(result.scenario, model)
+    else:
+        cat = load_catalog(catalog)
+    return diagnose(evidence_from_series(series), cat)
 
 
 def _netcdf_attr(v):

@@ -11,7 +11,38 @@ from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeEl
 
 from jitterlab.io import to_jsonable
 
-__all__ = ["emit_json", "stderr_console", "progress", "print_table"]
+__all__ = ["emit_json", "stderr_console", "progress", "print_table", "parse_set"]
+
+
+def parse_set(items) -> dict:
+    """``--set PATH=VALUE`` options -> overrides ``{path: value}``.
+
+    VALUE is read as a TOML value when it is one (``0.7``, ``true``, ``[1, 0, 0]``,
+    ``"22 mm"``), else as a string (``22 mm``), so that units work as in a scenario file.
+
+    Examples
+    --------
+    >>> parse_set(["spacecraft.bus.mass=200 kg", "structure.boom_elements=8"])
+    {'spacecraft.bus.mass': '200 kg', 'structure.boom_elements': 8}
+    """
+    import tomllib
+
+    from jitterlab.errors import InputError
+
+    out = {}
+    for item in items or ():
+        if "=" not in item:
+            raise InputError(f"--set: expected PATH=VALUE, got {item[:200]!r}")
+        path, value = item.split("=", 1)
+        path = path.strip()
+        if not path or any(not p for p in path.split(".")):
+            raise InputError(f"--set: expected a dotted key before '=', got {item[:200]!r}")
+        try:
+            val = tomllib.loads(f"v = {value}")["v"]
+        except tomllib.TOMLDecodeError:
+            val = value.strip()
+        out[path] = val
+    return out
 
 #: All human-facing chatter goes to stderr so that ``--json`` stdout stays one clean document.
 stderr_console = Console(stderr=True, highlight=False)

@@ -91,6 +91,11 @@ def register(app: typer.Typer) -> None:
         json_out: bool = typer.Option(False, "--json", help="Print the summary as one JSON document on stdout."),
         no_report: bool = typer.Option(False, "--no-report", help="Skip figures/, report.html and the analysis "
                                        "and diagnosis of the run's simulated telemetry."),
+        catalog: str | None = typer.Option(None, "--catalog", help="Candidate-source catalog for the diagnosis of "
+                                           "the run's telemetry: 'auto' (the scenario's own appendages and modes), "
+                                           "a built-in name or a TOML path; default: the scenario's [diagnosis]."),
+        set_: list[str] = typer.Option([], "--set", help="PATH=VALUE: set a scenario key (dotted, as in "
+                                       "'scenarios --show --json'; units as in TOML). Repeatable."),
         compare: bool = typer.Option(True, "--compare-controllers/--no-compare-controllers",
                                      help="Also fly the scenario's other controllers on the same loads "
                                      "(jitter before/after in the report; ~10 s each)."),
@@ -102,11 +107,13 @@ def register(app: typer.Typer) -> None:
 
         if out.exists() and not out.is_dir():
             raise InputError(f"--out: {out} exists and is not a directory")
-        sc = load_scenario(scenario)
+        from jitterlab.cli._common import parse_set
+
+        sc = load_scenario(scenario, parse_set(set_) or None)
         with progress(f"jitterlab run {sc.name}", total=len(STAGES) + 1) as advance:
             result = run_chain(sc, on_stage=lambda name: advance(1, description=f"stage: {name}"))
             advance(1, description="diagnosing simulated telemetry, writing results and report")
-            diag = None if no_report else diagnose_run(result)
+            diag = None if no_report else diagnose_run(result, catalog=catalog)
             extra = {"diagnosis": _diagnosis_summary(diag)} if diag is not None else {}
             ident = None if no_report else analyze_run(result)
             if ident is not None:
@@ -118,6 +125,9 @@ def register(app: typer.Typer) -> None:
                     for name, r in comparisons.items()}
                 extra["controllers_compared"][result.scenario.control.active] = {
                     **{k: result.pointing.summary.get(k) for k in _CMP_KEYS}, "flown": True}
+            from jitterlab.checks import evaluate_checks
+
+            extra["checks"] = evaluate_checks(result.summary() | extra, sc.references)
             written = write_outputs(result, out, report=not no_report, extra=extra,
                                     diagnosis_html=_diagnosis_html(diag), comparisons=comparisons)
         for name, why in result.why_missing.items():

@@ -58,6 +58,8 @@ from jitterlab.config import param, parse_section, read_named_toml
 from jitterlab.errors import InputError
 
 __all__ = [
+    "DiagnosisConfig",
+    "catalog_from_scenario",
     "AXES",
     "TEMPORAL_SIGNATURES",
     "Band",
@@ -369,3 +371,68 @@ def load_catalog(name_or_path: str | Path = "hst") -> Catalog:
     """
     data, where, _ = read_named_toml(name_or_path, _builtin_dir(), "catalog", builtin_catalogs(), option="--catalog")
     return parse_catalog(data, where)
+
+
+@dataclasses.dataclass(frozen=True)
+class DiagnosisConfig:
+    """The ``[diagnosis]`` scenario table: which catalog diagnoses the scenario's telemetry."""
+
+    catalog: str = param("auto", doc="'auto': the appendages' bands and axes from the scenario's own coupled "
+                         "modes (`catalog_from_scenario`); else a built-in catalog name or a TOML path")
+
+
+def catalog_from_scenario(scenario, model) -> Catalog:
+    """A catalog whose candidate sources are the scenario's own appendages (and its controller).
+
+    Each appendage's bands are its coupled flexible modes (those whose kinetic energy it carries
+    most of, by the mode labels of the structure stage) ± 8 % (the closed loop and the thermal
+    state move a mode by a few percent), with the body axes where the mode's c.g. rotation is at
+    least 30 % of its largest component; overlapping bands merge. The pointing controller is a
+    candidate like in the HST catalog.
+    """
+    import numpy as np
+
+    sc = scenario.require("spacecraft")
+    J = sc.bus.inertia_matrix
+    f = np.asarray(model.frequencies_hz, dtype=float)
+    rot = np.abs(np.asarray(model.phi_cg, dtype=float)[3:6])
+    sources: dict = {}
+    for name, app in sc.appendages.items():
+        bands = []
+        for j, lab in enumerate(model.labels):
+            if lab.startswith("rigid") or not lab.startswith(f"{name} "):
+                continue
+            r = rot[:, j]
+            axes = tuple(a for a, x in zip(("V1", "V2", "V3"), r) if r.max() > 0 and x >= 0.3 * r.max())
+            bands.append([0.92 * f[j], 1.08 * f[j], set(axes)])
+        bands.sort(key=lambda b: b[0])
+        merged: list = []
+        for b in bands:
+            if merged and b[0] <= merged[-1][1]:
+                merged[-1][1] = max(merged[-1][1], b[1])
+                merged[-1][2] |= b[2]
+            else:
+                merged.append(b)
+        if not merged:
+            continue
+        kind = getattr(app, "kind", "")
+        thermal = kind == "bistem_wing"
+        sources[name.replace("+", "p").replace("-", "m")] = {
+            "name": f"appendage {name} ({kind})",
+            "description": "derived from the scenario's coupled modes",
+            "bands": [{"low_hz": float(lo), "high_hz": float(hi), "axes": sorted(ax),
+                       "label": f"{name} modes {lo / 0.92:.3g}-{hi / 1.08:.3g} Hz"} for lo, hi, ax in merged[:12]],
+            "character": "narrowband",
+            "temporal": ["terminator-locked", "event-driven"] if thermal else ["any"],
+            "level": "high" if thermal else "moderate",
+            "decay": "free",
+            "beating": len(bands) > 1,
+        }
+    sources["pointing_control_system"] = {
+        "name": "Pointing control system", "description": "the loop itself (judged by the torque phase test)",
+        "character": "narrowband", "temporal": ["any"], "level": "moderate", "controller": True}
+    table = {"name": f"{scenario.name}-auto", "description": f"appendages of {scenario.name} from its own modes",
+             "spacecraft": {"inertia_kgm2": [float(J[0, 0]), float(J[1, 1]), float(J[2, 2])],
+                            "max_amplification": 50.0},
+             "sources": sources}
+    return parse_catalog(table, f"builtin:{scenario.name}-auto")

@@ -117,14 +117,18 @@ def render_html(summary: Mapping, figures: Mapping[str, tuple[str, str, bytes]] 
     if missing:
         parts.append(f"<p class='na'>Stages not run: {html.escape(', '.join(map(str, missing)))}.</p>")
 
-    # Results against the paper.
+    # Reference checks the scenario declares (none for a scenario without references).
     rows = paper_checks(summary)
-    cls = {"pass": "pass", "fail": "fail", "n/a": "na"}
-    body = "".join(f"<tr><td>{html.escape(r.quantity)}</td><td>{html.escape(r.paper)}</td>"
-                   f"<td>{html.escape(r.ours)}</td><td class='{cls[r.status]}'>{r.status}</td></tr>" for r in rows)
-    parts.append("<h2>Results against the paper</h2><p>Foster, Tinker, Nurre &amp; Till (1995). Verdict bands "
-                 "are stated in <code>jitterlab.report.paper</code>.</p><table><tr><th>quantity</th><th>paper</th>"
-                 f"<th>this run</th><th>verdict</th></tr>{body}</table>")
+    if rows:
+        cls = {"pass": "pass", "fail": "fail", "expected-fail": "na"}
+        body = "".join(f"<tr><td>{html.escape(r.quantity)}</td><td>{html.escape(r.paper)}</td>"
+                       f"<td>{html.escape(r.ours)}</td><td>{html.escape(r.basis)}</td>"
+                       f"<td class='{cls.get(r.status, 'na')}'>{html.escape(r.status)}</td>"
+                       f"<td>{html.escape(r.reason)}</td></tr>" for r in rows)
+        parts.append("<h2>Reference checks</h2><p>The observations this scenario cites (its "
+                     "<code>[references]</code>), each with the band checked; <em>fitted</em> marks a check that an "
+                     "estimate was chosen to match.</p><table><tr><th>check</th><th>reference (band)</th>"
+                     f"<th>this run</th><th>basis</th><th>verdict</th><th>note</th></tr>{body}</table>")
 
     # Pointing headline.
     p = summary.get("pointing")
