@@ -17,6 +17,7 @@ from jitterlab.structure.coupling import rigid_body_mass_matrix
 from jitterlab.structure.fe import COMPONENTS, BeamSection, FEAssembler
 from jitterlab.structure.transient import foh_coefficients, modal_foh_response
 from jitterlab.structure.wing import build_wing
+from jitterlab.config import load_scenario
 
 
 # ------------------------------------------------------------------ fixtures
@@ -189,17 +190,17 @@ def test_bad_inputs_named():
 # ------------------------------------------------------------------ HST coupled model
 @pytest.fixture(scope="module")
 def hst():
-    return build_coupled_system(StructureConfig())
+    return build_coupled_system(load_scenario("hst-1990"))
 
 
 def test_coupled_rigid_mass_equals_vehicle_and_modes_orthonormal(hst):
-    cfg = hst.config
+    bus = load_scenario("hst-1990").spacecraft.bus
     E = hst.Phi[:, :6]
-    M6 = rigid_body_mass_matrix(cfg.telescope_mass, cfg.inertia)
+    M6 = rigid_body_mass_matrix(bus.mass, bus.inertia_matrix)
     Mrr = np.zeros((hst.system.M.shape[0], 6))
     Mrr[:6] = np.eye(6)
     # the vehicle's published mass properties are kept exactly (arrays subtracted, then re-added)
-    np.testing.assert_allclose(Mrr.T @ hst.system.M @ Mrr, M6, rtol=0, atol=1e-9 * cfg.telescope_mass)
+    np.testing.assert_allclose(Mrr.T @ hst.system.M @ Mrr, M6, rtol=0, atol=1e-9 * bus.mass)
     P = hst.Phi
     np.testing.assert_allclose(P.T @ hst.system.M @ P, np.eye(len(P)), atol=1e-9)
     w2 = (2 * np.pi * hst.frequencies_hz) ** 2
@@ -211,7 +212,7 @@ def test_coupled_rigid_mass_equals_vehicle_and_modes_orthonormal(hst):
 def test_coupled_modes_converge_with_fixed_interface_modes(hst):
     # Rayleigh-Ritz: 40 fixed-interface modes per wing bound the 150-mode model's lowest flexible
     # modes from above (to the 1e-7 round-off of near-degenerate string modes) and match them
-    ref = build_coupled_system(dataclasses.replace(hst.config, fixed_interface_modes=150))
+    ref = build_coupled_system(load_scenario("hst-1990"), dataclasses.replace(hst.config, fixed_interface_modes=150))
     f40, fex = hst.frequencies_hz[6:16], ref.frequencies_hz[6:16]
     assert np.all(f40 >= fex * (1 - 1e-7))
     np.testing.assert_allclose(f40, fex, rtol=1e-4)
@@ -222,16 +223,15 @@ def test_follower_tension_vs_no_tension():
     # stiffness of the blanket exceeds the booms' compressive softening), where a dead compression
     # of T/2 per boom would lower it (and buckle the boom pair at the Euler load)
     # (zero tension would leave the strings as mechanisms, so compare 10 N with 2 N)
-    base = StructureConfig(wing_stiffness_scale=(1.0, 1.0))
-    f_t = coupled_modal_model(base).frequencies_hz[6]
-    f_0 = coupled_modal_model(dataclasses.replace(base, blanket_tension=2.0)).frequencies_hz[6]
+    base = {"spacecraft.appendages.-V2.stiffness_knockdown": 1.0}
+    f_t = coupled_modal_model(load_scenario("hst-1990", base)).frequencies_hz[6]
+    f_0 = coupled_modal_model(load_scenario("hst-1990", {**base, "spacecraft.templates.hst-array.blanket.tension": 2.0})
+                              ).frequencies_hz[6]
     assert f_t > 1.05 * f_0
 
 
 def test_run_stage_summary_and_dataset(hst):
-    from jitterlab.config import scenario_from_raw
-
-    sc = scenario_from_raw({"structure": {"max_flexible_modes": 10}}, "test")
+    sc = load_scenario("hst-1990", {"structure.max_flexible_modes": 10})
     res = run_stage(sc, {})
     assert len(res.summary["modes"]) == 16 and set(res.summary["modes"][0]) == {"frequency_hz", "damping_ratio", "label"}
     assert res.dataset["frequency"].attrs["units"] == "Hz" and isinstance(res.model, ModalModel)
@@ -239,10 +239,14 @@ def test_run_stage_summary_and_dataset(hst):
 
 
 def test_wing_builder_mass_and_bad_input():
-    w = build_wing(StructureConfig(), "-V2")
+    from jitterlab.spacecraft import appendage_frame
+
+    sc = load_scenario("hst-1990")
+    wing = sc.spacecraft.appendages["-V2"]
+    w = build_wing(wing, appendage_frame("-V2", wing, (0.0, 0.0, 1.0)))
     assert w.attach_point[1] == -2.1 and w.mass == pytest.approx(167.0)
-    with pytest.raises(InputError, match="wing_mass"):
-        build_wing(StructureConfig(wing_mass=20.0), "+V2")
+    with pytest.raises(InputError, match=r"appendages\.\+V2\] mass"):
+        build_coupled_system(load_scenario("hst-1990", {"spacecraft.appendages.+V2.mass": "20 kg"}))
 
 
 # ------------------------------------------------------------------ modal transient

@@ -196,13 +196,13 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
 
     Examples
     --------
-    The 1993 mechanisms (drum brake, bedsprings) on a scenario with only [orbit] and [loads]
+    The 1993 mechanisms (drum brake, bedsprings) without the [thermal] and [structure] tables
     (no thermal stage: the paper's gradient; no structure: no transition response):
 
-    >>> from jitterlab.config import scenario_from_raw
-    >>> sc = scenario_from_raw({"orbit": {"beta": 0.0}, "loads": {"drum": {"brake": True},
-    ...                         "compensator": {"kind": "bedsprings"}}}, "example")
-    >>> r = run_stage(sc, {})
+    >>> from jitterlab.config import load_scenario, scenario_from_raw
+    >>> sc = load_scenario("hst-1993", {"loads.transition_gradient_source": "config"})
+    >>> raw = {k: v for k, v in sc.raw.items() if k not in ("thermal", "structure")}
+    >>> r = run_stage(scenario_from_raw(raw, "example"), {})
     >>> r.summary["slip_events"], r.summary["transition"], round(r.summary["max_tip_deflection_m"], 3)
     (0, None, 0.372)
     """
@@ -257,7 +257,8 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         physical.append(thermal_transition_loads(t_tr, th_w, t_entry - 20.0, cfg))
     names_q, F_q = merge_columns(quarter)
     F0 = float(np.max(np.abs(F_q))) if F_q.size else 0.0
-    model = coupled_model(scenario, upstream)
+    model = (coupled_model(scenario, upstream)
+             if upstream.get("structure") is not None or scenario.structure is not None else None)
     tr = trt = orr = None
     mode_split = None
     if model is None:

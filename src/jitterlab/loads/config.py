@@ -133,18 +133,17 @@ class LoadsConfig:
                                     doc="the blanket whose booms have their seams away from the Sun (the other "
                                     "blanket's face it), on both wings",
                                     source="PUB: one blanket each way (paper); which one is not stated: EST")
-    bowed_boom: str = param("-V2/fwd/inboard", doc="the boom with a permanent bow ('' for none)",
+    bowed_boom: str = param("", doc="the boom with a permanent bow ('' for none)",
                             source="PUB: the inboard boom of the upper blanket on the -V2 array had a significant "
                             "curvature (paper Fig. 6); 'upper' = fwd is an EST mapping")
     bow_tip_deflection: float = param(0.5, unit="m", ge=0.0, estimate=True,
                                       doc="tip offset of that bow (out of the array plane)",
                                       source="EST: a 12 deg twist (PUB) across the 2.5 m spreader bar ≈ 0.5 m")
-    tension_offset: float | None = param(None, unit="m", ge=0.0, estimate=True,
-                                         doc="offset between the boom axis and the blanket base (paper Fig. 2): a "
-                                         "tension change ΔT puts ΔT·offset/L out of plane at the tip; absent: "
-                                         "the [structure] boom_offset, the same geometric offset, so that one "
-                                         "value serves both stages",
-                                         source="EST: the drum radius, via [structure] boom_offset")
+    tension_offset: float = param(0.1, unit="m", ge=0.0, estimate=True,
+                                  doc="offset between the boom axis and the blanket base (paper Fig. 2): a "
+                                  "tension change ΔT puts ΔT·offset/L out of plane at the tip (the wing's "
+                                  "boom_offset, the same geometric offset the FE model has)",
+                                  source="EST: the drum radius")
     # ---- the paper's transition assumption (Fig. 21)
     transition_gradient: float = param(28.0, unit="K", gt=0.0,
                                        doc="boom gradient (hottest minus coldest node) after sun entry, "

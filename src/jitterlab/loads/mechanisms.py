@@ -95,7 +95,7 @@ def boom_case(boom: str, cfg: LoadsConfig) -> str:
     Examples
     --------
     >>> from jitterlab.loads.config import LoadsConfig
-    >>> boom_case("+V2/aft/inboard", LoadsConfig()), boom_case("-V2/fwd/outboard", LoadsConfig())
+    >>> boom_case("+V2/aft/inboard", LoadsConfig()), boom_case("+V2/fwd/outboard", LoadsConfig())
     ('seams_away', 'seams_toward')
     """
     blanket = boom.split("/")[1]
@@ -422,24 +422,6 @@ def _events(res, name, unit, t_lo, t_hi, P):
     return out
 
 
-def tension_offset(cfg: LoadsConfig, structure=None) -> float:
-    """Boom-axis to blanket-base offset [m]: ``[loads] tension_offset`` if given, else the
-    ``[structure] boom_offset`` of `structure` (a `StructureConfig`), else its default.
-
-    Examples
-    --------
-    >>> tension_offset(LoadsConfig())
-    0.1
-    """
-    if cfg.tension_offset is not None:
-        return float(cfg.tension_offset)
-    if structure is None:
-        from jitterlab.structure.config import StructureConfig
-
-        structure = StructureConfig()
-    return float(structure.boom_offset)
-
-
 def simulate_mechanisms(geom, thermals, cfgs) -> MechanismsResult:
     """Simulate drum and spreader-bar stick-slip of every wing over one orbit (after warm-up).
 
@@ -472,7 +454,7 @@ def simulate_mechanisms(geom, thermals, cfgs) -> MechanismsResult:
     for w, cfg in cfgs.items():
         thermal = thermals[w]
         L = cfg.boom_length
-        offset = float(cfg.tension_offset) if cfg.tension_offset is not None else 0.1
+        offset = cfg.tension_offset
         kap, eps = thermal.at(td)
         # blanket temperature (lumped plate facing the Sun)
         Tbl = lumped_temperature(tb, geom.visible_fraction(tb), cfg.blanket_absorptance * geom.solar_constant,

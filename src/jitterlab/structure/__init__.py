@@ -93,7 +93,7 @@ def coupled_modal_model(scenario) -> ModalModel:
     >>> from jitterlab.config import load_scenario
     >>> m = coupled_modal_model(load_scenario("hst-1990"))
     >>> m.labels[6], round(float(m.frequencies_hz[6]), 3)
-    ('-V2 wing out-of-plane 1', 0.112)
+    ('-V2 wing out-of-plane 1', 0.128)
     >>> "+V2/drum:rot_V2" in m.load_dofs
     True
     """
