@@ -3,26 +3,37 @@
 import numpy as np
 import pytest
 
-from jitterlab.config import scenario_from_raw
+from jitterlab.config import load_scenario, scenario_from_raw
 from jitterlab.errors import InputError
 from jitterlab.loads import run_stage
-from jitterlab.loads.config import LoadsConfig
+from jitterlab.loads.config import LoadsConfig, loads_problem
 from jitterlab.loads.mechanisms import (
     chord_shortening,
     lumped_temperature,
     paper_boom_thermal,
     simulate_mechanisms,
-    tension_offset,
 )
 from jitterlab.orbit import OrbitConfig, orbit_geometry
 
 GEOM = orbit_geometry(OrbitConfig(beta=0.0))
+WINGS = ("+V2", "-V2")
+
+
+def _problems(overrides=None):
+    sc = load_scenario("hst-1990", overrides)
+    return {w: loads_problem(sc, w) for w in WINGS}
+
+
+def _simulate(cfgs):
+    return simulate_mechanisms(GEOM, {w: paper_boom_thermal(GEOM, c) for w, c in cfgs.items()}, cfgs)
 
 
 @pytest.fixture(scope="module")
 def sa1():
-    cfg = LoadsConfig()
-    return cfg, simulate_mechanisms(GEOM, paper_boom_thermal(GEOM, cfg), cfg)
+    # the SA-I mechanisms with the drum's default dry-lubricant ratio (kinetic 60 % of static),
+    # so that a slip's size stands well above the Stribeck and damping corrections
+    cfgs = _problems({"spacecraft.templates.hst-array.drum.kinetic_torque": "0.12 N*m"})
+    return cfgs["+V2"], _simulate(cfgs)
 
 
 def test_sa1_mechanisms_slip_and_only_the_bowed_blanket_compensator_slips(sa1):
@@ -72,9 +83,10 @@ def test_energy_dissipated_by_friction_is_nonnegative(sa1):
 
 
 def test_brake_and_bedsprings_remove_all_slips():
-    cfg = LoadsConfig(drum=LoadsConfig().drum.__class__(brake=True),
-                      compensator=LoadsConfig().compensator.__class__(kind="bedsprings"))
-    r = simulate_mechanisms(GEOM, paper_boom_thermal(GEOM, cfg), cfg)
+    cfgs = _problems({"spacecraft.templates.hst-array.drum.brake": True,
+                      "spacecraft.templates.hst-array.compensator.kind": "bedsprings"})
+    cfg = cfgs["+V2"]
+    r = _simulate(cfgs)
     assert r.slip_events == []
     assert r.dissipated == {}
     # loads stay: the tension still follows the thermal growth, smoothly, through the soft bedsprings
@@ -104,8 +116,9 @@ def test_chord_shortening_small_and_large_curvature():
     assert float(chord_shortening(k, np.pi)) == pytest.approx(np.pi - 2.0, rel=1e-12)
 
 
-def _raw(**loads):
-    return {"orbit": {"beta": 0.0}, "loads": loads}
+def _raw(**overrides):
+    sc = load_scenario("hst-1990", {"orbit.beta": 0.0, **overrides})
+    return {k: v for k, v in sc.raw.items() if k not in ("thermal", "structure")}
 
 
 def test_run_stage_summary_without_structure():
@@ -123,17 +136,21 @@ def test_run_stage_summary_without_structure():
                                rtol=1e-12, atol=1e-15)
 
 
-@pytest.mark.parametrize("loads, match", [
-    ({"drum": {"static_torque": "-0.1 N*m"}}, "static_torque"),
-    ({"drum": {"static_torque": "0.05 N*m", "kinetic_torque": "0.1 N*m"}}, "must not be below kinetic"),
-    ({"compensator": {"kinetic_force": "-1 N"}}, "kinetic_force"),
-    ({"compensator": {"static_force": "1 N", "kinetic_force": "1.5 N"}}, "must not be below kinetic"),
-    ({"bowed_boom": "+V3/fwd/inboard"}, "bowed_boom"),
-    ({"friction_model": "coulomb"}, "friction_model"),
+_W = "spacecraft.templates.hst-array"
+
+
+@pytest.mark.parametrize("overrides, match", [
+    ({f"{_W}.drum.static_torque": "-0.1 N*m"}, "static_torque"),
+    ({f"{_W}.drum.static_torque": "0.05 N*m", f"{_W}.drum.kinetic_torque": "0.1 N*m"}, "must not be below kinetic"),
+    ({f"{_W}.compensator.kinetic_force": "-1 N"}, "kinetic_force"),
+    ({f"{_W}.compensator.static_force": "1 N", f"{_W}.compensator.kinetic_force": "1.5 N"},
+     "must not be below kinetic"),
+    ({"spacecraft.appendages.-V2.bowed_boom": "fwd/middle"}, "bowed_boom"),
+    ({"loads.friction_model": "coulomb"}, "friction_model"),
 ])
-def test_bad_loads_table(loads, match):
+def test_bad_loads_table(overrides, match):
     with pytest.raises(InputError, match=match):
-        scenario_from_raw(_raw(**loads), "bad.toml")
+        load_scenario("hst-1990", overrides)
 
 
 def _fake_thermal_dataset(T1_away, T1_toward, n=12):
@@ -167,7 +184,7 @@ def test_thermal_dataset_to_boom_curvature_seams_toward_and_away():
     # toward with 8 K, so the blankets (and the wings' halves) bend unequally; κ = α T₁/R · sinc(w/2)
     from jitterlab.loads import boom_thermal_from_dataset
 
-    cfg = LoadsConfig()
+    cfg = LoadsConfig(seams_away_blanket="aft")
     bt = boom_thermal_from_dataset(_fake_thermal_dataset(20.0, 8.0), cfg)
     w = 2 * np.pi / 12
     k_max = bt.curvature[..., 0].max(axis=1)
@@ -214,21 +231,23 @@ def test_a_drum_slip_steps_the_tip_loads_by_the_released_tension(sa1):
         dT = abs(e["load_step"]) / (2 * cfg.drum.radius)
         # 10 %: the thermal tip force drifts ≲ 1e-4 N over the 1 s and the drum rings after the
         # slip (ζ = 0.05 at ≈1.4 Hz), so the post-slip sample is not exactly settled
-        np.testing.assert_allclose(abs(after[0] - before[0]), 0.5 * dT * tension_offset(cfg) / cfg.boom_length,
+        np.testing.assert_allclose(abs(after[0] - before[0]), 0.5 * dT * cfg.tension_offset / cfg.boom_length,
                                    rtol=0.1)
         np.testing.assert_allclose(abs(after[1] - before[1]), 0.5 * dT, rtol=0.1)
 
 
 def test_one_boom_offset_serves_structure_and_loads():
-    """The blanket-to-boom offset is one geometric quantity: without a [loads] value the loads use
-    the [structure] boom_offset that the FE model is built with; an explicit value wins."""
-    import dataclasses
+    """The blanket-to-boom offset is one geometric quantity of the wing: the loads take the value
+    that the FE model is built with, and changing it moves both."""
+    from jitterlab.spacecraft import appendage_frame
+    from jitterlab.structure.wing import build_wing
 
-    from jitterlab.config import load_scenario
-    from jitterlab.loads.config import LoadsConfig
-    from jitterlab.structure.config import StructureConfig
-
-    assert tension_offset(LoadsConfig(), StructureConfig(boom_offset=0.25)) == 0.25
-    assert tension_offset(dataclasses.replace(LoadsConfig(), tension_offset=0.05), StructureConfig()) == 0.05
-    sc = load_scenario("hst-1990", overrides={"structure.boom_offset": "0.2 m"})
-    assert tension_offset(sc.loads, sc.structure) == 0.2
+    for value in ("0.1 m", "0.2 m"):
+        sc = load_scenario("hst-1990", {"spacecraft.appendages.-V2.boom_offset": value})
+        wing = sc.spacecraft.appendages["-V2"]
+        m = build_wing(wing, appendage_frame("-V2", wing, (0.0, 0.0, 1.0)))
+        tip = m.fe.node_index("-V2/fwd/boom-inboard-tip")
+        bar = m.fe.node_index("-V2/fwd/spreader/0")
+        offset_fe = float(np.linalg.norm(m.fe.xyz[tip] - m.fe.xyz[bar]))
+        assert loads_problem(sc, "-V2").tension_offset == pytest.approx(offset_fe, rel=1e-12)
+    assert offset_fe == pytest.approx(0.2)
