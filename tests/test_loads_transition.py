@@ -112,18 +112,19 @@ def test_bad_transition_input():
 
 def test_quarter_sine_loads_follow_the_paper_shape_and_seams():
     # 28 K gradient, seams away → κ = α·14 K/R, δ = −κL²/2, F = 3EIδ/L³; seams toward × 0.6
-    cfg = LoadsConfig()
+    cfg = LoadsConfig(wing="+V2", seams_away_blanket="aft")
     EI = 121.0
     t = np.array([0.0, 30.0, 60.0, 120.0])
     names, F = quarter_sine_loads(t, cfg, EI=EI)
     kappa = cfg.boom_expansion * 14.0 / cfg.section_radius
     F0 = 3 * EI * (-kappa * cfg.boom_length**2 / 2) / cfg.boom_length**3
     away = names.index("+V2/aft/boom-inboard-tip:V3")
-    toward = names.index("-V2/fwd/boom-outboard-tip:V3")
+    toward = names.index("+V2/fwd/boom-outboard-tip:V3")
     np.testing.assert_allclose(F[:, away], F0 * np.array([0.0, np.sin(np.pi / 4), 1.0, 1.0]), rtol=1e-12)
     np.testing.assert_allclose(F[:, toward], 0.6 * F[:, away], rtol=1e-12)
-    # arrays turned 90 deg about V2 (paper's transition model): forces along V1
-    names90, F90 = quarter_sine_loads(t, cfg, EI=EI, array_rotation=np.pi / 2)
+    # arrays turned 90 deg about V2 (paper's transition model): normal along V1, forces along V1
+    cfg90 = LoadsConfig(wing="+V2", length_axis=(0.0, 0.0, -1.0), normal_axis=(1.0, 0.0, 0.0))
+    names90, F90 = quarter_sine_loads(t, cfg90, EI=EI)
     assert all(n.endswith(":V1") for n in names90)
 
 

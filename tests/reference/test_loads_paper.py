@@ -1,8 +1,8 @@
 """Checks of the loads stage against Foster, Tinker, Nurre & Till (1995), the HST solar-array paper.
 
 The paper's transition model had the array plane in V2-V3 with the tip forces along V1
-("because of the orientation of the solar-array tip forces along V1"), so these checks turn the
-arrays 90 deg about V2 ([structure] array_rotation). The numbers quoted in comments were
+("because of the orientation of the solar-array tip forces along V1"), so these checks put the
+Sun along +V1 (``attitude.sun_angle_from_v1 = 0``): the arrays track it into the V2-V3 plane. The numbers quoted in comments were
 measured with the hst-1990 scenario (EST parameters: see the scenario file).
 """
 
@@ -20,7 +20,7 @@ IN = 0.0254
 
 @pytest.fixture(scope="module")
 def paper():
-    sc = load_scenario("hst-1990", overrides={"structure.array_rotation": "90 deg", "loads.warmup_orbits": 0})
+    sc = load_scenario("hst-1990", overrides={"attitude.sun_angle_from_v1": "0 deg", "loads.warmup_orbits": 0})
     return sc, run_stage(sc, {})
 
 
@@ -60,13 +60,14 @@ def test_ten_inch_tip_deflection_gives_rates_of_the_telemetry_order(paper):
     # "the right order of magnitude" only loosely (the closed loop and the unknown real array
     # parameters lie between); the bounds below are a factor 30 either way
     sc, r = paper
-    cfg = sc.loads
+    from jitterlab.loads.transition import merge_columns
     from jitterlab.structure import coupled_modal_model
 
+    cfg = r.config
     model = coupled_modal_model(sc)
     t = np.arange(0.0, 300.0, 0.05)
-    names, F = quarter_sine_loads(t, cfg, EI=float(r.thermal.EI[0, 0]), array_rotation=np.pi / 2)
-    F10 = float(equivalent_tip_force(float(r.thermal.EI[0, 0]), 10 * IN, cfg.boom_length))
+    names, F = merge_columns([quarter_sine_loads(t, c) for c in r.configs.values()])
+    F10 = float(equivalent_tip_force(float(np.reshape(cfg.section_EI, (2, 2))[0, 0]), 10 * IN, cfg.boom_length))
     F = F * (F10 / np.max(np.abs(F)))
     tr = transition_response(model, t, names, F)
     peak = max(tr.peak_rate_arcsec_s["V2"], tr.peak_rate_arcsec_s["V3"])
