@@ -38,7 +38,8 @@ def hst():
 
 
 def _all_tables(sc):
-    return dataclasses.replace(sc, **{n: (getattr(sc, n) or object()) for n in chain._NEEDS_TABLE})
+    tables = {t for ts in chain._NEEDS_TABLES.values() for t in ts}
+    return dataclasses.replace(sc, **{n: (getattr(sc, n) or object()) for n in tables})
 
 
 def test_stages_run_in_order_with_their_upstream(hst):
@@ -229,7 +230,7 @@ def test_rerun_reuses_the_upstream_stages(hst, monkeypatch):
     runners = {n: _recorder(n, log) for n in STAGES}
     runners["control"] = control
     monkeypatch.setattr(chain, "RUNNERS", runners)
-    monkeypatch.setattr(chain, "_NEEDS_TABLE", ())
+    monkeypatch.setattr(chain, "_NEEDS_TABLES", {})
     base = run_chain(hst)
     n_before = len(log)
     other = chain.rerun(base, {"control.active": "phase3"})

@@ -46,7 +46,7 @@ def test_failing_stage_leaves_nothing(tmp_path, capsys, monkeypatch):
         raise InputError("[thermal] absorptance: expected a value <= 1, got 2")
 
     monkeypatch.setattr(chain, "RUNNERS", {"orbit": chain.RUNNERS["orbit"], "thermal": bad})
-    monkeypatch.setattr(chain, "_NEEDS_TABLE", ("orbit",))
+    monkeypatch.setattr(chain, "_NEEDS_TABLES", {"orbit": ("orbit",)})
     out = tmp_path / "out"
     rc = main(["run", "hst-1990", "--out", str(out)])
     cap = capsys.readouterr()

@@ -8,11 +8,15 @@ from jitterlab.cli import main
 
 MINIMAL = """
 name = "minimal"
+extends = "hst-1990"
 [orbit]
 beta = "0 deg"
 [loads]
+warmup_orbits = 0
+transition_duration = "300 s"
 {extra}
 """
+WING = "[spacecraft.templates.hst-array"
 
 
 def _toml(tmp_path, extra=""):
@@ -43,7 +47,7 @@ def test_loads_json_hst_1990_design_keys(tmp_path, capsys):
 
 def test_loads_out_writes_files(tmp_path, capsys):
     out = tmp_path / "o"
-    rc = main(["loads", _toml(tmp_path, 'drum = { brake = true }\ncompensator = { kind = "bedsprings" }'),
+    rc = main(["loads", _toml(tmp_path, f'{WING}.drum]\nbrake = true\n{WING}.compensator]\nkind = "bedsprings"'),
                "--out", str(out), "--json"])
     doc = json.loads(capsys.readouterr().out)
     assert rc == 0 and doc["slip_events"] == 0
@@ -53,9 +57,10 @@ def test_loads_out_writes_files(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("extra, match", [
-    ('drum = { static_torque = "-0.2 N*m" }', "static_torque"),
-    ('compensator = { static_force = "1 N", kinetic_force = "2 N" }', "kinetic"),
+    (f'{WING}.drum]\nstatic_torque = "-0.2 N*m"', "static_torque"),
+    (f'{WING}.compensator]\nstatic_force = "1 N"\nkinetic_force = "2 N"', "kinetic"),
     ('boom_length = "3 s"', "boom_length"),
+    (f'{WING}.boom]\nlength = "3 s"', "length"),
 ])
 def test_loads_bad_scenario_exit_2_no_traceback(tmp_path, capsys, extra, match):
     out = tmp_path / "o"

@@ -163,20 +163,24 @@ def test_shield_reduces_gradient_at_least_fivefold():
 
 
 def test_hst1993_enables_the_shield():
+    from jitterlab.thermal.config import thermal_problem
+
     sc = load_scenario("hst-1993")
-    assert sc.thermal.shield.enabled and sc.thermal.shield.outside == "teflon"
-    assert not load_scenario("hst-1990").thermal.shield.enabled
+    for wing in ("+V2", "-V2"):
+        shield = thermal_problem(sc, wing).shield
+        assert shield.enabled and shield.outside == "teflon"
+    assert not thermal_problem(load_scenario("hst-1990"), "+V2").shield.enabled
 
 
 def test_unknown_surface_name_is_an_input_error():
     with pytest.raises(InputError, match=r"outer.outside: unknown surface 'chrome'"):
-        load_scenario("hst-1990", {"thermal.outer.outside": "chrome"})
+        load_scenario("hst-1990", {"spacecraft.templates.hst-array.boom.outer.outside": "chrome"})
     # a user surface is usable by name, and its values are range-checked
     cfg = ThermalConfig(surfaces={"gold": SurfaceConfig(absorptance=0.25, emittance=0.03)},
                         outer=SleeveConfig(outside="gold"))
     assert cfg.surfaces["gold"].emittance == 0.03 and "bare_ss" in cfg.surfaces
     with pytest.raises(InputError, match=r"surfaces.x absorptance: expected a value <= 1"):
-        load_scenario("hst-1990", {"thermal.surfaces.x": {"absorptance": 1.5, "emittance": 0.1}})
+        load_scenario("hst-1990", {"spacecraft.surfaces.x": {"absorptance": 1.5, "emittance": 0.1}})
 
 
 # ------------------------------------------------------------------------------------ CLI
@@ -203,7 +207,8 @@ def test_cli_bad_input_exit_2_without_traceback(argv, needle, capsys):
 
 def test_cli_bad_surface_in_user_toml(tmp_path, capsys):
     p = tmp_path / "bad.toml"
-    p.write_text('extends = "hst-1990"\n[thermal.inner]\ninside = "gold"\n', encoding="utf-8")
+    p.write_text('extends = "hst-1990"\n[spacecraft.appendages."-V2".boom.inner]\ninside = "gold"\n',
+                 encoding="utf-8")
     rc = main(["thermal", str(p), "--json"])
     cap = capsys.readouterr()
     assert rc == 2 and cap.out == ""
@@ -227,7 +232,9 @@ def test_cli_out_writes_dataset_and_figures(tmp_path, capsys):
 def test_stage_metrics_same_through_crank_nicolson_and_solve_ivp_bdf(hst1990):
     cn = hst1990.cases["seams_away"].metrics
     sc = load_scenario("hst-1990", {"thermal.solver.method": "bdf", "thermal.cases": ["seams_away"]})
-    bdf = simulate_case(sc.thermal, orbit_geometry(sc.orbit), "seams_away").metrics
+    from jitterlab.thermal.config import thermal_problem
+
+    bdf = simulate_case(thermal_problem(sc, "+V2"), orbit_geometry(sc.orbit), "seams_away").metrics
     assert bdf["integrator"] == "solve_ivp-BDF" and cn["integrator"] == "crank-nicolson"
     # both integrate to ~0.01-0.04 K (benchmarks/RESULTS.md); metrics agree well inside that
     assert bdf["max_gradient_K"] == pytest.approx(cn["max_gradient_K"], abs=0.1)

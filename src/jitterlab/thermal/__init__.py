@@ -289,7 +289,25 @@ def run_stage(scenario, upstream: dict | None = None) -> ThermalResult:
 
 def simulate_config(cfg: ThermalConfig, geom) -> ThermalResult:
     """Every case of one boom's thermal problem over one orbit (`ThermalResult` without
-    ``by_appendage``)."""
+    ``by_appendage``).
+
+    Parameters
+    ----------
+    cfg : ThermalConfig
+        One boom's problem (`jitterlab.thermal.config.thermal_problem`).
+    geom : jitterlab.orbit.OrbitGeometry
+
+    Returns
+    -------
+    ThermalResult
+
+    Examples
+    --------
+    >>> from jitterlab.orbit import OrbitConfig, orbit_geometry
+    >>> r = simulate_config(ThermalConfig(cases=("seams_away",)), orbit_geometry(OrbitConfig(beta=0.0)))
+    >>> list(r.summary["cases"]), r.summary["max_gradient_K"] > 0
+    (['seams_away'], True)
+    """
     cases = {c: simulate_case(cfg, geom, c) for c in cfg.cases}
     first = cases[cfg.cases[0]]
     m0 = first.model
