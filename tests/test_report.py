@@ -127,61 +127,75 @@ def test_html_escapes_scenario_text():
     assert "<script>alert(1)</script>" not in page and "&lt;script&gt;" in page and "a&lt;b" in page
 
 
-def _rows(doc):
-    return {r.quantity: r for r in paper_checks(doc)}
+def _rows(doc, scenario="hst-1990"):
+    from jitterlab.checks import evaluate_checks
+    from jitterlab.config import load_scenario
+
+    checks = evaluate_checks(doc, load_scenario(scenario).references)
+    return {r.quantity: r for r in paper_checks({"checks": checks})}
 
 
-def test_paper_checks_hst_1990_verdicts():
+def test_reference_checks_hst_1990_verdicts():
     doc = {"scenario": "hst-1990", "orbit": {"period_s": 5815.2, "penumbra_s": 8.61},
            "thermal": {"max_gradient_K": 29.0},
-           "pointing": {"peak_arcsec": {"V1": 0.001, "V2": 0.15, "V3": 0.08}},
+           "transition_peak_arcsec": {"V1": 0.001, "V2": 0.15, "V3": 0.08},
            "dominant_frequencies_hz": {"V1": 0.1, "V2": 0.11, "V3": 0.45},
-           "loads": {"transition": {"beat_period_s": 50.0}}}
+           "modes": [{"frequency_hz": 0.0, "label": "rigid x_V1"},
+                     {"frequency_hz": 0.11, "label": "-V2 wing out-of-plane 1"},
+                     {"frequency_hz": 0.122, "label": "+V2 wing out-of-plane 1"}]}
     r = _rows(doc)
-    assert r["transition disturbance, peak V2/V3"].status == "pass"
-    assert r["transition disturbance, peak V2/V3"].ours == "0.15 arcsec"
-    assert r["dominant frequency V2"].status == "pass"
-    assert r["dominant frequency V3"].status == "fail"   # 0.45 Hz is not the paper's 0.6 Hz
-    assert r["beat period"].status == "pass" and r["largest boom gradient"].status == "pass"
-    assert r["orbital period"].status == "pass"
+    assert r["transition_peak"].status == "pass" and r["transition_peak"].ours == "0.15"
+    assert "band 0.1 … 0.2" in r["transition_peak"].paper
+    assert r["dominant_frequency_v2"].status == "pass"
+    assert r["dominant_frequency_v3"].status == "fail"   # 0.45 Hz is not the paper's 0.6 Hz
+    assert r["wing_mode_split"].status == "pass" and r["wing_mode_split"].basis == "fitted"
+    assert r["peak_boom_gradient"].status == "pass" and r["orbital_period"].status == "pass"
 
 
-def test_paper_check_of_the_identified_modes():
+def test_reference_check_of_the_identified_modes():
     def row(frac, low):
-        doc = {"scenario": "hst-1990", "telemetry_analysis": {"modes": [{"frequency_hz": 0.11}] * 4,
-                                                               "fraction_within_2pct": frac,
-                                                               "lowest_modes_recovered_1pct": low}}
-        return _rows(doc)["analyze recovers the model's modes"].status
+        doc = {"telemetry_analysis": {"modes": [{"frequency_hz": 0.11}] * 4, "fraction_within_2pct": frac,
+                                      "lowest_modes_recovered_1pct": low}}
+        return _rows(doc)["modes_recovered"].status
 
     assert row(0.75, {"0.1116": True, "0.1244": True}) == "pass"
     assert row(0.5, {"0.1116": True, "0.1244": True}) == "fail"
     assert row(1.0, {"0.1116": True, "0.1244": False}) == "fail"
 
 
-def test_paper_check_of_the_controller_improvement():
+def test_reference_check_of_the_controller_improvement():
     def row(f1, w1):
-        doc = {"scenario": "hst-1990-phase1", "controllers_compared": {
+        doc = {"controllers_compared": {
             "baseline": {"fraction_within_requirement": 0.06, "worst_window_rms_arcsec": 0.34, "flown": False},
             "phase1": {"fraction_within_requirement": f1, "worst_window_rms_arcsec": w1, "flown": True}}}
-        return _rows(doc)["improvement over the baseline controller"].status
+        return _rows(doc, "hst-1990-phase1")["improvement_over_baseline"].status
 
     assert row(0.12, 0.096) == "pass"
     assert row(0.05, 0.096) == "fail" and row(0.12, 0.5) == "fail"
-    assert _rows({"scenario": "hst-1990-phase1"})["improvement over the baseline controller"].status == "n/a"
+    assert _rows({}, "hst-1990-phase1")["improvement_over_baseline"].ours == "n/a"
 
 
-def test_paper_checks_missing_numbers_are_not_passes():
-    rows = paper_checks({"scenario": "hst-1990"})
-    assert rows and all(r.status == "n/a" and r.ours == "n/a" for r in rows)
+def test_reference_checks_missing_numbers_are_not_passes():
+    rows = _rows({})
+    assert rows and all(r.status in ("fail", "expected-fail") and r.ours == "n/a" for r in rows.values())
 
 
-def test_paper_checks_hst_1993_limits():
-    ok = _rows({"scenario": "hst-1993", "pointing": {"fraction_within_requirement": 0.96,
-                                                      "worst_window_rms_arcsec": 0.011}})
+def test_reference_checks_hst_1993_limits():
+    ok = _rows({"pointing": {"fraction_within_requirement": 0.96, "worst_window_rms_arcsec": 0.011}}, "hst-1993")
     assert {r.status for r in ok.values()} == {"pass"}
-    bad = _rows({"scenario": "hst-1993", "pointing": {"fraction_within_requirement": 0.94,
-                                                       "worst_window_rms_arcsec": 0.0121}})
+    bad = _rows({"pointing": {"fraction_within_requirement": 0.94, "worst_window_rms_arcsec": 0.0121}}, "hst-1993")
     assert {r.status for r in bad.values()} == {"fail"}
+
+
+def test_a_scenario_without_references_has_no_verdicts():
+    from jitterlab.checks import evaluate_checks
+    from jitterlab.config import load_scenario, scenario_from_raw
+
+    raw = {k: v for k, v in load_scenario("hst-1990").raw.items() if k != "references"}
+    sc = scenario_from_raw(raw, "no-refs")
+    assert sc.references is None and evaluate_checks({"orbit": {"period_s": 1.0}}, sc.references) == []
+    page = render_html({"scenario": "no-refs", "checks": []})
+    assert "Reference checks" not in page
 
 
 def test_open_loop_frf_of_a_modal_model():

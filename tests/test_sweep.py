@@ -76,14 +76,14 @@ def test_case_enumeration_is_grid_times_samples():
 
 
 def test_grid_over_an_array_parameter():
-    """The wings' frequency split is an array parameter: grid values replace it whole."""
+    """A wing's mount point is an array parameter: grid values replace it whole."""
     from jitterlab.config import load_scenario
 
-    s = load_spec({"grid": {"structure.wing_stiffness_scale": [[1.0, 0.7], [1.0, 0.9]]}})
-    assert [case_overrides(s, i) for i in range(2)] == [{"structure.wing_stiffness_scale": [1.0, 0.7]},
-                                                        {"structure.wing_stiffness_scale": [1.0, 0.9]}]
+    key = "spacecraft.appendages.-V2.mount"
+    s = load_spec({"grid": {key: [[0.5, -2.1, 0.0], [0.6, -2.1, 0.0]]}})
+    assert [case_overrides(s, i) for i in range(2)] == [{key: [0.5, -2.1, 0.0]}, {key: [0.6, -2.1, 0.0]}]
     sc = load_scenario("hst-1990", overrides=case_overrides(s, 1))
-    assert tuple(sc.structure.wing_stiffness_scale) == (1.0, 0.9)
+    assert tuple(sc.spacecraft.appendages["-V2"].mount) == (0.6, -2.1, 0.0)
     # The spec goes to workers and into the store as JSON: the round trip keeps it identical.
     from jitterlab.sweep import SweepSpec
 
