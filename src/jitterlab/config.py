@@ -57,6 +57,7 @@ __all__ = [
     "read_named_toml",
     "MOVED_KEYS",
     "scenario_from_raw",
+    "resolved_document",
 ]
 
 #: Table name -> "module:Class" of the dataclass that validates it. A stage adds its entry here
@@ -569,3 +570,52 @@ def load_scenario(name_or_path: str | Path = "hst-1990", overrides: Mapping[str,
         data = apply_overrides(data, overrides, where=f"{source} (overrides)")
     default_name = str(name_or_path) if source.startswith("builtin:") else Path(str(name_or_path)).stem
     return scenario_from_raw(data, source, default_name)
+
+
+def _resolve_value(value, meta, path, units):
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return _resolve_dataclass(value, path, units)
+    if isinstance(value, Mapping):
+        return {str(k): _resolve_value(v, meta, f"{path}.{k}", units) for k, v in value.items()}
+    if isinstance(value, tuple):
+        if value and dataclasses.is_dataclass(value[0]):
+            return [_resolve_dataclass(v, f"{path}.{i}", units) for i, v in enumerate(value)]
+        if meta.get("unit") and any(isinstance(v, float) for v in value):
+            units[path] = meta["unit"]
+        return list(value)
+    if isinstance(value, float) and meta.get("unit"):
+        units[path] = meta["unit"]
+    return value
+
+
+def _resolve_dataclass(obj, path, units) -> dict:
+    out = {}
+    for f in dataclasses.fields(obj):
+        if not f.init:
+            continue
+        v = getattr(obj, f.name)
+        if v is None:
+            continue
+        out[f.name] = _resolve_value(v, f.metadata, f"{path}.{f.name}" if path else f.name, units)
+    return out
+
+
+def resolved_document(scenario: Scenario) -> dict:
+    """The resolved scenario as a document: every table after ``extends``, templates and
+    overrides, every value in SI, with ``units`` mapping each dotted key of a dimensional value
+    to its SI unit. Its dotted keys are the keys of ``--set`` and of overrides.
+
+    Examples
+    --------
+    >>> doc = resolved_document(load_scenario("hst-1990"))
+    >>> doc["spacecraft"]["appendages"]["+V2"]["boom"]["diameter"], doc["units"]["orbit.altitude"]
+    (0.022, 'm')
+    """
+    units: dict = {}
+    doc: dict = {"name": scenario.name, "description": scenario.description, "source": scenario.source}
+    for sec in SECTIONS:
+        value = getattr(scenario, sec, None)
+        if value is not None:
+            doc[sec] = _resolve_dataclass(value, sec, units)
+    doc["units"] = dict(sorted(units.items()))
+    return doc

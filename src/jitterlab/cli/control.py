@@ -13,7 +13,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, print_table, stderr_console
+from jitterlab.cli._common import emit_json, parse_set, print_table, stderr_console
 from jitterlab.errors import InputError
 
 
@@ -21,6 +21,8 @@ def register(app: typer.Typer) -> None:
     @app.command("control")
     def control_cmd(
         scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or TOML path."),
+        set_: list[str] = typer.Option([], "--set", help="PATH=VALUE: set a scenario key (dotted, as in "
+                                       "'scenarios --show --json'; units as in TOML). Repeatable."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
         out: Path = typer.Option(None, "--out", help="Directory for control.json and control.nc."),
         simulate: bool = typer.Option(False, "--simulate",
@@ -32,7 +34,7 @@ def register(app: typer.Typer) -> None:
         from jitterlab.control.stage import control_summary, run_stage
         from jitterlab.io import atomic_path, write_json
 
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, parse_set(set_) or None)
         sc.require("control")
         if out is not None and out.exists() and not out.is_dir():
             raise InputError(f"--out: {str(out)!r} exists and is not a directory")

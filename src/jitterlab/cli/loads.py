@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, print_table, progress
+from jitterlab.cli._common import emit_json, parse_set, print_table, progress
 from jitterlab.errors import InputError
 
 
@@ -15,6 +15,8 @@ def register(app: typer.Typer) -> None:
     @app.command("loads")
     def loads_cmd(
         scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or a TOML file."),
+        set_: list[str] = typer.Option([], "--set", help="PATH=VALUE: set a scenario key (dotted, as in "
+                                       "'scenarios --show --json'; units as in TOML). Repeatable."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
         out: Path | None = typer.Option(None, "--out", help="Write loads.nc, summary.json and figures here."),
         friction_model: str | None = typer.Option(None, "--friction-model",
@@ -32,7 +34,7 @@ def register(app: typer.Typer) -> None:
             overrides["loads.friction_model"] = friction_model
         if out is not None and out.exists() and not out.is_dir():
             raise InputError(f"--out: {out} exists and is not a directory")
-        sc = load_scenario(scenario, overrides or None)
+        sc = load_scenario(scenario, {**parse_set(set_), **overrides} or None)
         sc.require("loads")
         with progress("loads: thermoelastic loads, stick-slip over an orbit, transition response", total=None):
             res = run_stage(sc, {})

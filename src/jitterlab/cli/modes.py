@@ -6,13 +6,15 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, print_table
+from jitterlab.cli._common import emit_json, parse_set, print_table
 
 
 def register(app: typer.Typer) -> None:
     @app.command("modes")
     def modes_cmd(
         scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or a TOML path."),
+        set_: list[str] = typer.Option([], "--set", help="PATH=VALUE: set a scenario key (dotted, as in "
+                                       "'scenarios --show --json'; units as in TOML). Repeatable."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
         out: Path | None = typer.Option(None, "--out", help="Directory for modes.json and the array mode-shape "
                                         "figure (paper Fig. 14)."),
@@ -22,7 +24,7 @@ def register(app: typer.Typer) -> None:
         from jitterlab.io import staged_directory, write_json
         from jitterlab.structure import build_coupled_system, modes_summary
 
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, parse_set(set_) or None)
         cs = build_coupled_system(sc)
         doc = {"scenario": sc.name, "modes": modes_summary(cs.model)}
         if out is not None:

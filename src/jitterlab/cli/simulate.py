@@ -6,13 +6,15 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, progress, stderr_console
+from jitterlab.cli._common import emit_json, parse_set, progress, stderr_console
 
 
 def register(app: typer.Typer) -> None:
     @app.command("simulate-telemetry")
     def simulate_cmd(
         scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or path to a TOML file."),
+        set_: list[str] = typer.Option([], "--set", help="PATH=VALUE: set a scenario key (dotted, as in "
+                                       "'scenarios --show --json'; units as in TOML). Repeatable."),
         out: Path = typer.Option(..., "--out", help="Telemetry file: .csv, .parquet, .h5 or .nc."),
         duration_s: float = typer.Option(None, "--duration-s", help="Record length [s] (default: the whole simulation)."),
         rate_hz: float = typer.Option(10.0, "--rate-hz", help="Sample rate [Hz], at most the control rate."),
@@ -39,7 +41,7 @@ def register(app: typer.Typer) -> None:
         if seed < 0:
             raise InputError(f"--seed: expected a non-negative integer, got {seed}")
         noise = TelemetryNoise(arw_deg_rt_h) if arw_deg_rt_h != 0 else None
-        sc = load_scenario(scenario)
+        sc = load_scenario(scenario, parse_set(set_) or None)
         with progress(f"simulate {sc.name}", total=len(STAGES)) as advance:
             result = run_chain(sc, on_stage=lambda name: advance(1, description=f"stage: {name}"),
                                until="control")

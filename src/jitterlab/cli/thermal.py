@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, print_table, progress
+from jitterlab.cli._common import emit_json, parse_set, print_table, progress
 from jitterlab.errors import InputError
 
 
@@ -14,6 +14,8 @@ def register(app: typer.Typer) -> None:
     @app.command("thermal")
     def thermal_cmd(
         scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or a TOML file."),
+        set_: list[str] = typer.Option([], "--set", help="PATH=VALUE: set a scenario key (dotted, as in "
+                                       "'scenarios --show --json'; units as in TOML). Repeatable."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
         out: Path | None = typer.Option(None, "--out", help="Write thermal.nc, summary.json and figures here."),
         nodes: int | None = typer.Option(None, "--nodes", help="Override nodes per sleeve (>= 2)."),
@@ -29,7 +31,7 @@ def register(app: typer.Typer) -> None:
             overrides["thermal.nodes_per_sleeve"] = nodes
         if out is not None and out.exists() and not out.is_dir():
             raise InputError(f"--out: {out} exists and is not a directory")
-        sc = load_scenario(scenario, overrides or None)
+        sc = load_scenario(scenario, {**parse_set(set_), **overrides} or None)
         with progress("thermal: boom cross-section over an orbit", total=None):
             res = run_stage(sc, {})
             unshielded = None

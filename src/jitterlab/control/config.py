@@ -206,10 +206,9 @@ class ControlConfig:
                                   source="PUB: hst-parameters.md §2.1 (25 ms)")
     delay_samples: int = param(1, ge=0, le=10, doc="computation delay [samples]",
                                source="issue 6: one-sample computation delay")
-    disturbance_frequencies_hz: tuple[float, ...] = param((0.1, 0.12, 0.6, 0.66), unit="Hz", gt=0.0,
-                                                          doc="frequencies where |S| is reported [Hz]",
-                                                          source="PUB: paper (0.1 Hz, 0.12 Hz beat, 0.6 Hz) "
-                                                          "and R10 (0.12, 0.66 Hz)")
+    disturbance_frequencies_hz: tuple[float, ...] = param((), unit="Hz", gt=0.0,
+                                                          doc="frequencies where |S| is reported [Hz]; empty: "
+                                                          "the four lowest flexible modes of the plant")
     requirement_gain_margin_db: float = param(6.0, ge=0.0, doc="required gain margin [dB]",
                                               estimate=True, source="EST: hst-parameters.md §2.2")
     requirement_phase_margin_deg: float = param(30.0, ge=0.0, le=90.0,

@@ -79,7 +79,7 @@ def modal_model_for(scenario, upstream: dict) -> tuple[ModalModel, str]:
             m = getattr(st, name, None)
             if isinstance(m, ModalModel):
                 return m, "structure"
-    if getattr(scenario, "structure", None) is not None:
+    if getattr(scenario, "spacecraft", None) is not None:
         try:
             from jitterlab.structure import coupled_modal_model  # type: ignore[attr-defined]
         except ImportError:
@@ -89,7 +89,21 @@ def modal_model_for(scenario, upstream: dict) -> tuple[ModalModel, str]:
     return reference_modal_model(cfg.reference_plant), "reference"
 
 
+def disturbance_frequencies(cfg: ControlConfig, model: ModalModel, n: int = 4) -> tuple[float, ...]:
+    """Where |S| is reported: ``cfg.disturbance_frequencies_hz``, else the model's `n` lowest
+    flexible modes (at least 1 % apart), so that another spacecraft is judged at its own modes."""
+    if cfg.disturbance_frequencies_hz:
+        return tuple(cfg.disturbance_frequencies_hz)
+    out: list[float] = []
+    nyq = 0.5 * cfg.sample_rate_hz
+    for f in np.sort(np.asarray(model.frequencies_hz)[~model.rigid_mask()]):
+        if len(out) < n and f < nyq and all(abs(f - g) > 0.01 * g for g in out):
+            out.append(float(f))
+    return tuple(out) or (0.1,)
+
+
 def _analyse(cfg: ControlConfig, model: ModalModel, source: str):
+    cfg = dataclasses.replace(cfg, disturbance_frequencies_hz=disturbance_frequencies(cfg, model))
     G = [g.direction for g in cfg.sensors.gyros] or None
     plant = build_plant(model, gyro_axes=G, max_flexible_modes=cfg.max_flexible_modes)
     ctrls = design_controllers(cfg, plant.inertia)

@@ -35,7 +35,8 @@ import numpy as np
 
 from jitterlab.errors import InputError
 from jitterlab.modal import CG_DOFS, ModalModel
-from jitterlab.structure.coupling import Component, couple, free_free_modes, rigid_body_mass_matrix
+from jitterlab.structure.coupling import (Component, couple, free_free_modes, rigid_body_mass_matrix,
+                                          rigid_transform)
 from jitterlab.structure.craig_bampton import craig_bampton
 from jitterlab.structure.fe import COMPONENTS
 from jitterlab.structure.wing import build_wing
@@ -90,6 +91,8 @@ class CoupledArraySystem:
         The retained modes as the stage's output contract.
     keep : ndarray int
         Indices of the retained modes in `frequencies_hz`.
+    cg : ndarray (3,) [m]
+        The composite c.g. (the model's reference point) relative to the bus c.g.
     """
 
     config: object
@@ -99,6 +102,7 @@ class CoupledArraySystem:
     Phi: np.ndarray
     model: ModalModel
     keep: np.ndarray
+    cg: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
 
     def physical_shapes(self, k: int, modes=None) -> np.ndarray:
         """Wing k's full node DOFs (6·nn, m) for system modes `modes` (default: retained)."""
@@ -236,6 +240,15 @@ def build_coupled_system(scenario, settings=None) -> CoupledArraySystem:
         if np.linalg.eigvalsh(M_body).min() <= 0:
             raise InputError("[spacecraft.bus] mass/inertia: smaller than the appendages' own rigid-body "
                              "mass, so the bus alone would have non-positive mass properties")
+    # the coupled model's reference point is the composite c.g.: there a torque excites no
+    # translation, so the three translational rigid modes stay decoupled from the attitude
+    total = M_body + sum((c.rigid_mass_about_cg() for c in comps), np.zeros((6, 6)))
+    S = -total[:3, 3:] / total[0, 0]
+    cg = np.array([S[2, 1], S[0, 2], S[1, 0]])
+    if np.linalg.norm(cg) > 1e-9 * max(1.0, max(np.linalg.norm(c.attach_point) for c in comps) if comps else 1.0):
+        Rb = rigid_transform(-cg)
+        M_body = Rb.T @ M_body @ Rb
+        comps = [Component(name=c.name, cb=c.cb, attach_point=c.attach_point - cg) for c in comps]
     system = couple(M_body, comps)
     freqs, Phi = free_free_modes(system)
     flex = np.flatnonzero((np.arange(len(freqs)) >= 6) & (freqs <= cfg.max_frequency_hz))
@@ -269,4 +282,4 @@ def build_coupled_system(scenario, settings=None) -> CoupledArraySystem:
     model = ModalModel(frequencies_hz=freqs[keep], damping_ratio=zeta, labels=labels,
                        phi_cg=Phi[:6, keep].copy(), load_dofs=tuple(names), phi_loads=phi_loads)
     return CoupledArraySystem(config=cfg, wings=wings, system=system, frequencies_hz=freqs, Phi=Phi,
-                              model=model, keep=keep)
+                              model=model, keep=keep, cg=cg)
