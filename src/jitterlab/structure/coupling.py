@@ -21,6 +21,8 @@ rigid_body_mass_matrix     6x6 mass of a rigid body about its c.g.
 Component                  a CB-reduced component with its attach point
 CoupledSystem, couple      assembled system matrices and the component maps T2
 free_free_modes            mass-normalised modes, six exact rigid-body modes, ascending
+couple_matrix              another component matrix (e.g. CB-reduced damping) in system coordinates
+modal_damping_ratios       ζ_j = φ_jᵀ C φ_j / (2 ω_j) of mass-normalised modes, and the neglected coupling
 
 References
 ----------
@@ -38,7 +40,7 @@ from jitterlab.errors import InputError
 from jitterlab.structure.craig_bampton import CraigBamptonModel
 
 __all__ = ["skew", "rigid_transform", "rigid_body_mass_matrix", "Component", "CoupledSystem", "couple",
-           "free_free_modes"]
+           "free_free_modes", "couple_matrix", "modal_damping_ratios"]
 
 
 def skew(r) -> np.ndarray:
@@ -188,3 +190,93 @@ def free_free_modes(system: CoupledSystem, n_rigid: int = 6):
     lam = lam.copy()
     lam[:n_rigid] = 0.0
     return np.sqrt(np.clip(lam, 0.0, None)) / (2.0 * np.pi), Phi
+
+
+def couple_matrix(system: CoupledSystem, component_matrices, body_matrix=None) -> np.ndarray:
+    """Assemble one more matrix of the components in the system coordinates: ``Σ T2_cᵀ A_c T2_c``.
+
+    The same map as `couple` uses for M and K, for a matrix the coupling does not carry itself,
+    typically a component's viscous damping reduced onto its Craig–Bampton basis
+    (`CraigBamptonModel.reduce`).
+
+    Parameters
+    ----------
+    system : CoupledSystem
+    component_matrices : sequence of (array_like (6 + N_c, 6 + N_c) or None)
+        One per component, in its ``[x_b; q]`` coordinates; None for a component without one.
+    body_matrix : array_like (6, 6), optional
+        The rigid body's own contribution (about its c.g.).
+
+    Returns
+    -------
+    ndarray (n, n)
+    """
+    mats = list(component_matrices)
+    if len(mats) != len(system.components):
+        raise InputError(f"couple_matrix: expected {len(system.components)} component matrices, got {len(mats)}")
+    n = system.M.shape[0]
+    A = np.zeros((n, n))
+    if body_matrix is not None:
+        A[:6, :6] = np.asarray(body_matrix, dtype=float)
+    for k, Ak in enumerate(mats):
+        if Ak is None:
+            continue
+        T = system.T2(k)
+        Ak = np.asarray(Ak, dtype=float)
+        if Ak.shape != (T.shape[0], T.shape[0]):
+            raise InputError(f"couple_matrix: component {system.components[k].name!r}: expected a "
+                             f"{T.shape[0]}x{T.shape[0]} matrix, got {Ak.shape}")
+        A += T.T @ Ak @ T
+    return 0.5 * (A + A.T)
+
+
+def modal_damping_ratios(Phi, C, frequencies_hz, n_rigid: int = 6):
+    """Modal damping ratios equivalent to a viscous damping matrix, and what the diagonal drops.
+
+    For mass-normalised modes Φ the modal damping matrix is ``D = Φᵀ C Φ``; keeping its diagonal
+    gives ``ζ_j = D_jj / (2 ω_j)`` (Rayleigh's first-order result: exact when D is diagonal, and
+    to first order in the damping when the off-diagonal terms are small against the modal
+    frequency separation, ``|D_jk| ≪ |ω_j² − ω_k²| / ω``). The rigid-body modes get ζ = 0; a
+    damper between parts of the structure does no work in a rigid motion, so their rows of D
+    vanish.
+
+    Parameters
+    ----------
+    Phi : ndarray (n, m)
+        Mass-normalised modes, the first `n_rigid` rigid.
+    C : ndarray (n, n)
+    frequencies_hz : ndarray (m,)
+
+    Returns
+    -------
+    zeta : ndarray (m,)
+    coupling : ndarray (m,)
+        ``max_k |D_jk| ω_j / |ω_j² − ω_k²|`` over the other flexible modes k: the size of the
+        neglected off-diagonal terms against the frequency separation (≪ 1 for the diagonal
+        model to hold); 0 for rigid modes and where there is only one flexible mode.
+
+    Examples
+    --------
+    One mode of 1 Hz, unit modal mass, c = 2ζω with ζ = 0.01:
+
+    >>> w = 2 * np.pi
+    >>> z, c = modal_damping_ratios(np.eye(1), [[2 * 0.01 * w]], [1.0], n_rigid=0)
+    >>> round(float(z[0]), 12), float(c[0])
+    (0.01, 0.0)
+    """
+    Phi = np.asarray(Phi, dtype=float)
+    D = Phi.T @ np.asarray(C, dtype=float) @ Phi
+    w = 2.0 * np.pi * np.asarray(frequencies_hz, dtype=float)
+    m = len(w)
+    zeta = np.zeros(m)
+    coupling = np.zeros(m)
+    flex = np.arange(n_rigid, m)
+    zeta[flex] = np.diagonal(D)[flex] / (2.0 * w[flex])
+    for j in flex:
+        others = flex[flex != j]
+        if len(others):
+            sep = np.abs(w[j] ** 2 - w[others] ** 2)
+            with np.errstate(divide="ignore"):
+                r = np.where(sep > 0, np.abs(D[j, others]) * w[j] / sep, np.where(D[j, others] == 0, 0.0, np.inf))
+            coupling[j] = r.max()
+    return zeta, coupling

@@ -11,7 +11,8 @@ to minutes. The reduced stiffness is block-diagonal, ``K_r = diag(K_bb + K_bi Ψ
 
 Offers
 ------
-CraigBamptonModel     reduced K, M, the basis blocks, fixed-interface frequencies, checks
+CraigBamptonModel     reduced K, M, the basis blocks (`basis`, `reduce` for other matrices such
+                      as damping), fixed-interface frequencies, checks
 craig_bampton         reduce sparse or dense K, M for a boundary set and N modes
 validate_matrices     the input checks (size, symmetry, definiteness, boundary indices)
 free_frequencies_hz   eigen-frequencies of a (small, dense) K, M pair, ascending, ≥ 0
@@ -96,6 +97,29 @@ class CraigBamptonModel:
                 out[r, :self.n_boundary] = self.psi[k]
                 out[r, self.n_boundary:] = self.phi[k]
         return out
+
+    def basis(self) -> np.ndarray:
+        """The reduction basis T (n_dof, nb + N) in the original DOF order: ``x = T [x_b; q]``."""
+        T = np.zeros((self.n_dof, self.n_boundary + self.n_modes))
+        T[self.boundary, np.arange(self.n_boundary)] = 1.0
+        T[self.interior, :self.n_boundary] = self.psi
+        T[self.interior, self.n_boundary:] = self.phi
+        return T
+
+    def reduce(self, A) -> np.ndarray:
+        """Project a matrix of the original model onto the basis: ``Tᵀ A T`` (e.g. damping C).
+
+        Examples
+        --------
+        >>> K = np.array([[1., -1, 0], [-1, 2, -1], [0, -1, 1]])
+        >>> cb = craig_bampton(K, np.eye(3), [0], 2)
+        >>> bool(np.allclose(cb.reduce(K), cb.K) and np.allclose(cb.reduce(np.eye(3)), cb.M))
+        True
+        """
+        T = self.basis()
+        out = T.T @ (A @ T)
+        out = np.asarray(out)
+        return 0.5 * (out + out.T)
 
     def free_frequencies_hz(self) -> np.ndarray:
         """Frequencies of the reduced model with the boundary free (rigid-body modes ≈ 0), ascending."""
@@ -205,7 +229,8 @@ def _factor(Kii):
     return lu
 
 
-def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True) -> CraigBamptonModel:
+def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
+                  massless_boundary: bool = False) -> CraigBamptonModel:
     """Craig–Bampton reduction of (K, M) keeping `boundary` and `n_modes` fixed-interface modes.
 
     Parameters
@@ -218,6 +243,12 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True) -> CraigB
         Number N of fixed-interface normal modes; 0 gives the Guyan reduction.
     check : bool
         Run `validate_matrices` (skip only for matrices already checked).
+    massless_boundary : bool
+        The boundary node carries no mass of its own and meets the interior only through
+        springs (a hinge or bushing at the interface): the reduced mass is then positive
+        *semi*-definite (boundary motion against a still interior has no kinetic energy), so
+        only that is required here; the mass of whatever the boundary is attached to makes the
+        coupled system's mass definite.
 
     Returns
     -------
@@ -310,10 +341,15 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True) -> CraigB
     Mr[nb:, nb:] = np.eye(n_modes)
     Kr = 0.5 * (Kr + Kr.T)
     Mr = 0.5 * (Mr + Mr.T)
-    try:
-        np.linalg.cholesky(Mr)
-    except np.linalg.LinAlgError:
-        raise InputError("mass matrix is indefinite: the reduced mass matrix is not positive definite") from None
+    if massless_boundary:
+        ev = np.linalg.eigvalsh(Mr)
+        if ev[0] < -1e-12 * max(ev[-1], 0.0):
+            raise InputError("mass matrix is indefinite: the reduced mass matrix has a negative eigenvalue")
+    else:
+        try:
+            np.linalg.cholesky(Mr)
+        except np.linalg.LinAlgError:
+            raise InputError("mass matrix is indefinite: the reduced mass matrix is not positive definite") from None
     return CraigBamptonModel(boundary=b, interior=i, K=Kr, M=Mr, psi=np.asarray(psi), phi=np.asarray(phi),
                              fixed_interface_frequencies_hz=np.sqrt(lam) / (2.0 * np.pi),
                              orthogonality_error=ortho, n_dof=n)

@@ -1,7 +1,8 @@
 """Finite-element core: nodes with six DOFs, sparse assembly, constraints, labelled DOFs.
 
-`FEAssembler` collects nodes, elements (beams, trusses, point masses), rigid links (multi-point
-constraints) and fixed DOFs, then `FEAssembler.build` assembles sparse K and M and eliminates the
+`FEAssembler` collects nodes, elements (beams, trusses, point masses, springs, bushings and hinges
+between coincident nodes), rigid links (multi-point constraints) and fixed DOFs, then
+`FEAssembler.build` assembles sparse K and M (and the viscous damping C of dampers, if any) and eliminates the
 constraints through one transformation ``u_full = T u`` (so ``K = Tᵀ K_full T``). DOFs that no
 element touches (the rotations of a node that only trusses meet) are dropped the same way. The
 result, `FEModel`, is frozen: matrices in the independent DOFs, each DOF labelled by its node
@@ -12,7 +13,9 @@ Offers
 COMPONENTS            the six DOF components of a node
 BeamSection           section properties of a beam (frozen)
 FEAssembler           mutable collector -> `FEModel`
-FEModel               K, M (scipy.sparse CSC), DOF labels, `dof_index`, `rigid_body_modes`
+FEModel               K, M (and C, if the model has dampers; scipy.sparse CSC), DOF labels,
+                      `dof_index`, `rigid_body_modes`
+hinge_stiffness       6x6 rotational stiffness of a hinge about an arbitrary axis (free + locked parts)
 rigid_body_field      6 rigid-body displacement fields at given nodes about a reference point
 
 References
@@ -31,7 +34,7 @@ import scipy.sparse as sp
 from jitterlab.errors import InputError
 from jitterlab.structure import beams
 
-__all__ = ["COMPONENTS", "BeamSection", "FEAssembler", "FEModel", "rigid_body_field"]
+__all__ = ["COMPONENTS", "BeamSection", "FEAssembler", "FEModel", "rigid_body_field", "hinge_stiffness"]
 
 #: Components of a node's six DOFs (global axes; in jitterlab's structure models global = V1,V2,V3).
 COMPONENTS = ("ux", "uy", "uz", "rx", "ry", "rz")
@@ -118,6 +121,49 @@ def rigid_body_field(xyz, ref=(0.0, 0.0, 0.0)):
     return out
 
 
+def hinge_stiffness(axis, stiffness, lock_stiffness):
+    """3x3 rotational stiffness of a hinge: `stiffness` about `axis`, `lock_stiffness` about the other two.
+
+    ``K_r = k a aᵀ + k_lock (I − a aᵀ)`` with ``a`` the unit hinge axis (global axes): a relative
+    rotation ``φ a`` about the axis meets the hinge spring k, any rotation perpendicular to it the
+    (stiff) lock. Also gives the damping matrix of a hinge damper (``lock_stiffness = 0``).
+
+    Parameters
+    ----------
+    axis : array_like (3,)
+        Hinge axis (normalised here).
+    stiffness, lock_stiffness : float [N·m/rad]  (or [N·m·s/rad] for a damper)
+
+    Returns
+    -------
+    ndarray (3, 3)
+
+    Examples
+    --------
+    >>> hinge_stiffness((0.0, 0.0, 2.0), 5.0, 1e6).diagonal()
+    array([1.e+06, 1.e+06, 5.e+00])
+    """
+    a = np.asarray(axis, dtype=float).reshape(3)
+    norm = np.linalg.norm(a)
+    if not norm > 0.0:
+        raise InputError("hinge axis: expected a non-zero vector")
+    a = a / norm
+    P = np.outer(a, a)
+    return float(stiffness) * P + float(lock_stiffness) * (np.eye(3) - P)
+
+
+def _as_3x3(v, name):
+    """A 3x3 matrix from a scalar (isotropic), a (3,) diagonal or a (3, 3) matrix."""
+    v = np.asarray(v, dtype=float)
+    if v.ndim == 0:
+        return float(v) * np.eye(3)
+    if v.shape == (3,):
+        return np.diag(v)
+    if v.shape == (3, 3):
+        return 0.5 * (v + v.T)
+    raise InputError(f"{name}: expected a scalar, 3 values or a 3x3 matrix, got shape {v.shape}")
+
+
 @dataclasses.dataclass(frozen=True)
 class FEModel:
     """An assembled finite-element model in its independent DOFs.
@@ -134,6 +180,9 @@ class FEModel:
         Component index (into `COMPONENTS`) of each independent DOF.
     T : scipy.sparse.csr_matrix (6·nn, n)
         Full node DOFs (node-major, ux..rz) from the independent DOFs.
+    C : scipy.sparse.csc_matrix (n, n) or None
+        Viscous damping [N·s/m, N·m·s/rad] of the model's dampers (bushings, hinges); None if
+        it has none.
     """
 
     node_names: tuple
@@ -143,6 +192,7 @@ class FEModel:
     dof_node: np.ndarray
     dof_comp: np.ndarray
     T: sp.csr_matrix
+    C: sp.csc_matrix | None = None
 
     @property
     def n_dof(self) -> int:
@@ -203,6 +253,7 @@ class FEAssembler:
         self._k: list = []   # (dofs (ne, nd), mats (ne, nd, nd))
         self._kg: list = []  # geometric (pre-stress) stiffness, kept apart for the co-rotational correction
         self._m: list = []
+        self._c: list = []   # viscous damping (bushings, hinge dampers)
         self._links: dict[int, int] = {}
         self._fixed: set[int] = set()
 
@@ -267,6 +318,62 @@ class FEAssembler:
             kk = stiffness * np.array([[[1.0, -1.0], [-1.0, 1.0]]])
             self._k.append((np.array([[6 * node + c, 6 * node2 + c]]), kk))
 
+    def add_bushing(self, node1: int, node2: int, translational, rotational,
+                    translational_damping=0.0, rotational_damping=0.0):
+        """Six-DOF spring (and viscous damper) between two coincident nodes (a CBUSH-like joint).
+
+        The force on node 2 is ``−K_t (u₂ − u₁)``, the moment ``−K_r (θ₂ − θ₁)`` (damping alike
+        on the relative velocities). Each stiffness or damping is a scalar (isotropic), 3 values
+        (diagonal, global axes) or a 3x3 matrix in global axes. The nodes must coincide: a
+        translational spring between distinct points would be strained by a rigid rotation.
+
+        Parameters
+        ----------
+        node1, node2 : int
+        translational : float or array_like [N/m]
+        rotational : float or array_like [N·m/rad]
+        translational_damping : float or array_like [N·s/m]
+        rotational_damping : float or array_like [N·m·s/rad]
+        """
+        x1, x2 = self.xyz(node1)[0], self.xyz(node2)[0]
+        if np.linalg.norm(x2 - x1) > 1e-9 * max(1.0, np.linalg.norm(x1)):
+            raise InputError(f"bushing {self._names[node1]!r}-{self._names[node2]!r}: expected coincident "
+                             f"nodes, they are {np.linalg.norm(x2 - x1):.3g} m apart")
+        dofs = np.concatenate([6 * node1 + np.arange(6), 6 * node2 + np.arange(6)])[None]
+        pair = np.array([[1.0, -1.0], [-1.0, 1.0]])
+
+        def block(t, r, nt, nr):
+            b = np.zeros((6, 6))
+            b[:3, :3] = _as_3x3(t, nt)
+            b[3:, 3:] = _as_3x3(r, nr)
+            return np.kron(pair, b)[None]
+
+        self._k.append((dofs, block(translational, rotational, "translational stiffness", "rotational stiffness")))
+        Cb = block(translational_damping, rotational_damping, "translational damping", "rotational damping")
+        if np.any(Cb != 0.0):
+            self._c.append((dofs, Cb))
+
+    def add_hinge(self, node1: int, node2: int, axis, stiffness: float, damping: float = 0.0, *,
+                  lock_translational: float, lock_rotational: float):
+        """Hinge between two coincident nodes: a rotational spring and damper about `axis`.
+
+        The other five relative DOFs are held by lock springs (`lock_translational` [N/m] on the
+        three translations, `lock_rotational` [N·m/rad] on the two rotations perpendicular to
+        the axis); `hinge_stiffness` gives the rotational part.
+
+        Parameters
+        ----------
+        node1, node2 : int
+        axis : array_like (3,)
+            Hinge axis, global axes (normalised here).
+        stiffness : float [N·m/rad]
+        damping : float [N·m·s/rad]
+        lock_translational : float [N/m]
+        lock_rotational : float [N·m/rad]
+        """
+        self.add_bushing(node1, node2, lock_translational, hinge_stiffness(axis, stiffness, lock_rotational),
+                         rotational_damping=hinge_stiffness(axis, damping, 0.0))
+
     # ---------------------------------------------------------------- constraints
     def add_rigid_link(self, master: int, slave: int):
         """Rigid link (RBE2-like): all six DOFs of `slave` follow `master` rigidly."""
@@ -314,11 +421,14 @@ class FEAssembler:
         Kf = self._assemble(self._k, n) + self._assemble(self._kg, n)
         Kgf = self._assemble(self._kg, n) if self._kg else None
         Mf = self._assemble(self._m, n)
+        Cf = self._assemble(self._c, n) if self._c else None
         xyz = np.array(self._xyz).reshape(nn, 3)
         for s, m in self._links.items():
             if m in self._links:
                 raise ValueError(f"rigid link: master {self._names[m]!r} is itself a dependent node")
         touched = np.asarray(abs(Kf).sum(axis=1)).ravel() + np.asarray(abs(Mf).sum(axis=1)).ravel() > 0
+        if Cf is not None:
+            touched |= np.asarray(abs(Cf).sum(axis=1)).ravel() > 0
         # A master node must keep its DOFs if any slave of it is touched.
         dependent = np.zeros(n, bool)
         for s in self._links:
@@ -359,4 +469,8 @@ class FEAssembler:
             K = (K + corr).tocsc()
         K = ((K + K.T) * 0.5).tocsc()
         M = ((M + M.T) * 0.5).tocsc()
-        return dataclasses.replace(model, K=K, M=M)
+        C = None
+        if Cf is not None:
+            C = T.T @ Cf @ T
+            C = ((C + C.T) * 0.5).tocsc()
+        return dataclasses.replace(model, K=K, M=M, C=C)
