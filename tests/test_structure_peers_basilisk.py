@@ -59,25 +59,21 @@ def jitterlab_system():
 
 
 def initial_state(apps, comps, system, theta0):
-    """System coordinates with the hub at rest at the origin and hinge k turned by theta0[k].
+    """System coordinates with the hub at rest and hinge k turned by theta0[k], lock modes still.
 
-    The interior of each panel FE is its rigid rotation about the hinge line; its CB modal
-    coordinates are ``q = Φᵀ M_ii x_i`` (every fixed-interface mode kept, so exact).
+    Each panel starts in its (lowest) fixed-interface mode, the hinge mode, scaled to the hinge
+    angle. Coupled to the free hub, that state still holds a trace of the stiff lock-spring
+    modes (240 Hz; 2.4e-8 rad/s of hub rate, 1e-4 of its peak, measured) that a model with
+    ideal hinges has not got; it is projected out (modes above 10 Hz), which moves the hinge
+    angles by ~1e-7 of θ₀.
     """
     x = np.zeros(system.M.shape[0])
     for k, (a, c) in enumerate(zip(apps, comps)):
-        h = a.fe.xyz[a.fe.node_index(a.attach_node)]
-        xi = np.zeros(a.fe.n_dof)
-        for dof in range(a.fe.n_dof):
-            if a.fe.dof_node[dof] == a.fe.node_index(a.attach_node):
-                continue
-            r = a.fe.xyz[a.fe.dof_node[dof]] - h
-            field = np.concatenate([np.cross(theta0[k] * a.width_axis, r), theta0[k] * a.width_axis])
-            xi[dof] = field[a.fe.dof_comp[dof]]
-        Mii = a.fe.M.toarray()[np.ix_(c.cb.interior, c.cb.interior)]
-        q = c.cb.phi.T @ Mii @ xi[c.cb.interior]
-        x[system.offsets[k]:system.offsets[k] + c.cb.n_modes] = q
-    return x
+        angle_per_q = a.hinge_angle_rows() @ c.cb.basis()[:, 6]
+        x[system.offsets[k]] = theta0[k] / angle_per_q[0]
+    freqs, Phi = free_free_modes(system)
+    low = Phi[:, freqs < 10.0]
+    return low @ (low.T @ system.M @ x)
 
 
 def output_rows(apps, comps, system):
@@ -86,6 +82,23 @@ def output_rows(apps, comps, system):
     for k, (a, c) in enumerate(zip(apps, comps)):
         rows.append(a.hinge_angle_rows() @ c.cb.basis() @ system.T2(k))
     return np.vstack(rows)
+
+
+def state_space_free_response(M, K, C, x0, t):
+    """x(t), ẋ(t) of M ẍ + C ẋ + K x = 0 from rest at x0 on a uniform grid t.
+
+    Exact up to round-off: z_{k+1} = e^{A h} z_k with one matrix exponential of the
+    first-order form (its eigenvectors would not do: the rigid-body modes make A defective).
+    """
+    n = len(x0)
+    h = t[1] - t[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
+    E = scipy.linalg.expm(A * h)
+    Z = np.empty((len(t), 2 * n))
+    Z[0] = np.concatenate([x0, np.zeros(n)])
+    for k in range(1, len(t)):
+        Z[k] = E @ Z[k - 1]
+    return Z[:, :n], Z[:, n:]
 
 
 def jitterlab_free_response(t, damping="fe"):
@@ -97,14 +110,8 @@ def jitterlab_free_response(t, damping="fe"):
     apps, comps, system, freqs, Phi, C = jitterlab_system()
     x0 = initial_state(apps, comps, system, THETA0)
     H = output_rows(apps, comps, system)
-    n = len(x0)
     if damping == "fe":
-        Minv = np.linalg.inv(system.M)
-        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ system.K, -Minv @ C]])
-        lam, V = np.linalg.eig(A)
-        z0 = np.linalg.solve(V, np.concatenate([x0, np.zeros(n)]))
-        Z = (V[None] * np.exp(np.outer(t, lam))[:, None, :]) @ z0
-        X, Xd = Z[:, :n].real, Z[:, n:].real
+        X, Xd = state_space_free_response(system.M, system.K, C, x0, t)
     else:
         zeta, _ = modal_damping_ratios(Phi, C, freqs)
         w = 2 * np.pi * freqs
@@ -201,12 +208,32 @@ def basilisk_free_response(duration=DURATION):
 def test_coupled_frequencies_match_the_lagrange_model():
     # the third reference needs no peer: FE (penalty hinge, CB, couple) vs the analytic multibody
     _, _, _, freqs, _, _ = jitterlab_system()
-    lam = scipy.linalg.eigh(*lagrange_matrices(), eigvals_only=True)
+    M, K = lagrange_matrices()
+    lam = scipy.linalg.eigh(K, M, eigvals_only=True)
     ref = np.sqrt(np.clip(lam, 0, None))[6:] / (2 * np.pi)
     assert np.all(freqs[:6] == 0.0)
     # the lock springs (1e7 × k) leave ~1e-7 relative; 1e-6 is ten times that
     np.testing.assert_allclose(freqs[6:8], ref, rtol=1e-6)
     assert freqs[8] > 100 * freqs[7]      # the next modes are the lock springs', far above
+
+
+def test_damped_free_response_matches_the_lagrange_model():
+    # both linear: the FE damping (hinge dampers -> CB basis -> coupled) against the analytic
+    # model's own damper terms; what is left is the lock springs' 6e-8 in frequency, at most
+    # 2.5e-5 rad of phase after 600 s (measured: 3.2e-6 of the peak), so 3e-5 of the peak
+    t = np.arange(0.0, DURATION + DT_OUT / 2, DT_OUT)
+    w_fe, th_fe = jitterlab_free_response(t, damping="fe")
+    M, K, C = lagrange_matrices(damping=True)
+    X, Xd = state_space_free_response(M, K, C, np.concatenate([np.zeros(6), THETA0]), t)
+    np.testing.assert_allclose(th_fe, X[:, 6:], atol=3e-5 * np.abs(THETA0).max())
+    np.testing.assert_allclose(w_fe, Xd[:, 3:6], atol=3e-5 * np.abs(Xd[:, 3:6]).max())
+    # modal damping from the diagonal of ΦᵀCΦ: exact here, the two modes are symmetric and
+    # antisymmetric about the hub's V2-V3 plane and the dampers equal, so ΦᵀCΦ is diagonal
+    _, _, _, freqs, Phi, Cs = jitterlab_system()
+    zeta, coupling = modal_damping_ratios(Phi, Cs, freqs)
+    assert coupling[6:8].max() < 1e-6
+    w_md, th_md = jitterlab_free_response(t, damping="modal")
+    np.testing.assert_allclose(th_md, th_fe, atol=1e-6 * np.abs(THETA0).max())
 
 
 @pytest.fixture(scope="module")
@@ -250,7 +277,7 @@ def test_free_response_matches_basilisk(basilisk_run):
     # relative to the response, up to ~2e-3 of its peak; the frequency shift they cause is
     # O(θ₀²), ~ω t θ₀² ≈ 2e-3 rad of phase over 600 s at most; the lock springs add 1e-7
     # relative in frequency (4e-5 rad of phase), Basilisk's RK4 at 0.01 s less than that.
-    # Measured: 2.0e-4 (angles) and 6.4e-4 (hub rate) of the peak, growing in proportion to θ₀
+    # Measured: 2.0e-4 (angles) and 5.6e-4 (hub rate) of the peak, growing in proportion to θ₀
     # (1.0e-4 / 2.0e-4 / 4.0e-4 / 2.0e-3 for the angles at θ₀ = 0.05° / 0.1° / 0.2° / 1°), so
     # it is the nonlinearity, not the discretisation. Tolerances: the 2e-3 budget for the
     # angles (3e-3 for the hub rate, a smaller signal driven through the same terms), over
