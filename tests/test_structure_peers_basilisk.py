@@ -63,9 +63,9 @@ def initial_state(apps, comps, system, theta0):
 
     Each panel starts in its (lowest) fixed-interface mode, the hinge mode, scaled to the hinge
     angle. Coupled to the free hub, that state still holds a trace of the stiff lock-spring
-    modes (240 Hz; 2.4e-8 rad/s of hub rate, 1e-4 of its peak, measured) that a model with
+    modes (200-270 Hz; 6e-9 rad/s of hub rate, 2e-5 of its peak, measured) that a model with
     ideal hinges has not got; it is projected out (modes above 10 Hz), which moves the hinge
-    angles by ~1e-7 of θ₀.
+    angles by ~1e-9 of θ₀.
     """
     x = np.zeros(system.M.shape[0])
     for k, (a, c) in enumerate(zip(apps, comps)):
@@ -212,15 +212,15 @@ def test_coupled_frequencies_match_the_lagrange_model():
     lam = scipy.linalg.eigh(K, M, eigvals_only=True)
     ref = np.sqrt(np.clip(lam, 0, None))[6:] / (2 * np.pi)
     assert np.all(freqs[:6] == 0.0)
-    # the lock springs (1e7 × k) leave ~1e-7 relative; 1e-6 is ten times that
+    # lock springs and round-off leave ~5e-8 relative (appendages module docstring); 1e-6 is 20× that
     np.testing.assert_allclose(freqs[6:8], ref, rtol=1e-6)
     assert freqs[8] > 100 * freqs[7]      # the next modes are the lock springs', far above
 
 
 def test_damped_free_response_matches_the_lagrange_model():
     # both linear: the FE damping (hinge dampers -> CB basis -> coupled) against the analytic
-    # model's own damper terms; what is left is the lock springs' 6e-8 in frequency, at most
-    # 2.5e-5 rad of phase after 600 s (measured: 3.2e-6 of the peak), so 3e-5 of the peak
+    # model's own damper terms; what is left is the lock springs' ~5e-8 in frequency, at most
+    # 2e-5 rad of phase after 600 s (measured: 2.0e-6 of the peak), so 3e-5 of the peak
     t = np.arange(0.0, DURATION + DT_OUT / 2, DT_OUT)
     w_fe, th_fe = jitterlab_free_response(t, damping="fe")
     M, K, C = lagrange_matrices(damping=True)
@@ -275,8 +275,8 @@ def test_free_response_matches_basilisk(basilisk_run):
     # Error budget against Basilisk's nonlinear model at θ₀ = 0.1° (1.7e-3 rad): the quadratic
     # terms (centripetal θ̇² d, gyroscopic ω θ̇) it keeps and the linear model drops are O(θ₀)
     # relative to the response, up to ~2e-3 of its peak; the frequency shift they cause is
-    # O(θ₀²), ~ω t θ₀² ≈ 2e-3 rad of phase over 600 s at most; the lock springs add 1e-7
-    # relative in frequency (4e-5 rad of phase), Basilisk's RK4 at 0.01 s less than that.
+    # O(θ₀²), ~ω t θ₀² ≈ 2e-3 rad of phase over 600 s at most; the lock springs add 5e-8
+    # relative in frequency (2e-5 rad of phase), Basilisk's RK4 at 0.01 s less than that.
     # Measured: 2.0e-4 (angles) and 5.6e-4 (hub rate) of the peak, growing in proportion to θ₀
     # (1.0e-4 / 2.0e-4 / 4.0e-4 / 2.0e-3 for the angles at θ₀ = 0.05° / 0.1° / 0.2° / 1°), so
     # it is the nonlinearity, not the discretisation. Tolerances: the 2e-3 budget for the

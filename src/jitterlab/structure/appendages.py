@@ -21,13 +21,17 @@ A panel is a rigid body: mass ``panel_mass`` at its centre, inertia about its ow
 a thin plate ``panel_length`` (along ℓ) × ``panel_width`` (along w) unless ``panel_inertia``
 (principal moments about ℓ, w, n) is given. The yoke (``yoke_mass``, a slender rod) is optional.
 
-Lock springs (an estimate of "stiff", not a hinge property): ``lock_ratio`` times the stiffest
-hinge spring about the two other rotation axes and that over ``panel_length²`` on the
-translations. The hinge frequencies then differ from those of an ideal hinge (five DOFs
-rigidly constrained) by a relative amount of order ``1/lock_ratio`` (1e-7 by default, checked
-in the tests) while the lock modes stay ``√lock_ratio`` (~3000×) above the hinge modes and the
-six rigid-body eigenvalues of the coupled system stay round-off (~1e-16 · lock_ratio of the
-hinge eigenvalues), inside `coupling.free_free_modes`' 1e-6 gap check.
+Lock springs (a numerical stand-in for "rigid", not a hinge property): sized so that their
+eigenvalues are about ``lock_ratio`` times a low estimate of the hinge eigenvalues, λ_est =
+(weakest hinge spring) / (inertia of the whole chain about the root hinge): at hinge k,
+``lock_ratio · λ_est`` times the mass outboard of it (translations) and times the outboard
+inertia about ℓ and about n through the hinge (the two locked rotations). An ideal hinge (five DOFs rigidly constrained) differs
+from this by a relative amount ~1/lock_ratio in the hinge eigenvalues, and round-off in them
+grows as ~1e-16 · lock_ratio; the default 1e8 (≈ 1/√ε) balances the two (measured: 4.5e-8
+in the hinge frequencies of a hub with two panels, 4.3e-8 at 1e7, 2.3e-7 at 1e9, 4e-7 at 1e6)
+and puts the lock modes ~1e4 times above the hinge frequencies. The six
+rigid-body eigenvalues of a coupled system stay round-off, well inside
+`coupling.free_free_modes`' 1e-6 gap check.
 
 Named points (node names), panel k in 1..n_panels: ``NAME/attach`` (bus side of hinge 1, the
 boundary node), ``NAME/panelK/hinge`` (panel k's side of its inboard hinge, on the hinge line),
@@ -71,8 +75,8 @@ from jitterlab.structure.fe import COMPONENTS, BeamSection, FEAssembler, FEModel
 
 __all__ = ["AppendageModel", "build_hinged_panels", "build_tip_mass_boom", "plate_inertia"]
 
-#: Default ratio of the hinge lock springs to the hinge spring (see the module docstring).
-LOCK_RATIO = 1e7
+#: Default ratio of the lock-spring eigenvalues to the hinge eigenvalues (see the module docstring).
+LOCK_RATIO = 1e8
 #: Upper bounds on user-controlled sizes (a model far beyond any real appendage is an input error).
 MAX_PANELS = 100
 MAX_ELEMENTS = 10_000
@@ -277,9 +281,20 @@ def build_hinged_panels(name: str, mount_point, hinge_axis, deploy_axis, n_panel
         if Ip[0] + Ip[1] < Ip[2] * (1 - 1e-12) or Ip[1] + Ip[2] < Ip[0] * (1 - 1e-12) \
                 or Ip[0] + Ip[2] < Ip[1] * (1 - 1e-12):
             raise InputError("panel_inertia: the moments violate the triangle inequality of a rigid body")
-    k_lock_r = ratio * k.max()
-    k_lock_t = k_lock_r / L**2
     J_panel = _frame_inertia(Ip, [ell, w, nrm])
+    hinge_s = np.array([0.0] + [y + j * L for j in range(1, n)])     # hinge positions along ℓ
+    cg_s = y + (np.arange(n) + 0.5) * L
+
+    def outboard(j):
+        """Mass and inertia about (w, n) through hinge j (0-based) of the bodies outboard of it."""
+        r = cg_s[j:] - hinge_s[j]
+        mass_ = m * (n - j) + (my if j == 0 else 0.0)
+        I_w = np.sum(Ip[1] + m * r**2) + (my * y**2 / 3.0 if j == 0 else 0.0)
+        I_n = np.sum(Ip[2] + m * r**2) + (my * y**2 / 3.0 if j == 0 else 0.0)
+        return mass_, I_w, I_n
+
+    lam_est = k.min() / outboard(0)[1]      # the weakest hinge turning the whole chain
+    I_l = np.array([Ip[0] * (n - j) for j in range(n)])  # twist about ℓ: offsets along ℓ add nothing
     fe = FEAssembler()
     p = name
     attach = fe.add_node(f"{p}/attach", A)
@@ -299,7 +314,10 @@ def build_hinged_panels(name: str, mount_point, hinge_axis, deploy_axis, n_panel
         if j == 1 and my > 0.0:
             rod = my * y**2 / 12.0
             fe.add_point_mass(hinge, my, _frame_inertia([0.0, rod, rod], [ell, w, nrm]), offset=ell * y / 2.0)
-        fe.add_hinge(inboard, hinge, w, k[j - 1], c[j - 1], lock_translational=k_lock_t, lock_rotational=k_lock_r)
+        m_out, _, I_n_out = outboard(j - 1)
+        lock = ratio * lam_est
+        K_rot = k[j - 1] * np.outer(w, w) + lock * (I_l[j - 1] * np.outer(ell, ell) + I_n_out * np.outer(nrm, nrm))
+        fe.add_bushing(inboard, hinge, lock * m_out, K_rot, rotational_damping=c[j - 1] * np.outer(w, w))
         hinges.append((inboard_name, f"{p}/panel{j}/hinge", w.copy()))
         points += [f"{p}/panel{j}/hinge", f"{p}/panel{j}/cg", f"{p}/panel{j}/tip"]
         inboard, inboard_name = tip, f"{p}/panel{j}/tip"
