@@ -393,7 +393,8 @@ def build_tip_mass_boom(name: str, mount_point, axis, length: float, EI, GJ: flo
     mt = _positive(tip_mass, "tip_mass", allow_zero=True)
     Jt = np.asarray(tip_inertia, dtype=float)
     Jt = Jt * np.eye(3) if Jt.ndim == 0 else np.diag(Jt) if Jt.shape == (3,) else Jt
-    if Jt.shape != (3, 3) or not np.all(np.isfinite(Jt)) or np.linalg.eigvalsh(0.5 * (Jt + Jt.T)).min() < 0:
+    if Jt.shape != (3, 3) or not np.all(np.isfinite(Jt)) or \
+            np.linalg.eigvalsh(0.5 * (Jt + Jt.T)).min() < -1e-12 * np.abs(Jt).max():
         raise InputError("tip_inertia: expected a scalar, 3 values or a 3x3 positive semi-definite matrix [kg·m²]")
     off = _point(tip_offset, "tip_offset")
     if mass not in ("consistent", "lumped"):
