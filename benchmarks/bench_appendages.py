@@ -42,15 +42,14 @@ def _case():
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--bsk-dt", type=float, default=None, help="Basilisk RK4 step [s] (default: the test's 0.01)")
+    ap.add_argument("--bsk-dt", type=float, default=0.01, help="Basilisk RK4 step [s] (default 0.01)")
     args = ap.parse_args(argv)
     if not 1 <= args.repeat <= 50:
         ap.error("--repeat: expected 1..50")
     case = _case()
-    if args.bsk_dt is not None:
-        if not 1e-4 <= args.bsk_dt <= case.DT_OUT or abs(case.DT_OUT / args.bsk_dt - round(case.DT_OUT / args.bsk_dt)) > 1e-9:
-            ap.error(f"--bsk-dt: expected a divisor of {case.DT_OUT} s, at least 1e-4 s")
-        case.DT_BSK = args.bsk_dt
+    if not 1e-4 <= args.bsk_dt <= case.DT_OUT or abs(case.DT_OUT / args.bsk_dt - round(case.DT_OUT / args.bsk_dt)) > 1e-9:
+        ap.error(f"--bsk-dt: expected a divisor of {case.DT_OUT} s, at least 1e-4 s")
+    case.DT_BSK = args.bsk_dt
     t = np.arange(0.0, case.DURATION + case.DT_OUT / 2, case.DT_OUT)
     times = {"jitterlab_modal_s": [], "jitterlab_fe_damping_s": [], "basilisk_s": [], "basilisk_execute_s": []}
     for _ in range(args.repeat):

@@ -36,7 +36,8 @@ SIDES = (dict(name="+X", mount_point=(0.5, 0.0, 1.0), hinge_axis=(0.0, 1.0, 0.0)
 THETA0 = np.radians([0.1, 0.0])   # initial hinge angles [rad]; hub at rest
 DURATION = 600.0                  # [s]
 DT_OUT = 0.1                      # [s] output sampling
-DT_BSK = 0.01                     # [s] Basilisk RK4 step (ω·h ≈ 0.009: its error is ~1e-10 per cycle)
+DT_BSK = 0.05                     # [s] Basilisk RK4 step: 0.1 s differs from 0.01 s by 1.4e-5 of the
+                                  # peak (measured), RK4's h⁴ makes that ~1e-6 here
 
 
 def d_hinge_to_cg():
@@ -261,11 +262,12 @@ def test_frequencies_match_basilisk_free_response(basilisk_run):
     t, w_bsk, th_bsk, _ = basilisk_run
     _, _, _, freqs, _, _ = jitterlab_system()
     # Both modes show in the hinge angle of the deflected panel. The spectral peak of a 600-s
-    # record, Hann window, refined by a parabola on the log spectrum, locates a damped
-    # (ζ ≈ 0.6 %) line to ~1e-4 Hz; the two lines are 0.027 Hz apart, so leakage between them
-    # is below that. Tolerance 2e-4 Hz (0.2 % of 0.11 Hz).
+    # record (bins of 1.7e-3 Hz), Hann window, 16× zero padding, refined by a parabola on the
+    # log spectrum, finds a line to a few per cent of a bin; the decay (ζ ≈ 0.7-0.9 %) and the
+    # other line 0.027 Hz (16 bins) away bias it less than that. Measured: 2.1e-6 and 6.0e-6 Hz
+    # from the coupled free-free frequencies. Tolerance 5e-5 Hz (3 % of a bin, 0.05 % of f).
     fb = _dominant_frequencies(t, th_bsk[:, 0])
-    np.testing.assert_allclose(fb, freqs[6:8], atol=2e-4)
+    np.testing.assert_allclose(fb, freqs[6:8], atol=5e-5)
 
 
 def test_free_response_matches_basilisk(basilisk_run):
@@ -276,7 +278,7 @@ def test_free_response_matches_basilisk(basilisk_run):
     # terms (centripetal θ̇² d, gyroscopic ω θ̇) it keeps and the linear model drops are O(θ₀)
     # relative to the response, up to ~2e-3 of its peak; the frequency shift they cause is
     # O(θ₀²), ~ω t θ₀² ≈ 2e-3 rad of phase over 600 s at most; the lock springs add 5e-8
-    # relative in frequency (2e-5 rad of phase), Basilisk's RK4 at 0.01 s less than that.
+    # relative in frequency (2e-5 rad of phase), Basilisk's RK4 at 0.05 s ~1e-6.
     # Measured: 2.0e-4 (angles) and 5.6e-4 (hub rate) of the peak, growing in proportion to θ₀
     # (1.0e-4 / 2.0e-4 / 4.0e-4 / 2.0e-3 for the angles at θ₀ = 0.05° / 0.1° / 0.2° / 1°), so
     # it is the nonlinearity, not the discretisation. Tolerances: the 2e-3 budget for the
