@@ -139,7 +139,7 @@ def _couple(apps, hub, n_modes=None):
     for a in apps:
         b = [a.fe.dof_index(a.attach_node, c) for c in COMPONENTS]
         nm = a.fe.n_dof - 6 if n_modes is None else n_modes
-        cb = craig_bampton(a.fe.K, a.fe.M, b, nm, massless_boundary=a.kind == "hinged-panels")
+        cb = craig_bampton(a.fe.K, a.fe.M, b, nm, massless_boundary=a.massless_attach)
         comps.append(Component(a.name, cb, a.attach_point))
         damp.append(None if a.fe.C is None else cb.reduce(a.fe.C))
     system = couple(rigid_body_mass_matrix(*hub), comps)
@@ -163,6 +163,11 @@ def test_free_free_on_hub_six_rigid_modes_and_hinge_modes():
     Dl = V.T @ Cl @ V
     np.testing.assert_allclose(zeta[6:], np.diag(Dl)[6:] / (4 * np.pi * ref), rtol=1e-5)
     assert np.all(zeta[:6] == 0.0) and coupling[6:].max() < 0.1   # the diagonal model is a fair one here
+    # keeping only the n_panels hinge modes (the lock modes are ~1e4 above) loses nothing
+    reduced, _, _ = _couple([a], hub, n_modes=ARRAY["n_panels"])
+    f3, _ = free_free_modes(reduced)
+    assert len(f3) == 6 + 3
+    np.testing.assert_allclose(f3[6:], ref, rtol=1e-6)
 
 
 def test_guyan_of_hinged_panels_keeps_rigid_mass():

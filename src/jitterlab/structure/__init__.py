@@ -11,6 +11,8 @@ load_dof_names, load_dof_groups      names of the load DOFs (by wing / blanket)
 craig_bampton, CraigBamptonModel     reduction of any K, M (sparse shift-invert Lanczos; N = 0: Guyan)
 FEAssembler, FEModel, BeamSection    the FE core (`fe`, `beams`)
 build_wing, WingModel                the solar-array wing builder (`wing`)
+build_hinged_panels, build_tip_mass_boom, AppendageModel
+                                     rigid hinged panel arrays and tip-mass booms (`appendages`)
 StructureConfig                      the ``[structure]`` scenario table (`config`)
 read_matrix, read_boundary           user matrices (.mtx, .npy, .npz, .op4) (`matrices_io`)
 modes_summary(model)                 ``[{frequency_hz, damping_ratio, label}]`` for JSON
@@ -40,6 +42,7 @@ import xarray as xr
 
 from jitterlab.errors import InputError
 from jitterlab.modal import CG_DOFS, ModalModel
+from jitterlab.structure.appendages import AppendageModel, build_hinged_panels, build_tip_mass_boom
 from jitterlab.structure.config import StructureConfig
 from jitterlab.structure.craig_bampton import CraigBamptonModel, craig_bampton
 from jitterlab.structure.fe import BeamSection, FEAssembler, FEModel
@@ -66,6 +69,9 @@ __all__ = [
     "BeamSection",
     "build_wing",
     "WingModel",
+    "build_hinged_panels",
+    "build_tip_mass_boom",
+    "AppendageModel",
     "wing_axes",
     "StructureConfig",
     "modes_summary",

@@ -105,6 +105,9 @@ class AppendageModel:
         Total mass.
     hinges : tuple of (str, str, ndarray (3,))
         Per hinge: inboard node, outboard node, unit axis (empty for a boom).
+    massless_attach : bool
+        The attach node has no mass of its own (it meets the appendage through a hinge): pass
+        it as ``craig_bampton(..., massless_boundary=...)``.
     """
 
     name: str
@@ -118,6 +121,7 @@ class AppendageModel:
     points: tuple
     mass: float
     hinges: tuple = ()
+    massless_attach: bool = False
 
     def hinge_angle_rows(self) -> np.ndarray:
         """(n_hinges, fe.n_dof): hinge angles [rad] from the FE's independent DOFs.
@@ -324,7 +328,7 @@ def build_hinged_panels(name: str, mount_point, hinge_axis, deploy_axis, n_panel
     model = fe.build()
     return AppendageModel(name=name, kind="hinged-panels", fe=model, attach_node=f"{p}/attach", attach_point=A,
                           length_axis=ell, width_axis=w, normal_axis=nrm, points=tuple(points),
-                          mass=_total_mass(model, A), hinges=tuple(hinges))
+                          mass=_total_mass(model, A), hinges=tuple(hinges), massless_attach=True)
 
 
 def build_tip_mass_boom(name: str, mount_point, axis, length: float, EI, GJ: float, EA: float,
