@@ -30,7 +30,9 @@ from jitterlab.structure.fe import COMPONENTS
 HUB_MASS = 750.0                                  # [kg]
 HUB_INERTIA = np.diag([900.0, 800.0, 600.0])      # [kg·m²] about the hub c.g.
 PANEL = dict(n_panels=1, panel_length=2.0, panel_width=1.0, panel_mass=100.0, hinge_stiffness=100.0,
-             hinge_damping=2.0, yoke_length=0.5)  # d = 0.5 + 2/2 = 1.5 m from hinge to panel c.g.
+             yoke_length=0.5)     # d = 0.5 + 2/2 = 1.5 m from hinge to panel c.g.
+DAMPING = (2.0, 2.0)              # [N·m·s/rad] hinge dampers, +X and -X (ζ ≈ 0.7 %, 0.9 %)
+UNEQUAL = (2.0, 6.0)              # non-proportional: the modes exchange energy through the dampers
 SIDES = (dict(name="+X", mount_point=(0.5, 0.0, 1.0), hinge_axis=(0.0, 1.0, 0.0), deploy_axis=(1.0, 0.0, 0.0)),
          dict(name="-X", mount_point=(-0.5, 0.0, 1.0), hinge_axis=(0.0, 1.0, 0.0), deploy_axis=(-1.0, 0.0, 0.0)))
 THETA0 = np.radians([0.1, 0.0])   # initial hinge angles [rad]; hub at rest
@@ -44,11 +46,11 @@ def d_hinge_to_cg():
     return PANEL["yoke_length"] + PANEL["panel_length"] / 2.0
 
 
-def jitterlab_system():
+def jitterlab_system(damping=DAMPING):
     """(appendages, CB components, coupled system, freqs_hz, Phi, C_sys)."""
     apps, comps, damp = [], [], []
-    for side in SIDES:
-        a = build_hinged_panels(**side, **PANEL)
+    for side, c in zip(SIDES, damping):
+        a = build_hinged_panels(**side, **PANEL, hinge_damping=c)
         b = [a.fe.dof_index(a.attach_node, c) for c in COMPONENTS]
         cb = craig_bampton(a.fe.K, a.fe.M, b, a.fe.n_dof - 6, massless_boundary=True)
         apps.append(a)
@@ -102,13 +104,13 @@ def state_space_free_response(M, K, C, x0, t):
     return Z[:, :n], Z[:, n:]
 
 
-def jitterlab_free_response(t, damping="fe"):
+def jitterlab_free_response(t, damping="fe", dampers=DAMPING):
     """Hub body rate (nt, 3) [rad/s] and hinge angles (nt, 2) [rad] of the linear model.
 
     damping "fe": the hinge dampers' C (CB-reduced, coupled) in a first-order state-space
     solution; "modal": ζ_j = φ_jᵀCφ_j / 2ω_j on uncoupled modes (diagonal of ΦᵀCΦ).
     """
-    apps, comps, system, freqs, Phi, C = jitterlab_system()
+    apps, comps, system, freqs, Phi, C = jitterlab_system(dampers)
     x0 = initial_state(apps, comps, system, THETA0)
     H = output_rows(apps, comps, system)
     if damping == "fe":
@@ -127,7 +129,7 @@ def jitterlab_free_response(t, damping="fe"):
     return Xd[:, 3:6], X @ H.T
 
 
-def lagrange_matrices(damping=False):
+def lagrange_matrices(damping=False, dampers=DAMPING):
     """Linearised Lagrange model, coordinates [hub translation (3), hub rotation (3), θ₁, θ₂].
 
     Each panel's c.g. velocity and angular velocity are ``v_S = v − r_S × ω + θ̇ (a × d ℓ)`` and
@@ -151,11 +153,11 @@ def lagrange_matrices(damping=False):
         J[3:, 6 + i] = a
         M += J.T @ rigid_body_mass_matrix(PANEL["panel_mass"], Ic) @ J
         K[6 + i, 6 + i] = PANEL["hinge_stiffness"]
-        C[6 + i, 6 + i] = PANEL["hinge_damping"]
+        C[6 + i, 6 + i] = dampers[i]
     return (M, K, C) if damping else (M, K)
 
 
-def basilisk_free_response(duration=DURATION):
+def basilisk_free_response(duration=DURATION, dampers=DAMPING):
     """(t, hub omega_BN_B (nt, 3), θ (nt, 2), wall time of ExecuteSimulation [s])."""
     from Basilisk.simulation import hingedRigidBodyStateEffector, spacecraft
     from Basilisk.utilities import SimulationBaseClass, macros
@@ -174,7 +176,7 @@ def basilisk_free_response(duration=DURATION):
     sc.hub.omega_BN_BInit = [[0.0], [0.0], [0.0]]
     Ip = plate_inertia(PANEL["panel_mass"], PANEL["panel_length"], PANEL["panel_width"])
     panels = []
-    for side, th0 in zip(SIDES, THETA0):
+    for side, th0, c in zip(SIDES, THETA0, dampers):
         h1 = -np.array(side["deploy_axis"])
         h2 = np.array(side["hinge_axis"])
         p = hingedRigidBodyStateEffector.HingedRigidBodyStateEffector()
@@ -183,7 +185,7 @@ def basilisk_free_response(duration=DURATION):
         p.IPntS_S = np.diag(Ip).tolist()          # S axes: ŝ₁ ∥ ℓ, ŝ₂ = hinge, ŝ₃ ∥ n: principal
         p.d = d_hinge_to_cg()
         p.k = PANEL["hinge_stiffness"]
-        p.c = PANEL["hinge_damping"]
+        p.c = c
         p.r_HB_B = [[x] for x in side["mount_point"]]
         p.dcm_HB = np.array([h1, h2, np.cross(h1, h2)]).tolist()
         p.thetaInit = float(th0)
@@ -292,3 +294,32 @@ def test_free_response_matches_basilisk(basilisk_run):
     assert np.abs(w_bsk[:, 1]).max() > 1e-5 and np.abs(th_bsk[:, 1]).max() > 0.2 * THETA0[0]
     # and the damper shows: the last 100 s are well below the first 100 s
     assert np.abs(th_bsk[t > 500, 0]).max() < 0.5 * np.abs(th_bsk[t < 100, 0]).max()
+
+
+def test_unequal_dampers_fe_damping_holds_modal_damping_does_not():
+    # Non-proportional damping (2 and 6 N·m·s/rad): the FE path carries C itself and still
+    # matches the analytic model (same 3e-5 budget as above); the diagonal of ΦᵀCΦ does not,
+    # and modal_damping_ratios says so: its coupling figure (~0.04) is of the order of the
+    # response error the diagonal model makes over the 600-s decay (measured 0.060 of the
+    # peak angle, 1.5× the figure)
+    t = np.arange(0.0, DURATION + DT_OUT / 2, DT_OUT)
+    w_fe, th_fe = jitterlab_free_response(t, damping="fe", dampers=UNEQUAL)
+    M, K, C = lagrange_matrices(damping=True, dampers=UNEQUAL)
+    X, Xd = state_space_free_response(M, K, C, np.concatenate([np.zeros(6), THETA0]), t)
+    np.testing.assert_allclose(th_fe, X[:, 6:], atol=3e-5 * np.abs(THETA0).max())
+    np.testing.assert_allclose(w_fe, Xd[:, 3:6], atol=3e-5 * np.abs(Xd[:, 3:6]).max())
+    _, _, _, freqs, Phi, Cs = jitterlab_system(UNEQUAL)
+    _, coupling = modal_damping_ratios(Phi, Cs, freqs)
+    w_md, th_md = jitterlab_free_response(t, damping="modal", dampers=UNEQUAL)
+    err = np.abs(th_md - th_fe).max() / np.abs(th_fe).max()
+    assert 0.02 < coupling[6:8].max() < 0.06
+    assert 0.5 * coupling[6:8].max() < err < 3 * coupling[6:8].max()
+
+
+def test_free_response_with_unequal_dampers_matches_basilisk():
+    pytest.importorskip("Basilisk")
+    t, w_bsk, th_bsk, _ = basilisk_free_response(dampers=UNEQUAL)
+    w_fe, th_fe = jitterlab_free_response(t, damping="fe", dampers=UNEQUAL)
+    # the same budget as test_free_response_matches_basilisk (the nonlinear terms, O(θ₀))
+    assert np.abs(th_fe - th_bsk).max() < 2e-3 * np.abs(th_bsk).max()
+    assert np.abs(w_fe - w_bsk).max() < 3e-3 * np.abs(w_bsk).max()

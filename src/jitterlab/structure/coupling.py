@@ -236,7 +236,11 @@ def modal_damping_ratios(Phi, C, frequencies_hz, n_rigid: int = 6):
     For mass-normalised modes Φ the modal damping matrix is ``D = Φᵀ C Φ``; keeping its diagonal
     gives ``ζ_j = D_jj / (2 ω_j)`` (Rayleigh's first-order result: exact when D is diagonal, and
     to first order in the damping when the off-diagonal terms are small against the modal
-    frequency separation, ``|D_jk| ≪ |ω_j² − ω_k²| / ω``). The rigid-body modes get ζ = 0; a
+    frequency separation, ``|D_jk| ≪ |ω_j² − ω_k²| / ω``). Over a long decay the energy the
+    dropped terms exchange between modes accumulates: for a hub with two hinged panels whose
+    dampers differ threefold the returned `coupling` is 0.04 and the diagonal model's free
+    response is off by 0.06 of its peak after 600 s (about 70 cycles), while with equal dampers
+    (D diagonal by symmetry) it is exact. The rigid-body modes get ζ = 0; a
     damper between parts of the structure does no work in a rigid motion, so their rows of D
     vanish.
 
