@@ -33,7 +33,8 @@ HERE = pathlib.Path(__file__).resolve().parent
 
 
 def _case():
-    spec = importlib.util.spec_from_file_location("peer_case", HERE.parent / "tests" / "test_structure_peers_basilisk.py")
+    path = HERE.parent / "tests" / "test_structure_peers_basilisk.py"
+    spec = importlib.util.spec_from_file_location("peer_case", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -47,7 +48,8 @@ def main(argv=None):
     if not 1 <= args.repeat <= 50:
         ap.error("--repeat: expected 1..50")
     case = _case()
-    if not 1e-4 <= args.bsk_dt <= case.DT_OUT or abs(case.DT_OUT / args.bsk_dt - round(case.DT_OUT / args.bsk_dt)) > 1e-9:
+    steps = case.DT_OUT / args.bsk_dt
+    if not 1e-4 <= args.bsk_dt <= case.DT_OUT or abs(steps - round(steps)) > 1e-9:
         ap.error(f"--bsk-dt: expected a divisor of {case.DT_OUT} s, at least 1e-4 s")
     case.DT_BSK = args.bsk_dt
     t = np.arange(0.0, case.DURATION + case.DT_OUT / 2, case.DT_OUT)

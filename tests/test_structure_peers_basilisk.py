@@ -124,7 +124,8 @@ def jitterlab_free_response(t, damping="fe", dampers=DAMPING):
         e = np.exp(-np.outer(t, zeta * w))
         c_, s_ = np.cos(np.outer(t, wd)), np.sin(np.outer(t, wd))
         eta = np.where(flex, e * (c_ + np.divide(zeta * w, wd, where=flex, out=np.zeros_like(w)) * s_), 1.0) * eta0
-        etad = np.where(flex, -e * np.divide(w, np.sqrt(1 - zeta**2), where=flex, out=np.zeros_like(w)) * s_, 0.0) * eta0
+        w_over = np.divide(w, np.sqrt(1 - zeta**2), where=flex, out=np.zeros_like(w))
+        etad = np.where(flex, -e * w_over * s_, 0.0) * eta0
         X, Xd = eta @ Phi.T, etad @ Phi.T
     return Xd[:, 3:6], X @ H.T
 

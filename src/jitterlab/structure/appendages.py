@@ -25,13 +25,13 @@ Lock springs (a numerical stand-in for "rigid", not a hinge property): sized so 
 eigenvalues are about ``lock_ratio`` times a low estimate of the hinge eigenvalues, λ_est =
 (weakest hinge spring) / (inertia of the whole chain about the root hinge): at hinge k,
 ``lock_ratio · λ_est`` times the mass outboard of it (translations) and times the outboard
-inertia about ℓ and about n through the hinge (the two locked rotations). An ideal hinge (five DOFs rigidly constrained) differs
-from this by a relative amount ~1/lock_ratio in the hinge eigenvalues, and round-off in them
-grows as ~1e-16 · lock_ratio; the default 1e8 (≈ 1/√ε) balances the two (measured: 4.5e-8
-in the hinge frequencies of a hub with two panels, 4.3e-8 at 1e7, 2.3e-7 at 1e9, 4e-7 at 1e6)
-and puts the lock modes ~1e4 times above the hinge frequencies. The six
-rigid-body eigenvalues of a coupled system stay round-off, well inside
-`coupling.free_free_modes`' 1e-6 gap check.
+inertia about ℓ and about n through the hinge (the two locked rotations). An ideal hinge
+(five DOFs rigidly constrained) differs from this by a relative amount ~1/lock_ratio in the
+hinge eigenvalues, and round-off in them grows as ~1e-16 · lock_ratio; the default 1e8
+(≈ 1/√ε) balances the two (measured: 4.5e-9 in the hinge frequencies of a hub with two
+panels, 4e-8 at 1e7, 4e-7 at 1e6 and at 1e9) and puts the lock modes ~1e4 times above the
+hinge frequencies. The six rigid-body eigenvalues of a coupled system stay round-off, well
+inside `coupling.free_free_modes`' 1e-6 gap check.
 
 Named points (node names), panel k in 1..n_panels: ``NAME/attach`` (bus side of hinge 1, the
 boundary node), ``NAME/panelK/hinge`` (panel k's side of its inboard hinge, on the hinge line),
