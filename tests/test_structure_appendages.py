@@ -7,8 +7,9 @@ import scipy.linalg
 from scipy.spatial.transform import Rotation
 
 from jitterlab.errors import InputError
-from jitterlab.structure.appendages import build_hinged_panels, build_tip_mass_boom, plate_inertia
-from jitterlab.structure.coupling import (Component, couple, couple_matrix, free_free_modes,
+from jitterlab.structure.appendages import (appendage_component, build_hinged_panels, build_tip_mass_boom,
+                                            plate_inertia)
+from jitterlab.structure.coupling import (couple, couple_matrix, free_free_modes,
                                           modal_damping_ratios, rigid_body_mass_matrix, skew)
 from jitterlab.structure.craig_bampton import craig_bampton
 from jitterlab.structure.fe import COMPONENTS, FEAssembler
@@ -137,11 +138,9 @@ def test_arbitrary_axes_rotation_invariant():
 def _couple(apps, hub, n_modes=None):
     comps, damp = [], []
     for a in apps:
-        b = [a.fe.dof_index(a.attach_node, c) for c in COMPONENTS]
-        nm = a.fe.n_dof - 6 if n_modes is None else n_modes
-        cb = craig_bampton(a.fe.K, a.fe.M, b, nm, massless_boundary=a.massless_attach)
-        comps.append(Component(a.name, cb, a.attach_point))
-        damp.append(None if a.fe.C is None else cb.reduce(a.fe.C))
+        comp, C = appendage_component(a, a.fe.n_dof - 6 if n_modes is None else n_modes, check=True)
+        comps.append(comp)
+        damp.append(C)
     system = couple(rigid_body_mass_matrix(*hub), comps)
     return system, comps, damp
 
@@ -178,6 +177,17 @@ def test_guyan_of_hinged_panels_keeps_rigid_mass():
     R = a.fe.rigid_body_modes(a.attach_point)
     # (Ψ = −K_ii⁻¹K_ib is the rigid transmission up to the solve's round-off, ~1e-16 · lock_ratio)
     np.testing.assert_allclose(comps[0].cb.M, R.T @ a.fe.M @ R, rtol=1e-7, atol=1e-7)
+
+
+def test_appendage_component_takes_the_wing_too():
+    # the same helper reduces the solar-array wing (a WingModel: `side`, no dampers)
+    from jitterlab.structure.config import StructureConfig
+    from jitterlab.structure.wing import build_wing
+
+    w = build_wing(StructureConfig(), "+V2")
+    comp, C = appendage_component(w, 5)
+    assert comp.name == "+V2" and comp.cb.n_modes == 5 and C is None
+    np.testing.assert_array_equal(comp.attach_point, w.attach_point)
 
 
 def test_boom_free_free_on_hub():

@@ -21,11 +21,9 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from jitterlab.structure.appendages import build_hinged_panels, plate_inertia
-from jitterlab.structure.coupling import (Component, couple, couple_matrix, free_free_modes,
-                                          modal_damping_ratios, rigid_body_mass_matrix, skew)
-from jitterlab.structure.craig_bampton import craig_bampton
-from jitterlab.structure.fe import COMPONENTS
+from jitterlab.structure.appendages import appendage_component, build_hinged_panels, plate_inertia
+from jitterlab.structure.coupling import (couple, couple_matrix, free_free_modes, modal_damping_ratios,
+                                          rigid_body_mass_matrix, skew)
 
 HUB_MASS = 750.0                                  # [kg]
 HUB_INERTIA = np.diag([900.0, 800.0, 600.0])      # [kg·m²] about the hub c.g.
@@ -51,11 +49,10 @@ def jitterlab_system(damping=DAMPING):
     apps, comps, damp = [], [], []
     for side, c in zip(SIDES, damping):
         a = build_hinged_panels(**side, **PANEL, hinge_damping=c)
-        b = [a.fe.dof_index(a.attach_node, c) for c in COMPONENTS]
-        cb = craig_bampton(a.fe.K, a.fe.M, b, a.fe.n_dof - 6, massless_boundary=True)
+        comp, C = appendage_component(a, a.fe.n_dof - 6, check=True)   # every fixed-interface mode
         apps.append(a)
-        comps.append(Component(a.name, cb, a.attach_point))
-        damp.append(cb.reduce(a.fe.C))
+        comps.append(comp)
+        damp.append(C)
     system = couple(rigid_body_mass_matrix(HUB_MASS, HUB_INERTIA), comps)
     freqs, Phi = free_free_modes(system)
     return apps, comps, system, freqs, Phi, couple_matrix(system, damp)

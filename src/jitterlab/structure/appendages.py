@@ -53,6 +53,7 @@ AppendageModel          FE model of one appendage + attach node/point, axes, nam
 build_hinged_panels     rigid hinged panel array -> AppendageModel
 build_tip_mass_boom     cantilever boom with a tip mass -> AppendageModel
 plate_inertia           principal inertia of a thin rectangular plate about its c.g.
+appendage_component     Craig–Bampton at the attach node -> coupling.Component (+ reduced damping)
 
 References
 ----------
@@ -71,9 +72,11 @@ import dataclasses
 import numpy as np
 
 from jitterlab.errors import InputError
+from jitterlab.structure.coupling import Component
+from jitterlab.structure.craig_bampton import craig_bampton
 from jitterlab.structure.fe import COMPONENTS, BeamSection, FEAssembler, FEModel
 
-__all__ = ["AppendageModel", "build_hinged_panels", "build_tip_mass_boom", "plate_inertia"]
+__all__ = ["AppendageModel", "build_hinged_panels", "build_tip_mass_boom", "plate_inertia", "appendage_component"]
 
 #: Default ratio of the lock-spring eigenvalues to the hinge eigenvalues (see the module docstring).
 LOCK_RATIO = 1e8
@@ -429,3 +432,41 @@ def build_tip_mass_boom(name: str, mount_point, axis, length: float, EI, GJ: flo
     return AppendageModel(name=name, kind="tip-mass-boom", fe=model, attach_node=f"{p}/attach", attach_point=A,
                           length_axis=ell, width_axis=w, normal_axis=nrm, points=tuple(names),
                           mass=_total_mass(model, A))
+
+
+def appendage_component(app, n_modes: int, *, check: bool = False):
+    """Reduce an appendage by Craig–Bampton at its attach node for `coupling.couple`.
+
+    Works for any model with the `AppendageModel` attributes (`fe`, `attach_node`,
+    `attach_point`, and `name` or `side`), the solar-array `WingModel` included.
+
+    Parameters
+    ----------
+    app : AppendageModel or WingModel
+    n_modes : int
+        Fixed-interface modes to keep, at most the interior DOFs (for hinged panels the lowest
+        ``n_panels`` are the hinge modes; the lock modes above them add nothing physical).
+    check : bool
+        Run the matrix checks of `craig_bampton` (the builders' matrices are checked by tests).
+
+    Returns
+    -------
+    component : coupling.Component
+    damping : ndarray (6 + N, 6 + N) or None
+        ``fe.C`` projected onto the CB basis (`CraigBamptonModel.reduce`), for
+        `coupling.couple_matrix`; None if the appendage has no dampers.
+
+    Examples
+    --------
+    >>> b = build_tip_mass_boom("mag", (0, 0, 1), (0, 0, 1), 3.0, 50.0, 40.0, 1e6, 0.4, 2.0, n_elements=6)
+    >>> comp, C = appendage_component(b, 4)
+    >>> comp.cb.n_modes, C is None
+    (4, True)
+    """
+    b = [app.fe.dof_index(app.attach_node, c) for c in COMPONENTS]
+    n_int = app.fe.n_dof - 6
+    cb = craig_bampton(app.fe.K, app.fe.M, b, min(int(n_modes), n_int), check=check,
+                       massless_boundary=getattr(app, "massless_attach", False))
+    name = getattr(app, "name", None) or getattr(app, "side")
+    C = None if app.fe.C is None else cb.reduce(app.fe.C)
+    return Component(name=name, cb=cb, attach_point=np.asarray(app.attach_point, dtype=float)), C
