@@ -53,8 +53,9 @@ REQUIRES: dict[str, tuple[str, ...]] = {
     "pointing": ("control",),
 }
 
-#: Stages that cannot run without their scenario table (the others have usable defaults).
-_NEEDS_TABLE = ("orbit", "thermal", "loads", "structure", "control")
+#: Scenario tables each stage cannot run without (the others have usable defaults).
+_NEEDS_TABLES = {"orbit": ("orbit",), "thermal": ("thermal", "spacecraft"), "loads": ("loads", "spacecraft"),
+                 "structure": ("spacecraft",), "control": ("control",)}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,9 +83,9 @@ class OrbitStage:
 
 
 def _run_orbit(scenario: Scenario, upstream: dict) -> OrbitStage:
-    from jitterlab.orbit import orbit_geometry, orbit_summary, sun_earth_angle, time_grid
+    from jitterlab.orbit import orbit_summary, scenario_orbit_geometry, sun_earth_angle, time_grid
 
-    geom = orbit_geometry(scenario.require("orbit"))
+    geom = scenario_orbit_geometry(scenario)
     t = time_grid(geom, 0.0, geom.period, dt=10.0, dt_fine=0.25)
     ds = xr.Dataset(
         {
@@ -299,8 +300,9 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
             why[name] = "not available in this version"
         elif lacking:
             why[name] = f"needs {', '.join(lacking)}"
-        elif name in _NEEDS_TABLE and getattr(scenario, name, None) is None:
-            why[name] = f"the scenario has no [{name}] table"
+        elif any(getattr(scenario, t, None) is None for t in _NEEDS_TABLES.get(name, ())):
+            absent = [t for t in _NEEDS_TABLES[name] if getattr(scenario, t, None) is None]
+            why[name] = f"the scenario has no [{absent[0]}] table"
         else:
             if isinstance(runner, LazyStage):
                 try:
@@ -464,11 +466,14 @@ def analyze_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0):
             "warnings": list(an.summary.get("warnings", []))}
 
 
-def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, catalog: str = "hst"):
+def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, catalog: str | None = None):
     """Diagnose a run's own simulated gyro telemetry, as a user would its flight telemetry.
 
     Sequencing only: `jitterlab.simulate.telemetry_from_chain` (noise included) ->
-    `jitterlab.diagnose` evidence -> verdicts against `catalog`.
+    `jitterlab.diagnose` evidence -> verdicts against `catalog`: a built-in name or TOML path,
+    or ``"auto"`` (the scenario's own appendages and modes,
+    `jitterlab.diagnose.catalog.catalog_from_scenario`); default: the scenario's
+    ``[diagnosis] catalog``, else ``"auto"``.
 
     Returns
     -------
@@ -488,7 +493,18 @@ def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, c
     torque = frame[["torque_v1", "torque_v2", "torque_v3"]].to_numpy().T if "torque_v1" in frame else None
     sun = frame["sun"].to_numpy() if "sun" in frame else None
     series = series_from_arrays(frame["t"].to_numpy(), rates, sun=sun, torque_B=torque, where="simulated telemetry")
-    return diagnose(evidence_from_series(series), load_catalog(catalog))
+    if catalog is None:
+        catalog = getattr(result.scenario.diagnosis, "catalog", None) or "auto"
+    if catalog == "auto":
+        from jitterlab.diagnose.catalog import catalog_from_scenario
+
+        model = getattr(result.structure, "model", None)
+        if model is None:
+            return None
+        cat = catalog_from_scenario(result.scenario, model)
+    else:
+        cat = load_catalog(catalog)
+    return diagnose(evidence_from_series(series), cat)
 
 
 def _netcdf_attr(v):
