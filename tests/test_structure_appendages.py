@@ -181,10 +181,12 @@ def test_guyan_of_hinged_panels_keeps_rigid_mass():
 
 def test_appendage_component_takes_the_wing_too():
     # the same helper reduces the solar-array wing (a WingModel: `side`, no dampers)
-    from jitterlab.structure.config import StructureConfig
+    from jitterlab.spacecraft import BistemWingConfig, BoomConfig, appendage_frame
     from jitterlab.structure.wing import build_wing
 
-    w = build_wing(StructureConfig(), "+V2")
+    cfg = BistemWingConfig(mount=(0.5, 2.1, 0.0), drive_axis=(0, 1, 0), mass=159.0,
+                           boom=BoomConfig(length=5.9, diameter=0.022))
+    w = build_wing(cfg, appendage_frame("+V2", cfg, (0, 0, 1)))
     comp, C = appendage_component(w, 5)
     assert comp.name == "+V2" and comp.cb.n_modes == 5 and C is None
     np.testing.assert_array_equal(comp.attach_point, w.attach_point)
@@ -249,3 +251,56 @@ def test_hinged_panels_bad_input_names_the_field(change, field):
 def test_boom_bad_input_names_the_field(change, field):
     with pytest.raises(InputError, match=field):
         build_tip_mass_boom(**dict(BOOM, **change))
+
+
+#: A spacecraft of a hub and appendages of the two new kinds, in the scenario's own form
+#: (``[spacecraft]`` keys; one place to rename them).
+SPACECRAFT_RAW = {
+    "bus": {"mass": 750.0, "inertia": [900.0, 0.0, 0.0, 0.0, 800.0, 0.0, 0.0, 0.0, 600.0],
+            "include_appendages": False},
+    "appendages": {
+        "+X": {"kind": "hinged_panels", "mount": [0.5, 0.0, 1.0], "hinge_axis": [0.0, 1.0, 0.0],
+               "deploy_axis": [1.0, 0.0, 0.0], "n_panels": 1, "panel_length": 2.0, "panel_width": 1.0,
+               "panel_mass": 100.0, "hinge_stiffness": 100.0, "hinge_damping": 2.0, "yoke_length": 0.5},
+        "-X": {"kind": "hinged_panels", "mount": [-0.5, 0.0, 1.0], "hinge_axis": [0.0, 1.0, 0.0],
+               "deploy_axis": [-1.0, 0.0, 0.0], "n_panels": 1, "panel_length": 2.0, "panel_width": 1.0,
+               "panel_mass": 100.0, "hinge_stiffness": 100.0, "hinge_damping": 2.0, "yoke_length": 0.5},
+    },
+}
+
+
+def test_scenario_path_gives_the_hinge_modes():
+    # through the stage's own path (config -> panels_from_config -> CB -> couple -> ModalModel):
+    # the hub + two panels of the Basilisk comparison, whose hinge modes the linearised Lagrange
+    # model gives (tests/test_structure_peers_basilisk.py): 0.1095759 and 0.1362049 Hz
+    from jitterlab.config import scenario_from_raw
+    from jitterlab.structure.system import build_coupled_system
+
+    scen = scenario_from_raw({"spacecraft": SPACECRAFT_RAW}, "test")
+    csys = build_coupled_system(scen)
+    f = csys.model.frequencies_hz
+    assert np.all(f[:6] == 0.0)
+    np.testing.assert_allclose(f[6:8], [0.1095759, 0.1362049], rtol=1e-6)
+    assert [w.kind for w in csys.wings] == ["hinged-panels", "hinged-panels"]
+    assert "+X/panel1/tip:V1" in csys.model.load_dofs
+
+
+def test_tip_mass_boom_from_config_section_from_the_boom():
+    # the boom's EI, GJ, EA, m' come from its sleeves and material like the wings' booms
+    from jitterlab.spacecraft import MATERIALS, BoomConfig, SleeveConfig, TipMassBoomConfig, appendage_frame, boom_section
+    from jitterlab.structure.appendages import tip_mass_boom_from_config
+
+    boom = BoomConfig(length=3.0, section="tube", diameter=0.03, outer=SleeveConfig(thickness=3e-4))
+    app = TipMassBoomConfig(mount=(0.0, 0.0, 1.0), axis=(0.0, 0.0, 1.0), boom=boom, tip_mass=1.5)
+    b = tip_mass_boom_from_config(app, appendage_frame("mag", app, (0.0, 0.0, 1.0)))
+    sec = boom_section(boom, MATERIALS[boom.material])
+    assert b.mass == pytest.approx(sec.mass_per_length * 3.0 + 1.5, rel=1e-12)
+    assert b.kind_word == "boom" and b.side == "mag" and b.damping_ratio == app.damping_ratio
+    # tip deflection under a unit tip force along n is L³/(3 EI[0, 0]) (cantilever)
+    keep = np.flatnonzero(b.fe.dof_node != b.fe.node_index(b.attach_node))
+    F = np.zeros(b.fe.n_dof)
+    rows = b.fe.full_rows("mag/tip", ("ux", "uy", "uz")).toarray()
+    F = rows.T @ b.normal_axis
+    x = np.zeros(b.fe.n_dof)
+    x[keep] = np.linalg.solve(b.fe.K.toarray()[np.ix_(keep, keep)], F[keep])
+    assert b.normal_axis @ (rows @ x) == pytest.approx(27.0 / (3 * float(sec.EI[0, 0])), rel=1e-9)

@@ -54,6 +54,8 @@ build_hinged_panels     rigid hinged panel array -> AppendageModel
 build_tip_mass_boom     cantilever boom with a tip mass -> AppendageModel
 plate_inertia           principal inertia of a thin rectangular plate about its c.g.
 appendage_component     Craig–Bampton at the attach node -> coupling.Component (+ reduced damping)
+panels_from_config      `spacecraft.HingedPanelsConfig` + its `AppendageFrame` -> build_hinged_panels
+tip_mass_boom_from_config  `spacecraft.TipMassBoomConfig` + frame + material -> build_tip_mass_boom
 
 References
 ----------
@@ -76,7 +78,8 @@ from jitterlab.structure.coupling import Component
 from jitterlab.structure.craig_bampton import craig_bampton
 from jitterlab.structure.fe import COMPONENTS, BeamSection, FEAssembler, FEModel
 
-__all__ = ["AppendageModel", "build_hinged_panels", "build_tip_mass_boom", "plate_inertia", "appendage_component"]
+__all__ = ["AppendageModel", "build_hinged_panels", "build_tip_mass_boom", "plate_inertia", "appendage_component",
+           "panels_from_config", "tip_mass_boom_from_config"]
 
 #: Default ratio of the lock-spring eigenvalues to the hinge eigenvalues (see the module docstring).
 LOCK_RATIO = 1e8
@@ -111,6 +114,9 @@ class AppendageModel:
     massless_attach : bool
         The attach node has no mass of its own (it meets the appendage through a hinge): pass
         it as ``craig_bampton(..., massless_boundary=...)``.
+    damping_ratio : float
+        Modal damping ratio of the appendage's structure besides its dampers in ``fe.C`` (an
+        estimate carried from the configuration; 0 unless given).
     """
 
     name: str
@@ -125,6 +131,17 @@ class AppendageModel:
     mass: float
     hinges: tuple = ()
     massless_attach: bool = False
+    damping_ratio: float = 0.0
+
+    @property
+    def side(self) -> str:
+        """The appendage's name (what `WingModel.side` is for a wing)."""
+        return self.name
+
+    @property
+    def kind_word(self) -> str:
+        """One word for mode labels: "panels" or "boom"."""
+        return "panels" if self.kind == "hinged-panels" else "boom"
 
     def hinge_angle_rows(self) -> np.ndarray:
         """(n_hinges, fe.n_dof): hinge angles [rad] from the FE's independent DOFs.
@@ -185,6 +202,13 @@ def _per_hinge(v, n, name, allow_zero):
     return arr
 
 
+def _ratio(z):
+    z = float(z)
+    if not 0.0 <= z < 1.0:
+        raise InputError(f"damping_ratio: expected a value in [0, 1), got {z!r}")
+    return z
+
+
 def _count(v, name, lo, hi):
     if isinstance(v, bool) or int(v) != v or not lo <= v <= hi:
         raise InputError(f"{name}: expected an integer in {lo}..{hi}, got {v!r}")
@@ -205,7 +229,7 @@ def _total_mass(model: FEModel, ref) -> float:
 def build_hinged_panels(name: str, mount_point, hinge_axis, deploy_axis, n_panels: int, panel_length: float,
                         panel_width: float, panel_mass: float, hinge_stiffness, hinge_damping=0.0,
                         yoke_length: float = 0.0, yoke_mass: float = 0.0, panel_inertia=None,
-                        lock_ratio: float = LOCK_RATIO) -> AppendageModel:
+                        lock_ratio: float = LOCK_RATIO, damping_ratio: float = 0.0) -> AppendageModel:
     """FE model of a rigid hinged panel array (see the module docstring for geometry and names).
 
     Parameters
@@ -237,6 +261,9 @@ def build_hinged_panels(name: str, mount_point, hinge_axis, deploy_axis, n_panel
         Principal moments of one panel about its c.g., about (ℓ, w, n); default `plate_inertia`.
     lock_ratio : float
         Lock-spring ratio (default `LOCK_RATIO`, see the module docstring).
+    damping_ratio : float
+        Structural modal damping besides the hinge dampers, carried as
+        `AppendageModel.damping_ratio`.
 
     Returns
     -------
@@ -331,13 +358,14 @@ def build_hinged_panels(name: str, mount_point, hinge_axis, deploy_axis, n_panel
     model = fe.build()
     return AppendageModel(name=name, kind="hinged-panels", fe=model, attach_node=f"{p}/attach", attach_point=A,
                           length_axis=ell, width_axis=w, normal_axis=nrm, points=tuple(points),
-                          mass=_total_mass(model, A), hinges=tuple(hinges), massless_attach=True)
+                          mass=_total_mass(model, A), hinges=tuple(hinges), massless_attach=True,
+                          damping_ratio=_ratio(damping_ratio))
 
 
 def build_tip_mass_boom(name: str, mount_point, axis, length: float, EI, GJ: float, EA: float,
                         mass_per_length: float, tip_mass: float, tip_inertia=0.0, n_elements: int = 10,
                         orientation=None, tip_offset=(0.0, 0.0, 0.0), polar_inertia_per_length=None,
-                        mass: str = "consistent") -> AppendageModel:
+                        mass: str = "consistent", damping_ratio: float = 0.0) -> AppendageModel:
     """FE model of a cantilever boom with a rigid tip mass (see the module docstring).
 
     Parameters
@@ -372,6 +400,8 @@ def build_tip_mass_boom(name: str, mount_point, axis, length: float, EI, GJ: flo
         ``ρ(I_w + I_n) = m'·(EI_w + EI_n)/EA`` (an estimate: exact for one material).
     mass : {"consistent", "lumped"}
         Beam mass matrix.
+    damping_ratio : float
+        Modal damping ratio of the boom, carried as `AppendageModel.damping_ratio`.
 
     Returns
     -------
@@ -431,7 +461,7 @@ def build_tip_mass_boom(name: str, mount_point, axis, length: float, EI, GJ: flo
     model = fe.build()
     return AppendageModel(name=name, kind="tip-mass-boom", fe=model, attach_node=f"{p}/attach", attach_point=A,
                           length_axis=ell, width_axis=w, normal_axis=nrm, points=tuple(names),
-                          mass=_total_mass(model, A))
+                          mass=_total_mass(model, A), damping_ratio=_ratio(damping_ratio))
 
 
 def appendage_component(app, n_modes: int, *, check: bool = False):
@@ -470,3 +500,55 @@ def appendage_component(app, n_modes: int, *, check: bool = False):
     name = getattr(app, "name", None) or getattr(app, "side")
     C = None if app.fe.C is None else cb.reduce(app.fe.C)
     return Component(name=name, cb=cb, attach_point=np.asarray(app.attach_point, dtype=float)), C
+
+
+def panels_from_config(app, frame, settings=None, name: str | None = None) -> AppendageModel:
+    """`build_hinged_panels` from a ``[spacecraft.appendages.NAME]`` table of kind hinged_panels.
+
+    Parameters
+    ----------
+    app : jitterlab.spacecraft.HingedPanelsConfig
+    frame : jitterlab.spacecraft.AppendageFrame
+        Mount relative to the bus c.g. and the axes (ℓ = deploy axis, w = hinge axis, n = ℓ × w).
+    settings : jitterlab.structure.config.StructureConfig, optional
+        Unused: the panels are rigid bodies, nothing to mesh.
+    name : str, optional
+        Node-name prefix (default ``frame.name``).
+    """
+    return build_hinged_panels(name or frame.name, frame.mount, frame.width_axis, frame.length_axis, app.n_panels,
+                               app.panel_length, app.panel_width, app.panel_mass, app.hinge_stiffness,
+                               app.hinge_damping, yoke_length=app.yoke_length, damping_ratio=app.damping_ratio)
+
+
+def tip_mass_boom_from_config(app, frame, settings=None, mat=None, name: str | None = None) -> AppendageModel:
+    """`build_tip_mass_boom` from a ``[spacecraft.appendages.NAME]`` table of kind tip_mass_boom.
+
+    The section comes from the boom's sleeves and material (`jitterlab.spacecraft.boom_section`,
+    the same as the wings' booms): EI[0, 0] (deflection along the section's s axis, here the
+    frame's n) is the stiffness about w, EI[1, 1] that about n; the cross term of an open
+    BI-STEM section, if any, is left out (principal axes taken as w, n).
+
+    Parameters
+    ----------
+    app : jitterlab.spacecraft.TipMassBoomConfig
+    frame : jitterlab.spacecraft.AppendageFrame
+    settings : jitterlab.structure.config.StructureConfig, optional
+        ``boom_elements`` and ``mass_matrix`` (Euler–Bernoulli elements: ``timoshenko`` is not
+        applied to a slender boom).
+    mat : jitterlab.spacecraft.MaterialConfig, optional
+        Default: the built-in of ``app.boom.material``.
+    name : str, optional
+        Node-name prefix (default ``frame.name``).
+    """
+    from jitterlab.spacecraft import MATERIALS, boom_section
+    from jitterlab.structure.config import StructureConfig
+
+    cfg = settings if settings is not None else StructureConfig()
+    mat = mat if mat is not None else MATERIALS[app.boom.material]
+    sec = boom_section(app.boom, mat)
+    EI = np.asarray(sec.EI, dtype=float)
+    model = build_tip_mass_boom(name or frame.name, frame.mount, frame.length_axis, app.boom.length,
+                                (float(EI[0, 0]), float(EI[1, 1])), sec.GJ, sec.EA, sec.mass_per_length,
+                                app.tip_mass, tuple(app.tip_inertia), n_elements=cfg.boom_elements,
+                                orientation=frame.width_axis, mass=cfg.mass_matrix, damping_ratio=app.damping_ratio)
+    return model

@@ -228,7 +228,8 @@ def build_coupled_system(scenario, settings=None) -> CoupledArraySystem:
     for w in wings:
         b = [w.fe.dof_index(w.attach_node, c) for c in COMPONENTS]
         n_int = w.fe.n_dof - 6
-        cb = craig_bampton(w.fe.K, w.fe.M, b, min(cfg.fixed_interface_modes, n_int), check=False)
+        cb = craig_bampton(w.fe.K, w.fe.M, b, min(cfg.fixed_interface_modes, n_int), check=False,
+                           massless_boundary=getattr(w, "massless_attach", False))  # hinged panels
         comps.append(Component(name=w.side, cb=cb, attach_point=w.attach_point))
     M_body = rigid_body_mass_matrix(sc.bus.mass, sc.bus.inertia_matrix)
     if sc.bus.include_appendages:
