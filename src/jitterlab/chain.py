@@ -498,10 +498,9 @@ def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, c
     if catalog == "auto":
         from jitterlab.diagnose.catalog import catalog_from_scenario
 
-        model = getattr(result.structure, "model", None)
-        if model is None:
+        if getattr(result.structure, "system", None) is None:
             return None
-        cat = catalog_from_scenario(result.scenario, model)
+        cat = catalog_from_scenario(result.scenario, result.structure)
     else:
         cat = load_catalog(catalog)
     return diagnose(evidence_from_series(series), cat)

@@ -381,26 +381,35 @@ class DiagnosisConfig:
                          "modes (`catalog_from_scenario`); else a built-in catalog name or a TOML path")
 
 
-def catalog_from_scenario(scenario, model) -> Catalog:
+def catalog_from_scenario(scenario, structure) -> Catalog:
     """A catalog whose candidate sources are the scenario's own appendages (and its controller).
 
-    Each appendage's bands are its coupled flexible modes (those whose kinetic energy it carries
-    most of, by the mode labels of the structure stage) ± 8 % (the closed loop and the thermal
-    state move a mode by a few percent), with the body axes where the mode's c.g. rotation is at
-    least 30 % of its largest component; overlapping bands merge. The pointing controller is a
-    candidate like in the HST catalog.
+    Each appendage's bands are the coupled flexible modes in which it carries at least a quarter
+    of the kinetic energy (`jitterlab.structure.CoupledArraySystem.shares`), ± 8 % (the closed
+    loop and the thermal state move a mode by a few percent), with the body axes where the mode's
+    c.g. rotation is at least 30 % of its largest component; overlapping bands merge. The
+    pointing controller is a candidate like in the HST catalog.
+
+    Parameters
+    ----------
+    scenario : jitterlab.config.Scenario
+    structure : jitterlab.structure.StructureResult or CoupledArraySystem
     """
     import numpy as np
 
+    cs = getattr(structure, "system", structure)
+    model = cs.model
     sc = scenario.require("spacecraft")
     J = sc.bus.inertia_matrix
     f = np.asarray(model.frequencies_hz, dtype=float)
     rot = np.abs(np.asarray(model.phi_cg, dtype=float)[3:6])
+    names = [w.side for w in cs.wings]
     sources: dict = {}
     for name, app in sc.appendages.items():
         bands = []
-        for j, lab in enumerate(model.labels):
-            if lab.startswith("rigid") or not lab.startswith(f"{name} "):
+        k = names.index(name)
+        for j in range(len(f)):
+            if model.labels[j].startswith("rigid") or cs.shares[j, k] < 0.25:
                 continue
             r = rot[:, j]
             axes = tuple(a for a, x in zip(("V1", "V2", "V3"), r) if r.max() > 0 and x >= 0.3 * r.max())
@@ -417,7 +426,7 @@ def catalog_from_scenario(scenario, model) -> Catalog:
             continue
         kind = getattr(app, "kind", "")
         thermal = kind == "bistem_wing"
-        sources[name.replace("+", "p").replace("-", "m")] = {
+        sources[name.replace("+", "plus_").replace("-", "minus_")] = {
             "name": f"appendage {name} ({kind})",
             "description": "derived from the scenario's coupled modes",
             "bands": [{"low_hz": float(lo), "high_hz": float(hi), "axes": sorted(ax),

@@ -35,10 +35,8 @@ import numpy as np
 
 from jitterlab.errors import InputError
 from jitterlab.modal import CG_DOFS, ModalModel
-from jitterlab.structure.coupling import (Component, couple, free_free_modes, rigid_body_mass_matrix,
-                                          rigid_transform)
-from jitterlab.structure.craig_bampton import craig_bampton
-from jitterlab.structure.fe import COMPONENTS
+from jitterlab.structure.coupling import (Component, couple, couple_matrix, free_free_modes, modal_damping_ratios,
+                                          rigid_body_mass_matrix, rigid_transform)
 from jitterlab.structure.wing import build_wing
 
 __all__ = ["CoupledArraySystem", "build_coupled_system", "build_appendages", "load_dof_names", "load_dof_groups"]
@@ -93,6 +91,8 @@ class CoupledArraySystem:
         Indices of the retained modes in `frequencies_hz`.
     cg : ndarray (3,) [m]
         The composite c.g. (the model's reference point) relative to the bus c.g.
+    shares : ndarray (len(keep), n_appendages)
+        Each appendage's share of each retained mode's kinetic energy (0 for rigid modes).
     """
 
     config: object
@@ -103,6 +103,7 @@ class CoupledArraySystem:
     model: ModalModel
     keep: np.ndarray
     cg: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    shares: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 0)))
 
     def physical_shapes(self, k: int, modes=None) -> np.ndarray:
         """Wing k's full node DOFs (6·nn, m) for system modes `modes` (default: retained)."""
@@ -152,11 +153,16 @@ def _labels(csys, freqs, Phi, keep, n_rigid=6):
             continue
         tot = np.array([sum(e[nm][j] for nm in "nwl") for e in ener])
         shares[j] = tot / max(tot.sum(), 1e-300)
-        top = int(np.argmax(shares[j]))
-        if shares[j, top] > 0.8:
-            who = f"{wings[top].side} {_kind_word(wings[top])}"
+        order = np.argsort(-shares[j])
+        group = [int(order[0])]
+        while shares[j, group].sum() < 0.8 and len(group) < len(order):
+            group.append(int(order[len(group)]))
+        if len(group) == 1:
+            who = f"{wings[group[0]].side} {_kind_word(wings[group[0]])}"
+        elif len(group) == 2 and all(_kind_word(wings[g]) == "wing" for g in group):
+            who = "both wings"
         else:
-            who = "both wings" if len(wings) == 2 else "several appendages"
+            who = "+".join(wings[g].side for g in sorted(group))
         dirs = {nm: sum(e[nm][j] for e in ener) for nm in "nwl"}
         s = sum(dirs.values()) or 1.0
         kind = ("out-of-plane" if dirs["n"] / s > 0.6 else "in-plane" if dirs["w"] / s > 0.6
@@ -228,13 +234,13 @@ def build_coupled_system(scenario, settings=None) -> CoupledArraySystem:
     cfg = settings if settings is not None else (getattr(scenario, "structure", None) or StructureConfig())
     sc = scenario.require("spacecraft")
     wings = build_appendages(scenario, cfg)
-    comps = []
+    from jitterlab.structure.appendages import appendage_component
+
+    comps, dampers = [], []
     for w in wings:
-        b = [w.fe.dof_index(w.attach_node, c) for c in COMPONENTS]
-        n_int = w.fe.n_dof - 6
-        cb = craig_bampton(w.fe.K, w.fe.M, b, min(cfg.fixed_interface_modes, n_int), check=False,
-                           massless_boundary=getattr(w, "massless_attach", False))  # hinged panels
-        comps.append(Component(name=w.side, cb=cb, attach_point=w.attach_point))
+        comp, C = appendage_component(w, min(cfg.fixed_interface_modes, w.fe.n_dof - 6))
+        comps.append(comp)
+        dampers.append(C)
     M_body = rigid_body_mass_matrix(sc.bus.mass, sc.bus.inertia_matrix)
     if sc.bus.include_appendages:
         M_body = M_body - sum((c.rigid_mass_about_cg() for c in comps), np.zeros((6, 6)))
@@ -278,9 +284,14 @@ def build_coupled_system(scenario, settings=None) -> CoupledArraySystem:
     damp = np.array([w.damping_ratio for w in wings])
     if len(keep) > 6 and len(wings):
         zeta[6:] = (shares[6:] @ damp) / np.maximum(shares[6:].sum(axis=1), 1e-300)
+    if any(C is not None for C in dampers):
+        # discrete dampers (hinges) add their modal damping to the appendages' structural damping
+        # (diagonal of Φᵀ C Φ: see coupling.modal_damping_ratios for when that holds)
+        zeta_h, _ = modal_damping_ratios(Phi[:, keep], couple_matrix(system, dampers), freqs[keep])
+        zeta = zeta + zeta_h
     nz = min(len(cfg.damping_ratios), len(keep) - 6)
     zeta[6:6 + nz] = cfg.damping_ratios[:nz]
     model = ModalModel(frequencies_hz=freqs[keep], damping_ratio=zeta, labels=labels,
                        phi_cg=Phi[:6, keep].copy(), load_dofs=tuple(names), phi_loads=phi_loads)
     return CoupledArraySystem(config=cfg, wings=wings, system=system, frequencies_hz=freqs, Phi=Phi,
-                              model=model, keep=keep, cg=cg)
+                              model=model, keep=keep, cg=cg, shares=shares)
