@@ -13,6 +13,7 @@ import pytest
 
 from jitterlab import chain
 from jitterlab.cli import main
+from jitterlab.config import builtin_scenarios
 from jitterlab.errors import InputError
 
 
@@ -95,25 +96,15 @@ def test_builtin_scenarios_are_listed():
         assert load_scenario(n).name == n
 
 
-#: Checks against the paper that the built-in scenarios meet (jitterlab.report.paper). The
-#: other is a known gap, reported in the report's table: the phase3 fraction within 0.007 arcsec
-#: (0.73 vs ~0.95).
-MEETS_PAPER = {
-    "hst-1990": ["orbital period", "penumbra, one crossing", "largest boom gradient",
-                 "transition disturbance, peak V2/V3", "dominant frequency V1",
-                 "dominant frequency V2", "dominant frequency V3", "beat period",
-                 "diagnosis of the simulated telemetry"],
-    "hst-1990-phase1": ["improvement over the baseline controller"],
-    "hst-1990-phase3": ["improvement over the baseline controller"],
-    "hst-1993": ["fraction of orbit within 0.007 arcsec", "worst windowed LOS rms"],
-}
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("name", sorted(MEETS_PAPER))
-def test_full_builtin_scenario_runs_and_meets_the_paper(tmp_path, capsys, name):
-    from jitterlab.report import paper_checks
+@pytest.mark.parametrize("name", sorted(builtin_scenarios()))
+def test_full_builtin_scenario_runs_and_meets_its_checks(tmp_path, capsys, name):
+    """Every built-in scenario runs end to end; every reference check it declares passes, or
+    fails as the scenario declares (expected-fail, with its reason); one without references
+    gets no verdicts."""
+    from jitterlab.config import load_scenario
 
+    sc = load_scenario(name)
     out = tmp_path / name
     rc = main(["run", name, "--out", str(out), "--json"])
     cap = capsys.readouterr()
@@ -124,9 +115,17 @@ def test_full_builtin_scenario_runs_and_meets_the_paper(tmp_path, capsys, name):
                 "worst_window_rms_arcsec"):
         assert key in doc["pointing"]
     assert set(doc["dominant_frequencies_hz"]) == {"V1", "V2", "V3"} and doc["modes"]
-    rows = {r.quantity: r for r in paper_checks(doc)}
-    for q in MEETS_PAPER[name]:
-        assert rows[q].status == "pass", (q, rows[q])
+    declared = {c.id: c for c in (sc.references.checks if sc.references else ())}
+    assert [c["id"] for c in doc["checks"]] == list(declared)
+    for c in doc["checks"]:
+        assert set(c) >= {"id", "claim", "value", "band", "basis", "verdict"}
+        assert c["basis"] in ("predicted", "fitted")
+        want = "pass" if declared[c["id"]].expected == "pass" else "expected-fail"
+        assert c["verdict"] == want, c
+    if not declared:
+        # no references: no verdicts, and the diagnosis names the scenario's own appendages
+        top = doc["diagnosis"]["top_source"]
+        assert top in {n.replace("+", "plus_").replace("-", "minus_") for n in sc.spacecraft.appendages}, top
     assert "data:image/png;base64," in (out / "report.html").read_text()
     if name == "hst-1990":
         # Forensics on the run's own telemetry finds the lowest mode of each wing within 1 %

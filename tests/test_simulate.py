@@ -173,7 +173,7 @@ def test_cli_writes_telemetry_that_the_reader_accepts(tmp_path, capsys, monkeypa
     monkeypatch.setattr(chain, "RUNNERS", {"orbit": chain.RUNNERS["orbit"],
                                            "structure": lambda sc, up: _FakeControl(xr.Dataset()),
                                            "control": lambda sc, up: fake})
-    monkeypatch.setattr(chain, "_NEEDS_TABLE", ("orbit",))
+    monkeypatch.setattr(chain, "_NEEDS_TABLES", {"orbit": ("orbit",)})
     out = tmp_path / "tlm.nc"
     rc = main(["simulate-telemetry", "hst-1990", "--out", str(out), "--rate-hz", "4", "--duration-s", "250",
                "--gyros", "--seed", "3", "--json"])

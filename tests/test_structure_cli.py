@@ -72,7 +72,7 @@ def test_reduce_bad_input(tmp_path, capsys):
 
 def test_modes_json_and_figure(tmp_path, capsys):
     sc = tmp_path / "s.toml"
-    sc.write_text('name = "t"\n[structure]\nmax_flexible_modes = 8\n')
+    sc.write_text('name = "t"\nextends = "hst-1990"\n[structure]\nmax_flexible_modes = 8\n')
     rc = main(["modes", str(sc), "--json", "--out", str(tmp_path / "o")])
     doc = json.loads(capsys.readouterr().out)
     assert rc == 0 and len(doc["modes"]) == 14

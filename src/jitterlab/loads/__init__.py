@@ -192,7 +192,8 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         ``transition`` (quarter-sine tip forces, DESIGN keys); ``transition_thermal`` (the
         physics-derived loads); ``orbit_response`` (all orbit loads); ``mode_split`` (1/Δf of
         the two modes dominating V2); ``thermal_source``; ``friction_model``;
-        ``dissipated_J``; ``notes``.
+        ``dissipated_J``; ``boom_bending_stiffness_N_m2`` (per wing, the EI its tip forces use:
+        the FE beam's, out-of-plane and in-plane); ``notes``.
 
     Examples
     --------
@@ -287,6 +288,8 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         "thermal_source": thermal.source,
         "friction_model": cfg.friction_model,
         "dissipated_J": mech.dissipated,
+        "boom_bending_stiffness_N_m2": {w: [float(x) for x in np.diag(section_EI(c, thermals[w].EI))]
+                                        for w, c in cfgs.items()},
         "notes": notes,
     }
     return LoadsResult(summary=summary, dataset=_dataset(mech, thermal, t_tr, tr, trt, orr, cfg),

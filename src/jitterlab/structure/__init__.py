@@ -182,7 +182,9 @@ class StructureResult:
         How it was built (wings, CB components, system matrices).
     summary : dict
         ``{"modes": [{frequency_hz, damping_ratio, label}], "n_rigid_modes", "n_flexible_modes",
-        "array_mass_kg"}``.
+        "array_mass_kg", "cg_offset_m", "appendages": {NAME: {kind, mass_kg,
+        boom_bending_stiffness_N_m2}}}`` (the composite c.g. relative to the bus c.g.; the booms'
+        beam EI as built, out-of-plane and in-plane).
     dataset : xarray.Dataset
         ``frequency`` [Hz], ``damping_ratio``, ``phi_cg`` (cg_dof, mode) per mode.
     """
@@ -202,6 +204,11 @@ def run_stage(scenario, upstream: dict | None = None) -> StructureResult:
         "n_rigid_modes": int(m.rigid_mask().sum()),
         "n_flexible_modes": int((~m.rigid_mask()).sum()),
         "array_mass_kg": float(sum(w.mass for w in cs.wings)),
+        "cg_offset_m": [float(x) for x in cs.cg],
+        "appendages": {w.side: {"kind": scenario.spacecraft.appendages[w.side].kind, "mass_kg": float(w.mass),
+                                **({"boom_bending_stiffness_N_m2": [float(x) for x in w.boom_bending_stiffness]}
+                                   if getattr(w, "boom_bending_stiffness", ()) else {})}
+                       for w in cs.wings},
     }
     mode = np.arange(m.n_modes)
     ds = xr.Dataset(

@@ -79,6 +79,11 @@ class WingModel:
         Named nodes for loads and outputs (see the module docstring).
     mass : float [kg]
         Total mass, mast included.
+    blankets : tuple of str
+    damping_ratio : float
+        The wing's structural damping (coupled modes take the energy-weighted mean).
+    boom_bending_stiffness : tuple (EI_out_of_plane, EI_in_plane) [N·m²]
+        The booms' beam EI as built (section EI of the sleeves × the wing's knockdown).
     """
 
     side: str
@@ -92,6 +97,7 @@ class WingModel:
     mass: float
     blankets: tuple = ("fwd", "aft")
     damping_ratio: float = 0.01
+    boom_bending_stiffness: tuple = ()
 
 
 def _stations(W, n_strips):
@@ -227,4 +233,5 @@ def build_wing(wing, frame, settings=None, mat=None, name: str | None = None) ->
     mass = float(rb[:, 0] @ (model.M @ rb[:, 0]))
     return WingModel(side=p, fe=model, attach_node=f"{p}/attach", attach_point=A, length_axis=ell,
                      width_axis=w, normal_axis=n, points=tuple(points), mass=mass, blankets=tuple(wing.blankets),
-                     damping_ratio=wing.damping_ratio)
+                     damping_ratio=wing.damping_ratio,
+                     boom_bending_stiffness=(boom_sec.E * boom_sec.Iz, boom_sec.E * boom_sec.Iy))
