@@ -32,15 +32,18 @@ def _time(fn, repeat=3):
 
 
 def main():
-    sc = load_scenario("hst-1990")
-    cfg = dataclasses.replace(sc.loads, warmup_orbits=0)
+    from jitterlab.loads.config import loads_problem
+
+    sc = load_scenario("hst-1990", {"loads.warmup_orbits": 0})
+    cfgs = {w: loads_problem(sc, w) for w in ("+V2", "-V2")}
+    cfg = cfgs["+V2"]
     geom = orbit_geometry(sc.orbit)
-    th = paper_boom_thermal(geom, cfg)
-    simulate_mechanisms(geom, th, cfg)  # compile / load the numba cache
-    t_k, r = _time(lambda: simulate_mechanisms(geom, th, cfg))
-    cfg_l = dataclasses.replace(cfg, friction_model="lugre", friction_step=5e-4)
-    simulate_mechanisms(geom, th, cfg_l)
-    t_l, rl = _time(lambda: simulate_mechanisms(geom, th, cfg_l), repeat=1)
+    th = {w: paper_boom_thermal(geom, c) for w, c in cfgs.items()}
+    simulate_mechanisms(geom, th, cfgs)  # compile / load the numba cache
+    t_k, r = _time(lambda: simulate_mechanisms(geom, th, cfgs))
+    cfgs_l = {w: dataclasses.replace(c, friction_model="lugre", friction_step=5e-4) for w, c in cfgs.items()}
+    simulate_mechanisms(geom, th, cfgs_l)
+    t_l, rl = _time(lambda: simulate_mechanisms(geom, th, cfgs_l), repeat=1)
 
     # peer: the same kernel, interpreted, on one compensator over 1/50 orbit, scaled
     P = geom.period

@@ -26,11 +26,15 @@ import numpy as np
 
 
 def wing_model(boom_elements, n_strips):
+    from jitterlab.config import load_scenario
+    from jitterlab.spacecraft import appendage_frame
     from jitterlab.structure.config import StructureConfig
     from jitterlab.structure.wing import build_wing
 
-    cfg = dataclasses.replace(StructureConfig(), boom_elements=boom_elements, n_strips=n_strips)
-    w = build_wing(cfg, "+V2")
+    sc = load_scenario("hst-1990", {"spacecraft.appendages.+V2.blanket.n_strips": n_strips})
+    wing = sc.spacecraft.appendages["+V2"]
+    cfg = dataclasses.replace(StructureConfig(), boom_elements=boom_elements)
+    w = build_wing(wing, appendage_frame("+V2", wing, (0.0, 0.0, 1.0)), cfg)
     from jitterlab.structure.fe import COMPONENTS
 
     b = [w.fe.dof_index(w.attach_node, c) for c in COMPONENTS]
