@@ -201,8 +201,9 @@ def test_sweep_on_cluster_equals_serial_and_resumes(cluster, tmp_path):
 
 
 def test_killing_a_worker_mid_sweep_stores_every_case_once(cluster, tmp_path, monkeypatch):
-    monkeypatch.syspath_prepend(str(TESTS))  # the client checks the compute function imports
-    s = _spec(compute="test_sweep:slow_orbit_case", samples=10)  # 30 cases x 0.15 s, 2 per task
+    # The computation is installed as an entry point (tests/*.dist-info, on the workers' path too).
+    monkeypatch.syspath_prepend(str(TESTS))
+    s = _spec(compute="test-slow-orbit", samples=10)  # 30 cases x 0.15 s, 2 per task
     store = tmp_path / "k.sweep"
     victim = cluster["workers"][0]
     stored = []

@@ -243,11 +243,61 @@ def parse_section(cls, table: Mapping, where: str):
         raise InputError(f"{where}: {exc}") from None
 
 
-def _deep_merge(base: dict, over: Mapping) -> dict:
+#: Bounds on a TOML document a user gives (scenario, catalog, sweep spec): its size in bytes,
+#: how deeply its tables and arrays nest, and how many files an ``extends`` chain may read.
+#: A scenario nests 4 levels (spacecraft.appendages.NAME.boom); 32 leaves room for any real
+#: document and keeps every recursive walk of it far from Python's recursion limit.
+MAX_TOML_BYTES = 4 << 20
+MAX_TOML_DEPTH = 32
+MAX_EXTENDS = 16
+
+
+def toml_depth(obj, _level: int = 0) -> int:
+    """Nesting depth of a parsed TOML value (a scalar is 0), walking no deeper than needed.
+
+    Examples
+    --------
+    >>> toml_depth({"a": {"b": [1, [2]]}})
+    4
+    """
+    if _level > MAX_TOML_DEPTH:
+        return _level
+    if isinstance(obj, Mapping):
+        return 1 + max((toml_depth(v, _level + 1) for v in obj.values()), default=0)
+    if isinstance(obj, list):
+        return 1 + max((toml_depth(v, _level + 1) for v in obj), default=0)
+    return 0
+
+
+def loads_toml(text: str, source: str) -> dict:
+    """Parse a user's TOML text, refusing documents too large or too deeply nested.
+
+    Raises
+    ------
+    InputError
+        Naming `source`: invalid TOML, more than `MAX_TOML_BYTES`, nesting deeper than
+        `MAX_TOML_DEPTH`.
+    """
+    if len(text) > MAX_TOML_BYTES:
+        raise InputError(f"{source}: {len(text):,} characters; a TOML document may have at most {MAX_TOML_BYTES:,}")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{source}: not valid TOML ({str(exc)[:200]})") from None
+    except RecursionError:  # tomllib recurses once per nested array/inline table
+        raise InputError(f"{source}: tables or arrays nested too deeply (at most {MAX_TOML_DEPTH} levels)") from None
+    if toml_depth(data) > MAX_TOML_DEPTH:
+        raise InputError(f"{source}: tables or arrays nested too deeply (at most {MAX_TOML_DEPTH} levels)")
+    return data
+
+
+def _deep_merge(base: dict, over: Mapping, _level: int = 0) -> dict:
+    if _level > MAX_TOML_DEPTH:
+        raise InputError(f"tables nested too deeply to merge (at most {MAX_TOML_DEPTH} levels)")
     out = copy.deepcopy(base)
     for k, v in over.items():
         if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
-            out[k] = _deep_merge(dict(out[k]), v)
+            out[k] = _deep_merge(dict(out[k]), v, _level + 1)
         else:
             out[k] = copy.deepcopy(v)
     return out
@@ -266,7 +316,14 @@ def apply_overrides(raw: Mapping, overrides: Mapping[str, Any], where: str = "ov
     """
     out = copy.deepcopy(dict(raw))
     for key, value in overrides.items():
+        if not isinstance(key, str) or not key or len(key) > 200:
+            raise InputError(f"{where}: expected a dotted key such as 'orbit.beta', got {str(key)[:200]!r}")
         parts = key.split(".")
+        if len(parts) > MAX_TOML_DEPTH or not all(parts):
+            raise InputError(f"{where}: {key!r}: expected dotted names such as 'orbit.beta' (at most "
+                             f"{MAX_TOML_DEPTH} parts, none empty)")
+        if toml_depth(value) + len(parts) > MAX_TOML_DEPTH:
+            raise InputError(f"{where}: {key!r}: value nested too deeply (at most {MAX_TOML_DEPTH} levels)")
         node = out
         for p in parts[:-1]:
             nxt = node.setdefault(p, {})
@@ -324,36 +381,42 @@ def read_named_toml(name_or_path: str | Path, builtin_dir, kind: str, builtin_na
     """
     text_name = str(name_or_path)
     prefix = f"{option}: " if option else ""
-    builtin = builtin_dir / f"{text_name}.toml"
-    if not text_name.endswith(".toml") and builtin.is_file():
+    names = list(builtin_names)
+    if text_name in names:  # a built-in is looked up by its exact name, never as a path
+        builtin = builtin_dir / f"{text_name}.toml"
         source, text, base_dir = f"builtin:{text_name}", builtin.read_text(encoding="utf-8"), None
     else:
         path = Path(text_name)
         if not path.is_file():
-            names = ", ".join(builtin_names)
             raise InputError(
-                f"{prefix}unknown {kind} {text_name!r}: expected a built-in name ({names}) or the path of a TOML file"
+                f"{prefix}unknown {kind} {text_name[:200]!r}: expected a built-in name ({', '.join(names)}) or the "
+                "path of a TOML file"
             )
         source, base_dir = str(path), path.parent
         try:
+            if path.stat().st_size > MAX_TOML_BYTES:
+                raise InputError(f"{source}: {path.stat().st_size:,} bytes; a TOML document may have at most "
+                                 f"{MAX_TOML_BYTES:,}")
             text = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise InputError(f"{source}: cannot read the file ({exc})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{source}: not valid TOML ({exc})") from None
-    return data, source, base_dir
+    return loads_toml(text, source), source, base_dir
 
 
 def _read_raw(name_or_path: str | Path, _seen: tuple = ()) -> tuple[dict, str]:
-    data, source, base_dir = read_named_toml(name_or_path, _builtin_dir(), "scenario", builtin_scenarios())
+    builtins = builtin_scenarios()
+    data, source, base_dir = read_named_toml(name_or_path, _builtin_dir(), "scenario", builtins)
     if source in _seen:
         raise InputError(f"{source}: 'extends' forms a cycle ({' -> '.join(_seen + (source,))})")
+    if len(_seen) >= MAX_EXTENDS:
+        raise InputError(f"{source}: 'extends' chain longer than {MAX_EXTENDS} files")
     parent = data.get("extends")
     if parent is not None:
         if not isinstance(parent, str):
-            raise InputError(f"{source}: extends: expected a scenario name or path, got {parent!r}")
+            raise InputError(f"{source}: extends: expected a scenario name or path, got {str(parent)[:200]!r}")
+        if parent not in builtins and not parent.endswith(".toml"):
+            raise InputError(f"{source}: extends: unknown scenario {parent[:200]!r}: expected a built-in name "
+                             f"({', '.join(builtins)}) or the path of a .toml file")
         parent_ref = parent
         if base_dir is not None and parent.endswith(".toml") and not Path(parent).is_absolute():
             parent_ref = str(base_dir / parent)

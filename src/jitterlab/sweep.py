@@ -30,7 +30,7 @@ Spec format
     scenario = "hst-1990"          # built-in name or TOML path (relative to the spec file)
     seed = 1                        # base seed of the per-case seeds
     compute = "orbit"               # last chain stage to run: orbit, thermal, loads, ...
-                                    # or "module:function" taking (scenario, seed) -> dict
+                                    # or the name of an installed computation (entry point)
     outputs = ["orbit.eclipse_s"]   # optional: keep only these record fields
 
     [grid]                          # cartesian product over dotted scenario keys
@@ -46,6 +46,21 @@ Spec format
     unit = "km"                     # the drawn number is passed as "<x> km"
 
 Case ``i`` enumerates the grid point ``i // samples`` and the sample ``i % samples``.
+
+Computations
+------------
+A spec is data: it can only *name* a computation, never import code. The names are the chain
+stages (`jitterlab.chain.STAGES`: run the chain up to that stage) and the entry points of group
+``jitterlab.sweep_computations`` that a user installed deliberately with a package of their own
+(``[project.entry-points."jitterlab.sweep_computations"] my-case = "mypkg.cases:my_case"``, a
+function ``(scenario, seed) -> dict``). `computations` lists them.
+
+Bounds
+------
+At most `MAX_CASES` cases per sweep; the spec ``name`` is a plain file name (letters, digits,
+``.``, ``_``, ``-``), so the default store ``NAME.sweep`` stays in the working directory. A sweep
+whose every case would fail validation (unknown base scenario, a mistyped key, every value of a
+grid key out of range) is refused before anything runs (`check_cases`).
 References
 ----------
 - Dask distributed documentation, "Futures" and ``as_completed`` (tasks lost with a worker are
@@ -56,11 +71,10 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import importlib
 import itertools
 import json
 import math
-import tomllib
+import re
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -81,7 +95,21 @@ __all__ = [
     "read_store",
     "flatten",
     "DISTRIBUTIONS",
+    "ENTRY_POINT_GROUP",
+    "MAX_CASES",
+    "computations",
+    "check_cases",
 ]
+
+#: Entry-point group of the computations a user installed (a package's ``entry-points``).
+ENTRY_POINT_GROUP = "jitterlab.sweep_computations"
+
+#: Most cases (grid points x Monte Carlo samples) one sweep may have: each case is one stored
+#: file, and 100 000 files is already a large directory.
+MAX_CASES = 100_000
+
+#: A sweep name is a plain file name (its default store is NAME.sweep in the working directory).
+_NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
 
 #: Monte Carlo distributions and their required parameters.
 DISTRIBUTIONS: dict[str, tuple[str, ...]] = {
@@ -106,7 +134,8 @@ class SweepSpec:
     seed : int
         Base seed; case ``i`` uses `case_seed` (seed, i).
     compute : str
-        Last chain stage to run (one of `jitterlab.chain.STAGES`) or ``"module:function"``.
+        Last chain stage to run (one of `jitterlab.chain.STAGES`) or the name of an installed
+        computation (`computations`).
     outputs : tuple of str
         Record fields to keep (empty: all).
     grid : tuple of (str, tuple)
@@ -129,7 +158,7 @@ class SweepSpec:
     @property
     def n_grid(self) -> int:
         """Number of grid points (1 without a grid)."""
-        return int(np.prod([len(v) for _, v in self.grid])) if self.grid else 1
+        return math.prod(len(v) for _, v in self.grid)
 
     @property
     def n_cases(self) -> int:
@@ -198,12 +227,16 @@ def load_spec(spec: str | Path | Mapping, where: str | None = None) -> SweepSpec
         where = where or str(path)
         if not path.is_file():
             raise InputError(f"{where}: sweep spec not found (expected a TOML file)")
+        from jitterlab.config import MAX_TOML_BYTES, loads_toml
+
         try:
-            data = tomllib.loads(path.read_text(encoding="utf-8"))
+            if path.stat().st_size > MAX_TOML_BYTES:
+                raise InputError(f"{where}: {path.stat().st_size:,} bytes; a sweep spec may have at most "
+                                 f"{MAX_TOML_BYTES:,}")
+            text = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise InputError(f"{where}: cannot read the file ({exc})") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"{where}: not valid TOML ({exc})") from None
+        data = loads_toml(text, where)
         base_dir = path.parent
         default_name = path.stem
     unknown = [k for k in data if k not in _SPEC_KEYS]
@@ -218,10 +251,11 @@ def load_spec(spec: str | Path | Mapping, where: str | None = None) -> SweepSpec
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError(f"{where}: seed: expected a non-negative integer, got {seed!r}")
     compute = data.get("compute", "orbit")
-    from jitterlab.chain import STAGES
-
-    if not isinstance(compute, str) or (compute not in STAGES and ":" not in compute):
-        raise InputError(f"{where}: compute: expected one of {', '.join(STAGES)} or 'module:function', got {compute!r}")
+    names = computations()
+    if not isinstance(compute, str) or compute not in names:
+        raise InputError(f"{where}: compute: expected one of {', '.join(names)} (chain stages and installed "
+                         f"'{ENTRY_POINT_GROUP}' entry points), got {_short(compute)}; a spec names a "
+                         "computation, it never imports code")
     outputs = data.get("outputs", [])
     if not isinstance(outputs, list) or not all(isinstance(o, str) for o in outputs):
         raise InputError(f"{where}: outputs: expected a list of record field names, got {outputs!r}")
@@ -276,8 +310,88 @@ def load_spec(spec: str | Path | Mapping, where: str | None = None) -> SweepSpec
             if any(key == g for g, _ in grid):
                 raise InputError(f"{w}: the key is also in [grid]; sweep it in one of the two")
             dists.append((key, dict(tbl)))
-    return SweepSpec(name=str(data.get("name", default_name)), scenario=scenario, seed=seed, compute=compute,
+    n_cases = math.prod(len(v) for _, v in grid) * samples
+    if n_cases > MAX_CASES:
+        raise InputError(f"{where}: {n_cases:,} cases (grid points x [monte_carlo] samples); at most "
+                         f"{MAX_CASES:,} per sweep")
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or _NAME_RE.fullmatch(name) is None or ".." in name:
+        raise InputError(f"{where}: name: expected a plain name of letters, digits, '.', '_' or '-' (at most "
+                         f"100; the store NAME.sweep is made in the working directory), got {_short(name)}")
+    return SweepSpec(name=name, scenario=scenario, seed=seed, compute=compute,
                      outputs=tuple(outputs), grid=tuple(grid), samples=samples, distributions=tuple(dists))
+
+
+def _short(x, n: int = 200) -> str:
+    r = repr(x)
+    return r if len(r) <= n else r[: n - 3] + "..."
+
+
+def _entry_points() -> dict:
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def computations() -> list[str]:
+    """Names a spec's ``compute`` may take: the chain stages, then the installed entry points.
+
+    Examples
+    --------
+    >>> computations()[:3]
+    ['orbit', 'thermal', 'loads']
+    """
+    from jitterlab.chain import STAGES
+
+    return list(STAGES) + sorted(n for n in _entry_points() if n not in STAGES)
+
+
+def check_cases(spec: SweepSpec) -> None:
+    """Refuse a sweep whose every case would fail validation, before any case runs.
+
+    The base scenario must load; every grid and Monte Carlo key must be a scenario key; and at
+    least one value of each grid key (and one of the first Monte Carlo draws of each key) must
+    pass validation on the base scenario -- unless the first case passes with all its
+    overrides together (values that only work in combination).
+
+    Raises
+    ------
+    InputError
+        Naming the key and the first validation error.
+    """
+    from jitterlab.config import load_scenario
+
+    try:
+        load_scenario(spec.scenario)
+    except InputError as exc:
+        raise InputError(f"sweep {spec.name!r}: scenario: {exc}") from None
+    failing = []
+    for key, values in spec.grid:
+        errors = []
+        for v in values:
+            try:
+                load_scenario(spec.scenario, overrides={key: list(v) if isinstance(v, tuple) else v})
+                break
+            except InputError as exc:
+                errors.append(str(exc))
+        else:
+            failing.append(f"[grid] {key!r}: every value fails validation (first: {errors[0]})")
+    for key, _ in spec.distributions:
+        errors = []
+        for cid in range(min(spec.n_cases, 20)):
+            try:
+                load_scenario(spec.scenario, overrides={key: case_overrides(spec, cid)[key]})
+                break
+            except InputError as exc:
+                errors.append(str(exc))
+        else:
+            failing.append(f"[monte_carlo.params] {key!r}: the first {len(errors)} draws fail validation "
+                           f"(first: {errors[0]})")
+    if failing:
+        try:
+            load_scenario(spec.scenario, overrides=case_overrides(spec, 0))
+        except InputError:
+            raise InputError(f"sweep {spec.name!r}: every case would fail: {failing[0]}") from None
 
 
 def case_seed(base_seed: int, case_id: int) -> int:
@@ -357,6 +471,7 @@ def flatten(obj, prefix: str = "") -> dict[str, Any]:
 
 
 def _case_function(compute: str) -> Callable[[Any, int], dict]:
+    """The function of a named computation: a chain stage, or an installed entry point."""
     from jitterlab.chain import STAGES
 
     if compute in STAGES:
@@ -370,11 +485,16 @@ def _case_function(compute: str) -> Callable[[Any, int], dict]:
             return summ
 
         return run_until
-    mod_name, _, fn_name = compute.partition(":")
+    ep = _entry_points().get(compute) if isinstance(compute, str) else None
+    if ep is None:
+        raise InputError(f"compute: expected one of {', '.join(computations())}, got {_short(compute)}")
     try:
-        fn = getattr(importlib.import_module(mod_name), fn_name)
-    except (ImportError, AttributeError) as exc:
-        raise InputError(f"compute: cannot import {compute!r} ({exc})") from None
+        fn = ep.load()  # installed deliberately by the user as a package entry point
+    except Exception as exc:
+        raise InputError(f"compute: the installed computation {compute!r} ({ep.value}) cannot be loaded "
+                         f"({_short(exc)})") from None
+    if not callable(fn):
+        raise InputError(f"compute: the installed computation {compute!r} ({ep.value}) is not a function")
     return fn
 
 
@@ -578,7 +698,8 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
         raise InputError(f"--workers: expected a positive integer, got {workers!r}")
     if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
         raise InputError(f"--batch: expected a positive integer, got {batch!r}")
-    _case_function(spec.compute)  # fail fast on an unimportable compute function
+    _case_function(spec.compute)  # fail fast on a computation that is not installed
+    check_cases(spec)
     done = _open_store(store, spec, resume)
     todo = [i for i in range(spec.n_cases) if i not in done]
     cluster = None

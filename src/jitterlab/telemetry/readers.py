@@ -221,44 +221,237 @@ def _read_csv(path: Path) -> pd.DataFrame:
     return df
 
 
+#: Most values (rows x columns) a telemetry file may hold to be read into memory: 2**28 float64
+#: values are 2 GiB. Larger Parquet/CSV files go through ``analyze --stream``; the bound is checked
+#: on the declared sizes, before anything is read.
+MAX_IN_MEMORY_VALUES = 1 << 28
+
+
+def _check_size(path: Path, n_values: int, what: str) -> None:
+    if n_values > MAX_IN_MEMORY_VALUES:
+        raise InputError(f"{path}: {what} declares {n_values:,} values, more than the {MAX_IN_MEMORY_VALUES:,} "
+                         "that are read into memory; use analyze --stream on a CSV/Parquet file")
+
+
 def _read_parquet(path: Path) -> pd.DataFrame:
+    """Parquet columns as data only: the file's pandas metadata is ignored (never used to rebuild
+    objects), extension types, binary and nested columns are refused."""
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
     try:
-        return pq.read_table(path).to_pandas()
+        pf = pq.ParquetFile(path)
+        schema = pf.schema_arrow
+        _check_size(path, int(pf.metadata.num_rows) * max(len(schema), 1), "the Parquet file")
+    except InputError:
+        raise
     except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ...
-        raise InputError(f"{path}: not a readable Parquet file ({exc})") from None
+        raise InputError(f"{path}: not a readable Parquet file ({_short(exc)})") from None
+    wanted = _check_parquet_schema(path, schema)
+    try:
+        return _arrow_frame(pf.read(columns=wanted))
+    except InputError:
+        raise
+    except Exception as exc:
+        raise InputError(f"{path}: not a readable Parquet file ({_short(exc)})") from None
+
+
+def _check_parquet_schema(path: Path, schema) -> list[str]:
+    """Refuse extension-typed fields and non-data schema columns; return the schema columns."""
+    import pyarrow as pa
+
+    for field in schema:
+        meta = field.metadata or {}
+        if isinstance(field.type, pa.ExtensionType) or any(k.startswith(b"ARROW:extension") for k in meta):
+            raise InputError(f"{path}: column {_short(field.name)!r}: extension-typed columns are refused "
+                             "(telemetry columns are numbers, booleans, timestamps or text)")
+        ok = (pa.types.is_integer(field.type) or pa.types.is_floating(field.type) or pa.types.is_boolean(field.type)
+              or pa.types.is_timestamp(field.type) or pa.types.is_string(field.type)
+              or pa.types.is_large_string(field.type) or pa.types.is_null(field.type)
+              or (pa.types.is_dictionary(field.type) and pa.types.is_string(field.type.value_type)))
+        if not ok and canonical_name(field.name) is not None:
+            raise InputError(f"{path}: column {_short(field.name)!r}: type {field.type} is not telemetry data; "
+                             "expected numbers, booleans, timestamps or text")
+    return [f.name for f in schema if canonical_name(f.name) is not None]
+
+
+def _arrow_frame(table) -> pd.DataFrame:
+    """Arrow table/batch -> DataFrame column by column; schema metadata (pandas') is not used."""
+    import pyarrow as pa
+
+    cols = {}
+    for name, col in zip(table.column_names, table.columns):
+        if pa.types.is_dictionary(col.type):
+            col = col.cast(pa.string())
+        if pa.types.is_timestamp(col.type):
+            cols[name] = pd.to_datetime(col.to_numpy(zero_copy_only=False), utc=col.type.tz is not None)
+        else:
+            cols[name] = col.to_numpy(zero_copy_only=False)
+    return pd.DataFrame(cols)
+
+
+#: PyTables stores a pandas table's column names as a protocol-0 pickle of a list of strings.
+#: They are read with this grammar, never unpickled: anything else is refused.
+_PICKLED_NAMES = re.compile(rb"\(lp0\n((?:V[^\n]*\np\d+\na)*)\.")
+_PICKLED_NAME = re.compile(rb"V([^\n]*)\np\d+\na")
+
+
+def _names_from_protocol0(raw, where: str) -> list[str]:
+    raw = bytes(raw) if not isinstance(raw, bytes) else raw
+    m = _PICKLED_NAMES.fullmatch(raw)
+    if m is None:
+        raise InputError(f"{where}: column names are stored as a Python pickle other than a plain list of "
+                         "names; refused (pickles are never loaded)")
+    return [v.decode("raw_unicode_escape") for v in _PICKLED_NAME.findall(m.group(1))]
+
+
+def _attr_text(obj, key) -> str:
+    v = obj.attrs.get(key)
+    if v is None:
+        return ""
+    if isinstance(v, bytes | np.bytes_):
+        return bytes(v).decode("utf-8", "replace")
+    return str(v)
+
+
+def _hard_items(group, path: Path):
+    """(name, object) of a group's members; soft and external links are refused, never followed."""
+    import h5py
+
+    out = []
+    for name in group:
+        link = group.get(name, getlink=True)
+        if not isinstance(link, h5py.HardLink):
+            kind = "external link" if isinstance(link, h5py.ExternalLink) else "soft link"
+            raise InputError(f"{path}: {group.name.rstrip('/')}/{name} is an HDF5 {kind}; links are not followed "
+                             "(store the datasets in the file itself)")
+        out.append((name, group[name]))
+    return out
+
+
+def _h5_values(ds, path: Path, where: str) -> np.ndarray:
+    import h5py
+
+    if ds.dtype.kind == "O" or h5py.check_vlen_dtype(ds.dtype) is not None or ds.dtype.kind == "V" and \
+            ds.dtype.names is None:
+        if _attr_text(ds, "PSEUDOATOM") == "object" or _attr_text(ds, "CLASS") == "VLARRAY":
+            raise InputError(f"{path}: {where}: an object column stored as a Python pickle; refused (pickles are "
+                             "never loaded; store numbers, or times as seconds in 't')")
+        if h5py.check_string_dtype(ds.dtype) is None:
+            raise InputError(f"{path}: {where}: variable-length or opaque data is not telemetry; expected numbers "
+                             "or text")
+    _check_size(path, int(ds.size), where)
+    data = ds[()]
+    if data.dtype.kind in "SO":
+        data = np.array([x.decode("utf-8", "replace") if isinstance(x, bytes) else str(x) for x in np.ravel(data)],
+                        dtype=object).reshape(np.shape(data))
+    vt = _attr_text(ds, "value_type")
+    if vt.startswith("datetime64") and data.dtype.kind in "iu":
+        data = pd.to_datetime(data.astype(np.int64).view(vt.split(",")[0]), utc=True)
+    return data
+
+
+def _pandas_fixed(group, path: Path) -> pd.DataFrame:
+    items = dict(_hard_items(group, path))
+    nblocks = int(np.asarray(group.attrs.get("nblocks", 0)))
+    cols: dict = {}
+    for b in range(min(nblocks, 10_000)):
+        names_ds, values_ds = items.get(f"block{b}_items"), items.get(f"block{b}_values")
+        if names_ds is None or values_ds is None:
+            raise InputError(f"{path}: pandas table {group.name!r}: block {b} is incomplete")
+        names = _h5_values(names_ds, path, f"{group.name}/block{b}_items")
+        vals = _h5_values(values_ds, path, f"{group.name}/block{b}_values")
+        if np.ndim(vals) != 2:
+            raise InputError(f"{path}: {group.name}/block{b}_values: expected a 2-D block, got shape {np.shape(vals)}")
+        vals = np.asarray(vals)
+        if not int(np.asarray(values_ds.attrs.get("transposed", 0))):
+            vals = vals.T
+        if vals.shape[1] != len(names):
+            raise InputError(f"{path}: {group.name}/block{b}: {len(names)} names for {vals.shape[1]} columns")
+        for j, nm in enumerate(names):
+            cols[str(nm)] = vals[:, j]
+    return _frame_of(cols, path)
+
+
+def _pandas_table(group, path: Path) -> pd.DataFrame:
+    items = dict(_hard_items(group, path))
+    ds = items.get("table")
+    if ds is None or ds.dtype.names is None:
+        raise InputError(f"{path}: pandas table {group.name!r} has no 'table' dataset")
+    _check_size(path, int(ds.size) * len(ds.dtype.names), f"{group.name}/table")
+    data = ds[()]
+    cols: dict = {}
+    for field in ds.dtype.names:
+        if field == "index":
+            continue
+        vals = np.asarray(data[field])
+        kind_attr = f"{field}_kind"
+        if field.startswith("values_block_") and kind_attr in ds.attrs:
+            names = _names_from_protocol0(ds.attrs[kind_attr], f"{path}: {group.name}/table {field}")
+            vals = vals.reshape(len(vals), -1)
+            if vals.shape[1] != len(names):
+                raise InputError(f"{path}: {group.name}/table {field}: {len(names)} names for {vals.shape[1]} columns")
+            pairs = [(nm, vals[:, j]) for j, nm in enumerate(names)]
+        else:
+            pairs = [(field, vals.reshape(len(vals)) if vals.ndim > 1 and vals.shape[1:] == (1,) else vals)]
+        dtype_text = _attr_text(ds, f"{field}_dtype")
+        for nm, v in pairs:
+            if v.ndim != 1:
+                continue
+            if v.dtype.kind in "SO":
+                v = np.array([x.decode("utf-8", "replace") if isinstance(x, bytes) else str(x) for x in v], dtype=object)
+            elif dtype_text.startswith("datetime64") and v.dtype.kind in "iu":
+                v = pd.to_datetime(v.astype(np.int64).view(dtype_text.split(",")[0]), utc=True)
+            cols[str(nm)] = v
+    return _frame_of(cols, path)
+
+
+def _frame_of(cols: dict, path: Path) -> pd.DataFrame:
+    lens = {len(v) for v in cols.values()}
+    if len(lens) > 1:
+        raise InputError(f"{path}: columns have different lengths {sorted(lens)}")
+    return pd.DataFrame(cols)
 
 
 def _read_hdf5(path: Path) -> pd.DataFrame:
+    """HDF5 through h5py only: plain 1-D datasets, or a pandas (PyTables) table read as arrays.
+
+    Nothing is unpickled: object columns (pickled by pandas) are refused, column names stored as
+    pickles are read with a fixed grammar, and links (soft, external) are refused, not followed.
+    """
     import h5py
 
     try:
         f = h5py.File(path, "r")
     except OSError as exc:
-        raise InputError(f"{path}: not a readable HDF5 file ({exc})") from None
-    with f:
-        pandas_keys = [k for k in f.keys() if isinstance(f[k], h5py.Group) and "pandas_type" in f[k].attrs]
-        if not pandas_keys:
-            group = f["telemetry"] if "telemetry" in f and isinstance(f["telemetry"], h5py.Group) else f
-            cols = {}
-            for k, ds in group.items():
-                if isinstance(ds, h5py.Dataset) and ds.ndim == 1:
-                    data = ds[()]
-                    if data.dtype.kind in "SO":
-                        data = np.array([x.decode() if isinstance(x, bytes) else str(x) for x in data], dtype=object)
-                    cols[k] = data
+        raise InputError(f"{path}: not a readable HDF5 file ({_short(exc)})") from None
+    try:
+        with f:
+            root = _hard_items(f, path)
+            pandas_groups = [(k, g) for k, g in root if isinstance(g, h5py.Group) and "pandas_type" in g.attrs]
+            if pandas_groups:
+                key, g = pandas_groups[0]
+                kind = _attr_text(g, "pandas_type")
+                if kind == "frame":
+                    return _pandas_fixed(g, path)
+                if kind == "frame_table":
+                    return _pandas_table(g, path)
+                raise InputError(f"{path}: pandas object {key!r} of type {kind!r}; expected a DataFrame")
+            group = f
+            members = dict(root)
+            if isinstance(members.get("telemetry"), h5py.Group):
+                group = members["telemetry"]
+                members = dict(_hard_items(group, path))
+            cols = {k: _h5_values(ds, path, f"{group.name.rstrip('/')}/{k}") for k, ds in members.items()
+                    if isinstance(ds, h5py.Dataset) and ds.ndim == 1}
             if not cols:
                 raise InputError(f"{path}: no 1-D datasets found (expected datasets t, v1, v2, v3 at the root "
                                  "or in group 'telemetry', or a pandas HDF table)")
-            lens = {len(v) for v in cols.values()}
-            if len(lens) != 1:
-                raise InputError(f"{path}: datasets have different lengths {sorted(lens)}")
-            return pd.DataFrame(cols)
-    try:
-        return pd.read_hdf(path, key=pandas_keys[0])
-    except Exception as exc:
-        raise InputError(f"{path}: cannot read pandas HDF table {pandas_keys[0]!r} ({exc})") from None
+            return _frame_of(cols, path)
+    except InputError:
+        raise
+    except Exception as exc:  # corrupt structure (h5py raises OSError, KeyError, ValueError, ...)
+        raise InputError(f"{path}: not a readable HDF5 file ({_short(exc)})") from None
 
 
 def _read_netcdf(path: Path) -> pd.DataFrame:
@@ -267,20 +460,37 @@ def _read_netcdf(path: Path) -> pd.DataFrame:
     try:
         ds = xr.open_dataset(path)  # CF "seconds since ..." times decode to datetime64
     except Exception as exc:
-        raise InputError(f"{path}: not a readable NetCDF file ({exc})") from None
-    with ds:
-        dims = [d for d in ds.dims]
-        if len(dims) != 1:
+        raise InputError(f"{path}: not a readable NetCDF file ({_short(exc)})") from None
+    try:
+        with ds:
             one_d = {k: v for k, v in ds.variables.items() if v.ndim == 1}
             dims = sorted({v.dims[0] for v in one_d.values()})
             if len(dims) != 1:
                 raise InputError(f"{path}: expected variables along one time dimension, found dims {dims}")
-        dim = dims[0]
-        cols = {k: np.asarray(v.values) for k, v in ds.variables.items() if v.dims == (dim,)}
-        units = {k: str(v.attrs.get("units", "")) for k, v in ds.variables.items() if v.dims == (dim,)}
+            dim = dims[0]
+            _check_size(path, int(ds.sizes[dim]) * len(one_d), "the NetCDF file")
+            cols, units = {}, {}
+            for k, v in one_d.items():
+                vals = np.asarray(v.values)
+                if vals.dtype.kind in "OSUV" and not all(isinstance(x, str | bytes) for x in vals.ravel()[:1000]):
+                    raise InputError(f"{path}: variable {_short(k)!r}: holds objects, not numbers or text")
+                if vals.dtype.kind == "S":
+                    vals = np.array([x.decode("utf-8", "replace") for x in vals], dtype=object)
+                cols[k] = vals
+                units[k] = str(v.attrs.get("units", ""))[:100]
+    except InputError:
+        raise
+    except Exception as exc:  # undecodable times, corrupt variables
+        raise InputError(f"{path}: not a readable NetCDF file ({_short(exc)})") from None
     df = pd.DataFrame(cols)
     df.attrs["units"] = units
     return df
+
+
+def _short(x, n: int = 200) -> str:
+    """`x` as text, at most `n` characters (error messages never echo a whole input)."""
+    s = str(x)
+    return s if len(s) <= n else s[: n - 3] + "..."
 
 
 def read_frame(path) -> pd.DataFrame:
@@ -577,15 +787,45 @@ def file_columns(path) -> list[str]:
     """Canonical names of the schema columns of a Parquet or CSV file (header/schema only)."""
     path = Path(path)
     fmt = FORMATS.get(path.suffix.lower())
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
     if fmt == "parquet":
         import pyarrow.parquet as pq
 
-        names = pq.ParquetFile(path).schema_arrow.names
+        try:
+            names = pq.ParquetFile(path).schema_arrow.names
+        except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ...
+            raise InputError(f"{path}: not a readable Parquet file ({_short(exc)})") from None
     elif fmt == "csv":
-        names = list(pd.read_csv(path, nrows=0, comment="#", skipinitialspace=True).columns)
+        try:
+            names = list(pd.read_csv(path, nrows=0, comment="#", skipinitialspace=True).columns)
+        except pd.errors.EmptyDataError:
+            raise InputError(f"{path}: the file is empty; expected a header row (t, v1, v2, v3 ...)") from None
+        except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as exc:
+            raise InputError(f"{path}: cannot parse the header as CSV ({_short(exc)})") from None
     else:
         raise InputError(f"{path}: chunked reading supports Parquet and CSV, got {path.suffix!r}")
     return [c for c in (canonical_name(n) for n in names) if c is not None]
+
+
+def _guarded(batches, path: Path):
+    """Iterate `batches`, turning a parser's failure in the middle of a file into an InputError."""
+    it = iter(batches)
+    while True:
+        try:
+            raw = next(it)
+        except StopIteration:
+            return
+        except pd.errors.EmptyDataError:
+            raise InputError(f"{path}: the file is empty; expected a header row (t, v1, v2, v3 ...)") from None
+        except (pd.errors.ParserError, UnicodeDecodeError, ValueError, OSError) as exc:
+            msg = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+            raise InputError(f"{path}: cannot read the file ({_short(msg)})") from None
+        except Exception as exc:  # pyarrow's ArrowInvalid/ArrowException for a corrupt Parquet page
+            if type(exc).__module__.startswith("pyarrow"):
+                raise InputError(f"{path}: cannot read the file ({_short(exc)})") from None
+            raise
+        yield raw
 
 
 def iter_batches(path, columns=("t", "v1", "v2", "v3"), batch_rows: int = 1 << 18) -> Iterator[dict]:
@@ -604,20 +844,29 @@ def iter_batches(path, columns=("t", "v1", "v2", "v3"), batch_rows: int = 1 << 1
     if fmt == "parquet":
         import pyarrow.parquet as pq
 
-        pf = pq.ParquetFile(path)
-        names = {canonical_name(n): n for n in pf.schema_arrow.names}
+        try:
+            pf = pq.ParquetFile(path)
+            schema = pf.schema_arrow
+        except Exception as exc:  # pyarrow raises ArrowInvalid, OSError, ...
+            raise InputError(f"{path}: not a readable Parquet file ({_short(exc)})") from None
+        _check_parquet_schema(path, schema)
+        names = {canonical_name(n): n for n in schema.names}
         missing = [c for c in columns if c not in names]
         if missing:
-            raise InputError(f"{path}: missing column {missing[0]!r}; found {', '.join(pf.schema_arrow.names)}")
+            raise InputError(f"{path}: missing column {missing[0]!r}; found {_short(', '.join(schema.names))}")
         src = [names[c] for c in columns]
-        batches = (b.to_pandas() for b in pf.iter_batches(batch_size=batch_rows, columns=src))
+        batches = (_arrow_frame(b) for b in pf.iter_batches(batch_size=batch_rows, columns=src))
     elif fmt == "csv":
-        reader = pd.read_csv(path, dtype=str, keep_default_na=False, chunksize=batch_rows, comment="#",
-                             skipinitialspace=True)
-        batches = reader
+        try:
+            batches = pd.read_csv(path, dtype=str, keep_default_na=False, chunksize=batch_rows, comment="#",
+                                  skipinitialspace=True)
+        except pd.errors.EmptyDataError:
+            raise InputError(f"{path}: the file is empty; expected a header row (t, v1, v2, v3 ...)") from None
+        except (pd.errors.ParserError, UnicodeDecodeError, ValueError) as exc:
+            raise InputError(f"{path}: cannot parse the file as CSV ({_short(exc)})") from None
     else:
         raise InputError(f"{path}: chunked reading supports Parquet and CSV, got {path.suffix!r}")
-    for raw in batches:
+    for raw in _guarded(batches, path):
         df = _rename(raw, str(path))
         missing = [c for c in columns if c not in df.columns]
         if missing:
