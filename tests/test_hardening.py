@@ -108,3 +108,159 @@ def test_hdf5_links_are_not_followed(tmp_path, capsys):
         del f["v1"]
         f["v1"] = h5py.SoftLink("/missing")
     _one_line_error(capsys, main(["diagnose", str(path)]), "soft link")
+
+
+# ------------------------------------------------------------------------ no tracebacks
+@pytest.mark.parametrize("n", [17, 20, 23, 27, 40])
+def test_diagnose_short_record_gives_a_verdict(tmp_path, capsys, n):
+    """Records of 17-27 samples crashed the band-pass filter; now: too short to tell."""
+    p = _telemetry_csv(tmp_path / "short.csv", n=n, tone_hz=1.4)
+    assert main(["diagnose", str(p), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert all(v["verdict"] == "undetermined" for v in doc["ranking"])
+    assert any("too short to tell" in w and "64 samples" in w for w in doc["warnings"])
+
+
+def test_diagnose_long_enough_record_is_judged(tmp_path, capsys):
+    """The "too short" bound is not a blanket refusal: 2000 samples with a 1.4 Hz line get a
+    consistent source (the data recorders' band)."""
+    p = _telemetry_csv(tmp_path / "tone.csv", n=20000, fs=5.0, noise=1e-9, tone_hz=1.4)
+    assert main(["diagnose", str(p), "--json", "--no-modes"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["ranking"][0]["verdict"] == "consistent"
+
+
+@pytest.mark.parametrize("fs", [1e6, 1e9])
+def test_diagnose_high_sample_rates(tmp_path, capsys, fs):
+    p = _telemetry_csv(tmp_path / "fast.csv", n=3000, fs=fs)
+    rc = main(["diagnose", str(p), "--json", "--no-modes"])
+    _err(capsys)
+    assert rc == 0
+
+
+def test_diagnose_noise_only_ranks_nothing(tmp_path, capsys):
+    p = _telemetry_csv(tmp_path / "noise.csv", n=6000, fs=10.0, noise=1e-8)
+    assert main(["diagnose", str(p), "--json", "--no-modes"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert not any(v["verdict"] == "consistent" for v in doc["ranking"])
+    assert all(v["score"] == 0.0 for v in doc["ranking"])
+    w = [w for w in doc["warnings"] if "nothing rises above the noise floor" in w]
+    assert len(w) == 1
+    # white noise of 1e-8 rad/s per axis: the floor's white-noise rms is that, within the
+    # scatter of a 10th-percentile estimate over ~250 bins (a few %; 30 % is generous)
+    rms = [float(x.split()[1].rstrip(",")) for x in w[0].split("floor: ")[1].split(" rad/s")[0].split(", ")]
+    assert all(0.7e-8 < r < 1.3e-8 for r in rms), rms
+
+
+def test_orbit_huge_altitude(capsys):
+    _one_line_error(capsys, main(["orbit", "--altitude-km", "1e308", "--beta-deg", "0"]), "--altitude-km",
+                    "100000")
+
+
+def test_reduce_huge_boundary_index(tmp_path, capsys):
+    np.save(tmp_path / "k.npy", np.eye(3))
+    (tmp_path / "b.txt").write_text("99999999999999999999999\n")
+    rc = main(["reduce", "--mass", str(tmp_path / "k.npy"), "--stiffness", str(tmp_path / "k.npy"),
+               "--boundary", str(tmp_path / "b.txt"), "--modes", "1"])
+    _one_line_error(capsys, rc, "--boundary", "line 1")
+
+
+@pytest.mark.parametrize("header", ["2000000000 2000000000 5", "3 3 4000000000", "3 3 50"])
+def test_reduce_forged_mtx_header(tmp_path, capsys, header):
+    p = tmp_path / "k.mtx"
+    p.write_text(f"%%MatrixMarket matrix coordinate real general\n{header}\n1 1 1.0\n")
+    (tmp_path / "b.txt").write_text("0\n")
+    rc = main(["reduce", "--mass", str(p), "--stiffness", str(p), "--boundary", str(tmp_path / "b.txt"),
+               "--modes", "1"])
+    _one_line_error(capsys, rc, "--mass")
+
+
+def test_reduce_forged_npy_header(tmp_path, capsys):
+    p = tmp_path / "k.npy"
+    np.save(p, np.eye(2))
+    raw = p.read_bytes().replace(b"(2, 2)", b"(90000, 90000)".ljust(6)[:14])
+    p.write_bytes(raw)
+    (tmp_path / "b.txt").write_text("0\n")
+    rc = main(["reduce", "--mass", str(p), "--stiffness", str(p), "--boundary", str(tmp_path / "b.txt"),
+               "--modes", "1"])
+    _one_line_error(capsys, rc, "--mass")
+
+
+@pytest.mark.parametrize("content", [b"", b"\x00\xff\xfe garbage \x81\n\x00", b"t,v1,v2,v3\n", b"a,b\n1,2\n",
+                                     b"t,v1,v2,v3\n1,2,3\n\"unterminated\n"])
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_analyze_stream_on_empty_or_random_file(tmp_path, capsys, content, suffix):
+    p = tmp_path / f"x{suffix}"
+    p.write_bytes(content)
+    _one_line_error(capsys, main(["analyze", str(p), "--stream", "--json"]))
+
+
+@pytest.mark.parametrize("fs", [1e9, 1e-3])
+def test_analyze_stream_on_extreme_sample_rates(tmp_path, capsys, fs):
+    """1 GHz asked for 512e9-sample Welch segments (MemoryError); the segment is now bounded."""
+    p = _telemetry_csv(tmp_path / "fast.csv", n=3000, fs=fs)
+    rc = main(["analyze", str(p), "--stream", "--json"])
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err
+    if rc == 0:
+        doc = json.loads(out)
+        assert doc["sample_rate_hz"] == pytest.approx(fs)
+    else:
+        assert rc == 2 and err.count("\n") == 1
+
+
+def test_analyze_out_unwritable(tmp_path, capsys):
+    p = _telemetry_csv(tmp_path / "ok.csv")
+    _one_line_error(capsys, main(["analyze", str(p), "--out", "/proc/nope/x"]), "--out")
+
+
+@pytest.mark.parametrize("rate", ['"10"', '"abc"', "null", "-1", "1e999", "true"])
+def test_diagnose_analysis_document_with_bad_sample_rate(tmp_path, capsys, rate):
+    doc = ('{"sample_rate_hz": RATE, "duration_s": 100.0, "axes": {"V1": {"peaks": []}, "V2": {"peaks": []}, '
+           '"V3": {"peaks": []}}}').replace("RATE", rate)
+    p = tmp_path / "a.json"
+    p.write_text(doc)
+    _one_line_error(capsys, main(["diagnose", str(p)]), "sample_rate_hz")
+
+
+@pytest.mark.parametrize("doc", ['[]', '{"axes": 3}', '{"axes": {"V1": {"peaks": "x"}}}',
+                                 '{"axes": {"V1": {"peaks": [1]}, "V2": {}, "V3": {}}}',
+                                 '{"axes": {"V1": {}, "V2": {}, "V3": {}}, "beats": [{"axis": "V9"}]}',
+                                 '{"axes": {"V1": {}, "V2": {}, "V3": {}}, "warnings": 5}'])
+def test_diagnose_malformed_analysis_document(tmp_path, capsys, doc):
+    p = tmp_path / "a.json"
+    p.write_text(doc)
+    _one_line_error(capsys, main(["diagnose", str(p)]))
+
+
+def test_dollar_in_names_does_not_break_figures():
+    """An odd number of '$' in a title or legend (a scenario or controller name) is drawn as
+    written: mathtext would fail at draw time after the whole chain ran."""
+    from jitterlab.report.figures import _figure, figure_png
+
+    fig, axs = _figure()
+    axs[0, 0].plot([0, 1], [0, 1], label="ctrl $x")
+    axs[0, 0].set_title("scenario $ with one dollar")
+    axs[0, 0].legend()
+    assert figure_png(fig)[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_dollar_in_scenario_name_through_a_command(tmp_path, capsys):
+    sc = tmp_path / "d.toml"
+    sc.write_text('name = "cost $ 5"\nextends = "hst-1990"\n')
+    assert main(["thermal", str(sc), "--out", str(tmp_path / "o")]) == 0, _err(capsys)
+    assert (tmp_path / "o").is_dir()
+
+
+@pytest.mark.parametrize("text", ["a = " + "[" * 5000 + "]" * 5000, "a = " + "{b = " * 3000 + "1" + "}" * 3000,
+                                  "a = " + "[" * 40 + "]" * 40,
+                                  "\n".join(f"[{'.'.join(['t'] * k)}]" for k in range(1, 60))])
+def test_deeply_nested_toml(tmp_path, capsys, text):
+    sc = tmp_path / "deep.toml"
+    sc.write_text(text + "\n")
+    _one_line_error(capsys, main(["modes", str(sc)]), "nested too deeply")
+    spec = tmp_path / "deep_spec.toml"
+    spec.write_text(text + "\n")
+    _one_line_error(capsys, main(["sweep", str(spec)]), "nested too deeply")
+    _one_line_error(capsys, main(["diagnose", str(_telemetry_csv(tmp_path / "t.csv")), "--catalog", str(sc)]),
+                    "nested too deeply")

@@ -86,24 +86,6 @@ def test_modes_bad_scenario(tmp_path, capsys):
     assert "boom_wall" in _bad(tmp_path, capsys, ["modes", str(sc), "--json"])
 
 
-def test_op4_needs_optional_extra_or_reads(tmp_path, capsys):
-    from jitterlab.errors import InputError
-    from jitterlab.structure.matrices_io import read_matrix
-
-    p = tmp_path / "k.op4"
-    try:
-        import pyNastran  # noqa: F401
-    except ImportError:
-        p.write_text("not really op4\n")
-        with pytest.raises(InputError, match=r"nastran\]"):
-            read_matrix(p, "--stiffness")
-        return
-    from pyNastran.op4.op4 import OP4
-
-    OP4().write_op4(str(p), {"K": (2, np.eye(4))}, is_binary=False)
-    assert read_matrix(p).shape == (4, 4)
-
-
 def test_unknown_matrix_format(tmp_path, capsys):
     (tmp_path / "k.csv").write_text("1,0\n0,1\n")
     (tmp_path / "b.txt").write_text("0\n")

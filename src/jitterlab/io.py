@@ -9,6 +9,8 @@ staged_directory(dir) context manager yielding a private staging folder beside `
                       nothing reaches `dir`
 write_json(path, obj) atomic JSON write (numpy scalars/arrays converted)
 to_jsonable(obj)      numpy/NaN-safe conversion for ``json.dumps`` (NaN/inf -> None)
+literal_text(fig)     make every text of a matplotlib figure literal (no mathtext), so that a
+                      ``$`` in a user's scenario, controller or channel name is drawn as written
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_path", "staged_directory", "write_json", "to_jsonable"]
+__all__ = ["atomic_path", "staged_directory", "write_json", "to_jsonable", "literal_text"]
 
 
 @contextlib.contextmanager
@@ -132,3 +134,17 @@ def write_json(path, obj) -> None:
     """Write `obj` as indented JSON to `path` atomically."""
     with atomic_path(path) as tmp:
         tmp.write_text(json.dumps(to_jsonable(obj), indent=2) + "\n", encoding="utf-8")
+
+
+def literal_text(fig):
+    """Turn off mathtext parsing for every text artist of `fig`; returns `fig`.
+
+    jitterlab's own labels use Unicode, never mathtext, while titles and legends carry names the
+    user chose (scenario, controller, appendage, channel): an odd number of ``$`` in one of them
+    would make matplotlib fail at draw time. Call this just before saving.
+    """
+    from matplotlib.text import Text
+
+    for t in fig.findobj(Text):
+        t.set_parse_math(False)
+    return fig

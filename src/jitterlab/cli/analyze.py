@@ -44,16 +44,24 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--window-s: expected a positive window in s, got {window_s:g}")
         if not (math.isfinite(requirement_arcsec) and requirement_arcsec > 0):
             raise InputError(f"--requirement-arcsec: expected a positive angle, got {requirement_arcsec:g}")
-        if chunk_rows < 1024:
-            raise InputError(f"--chunk-rows: expected at least 1024 rows, got {chunk_rows}")
+        if not 1024 <= chunk_rows <= 1 << 24:
+            raise InputError(f"--chunk-rows: expected 1024 to {1 << 24} rows, got {chunk_rows}")
+        for f_hz in expected_hz or ():
+            if not (math.isfinite(f_hz) and f_hz > 0):
+                raise InputError(f"--expected-hz: expected a positive, finite frequency in Hz, got {f_hz:g}")
+        if noon_s is not None and not math.isfinite(noon_s):
+            raise InputError(f"--noon-s: expected a finite record time in s, got {noon_s:g}")
+        if noon_s is not None and altitude_km is None:
+            raise InputError("--noon-s: only used with --altitude-km (terminators from the orbit)")
         if not file.is_file():
             raise InputError(f"FILE: no such file {str(file)!r}")
         orbit = None
         if altitude_km is not None:
             from jitterlab.orbit import OrbitConfig
 
-            if not (math.isfinite(altitude_km) and altitude_km > 0):
-                raise InputError(f"--altitude-km: expected a positive altitude in km, got {altitude_km:g}")
+            from jitterlab.cli.orbit import check_altitude_km
+
+            check_altitude_km(altitude_km)
             if not (math.isfinite(beta_deg) and abs(beta_deg) <= 90):
                 raise InputError(f"--beta-deg: expected -90..90 deg, got {beta_deg:g}")
             if noon_s is None:
@@ -79,10 +87,13 @@ def register(app: typer.Typer) -> None:
                          expected_hz=tuple(expected_hz or ()))
             summary = an.summary
         if out is not None:
-            with staged_directory(out) as stage:  # all-or-nothing; --out naming a file is a user error
-                if an is not None:
-                    write_figures(an, stage / "figures")
-                write_json(stage / "analysis.json", summary)
+            try:
+                with staged_directory(out) as stage:  # all-or-nothing; --out naming a file is a user error
+                    if an is not None:
+                        write_figures(an, stage / "figures")
+                    write_json(stage / "analysis.json", summary)
+            except OSError as exc:
+                raise InputError(f"--out: cannot write {out} ({exc.strerror or exc})") from None
         if json_out:
             emit_json(summary)
             return

@@ -10,6 +10,20 @@ from jitterlab.cli._common import emit_json, print_table
 from jitterlab.errors import InputError
 
 
+def check_altitude_km(altitude_km: float, option: str = "--altitude-km") -> None:
+    """Refuse an altitude outside the scenario's own range for ``[orbit] altitude``.
+
+    The bound is the one `jitterlab.orbit.OrbitConfig` declares (one definition).
+    """
+    import dataclasses
+
+    from jitterlab.orbit import OrbitConfig
+
+    hi_km = next(f for f in dataclasses.fields(OrbitConfig) if f.name == "altitude").metadata["le"] / 1e3
+    if not (math.isfinite(altitude_km) and 0 < altitude_km <= hi_km):
+        raise InputError(f"{option}: expected an altitude in km, > 0 and <= {hi_km:g}, got {altitude_km:g}")
+
+
 def register(app: typer.Typer) -> None:
     @app.command("orbit")
     def orbit_cmd(
@@ -22,8 +36,7 @@ def register(app: typer.Typer) -> None:
         """Period, umbra (eclipse_s), one penumbra crossing (penumbra_s) and sunlit fraction."""
         from jitterlab.orbit import OrbitConfig, orbit_geometry, orbit_summary
 
-        if not (math.isfinite(altitude_km) and altitude_km > 0):
-            raise InputError(f"--altitude-km: expected a positive altitude in km, got {altitude_km:g}")
+        check_altitude_km(altitude_km)
         if not (math.isfinite(beta_deg) and abs(beta_deg) <= 90.0):
             raise InputError(f"--beta-deg: expected a beta angle between -90 and 90 deg, got {beta_deg:g}")
         if not (math.isfinite(atmosphere_km) and 0.0 <= atmosphere_km <= 200.0):

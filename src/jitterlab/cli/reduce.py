@@ -10,10 +10,14 @@ from jitterlab.cli._common import emit_json, print_table
 from jitterlab.errors import InputError
 
 
+#: Most entries of the dense reduction bases (constraint modes + kept normal modes), float64.
+MAX_DENSE_ENTRIES = 1 << 28
+
+
 def register(app: typer.Typer) -> None:
     @app.command("reduce")
     def reduce_cmd(
-        mass: Path = typer.Option(..., "--mass", help="Mass matrix M (.mtx, .npy, .npz; .op4 with the nastran extra)."),
+        mass: Path = typer.Option(..., "--mass", help="Mass matrix M (.mtx, .npy, .npz or Nastran .op4, text or binary)."),
         stiffness: Path = typer.Option(..., "--stiffness", help="Stiffness matrix K, same size and formats as M."),
         boundary: Path = typer.Option(..., "--boundary", help="Text file of zero-based boundary DOF indices."),
         modes: int = typer.Option(..., "--modes", help="Fixed-interface normal modes to keep (0: Guyan)."),
@@ -28,8 +32,8 @@ def register(app: typer.Typer) -> None:
         from jitterlab.structure.craig_bampton import craig_bampton, validate_matrices
         from jitterlab.structure.matrices_io import read_boundary, read_matrix
 
-        if modes < 0:
-            raise InputError(f"--modes: expected an integer >= 0, got {modes}")
+        if not 0 <= modes <= 100_000:
+            raise InputError(f"--modes: expected an integer 0..100000, got {modes}")
         if out is not None and out.suffix.lower() != ".npz":
             raise InputError(f"--out: expected a .npz file name, got {out}")
         M = read_matrix(mass, "--mass")
@@ -38,6 +42,11 @@ def register(app: typer.Typer) -> None:
         K, M, b = validate_matrices(K, M, b, names=("--stiffness", "--mass", "--boundary"))
         if modes > K.shape[0] - len(b):
             raise InputError(f"--modes: expected at most {K.shape[0] - len(b)} (the number of interior DOFs), got {modes}")
+        # the constraint modes and the kept normal modes are dense: n_interior x (boundary + modes)
+        dense = (K.shape[0] - len(b)) * (len(b) + modes)
+        if dense > MAX_DENSE_ENTRIES:
+            raise InputError(f"--boundary/--modes: {len(b)} boundary DOFs + {modes} modes on {K.shape[0] - len(b)} "
+                             f"interior DOFs need {dense:,} dense entries; at most {MAX_DENSE_ENTRIES:,} (2 GiB)")
         cb = craig_bampton(K, M, b, modes, check=False)
         f_free = cb.free_frequencies_hz()
         summary = {
@@ -49,10 +58,14 @@ def register(app: typer.Typer) -> None:
             "orthogonality_error": cb.orthogonality_error,
         }
         if out is not None:
-            with atomic_path(out) as tmp:
-                with open(tmp, "wb") as fh:
-                    np.savez(fh, K=cb.K, M=cb.M, boundary=cb.boundary,
-                             fixed_interface_frequencies_hz=cb.fixed_interface_frequencies_hz, frequencies_hz=f_free)
+            try:
+                with atomic_path(out) as tmp:
+                    with open(tmp, "wb") as fh:
+                        np.savez(fh, K=cb.K, M=cb.M, boundary=cb.boundary,
+                                 fixed_interface_frequencies_hz=cb.fixed_interface_frequencies_hz,
+                                 frequencies_hz=f_free)
+            except OSError as exc:
+                raise InputError(f"--out: cannot write {out} ({exc.strerror or exc})") from None
             summary["out"] = str(out)
         if json_out:
             emit_json(summary)

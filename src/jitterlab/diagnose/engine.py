@@ -695,6 +695,20 @@ def _judge(rec: _Record, key: str, src: Source) -> SourceVerdict:
                          checks=tuple(checks), bands=tuple(b.describe() for b in src.bands))
 
 
+#: A spectrum with fewer one-sided bins cannot separate a disturbance from the noise: the floor
+#: is the quietest 10 % of the bins (`welch_spectrum`), so 32 bins give it 3 bins to stand on.
+MIN_SPECTRAL_BINS = 32
+
+
+def _all_undetermined(catalog: Catalog, why: str, dom, rms, warnings) -> Diagnosis:
+    """Every source undetermined for one reason, listed in catalog order (nothing ranked first)."""
+    verdicts = tuple(
+        SourceVerdict(k, s.name, "undetermined", 0.0, 0.0, False, (Check("frequency", "undetermined", True, why),),
+                      tuple(b.describe() for b in s.bands))
+        for k, s in catalog.sources.items())
+    return Diagnosis(catalog.name, verdicts, dom, rms, tuple(warnings))
+
+
 def diagnose(evidence: Evidence, catalog: Catalog) -> Diagnosis:
     """Judge every source of `catalog` against `evidence` and rank them.
 
@@ -726,18 +740,28 @@ def diagnose(evidence: Evidence, catalog: Catalog) -> Diagnosis:
     >>> d.ranking[0].source, d.verdict("reaction_wheels").verdict
     ('solar_arrays', 'consistent')
     """
+    warnings = list(evidence.warnings)
+    sp = evidence.spectrum
+    if sp is not None and sp.frequency_hz.size <= MIN_SPECTRAL_BINS:
+        n_have = 2 * (sp.frequency_hz.size - 1)
+        why = (f"record too short to tell: a {n_have}-sample spectrum; at least {2 * MIN_SPECTRAL_BINS} samples "
+               f"are needed (the noise floor comes from the quietest 10 % of at least {MIN_SPECTRAL_BINS} "
+               "spectral bins)")
+        warnings.append(f"{why}: every source is undetermined")
+        return _all_undetermined(catalog, why, {ax: None for ax in AXES}, {ax: float("nan") for ax in AXES},
+                                 warnings)
     rec = _record(evidence, catalog)
     dom = {ax: (evidence.peaks[ax][0].frequency_hz if evidence.peaks[ax] else None) for ax in AXES}
     rms = {ax: float(np.sqrt(v)) for ax, v in zip(AXES, rec.axis_var)}
-    warnings = list(evidence.warnings)
     if rec.total <= 0:
-        warnings.append("no disturbance above the noise floor: every source is undetermined")
-        verdicts = tuple(
-            SourceVerdict(k, s.name, "undetermined", 0.0, 0.0, False,
-                          (Check("frequency", "undetermined", True, "no disturbance above the noise floor"),),
-                          tuple(b.describe() for b in s.bands))
-            for k, s in catalog.sources.items())
-        return Diagnosis(catalog.name, verdicts, dom, rms, tuple(warnings))
+        if sp is not None:
+            fl = ", ".join(f"{ax} {np.sqrt(f * sp.frequency_hz[-1]):.3g}" for ax, f in zip(AXES, sp.floor))
+            why = (f"nothing rises above the noise floor (white-noise rms at that floor: {fl} rad/s); no source "
+                   "is ranked")
+        else:
+            why = "nothing rises above the noise floor (no line in the analysis); no source is ranked"
+        warnings.append(f"{why}: every source is undetermined")
+        return _all_undetermined(catalog, why, {ax: None for ax in AXES}, rms, warnings)
     verdicts = [_judge(rec, k, s) for k, s in catalog.sources.items()]
     order = {v: i for i, v in enumerate(VERDICTS)}
     verdicts.sort(key=lambda v: (order[v.verdict], -v.score, v.source))

@@ -571,11 +571,15 @@ def _bandpass(x: np.ndarray, fs: float, low_hz: float, high_hz: float, duration_
     if not lo < hi:
         return np.zeros_like(x)
     sos = signal.butter(4, [lo, hi], btype="bandpass", fs=fs, output="sos")
-    return signal.sosfiltfilt(sos, x, axis=-1)
+    # scipy's default edge padding is 3 x (2 x sections + 1) = 27 samples; a short record gets
+    # what it has (zero-phase filtering of a record shorter than that is still defined)
+    padlen = min(3 * (2 * len(sos) + 1), x.shape[-1] - 1)
+    return signal.sosfiltfilt(sos, x, axis=-1, padlen=max(padlen, 0))
 
 
 def _smooth(x: np.ndarray, n: int) -> np.ndarray:
-    n = max(1, int(n))
+    # a window longer than the record averages the whole record: cap it there (memory bound)
+    n = int(max(1, min(float(n), x.shape[-1])))
     return ndimage.uniform_filter1d(x, size=n, axis=-1, mode="nearest")
 
 
@@ -831,6 +835,31 @@ def _get(doc: Mapping, key: str, where: str):
     return doc[key]
 
 
+def _list(v, what: str) -> list:
+    if not isinstance(v, list):
+        raise InputError(f"{what}: expected a list, got {type(v).__name__}")
+    if len(v) > 100_000:
+        raise InputError(f"{what}: {len(v):,} entries; at most 100,000")
+    return v
+
+
+def _number(v, what: str, lo: float | None = None, strict: bool = False) -> float:
+    """A finite JSON number (not a string, not a boolean), optionally > or >= `lo`."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise InputError(f"{what}: expected a number, got {str(v)[:100]!r}")
+    x = float(v)
+    if not np.isfinite(x) or (lo is not None and (x <= lo if strict else x < lo)):
+        bound = "" if lo is None else f" {'>' if strict else '>='} {lo:g}"
+        raise InputError(f"{what}: expected a finite number{bound}, got {x!r}")
+    return x
+
+
+def _axis(v, what: str) -> str:
+    if v not in AXES:
+        raise InputError(f"{what}: expected one of {', '.join(AXES)}, got {str(v)[:100]!r}")
+    return v
+
+
 def evidence_from_analysis(doc: Mapping, series: Series | None = None, where: str = "analyze document") -> Evidence:
     """Adapter from the ``jitterlab analyze --json`` document (DESIGN.md) to `Evidence`.
 
@@ -856,24 +885,42 @@ def evidence_from_analysis(doc: Mapping, series: Series | None = None, where: st
         entry = axes.get(ax) if isinstance(axes, Mapping) else None
         if not isinstance(entry, Mapping):
             raise InputError(f"{where}: axes.{ax}: missing")
-        try:
-            pk = [Peak(float(p["frequency_hz"]), float(p["amplitude"])) for p in entry.get("peaks", [])]
-            rms[ax] = float(entry.get("rms_rate_rad_s", float("nan")))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise InputError(f"{where}: axes.{ax}.peaks: expected [{{frequency_hz, amplitude}}] ({exc})") from None
+        raw = _list(entry.get("peaks", []), f"{where}: axes.{ax}.peaks")
+        pk = []
+        for i, p in enumerate(raw):
+            w = f"{where}: axes.{ax}.peaks[{i}]"
+            if not isinstance(p, Mapping):
+                raise InputError(f"{w}: expected {{frequency_hz, amplitude}}")
+            pk.append(Peak(_number(p.get("frequency_hz"), f"{w}.frequency_hz", lo=0.0),
+                           _number(p.get("amplitude"), f"{w}.amplitude", lo=0.0)))
+        r = entry.get("rms_rate_rad_s")
+        rms[ax] = float("nan") if r is None else _number(r, f"{where}: axes.{ax}.rms_rate_rad_s", lo=0.0)
         peaks[ax] = tuple(sorted(pk, key=lambda p: -p.amplitude))
-    try:
-        beats = tuple(Beat(str(b["axis"]), (float(b["frequencies_hz"][0]), float(b["frequencies_hz"][1])),
-                           float(b["beat_period_s"])) for b in doc.get("beats", []))
-        modes = tuple(Mode(str(m["axis"]), float(m["frequency_hz"]), float(m["damping_ratio"]))
-                      for m in doc.get("modes", []))
-        events = tuple(Event(float(e["t_start_s"]), float(e["t_end_s"]), str(e.get("kind", "")))
-                       for e in doc.get("events", []))
-    except (KeyError, TypeError, ValueError, IndexError) as exc:
-        raise InputError(f"{where}: beats/modes/events: malformed entry ({exc})") from None
-    warnings = tuple(str(w) for w in doc.get("warnings", []))
-    fs = float(_get(doc, "sample_rate_hz", where))
-    dur = float(_get(doc, "duration_s", where))
+    beats, modes, events = [], [], []
+    for i, b in enumerate(_list(doc.get("beats", []), f"{where}: beats")):
+        w = f"{where}: beats[{i}]"
+        fr = b.get("frequencies_hz") if isinstance(b, Mapping) else None
+        if not isinstance(fr, list) or len(fr) != 2:
+            raise InputError(f"{w}: expected {{axis, frequencies_hz: [f1, f2], beat_period_s}}")
+        beats.append(Beat(_axis(b.get("axis"), f"{w}.axis"),
+                          (_number(fr[0], f"{w}.frequencies_hz[0]", lo=0.0), _number(fr[1], f"{w}.frequencies_hz[1]", lo=0.0)),
+                          _number(b.get("beat_period_s"), f"{w}.beat_period_s", lo=0.0)))
+    for i, m in enumerate(_list(doc.get("modes", []), f"{where}: modes")):
+        w = f"{where}: modes[{i}]"
+        if not isinstance(m, Mapping):
+            raise InputError(f"{w}: expected {{axis, frequency_hz, damping_ratio}}")
+        modes.append(Mode(_axis(m.get("axis"), f"{w}.axis"), _number(m.get("frequency_hz"), f"{w}.frequency_hz", lo=0.0),
+                          _number(m.get("damping_ratio"), f"{w}.damping_ratio")))
+    for i, e in enumerate(_list(doc.get("events", []), f"{where}: events")):
+        w = f"{where}: events[{i}]"
+        if not isinstance(e, Mapping):
+            raise InputError(f"{w}: expected {{t_start_s, t_end_s, kind}}")
+        events.append(Event(_number(e.get("t_start_s"), f"{w}.t_start_s"), _number(e.get("t_end_s"), f"{w}.t_end_s"),
+                            str(e.get("kind", ""))[:100]))
+    beats, modes, events = tuple(beats), tuple(modes), tuple(events)
+    warnings = tuple(str(w)[:1000] for w in _list(doc.get("warnings", []), f"{where}: warnings"))
+    fs = _number(_get(doc, "sample_rate_hz", where), f"{where}: sample_rate_hz", lo=0.0, strict=True)
+    dur = _number(_get(doc, "duration_s", where), f"{where}: duration_s", lo=0.0, strict=True)
     if series is None:
         return Evidence(sample_rate_hz=fs, duration_s=dur, rms_rate_rad_s=rms, peaks=peaks, beats=beats,
                         modes=modes, events=events, warnings=warnings)

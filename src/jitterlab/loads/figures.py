@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from jitterlab.constants import ARCSEC
+from jitterlab.io import literal_text
 
 __all__ = ["write_figures"]
 
@@ -53,7 +54,7 @@ def write_figures(result, directory) -> list[Path]:
         ax.legend(fontsize=7)
     fig.tight_layout()
     p = d / "fig21_tip_forces.png"
-    fig.savefig(p, dpi=110)
+    literal_text(fig).savefig(p, dpi=110)
     plt.close(fig)
     out.append(p)
     if "transition_rate" in ds:
@@ -67,7 +68,7 @@ def write_figures(result, directory) -> list[Path]:
         axes[0].set_title("Open-loop c.g. rates (paper Fig. 22 analogue)")
         fig.tight_layout()
         p = d / "fig22_transition_rates.png"
-        fig.savefig(p, dpi=110)
+        literal_text(fig).savefig(p, dpi=110)
         plt.close(fig)
         out.append(p)
         fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
@@ -81,7 +82,7 @@ def write_figures(result, directory) -> list[Path]:
         axes[0].set_title("Open-loop c.g. rates over the orbit: thermal bending + stick-slip (cf. paper Fig. 12)")
         fig.tight_layout()
         p = d / "fig12_orbit_rates.png"
-        fig.savefig(p, dpi=110)
+        literal_text(fig).savefig(p, dpi=110)
         plt.close(fig)
         out.append(p)
     fig, ax = plt.subplots(figsize=(9, 4))
@@ -97,7 +98,7 @@ def write_figures(result, directory) -> list[Path]:
         ax.legend(fontsize=7)
     fig.tight_layout()
     p = d / "slips_orbit.png"
-    fig.savefig(p, dpi=110)
+    literal_text(fig).savefig(p, dpi=110)
     plt.close(fig)
     out.append(p)
     return out

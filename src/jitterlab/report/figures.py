@@ -34,6 +34,7 @@ from collections.abc import Callable
 import numpy as np
 
 from jitterlab.constants import ARCSEC
+from jitterlab.io import literal_text
 
 __all__ = [
     "FIGURES",
@@ -66,7 +67,7 @@ def figure_png(fig, dpi: int = 90) -> bytes:
 
     FigureCanvasAgg(fig)
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    literal_text(fig).savefig(buf, format="png", dpi=dpi)
     return buf.getvalue()
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from jitterlab.io import atomic_path
+from jitterlab.io import atomic_path, literal_text
 
 __all__ = ["plot_mode_shapes"]
 
@@ -47,5 +47,5 @@ def plot_mode_shapes(csys, path, n: int = 6) -> None:
     fig.suptitle("Coupled solar-array modes (cf. paper Fig. 14); shapes scaled to 1 m")
     fig.tight_layout()
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, dpi=90, format="png")
+        literal_text(fig).savefig(tmp, dpi=90, format="png")
     plt.close(fig)

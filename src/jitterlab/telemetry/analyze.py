@@ -32,6 +32,7 @@ import numpy as np
 
 from jitterlab.constants import ARCSEC
 from jitterlab.errors import InputError
+from jitterlab.io import literal_text
 from jitterlab.pointing import AXES, jitter_metrics
 from jitterlab.telemetry import events as ev_mod
 from jitterlab.telemetry import modal_id, spectra
@@ -443,7 +444,7 @@ def write_figures(an: Analysis, outdir) -> list[Path]:
     written = []
     for name, fig in figs.items():
         with atomic_path(outdir / name) as tmp:
-            fig.savefig(tmp, dpi=100, format="png")
+            literal_text(fig).savefig(tmp, dpi=100, format="png")
         written.append(outdir / name)
     return written
 
@@ -474,6 +475,10 @@ def window_jitter(t, v2, v3, window: float) -> np.ndarray:
     return np.array(out)
 
 
+#: Longest Welch segment of the streaming analysis [samples] (8 MiB per axis as float64).
+STREAM_MAX_NPERSEG = 1 << 20
+
+
 def stream_summary(path, rate_unit: str = "rad/s", batch_rows: int = 1 << 18, seg_s: float = 512.0,
                    window: float = 60.0, requirement: float = 3.4e-8, n_peaks: int = 6) -> dict:
     """Bounded-memory analysis of a Parquet/CSV file with ``t, v1, v2, v3`` columns.
@@ -497,8 +502,15 @@ def stream_summary(path, rate_unit: str = "rad/s", batch_rows: int = 1 << 18, se
     if first is None or first["t"].size < 2:
         raise InputError(f"{path}: no data rows")
     dt = float(np.median(np.diff(first["t"])))
+    if not (np.isfinite(dt) and dt > 0 and np.isfinite(1.0 / dt)):
+        raise InputError(f"{path}: median sample spacing {dt:g} s; expected a positive, finite spacing")
     fs = 1.0 / dt
-    nperseg = int(round(seg_s * fs))
+    # Welch segments of seg_s, but no longer than STREAM_MAX_NPERSEG samples (memory bound; a
+    # faster record gets a coarser resolution, reported) and no shorter than 16
+    nperseg = int(min(max(round(seg_s * fs), 16), STREAM_MAX_NPERSEG))
+    if nperseg < round(seg_s * fs):
+        warnings.append(f"streaming mode: Welch segments of {nperseg} samples ({nperseg * dt:.3g} s) instead of "
+                        f"{seg_s:g} s at {fs:.6g} Hz (memory bound of {STREAM_MAX_NPERSEG} samples)")
     step = nperseg - nperseg // 2
     win = spectra._window(nperseg)
     bufs = {ax: np.empty(0) for ax in AXES}

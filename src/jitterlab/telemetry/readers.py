@@ -811,6 +811,15 @@ def file_columns(path) -> list[str]:
 def _guarded(batches, path: Path):
     """Iterate `batches`, turning a parser's failure in the middle of a file into an InputError."""
     it = iter(batches)
+    try:
+        yield from _guarded_items(it, path)
+    finally:
+        close = getattr(batches, "close", None)
+        if close is not None:  # the CSV chunk reader holds the file open
+            close()
+
+
+def _guarded_items(it, path: Path):
     while True:
         try:
             raw = next(it)

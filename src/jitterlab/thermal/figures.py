@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from jitterlab.io import literal_text
+
 __all__ = ["write_figures"]
 
 
@@ -47,7 +49,7 @@ def write_figures(result, directory, unshielded=None) -> list[Path]:
     def save(fig, name):
         p = d / f"{name}.png"
         fig.tight_layout()
-        fig.savefig(p, dpi=110)
+        literal_text(fig).savefig(p, dpi=110)
         plt.close(fig)
         paths.append(p)
 
