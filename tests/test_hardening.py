@@ -264,3 +264,68 @@ def test_deeply_nested_toml(tmp_path, capsys, text):
     _one_line_error(capsys, main(["sweep", str(spec)]), "nested too deeply")
     _one_line_error(capsys, main(["diagnose", str(_telemetry_csv(tmp_path / "t.csv")), "--catalog", str(sc)]),
                     "nested too deeply")
+
+
+# ------------------------------------------------------- every size bounded before work starts
+@pytest.mark.parametrize("value, word", [("1e12 s", "<= 86400"), ("1e5 s", "<= 86400"), ("80000 s", "control samples")])
+def test_simulation_duration_is_bounded(value, word):
+    from jitterlab.config import load_scenario
+
+    over = {"control.simulation_duration": value}
+    if word == "control samples":
+        over["control.sample_rate_hz"] = "200 Hz"  # 80 000 s x 200 Hz = 1.6e7 samples
+    with pytest.raises(InputError, match="simulation_duration") as exc:
+        load_scenario("hst-1990", overrides=over)
+    assert word in str(exc.value)
+
+
+@pytest.mark.parametrize("samples, word", [(10**12, "at most 100,000"), (1e12, "positive integer"),
+                                           (200_001, "at most 100,000")])
+def test_monte_carlo_samples_bounded(samples, word):
+    from jitterlab.sweep import load_spec
+
+    with pytest.raises(InputError, match=word):
+        load_spec({"monte_carlo": {"samples": samples, "params": {"orbit.albedo": {"dist": "uniform", "low": 0.2,
+                                                                                  "high": 0.3}}}})
+
+
+def test_grid_product_bounded():
+    from jitterlab.sweep import load_spec
+
+    grid = {f"orbit.k{i}": list(range(10)) for i in range(8)}  # 1e8 grid points
+    with pytest.raises(InputError, match="100,000,000 cases"):
+        load_spec({"grid": grid})
+
+
+@pytest.mark.parametrize("rate", ["inf", "nan", "-1", "1e9"])
+def test_simulate_rate_refused_before_the_chain_runs(tmp_path, capsys, monkeypatch, rate):
+    import jitterlab.chain
+
+    def no_chain(*a, **k):
+        raise AssertionError("the chain ran before the option was checked")
+
+    monkeypatch.setattr(jitterlab.chain, "run_chain", no_chain)
+    rc = main(["simulate-telemetry", "hst-1990", "--out", str(tmp_path / "t.csv"), "--rate-hz", rate])
+    _one_line_error(capsys, rc, "--rate-hz")
+    assert not list(tmp_path.iterdir())
+
+
+def test_unit_string_length_is_capped_and_not_echoed_whole():
+    from jitterlab.units import MAX_TEXT, to_si
+
+    for text in ("1 m" + " " * 40_000 + "s", "1 " + "m*" * 50_000 + "m", "x" * 1_000_000):
+        t0 = time.perf_counter()
+        with pytest.raises(InputError) as exc:
+            to_si(text, "m/s", "[orbit] altitude")
+        assert time.perf_counter() - t0 < 1.0  # refused by length, not parsed (was 11.7 s at 40 k spaces)
+        assert len(str(exc.value)) < 2 * MAX_TEXT + 100
+    # within the cap, runs of spaces inside the unit are still read
+    assert to_si("3 m" + " " * 150 + "/s", "m/s", "v") == 3.0
+
+
+def test_error_messages_echo_a_bounded_part_of_the_input(tmp_path, capsys):
+    sc = tmp_path / "long.toml"
+    sc.write_text(f'[orbit]\naltitude = "{"9" * 5000} parsecs"\n')
+    rc = main(["modes", str(sc)])
+    err = _one_line_error(capsys, rc, "altitude")
+    assert len(err) < 600

@@ -10,6 +10,7 @@ Offers
 to_si(value, unit, what)       one scalar (number or string) -> float in the SI unit `unit`
 to_si_array(values, unit, what) a sequence of such values -> ndarray
 dimension_name(unit)           human name of a unit's dimension ("length", "time", ...)
+MAX_TEXT                       longest "number unit" string accepted (characters)
 
 Temperature differences
 -----------------------
@@ -28,7 +29,11 @@ import numpy as np
 
 from jitterlab.errors import InputError
 
-__all__ = ["to_si", "to_si_array", "dimension_name"]
+__all__ = ["to_si", "to_si_array", "dimension_name", "MAX_TEXT"]
+
+#: Longest value string accepted: the longest unit a scenario needs ("2.5 Btu/(h*ft**2*degF)")
+#: is about 25 characters. Checked before any parsing, so the work per value is bounded.
+MAX_TEXT = 200
 
 _OFFSET_IN_COMPOUND = re.compile(r"(?<![A-Za-z_])deg(F|C)(?![A-Za-z_])")
 
@@ -63,15 +68,26 @@ def _registry():
     return ureg
 
 
-_NUMBER_THEN_UNIT = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+# Applied to stripped text: no pattern part can backtrack over a run of spaces (linear time).
+_NUMBER_THEN_UNIT = re.compile(r"([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)[ \t]*(.*)", re.DOTALL)
+
+
+def _short(value) -> str:
+    """repr of a user's value, at most about `MAX_TEXT` characters (messages never echo a whole input)."""
+    r = repr(value)
+    return r if len(r) <= MAX_TEXT else r[: MAX_TEXT - 5] + "...'"
 
 
 def _parse(text: str, what: str):
     ureg = _registry()
-    m = _NUMBER_THEN_UNIT.match(text)
+    if len(text) > MAX_TEXT:
+        raise InputError(f"{what}: a value string of {len(text):,} characters ({_short(text[:40])}...); expected "
+                         f"a number and a unit in at most {MAX_TEXT} characters")
+    m = _NUMBER_THEN_UNIT.fullmatch(text.strip())
     if m is None:
-        raise InputError(f"{what}: cannot read {text!r} as a number followed by a unit (e.g. '611 km')")
-    number, unit = float(m.group(1)), m.group(2) or "dimensionless"
+        raise InputError(f"{what}: cannot read {_short(text)} as a number followed by a unit (e.g. '611 km')")
+    # pint's tokenizer is quadratic in runs of spaces: collapse them first (linear)
+    number, unit = float(m.group(1)), " ".join(m.group(2).split()) or "dimensionless"
     if ("/" in unit or "*" in unit) and _OFFSET_IN_COMPOUND.search(unit):
         unit = _OFFSET_IN_COMPOUND.sub(lambda mm: "delta_deg" + mm.group(1), unit)
     try:
@@ -79,7 +95,7 @@ def _parse(text: str, what: str):
         # for offset units
         return ureg.Quantity(number, unit)
     except Exception as exc:  # pint raises several unrelated types for bad text
-        raise InputError(f"{what}: cannot read {text!r} as a number with units ({exc})") from None
+        raise InputError(f"{what}: cannot read {_short(text)} as a number with units ({str(exc)[:MAX_TEXT]})") from None
 
 
 def dimension_name(unit: str) -> str:
@@ -136,16 +152,16 @@ def to_si(value, unit: str, what: str) -> float:
         if q.dimensionality != target.dimensionality:
             got = str(q.dimensionality)
             raise InputError(
-                f"{what}: expected a {dimension_name(unit)} (e.g. in {unit}), got {value!r} "
+                f"{what}: expected a {dimension_name(unit)} (e.g. in {unit}), got {_short(value)} "
                 f"which is a {_DIMENSION_NAMES.get(got, got)}"
             )
         out = float(q.to(target).magnitude)
     else:
         raise InputError(
-            f"{what}: expected a number or a string with units ({unit}), got {type(value).__name__} {value!r}"
+            f"{what}: expected a number or a string with units ({unit}), got {type(value).__name__} {_short(value)}"
         )
     if not np.isfinite(out):
-        raise InputError(f"{what}: expected a finite value, got {value!r}")
+        raise InputError(f"{what}: expected a finite value, got {_short(value)}")
     return out
 
 
@@ -160,5 +176,5 @@ def to_si_array(values, unit: str, what: str) -> np.ndarray:
     array([1000.,    2.])
     """
     if isinstance(values, (str, bytes)) or not isinstance(values, Sequence | np.ndarray):
-        raise InputError(f"{what}: expected a list of values in {unit}, got {values!r}")
+        raise InputError(f"{what}: expected a list of values in {unit}, got {_short(values)}")
     return np.array([to_si(v, unit, f"{what}[{i}]") for i, v in enumerate(values)], dtype=float)

@@ -32,14 +32,20 @@ def register(app: typer.Typer) -> None:
         if out.suffix.lower() not in WRITERS:
             raise InputError(f"--out: unknown telemetry file type {out.suffix!r}; expected one of "
                              f"{', '.join(sorted(WRITERS))}")
-        if duration_s is not None and not duration_s > 0:
-            raise InputError(f"--duration-s: expected a positive duration, got {duration_s:g}")
-        if not rate_hz > 0:
-            raise InputError(f"--rate-hz: expected a positive rate, got {rate_hz:g}")
+        import math
+
+        if duration_s is not None and not (math.isfinite(duration_s) and duration_s > 0):
+            raise InputError(f"--duration-s: expected a positive, finite duration, got {duration_s:g}")
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise InputError(f"--rate-hz: expected a positive, finite rate, got {rate_hz:g}")
         if seed < 0:
             raise InputError(f"--seed: expected a non-negative integer, got {seed}")
         noise = TelemetryNoise(arw_deg_rt_h) if arw_deg_rt_h != 0 else None
         sc = load_scenario(scenario)
+        if sc.control is not None and rate_hz > sc.control.sample_rate_hz * (1 + 1e-9):
+            # checked again on the simulation's own rate; refused here before the chain runs
+            raise InputError(f"--rate-hz: expected at most the control rate {sc.control.sample_rate_hz:g} Hz, "
+                             f"got {rate_hz:g}")
         with progress(f"simulate {sc.name}", total=len(STAGES)) as advance:
             result = run_chain(sc, on_stage=lambda name: advance(1, description=f"stage: {name}"),
                                until="control")

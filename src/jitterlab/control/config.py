@@ -189,6 +189,13 @@ class ReferencePlantConfig:
             raise InputError(f"inertia: expected 9 values (3×3 row-major), got {len(self.inertia)}")
 
 
+#: Bounds on the closed-loop simulation, checked when the scenario is read: one day of flight
+#: (about 15 HST orbits), and 1e7 control samples (a day at 115 Hz; the history of one
+#: simulation then stays within a few GB).
+MAX_SIMULATION_DURATION_S = 86_400.0
+MAX_SIMULATION_STEPS = 10_000_000
+
+
 @dataclasses.dataclass(frozen=True)
 class ControlConfig:
     """The ``[control]`` table: what the control stage needs.
@@ -219,8 +226,10 @@ class ControlConfig:
     n_frequencies: int = param(4000, ge=50, le=200000, doc="points of the log frequency grid")
     max_flexible_modes: int = param(200, ge=0, doc="flexible modes kept from the modal model (lowest first)")
     simulate: bool = param(True, doc="run the closed-loop simulation of the active controller in the chain")
-    simulation_duration: float = param(0.0, unit="s", ge=0.0, doc="closed-loop simulation length [s] "
-                                       "(0: the loads' span, else one orbit, else 600 s)")
+    simulation_duration: float = param(0.0, unit="s", ge=0.0, le=MAX_SIMULATION_DURATION_S,
+                                       doc="closed-loop simulation length [s] "
+                                       "(0: the loads' span, else one orbit, else 600 s); at most one day, "
+                                       "and at most MAX_SIMULATION_STEPS control samples")
     nonlinear: bool = param(False, doc="simulate with the nonlinear elements (step-by-step path)")
     initial_state: str = param("equilibrium", choices=("equilibrium", "rest"),
                                doc="closed-loop simulation start: 'equilibrium' = the loop's fixed point "
@@ -238,6 +247,10 @@ class ControlConfig:
         if self.active not in self.controllers:
             raise InputError(f"active: expected one of the controllers ({', '.join(self.controllers)}), "
                              f"got {self.active!r}")
+        steps = self.simulation_duration * self.sample_rate_hz
+        if steps > MAX_SIMULATION_STEPS:
+            raise InputError(f"simulation_duration: {self.simulation_duration:g} s at {self.sample_rate_hz:g} Hz is "
+                             f"{steps:.3g} control samples; at most {MAX_SIMULATION_STEPS:.3g}")
         nyq = self.sample_rate_hz / 2.0
         for name, c in self.controllers.items():
             for i, f in enumerate(c.filters):
