@@ -329,3 +329,206 @@ def test_error_messages_echo_a_bounded_part_of_the_input(tmp_path, capsys):
     rc = main(["modes", str(sc)])
     err = _one_line_error(capsys, rc, "altitude")
     assert len(err) < 600
+
+
+# ---------------------------------------------------------------------------------- output
+_SLOW_WRITER = """
+import sys, time
+import jitterlab.telemetry.analyze as A
+real = A.write_figures
+def slow(an, outdir):
+    paths = real(an, outdir)
+    (outdir.parent / "analysis.json.part").write_text("half")
+    print("WRITING", flush=True)
+    time.sleep(60)
+    return paths
+A.write_figures = slow
+from jitterlab.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def _start_killable_analyze(tmp_path, tel, out):
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).resolve().parents[1] / "src"),
+                                                       os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.Popen([sys.executable, "-c", _SLOW_WRITER, "analyze", str(tel), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, text=True)
+    line = proc.stdout.readline()  # the figures are in the stage, the process is still writing
+    assert line.strip() == "WRITING", proc.stderr.read()
+    assert [p for p in tmp_path.iterdir() if ".partial-" in p.name]
+    return proc
+
+
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGHUP"])
+def test_signal_while_writing_leaves_no_partial_files(tmp_path, sig):
+    import signal
+
+    tel = _telemetry_csv(tmp_path / "tel.csv", n=600)
+    out = tmp_path / "out"
+    proc = _start_killable_analyze(tmp_path, tel, out)
+    proc.send_signal(getattr(signal, sig))
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 128 + getattr(signal, sig)
+    assert "Traceback" not in err and f"stopped by {sig}" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["tel.csv"]  # no out/, no .out.partial-*
+
+
+def test_killed_run_leaves_partials_that_the_next_run_removes(tmp_path, capsys):
+    import signal
+
+    tel = _telemetry_csv(tmp_path / "tel.csv", n=600)
+    out = tmp_path / "out"
+    proc = _start_killable_analyze(tmp_path, tel, out)
+    proc.send_signal(signal.SIGKILL)  # nothing can clean up after this one
+    proc.communicate(timeout=30)
+    assert [p for p in tmp_path.iterdir() if ".partial-" in p.name]
+    assert main(["analyze", str(tel), "--out", str(out)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "tel.csv"]
+    assert (out / "analysis.json").is_file() and not list(out.glob(".*"))
+
+
+def test_output_directory_holds_one_run_only(tmp_path, capsys):
+    """analyze into an earlier run's directory: the run's report and figures do not survive."""
+    from jitterlab.io import staged_directory
+
+    out = tmp_path / "out"
+    with staged_directory(out) as stage:
+        (stage / "figures").mkdir()
+        (stage / "figures" / "jitter.png").write_bytes(b"\x89PNG")
+        (stage / "summary.json").write_text("{}")
+        (stage / "report.html").write_text("<html>")
+    tel = _telemetry_csv(tmp_path / "tel.csv", n=600)
+    assert main(["analyze", str(tel), "--out", str(out)]) == 0
+    names = {p.relative_to(out).as_posix() for p in out.rglob("*")}
+    assert "analysis.json" in names and not names & {"summary.json", "report.html", "figures/jitter.png"}
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
+def test_output_directory_with_user_files_is_refused_before_work(tmp_path, capsys):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "thesis.tex").write_text("precious")
+    tel = _telemetry_csv(tmp_path / "tel.csv", n=600)
+    _one_line_error(capsys, main(["analyze", str(tel), "--out", str(out)]), "--out", "thesis.tex")
+    assert sorted(p.name for p in out.iterdir()) == ["thesis.tex"]
+
+
+def test_working_directory_is_never_replaced(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    tel = _telemetry_csv(tmp_path / "tel.csv", n=600)
+    _one_line_error(capsys, main(["analyze", str(tel), "--out", "."]), "--out", "working directory")
+    _one_line_error(capsys, main(["analyze", str(tel), "--out", ".."]), "--out")
+
+
+def test_written_files_have_ordinary_permissions(tmp_path):
+    from jitterlab.io import atomic_path, staged_directory, write_json
+
+    old = os.umask(0o022)
+    try:
+        write_json(tmp_path / "a.json", {"x": 1})
+        assert (tmp_path / "a.json").stat().st_mode & 0o777 == 0o644
+        (tmp_path / "b.txt").write_text("x")
+        os.chmod(tmp_path / "b.txt", 0o640)
+        with atomic_path(tmp_path / "b.txt") as tmp:
+            tmp.write_text("y")
+        assert (tmp_path / "b.txt").stat().st_mode & 0o777 == 0o640  # an existing file keeps its mode
+        with staged_directory(tmp_path / "out") as stage:
+            write_json(stage / "summary.json", {})
+            (stage / "figures").mkdir()
+            with atomic_path(stage / "figures" / "f.png") as tmp:
+                tmp.write_bytes(b"png")
+        out = tmp_path / "out"
+        assert out.stat().st_mode & 0o777 == 0o755
+        assert (out / "summary.json").stat().st_mode & 0o777 == 0o644
+        assert (out / "figures" / "f.png").stat().st_mode & 0o777 == 0o644
+    finally:
+        os.umask(old)
+
+
+@pytest.mark.parametrize("spec, word", [
+    ('scenario = "no-such-base"\n[grid]\n"orbit.beta" = ["0 deg"]\n', "scenario"),
+    ('[grid]\n"orbit.betta" = ["0 deg", "10 deg"]\n', "orbit.betta"),
+    ('[grid]\n"orbit.albedo" = [1.5, 2.5]\n', "orbit.albedo"),
+    ('[monte_carlo]\nsamples = 4\n[monte_carlo.params."orbit.albedo"]\ndist = "uniform"\nlow = 2\nhigh = 3\n',
+     "orbit.albedo"),
+])
+def test_sweep_whose_every_case_fails_is_refused_up_front(tmp_path, capsys, monkeypatch, spec, word):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "s.toml").write_text(spec)
+    rc = main(["sweep", "s.toml", "--workers", "1"])
+    err = _one_line_error(capsys, rc, word)
+    assert "every case would fail" in err or "scenario" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]  # no store, nothing marked done
+
+
+def test_sweep_with_some_failing_cases_still_runs():
+    """One bad corner of a grid is recorded, not refused (check_cases only refuses all-fail)."""
+    from jitterlab.sweep import check_cases, load_spec
+
+    check_cases(load_spec({"grid": {"orbit.albedo": [0.3, 1.5]}}))
+
+
+def _dask_children_after(args, tmp_path, signal_after=None):
+    """Run `jitterlab sweep` in a subprocess; return its exit code and the pids of every process
+    it started (Dask scheduler threads live in it; workers and nannies are its children)."""
+    import psutil
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(Path(__file__).resolve().parents[1] / "src"),
+                                                       os.environ.get("PYTHONPATH", "")]),
+               PYTHONWARNINGS="ignore")
+    proc = subprocess.Popen([sys.executable, "-m", "jitterlab", "sweep", *args], cwd=tmp_path, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen: set[int] = set()
+    t_end = time.monotonic() + 120
+    sent = False
+    while proc.poll() is None and time.monotonic() < t_end:
+        try:
+            seen |= {c.pid for c in psutil.Process(proc.pid).children(recursive=True)}
+        except psutil.NoSuchProcess:
+            break
+        if signal_after is not None and not sent and list((tmp_path).glob("*.sweep/case-*.parquet")):
+            proc.send_signal(signal_after)
+            sent = True
+        time.sleep(0.05)
+    out, err = proc.communicate(timeout=60)
+    deadline = time.monotonic() + 20
+    alive = set(seen)
+    while alive and time.monotonic() < deadline:
+        alive = {p for p in alive if psutil.pid_exists(p) and psutil.Process(p).status() != psutil.STATUS_ZOMBIE}
+        time.sleep(0.2)
+    return proc.returncode, seen, alive, err
+
+
+def test_sweep_leaves_no_dask_processes(tmp_path):
+    (tmp_path / "s.toml").write_text('name = "s"\n[grid]\n"orbit.beta" = ["0 deg", "10 deg"]\n')
+    rc, seen, alive, err = _dask_children_after(["s.toml", "--workers", "1"], tmp_path)
+    assert rc == 0, err
+    assert seen and not alive
+
+
+def test_sweep_stopped_by_sigterm_leaves_no_dask_processes(tmp_path):
+    import signal
+
+    (tmp_path / "s.toml").write_text('name = "s"\n[monte_carlo]\nsamples = 2000\n'
+                                     '[monte_carlo.params."orbit.albedo"]\ndist = "uniform"\nlow = 0.2\nhigh = 0.4\n')
+    rc, seen, alive, err = _dask_children_after(["s.toml", "--workers", "1"], tmp_path, signal_after=signal.SIGTERM)
+    assert rc == 128 + signal.SIGTERM, err
+    assert "Traceback" not in err
+    assert seen and not alive
+    store = tmp_path / "s.sweep"
+    assert not [p for p in store.iterdir() if p.name.startswith(".")]  # no temporaries
+
+
+@pytest.mark.parametrize("args, first", [
+    (["orbit", "--altitude-km", "abc", "--beta-deg", "0"], "--altitude-km"),
+    (["orbit", "--beta-deg", "0"], "--altitude-km"),
+    (["orbit", "--altitude-km", "600", "--beta-deg", "0", "--jsn"], "--jsn"),
+    (["analyze"], "FILE"),
+    (["reduce", "--mass"], "--mass"),
+    (["sweep", "s.toml", "--workers", "many"], "--workers"),
+])
+def test_usage_errors_are_one_line_naming_the_option(capsys, args, first):
+    rc = main(args)
+    err = _one_line_error(capsys, rc)
+    assert err.startswith(f"jitterlab: error: {first}"), err
+    assert "--help" in err

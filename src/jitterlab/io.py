@@ -1,60 +1,57 @@
-"""Small I/O helpers shared by the stages: atomic writes and JSON encoding.
+"""Small I/O helpers shared by the stages: atomic writes, whole-directory outputs, JSON encoding.
 
 Offers
 ------
 atomic_path(path)     context manager yielding a temporary path beside `path`, renamed onto it
-                      only if the block succeeds (nothing half-written on failure)
+                      only if the block succeeds (nothing half-written on failure); the file gets
+                      the permissions an ordinary write would give it
 staged_directory(dir) context manager yielding a private staging folder beside `dir`; on success
-                      every file in it is moved into `dir` (one atomic rename each), on failure
-                      nothing reaches `dir`
+                      the folder *replaces* `dir` as a whole (one atomic exchange where the
+                      system has it), so a directory holds one run only; on failure `dir` is left
+                      as it was
+check_output_dir(dir) refuse, before any work, an output directory that cannot be replaced
+remove_stale(folder)  remove the temporaries (``.NAME.partial-PID-*``, ``.NAME.tmp-PID-*``,
+                      ``.NAME.old-PID-*``) that a killed process left in `folder`
 write_json(path, obj) atomic JSON write (numpy scalars/arrays converted)
 to_jsonable(obj)      numpy/NaN-safe conversion for ``json.dumps`` (NaN/inf -> None)
-literal_text(fig)     make every text of a matplotlib figure literal (no mathtext), so that a
-                      ``$`` in a user's scenario, controller or channel name is drawn as written
+OUTPUT_NAMES          the entries a jitterlab command writes into an output directory
+
+Interrupted writes
+------------------
+Temporaries carry the writing process's id. A process stopped by SIGTERM or SIGHUP (the
+``jitterlab`` command turns both into an exception, see `jitterlab.cli.main`) removes its own on
+the way out; one killed outright leaves them, and the next write into the same place removes
+every temporary whose process no longer exists.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import errno
 import json
 import math
 import os
+import re
 import shutil
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["atomic_path", "staged_directory", "write_json", "to_jsonable", "literal_text"]
+__all__ = ["atomic_path", "staged_directory", "check_output_dir", "remove_stale", "write_json", "to_jsonable",
+           "literal_text", "OUTPUT_NAMES"]
 
+#: Entries a jitterlab command writes into an output directory (`staged_directory` replaces a
+#: directory holding nothing else; anything else in it is the user's and is never deleted).
+OUTPUT_NAMES = frozenset({"summary.json", "results.nc", "report.html", "figures", "analysis.json", "modes.json",
+                          "mode_shapes.png", "thermal.nc", "loads.nc", "control.nc"})
 
-@contextlib.contextmanager
-def atomic_path(path, suffix: str | None = None):
-    """Yield a temporary path in the same directory; `os.replace` it onto `path` on success.
-
-    The temporary file is removed if the block raises. Parent directories are created.
-
-    Examples
-    --------
-    >>> import tempfile, pathlib
-    >>> d = pathlib.Path(tempfile.mkdtemp())
-    >>> with atomic_path(d / "x.txt") as tmp:
-    ...     _ = tmp.write_text("hello")
-    >>> (d / "x.txt").read_text()
-    'hello'
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or path.suffix or ".tmp", dir=path.parent)
-    os.close(fd)
-    tmp = Path(tmp)
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-        raise
+_STALE_RE = re.compile(r"^\.(?P<name>.+)\.(?:partial|tmp|old)-(?P<pid>\d+)-")
+#: A temporary without a process id (older versions) is stale once it is this old [s].
+_LEGACY_STALE_S = 3600.0
+_LEGACY_RE = re.compile(r"^\.(?P<name>.+)\.partial-[a-z0-9_]{8}$")
 
 
 def _umask() -> int:
@@ -63,45 +60,236 @@ def _umask() -> int:
     return mask
 
 
-@contextlib.contextmanager
-def staged_directory(out_dir):
-    """Stage several output files, then move them all into `out_dir` only if the block succeeds.
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process: alive
+        return True
+    except OSError:
+        return True
+    return True
 
-    Yields a fresh folder on the same file system as `out_dir`; write every output there. On
-    success each file is renamed into `out_dir` (created if needed) with the usual permissions;
-    if the block raises, `out_dir` is left as it was. The staging folder is always removed.
+
+def remove_stale(folder, name: str | None = None) -> list[Path]:
+    """Remove temporaries left in `folder` by processes that no longer exist; return them.
+
+    Parameters
+    ----------
+    folder : path
+    name : str, optional
+        Only the temporaries of this entry (``.NAME.partial-...``); default: all.
+    """
+    folder = Path(folder)
+    removed = []
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return removed
+    now = time.time()
+    for e in entries:
+        if not e.name.startswith("."):
+            continue
+        m = _STALE_RE.match(e.name)
+        if m is not None:
+            stale = not _alive(int(m.group("pid")))
+        else:
+            m = _LEGACY_RE.match(e.name)
+            try:
+                stale = m is not None and now - e.stat(follow_symlinks=False).st_mtime > _LEGACY_STALE_S
+            except OSError:
+                stale = False
+        if not stale or (name is not None and m.group("name") != name):
+            continue
+        p = Path(e.path)
+        if e.is_dir(follow_symlinks=False):
+            shutil.rmtree(p, ignore_errors=True)
+        else:
+            with contextlib.suppress(OSError):
+                p.unlink()
+        removed.append(p)
+    return removed
+
+
+@contextlib.contextmanager
+def atomic_path(path, suffix: str | None = None, clean_stale: bool = False):
+    """Yield a temporary path in the same directory; `os.replace` it onto `path` on success.
+
+    The temporary file is removed if the block raises (including SIGTERM/SIGHUP under the
+    ``jitterlab`` command). Parent directories are created. The result has the mode an
+    ordinary write gives: an existing file's mode is kept, a new file gets 0666 & ~umask.
+
+    Parameters
+    ----------
+    path : path
+    suffix : str, optional
+        Suffix of the temporary (default: that of `path`).
+    clean_stale : bool
+        First remove the temporaries of `path` left by killed processes (one directory scan:
+        for single-file outputs, not for stores written file by file).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> with atomic_path(d / "x.txt") as tmp:
+    ...     _ = tmp.write_text("hello")
+    >>> (d / "x.txt").read_text(), oct((d / "x.txt").stat().st_mode & 0o777) == oct(0o666 & ~_umask())
+    ('hello', True)
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if clean_stale:
+        remove_stale(path.parent, path.name)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.tmp-{os.getpid()}-", suffix=suffix or path.suffix or ".tmp",
+                               dir=path.parent)
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        yield tmp
+        try:
+            mode = path.stat().st_mode & 0o7777
+        except FileNotFoundError:
+            mode = 0o666 & ~_umask()  # mkstemp makes 0600; a result gets what open() would give
+        os.chmod(tmp, mode)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+        raise
+
+
+def _replaceable(out_dir: Path) -> list[str]:
+    """Entries of an existing output directory that jitterlab did not write (empty: replaceable)."""
+    foreign = []
+    for e in os.scandir(out_dir):
+        if e.name not in OUTPUT_NAMES:
+            foreign.append(e.name)
+        elif e.name == "figures" and e.is_dir(follow_symlinks=False):
+            foreign += [f"figures/{f.name}" for f in os.scandir(e.path)
+                        if not (f.name.endswith(".png") and f.is_file(follow_symlinks=False))]
+        elif e.is_dir(follow_symlinks=False) or e.is_symlink():
+            foreign.append(e.name)
+    return sorted(foreign)
+
+
+def check_output_dir(out_dir, option: str = "--out") -> Path:
+    """Refuse an output directory that `staged_directory` could not replace; return its absolute path.
+
+    Call it before the work, so that a bad ``--out`` costs the user nothing.
 
     Raises
     ------
     InputError
-        If `out_dir` exists and is not a directory.
+        `out_dir` is a file, the working directory or one of its parents, or a directory holding
+        entries that no jitterlab command writes (they are the user's).
+    """
+    from jitterlab.errors import InputError
+
+    target = Path(os.path.abspath(out_dir))
+    if target.exists() and not target.is_dir():
+        raise InputError(f"{option}: {out_dir} exists and is not a directory")
+    cwd = Path.cwd()
+    if target == cwd or target in cwd.parents or target.parent == target:
+        raise InputError(f"{option}: {out_dir} is the working directory or contains it; the output directory is "
+                         "replaced as a whole, choose a new or empty one")
+    if target.is_dir():
+        try:
+            foreign = _replaceable(target)
+        except OSError as exc:
+            raise InputError(f"{option}: cannot read {out_dir} ({exc.strerror or exc})") from None
+        if foreign:
+            shown = ", ".join(foreign[:5]) + (" ..." if len(foreign) > 5 else "")
+            raise InputError(f"{option}: {out_dir} holds files that are not a jitterlab output ({shown}); the "
+                             "output directory is replaced as a whole: choose a new or empty one")
+    return target
+
+
+_RENAME_EXCHANGE = 2
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Atomically swap two paths (Linux renameat2 RENAME_EXCHANGE); False where unsupported."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    fn.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    at_fdcwd = -100
+    if fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.ENOSYS, errno.EINVAL, getattr(errno, "ENOTSUP", errno.EINVAL), errno.EPERM):
+        return False  # kernel or file system without the exchange: two renames instead
+    raise OSError(err, os.strerror(err), str(b))
+
+
+@contextlib.contextmanager
+def staged_directory(out_dir):
+    """Stage a whole output directory, then let it replace `out_dir` only if the block succeeds.
+
+    Yields a fresh folder on the same file system as `out_dir`; write every output there. On
+    success the folder takes the place of `out_dir` (created if absent, replaced as a whole if
+    it held an earlier output: one atomic exchange on Linux, two renames elsewhere), with the
+    permissions of an ordinary directory and files. If the block raises, `out_dir` is left as it
+    was. The staging folder (afterwards holding the previous output) is always removed, and
+    temporaries of killed earlier runs into the same place are removed first.
+
+    Raises
+    ------
+    InputError
+        If `out_dir` cannot be replaced (`check_output_dir`) or its parent cannot be created.
 
     Examples
     --------
     >>> import tempfile, pathlib
     >>> d = pathlib.Path(tempfile.mkdtemp()) / "out"
     >>> with staged_directory(d) as stage:
-    ...     _ = (stage / "a.txt").write_text("1")
-    >>> sorted(p.name for p in d.iterdir())
-    ['a.txt']
+    ...     _ = (stage / "summary.json").write_text("1")
+    >>> with staged_directory(d) as stage:
+    ...     _ = (stage / "analysis.json").write_text("2")
+    >>> sorted(p.name for p in d.iterdir())   # one run only: the earlier summary.json is gone
+    ['analysis.json']
     """
     from jitterlab.errors import InputError
 
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise InputError(f"--out: {out_dir} exists and is not a directory")
-    parent = out_dir.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=parent))
+    target = check_output_dir(out_dir)
+    parent = target.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"--out: cannot create {parent} ({exc.strerror or exc})") from None
+    remove_stale(parent, target.name)
+    try:
+        stage = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-{os.getpid()}-", dir=parent))
+    except OSError as exc:
+        raise InputError(f"--out: cannot write in {parent} ({exc.strerror or exc})") from None
     try:
         yield stage
-        rel = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
-        mode = 0o666 & ~_umask()  # mkdtemp/mkstemp files are private (0600); results get the usual mode
-        out_dir.mkdir(parents=True, exist_ok=True)
-        for r in rel:  # same file system: each move is an atomic rename
-            os.chmod(stage / r, mode)
-            (out_dir / r).parent.mkdir(parents=True, exist_ok=True)
-            os.replace(stage / r, out_dir / r)
+        mask = _umask()
+        for root, dirs, files in os.walk(stage):  # mkdtemp/mkstemp are private (0700/0600)
+            os.chmod(root, 0o777 & ~mask)
+            for f in files:
+                os.chmod(os.path.join(root, f), 0o666 & ~mask)
+        check_output_dir(target)  # the user may have put files in it meanwhile
+        if target.is_dir() and _exchange(stage, target):
+            pass  # stage now holds the previous output, removed below
+        elif target.is_dir():
+            old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-{os.getpid()}-", dir=parent))
+            os.replace(target, old / "previous")
+            try:
+                os.rename(stage, target)
+            except BaseException:
+                os.replace(old / "previous", target)  # put the earlier output back
+                raise
+            finally:
+                shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.rename(stage, target)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 

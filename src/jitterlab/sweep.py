@@ -561,9 +561,13 @@ def _open_store(store: Path, spec: SweepSpec, resume: bool) -> set[int]:
     """Prepare `store`; return the case ids already stored (only when resuming)."""
     from jitterlab.io import write_json
 
+    from jitterlab.io import remove_stale
+
     meta_path = store / _STORE_META
     if store.exists() and not store.is_dir():
         raise InputError(f"--out: {store} exists and is not a directory")
+    if store.is_dir():
+        remove_stale(store)  # temporaries of a sweep killed while storing a case
     if store.is_dir() and meta_path.is_file():
         try:
             meta = json.loads(meta_path.read_text(encoding="utf-8"))

@@ -3,14 +3,20 @@
 Each module in this package defines ``register(app)`` adding its commands to the Typer app;
 `main` discovers them, so a stage adds a command by adding a module (``cli/<stage>.py``).
 `main` is the only place that turns user errors (`jitterlab.errors.InputError`,
-`ConvergenceError`, click usage errors) into one line on stderr and exit code 2.
+`ConvergenceError`, click usage errors) into one line on stderr and exit code 2. It also turns
+SIGTERM and SIGHUP into an exception (`Terminated`) for the length of the command, so that every
+``finally`` runs -- temporaries are removed, Dask clusters closed -- before the process exits
+with 128 + the signal number (Ctrl-C: 130).
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import pkgutil
+import signal
 import sys
+import threading
 
 import click
 import typer
@@ -18,7 +24,75 @@ import typer
 from jitterlab._version import __version__
 from jitterlab.errors import ConvergenceError, InputError
 
-__all__ = ["app", "main", "build_app"]
+__all__ = ["app", "main", "build_app", "Terminated", "usage_error_line"]
+
+
+class Terminated(BaseException):
+    """SIGTERM or SIGHUP arrived during a command (a BaseException, like KeyboardInterrupt, so that
+    no ``except Exception`` swallows it)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated(signum)
+
+
+@contextlib.contextmanager
+def _signals_raise():
+    """SIGTERM/SIGHUP -> `Terminated` in the main thread for the block; previous handlers restored."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {}
+    for name in ("SIGTERM", "SIGHUP"):
+        sig = getattr(signal, name, None)
+        if sig is not None:
+            saved[sig] = signal.signal(sig, _raise_terminated)
+    try:
+        yield
+    finally:
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+
+
+def usage_error_line(exc) -> str:
+    """One line for a click usage error, naming the option (or argument) first.
+
+    Examples
+    --------
+    >>> import click
+    >>> usage_error_line(click.UsageError("No such command 'x'."))
+    "No such command 'x'."
+    """
+    param = getattr(exc, "param", None)
+    hint = getattr(exc, "param_hint", None)
+    name = None
+    if isinstance(hint, (list, tuple)):
+        name = " / ".join(str(h) for h in hint)
+    elif hint:
+        name = str(hint)
+    elif param is not None:
+        opts = [o for o in getattr(param, "opts", []) if o.startswith("-")]
+        name = max(opts, key=len) if opts else (getattr(param, "human_readable_name", None) or param.name).upper()
+    kind = type(exc).__name__
+    if kind == "NoSuchOption":
+        msg = f"{exc.option_name}: no such option"
+        if getattr(exc, "possibilities", None):
+            msg += f" (did you mean {', '.join(sorted(exc.possibilities))}?)"
+        return msg
+    if kind == "MissingParameter":
+        what = "argument" if getattr(param, "param_type_name", "") == "argument" else "option"
+        return f"{name}: missing {what}" if name else exc.format_message()
+    if kind == "BadOptionUsage" and getattr(exc, "option_name", None):
+        if "requires an argument" in exc.message or "requires" in exc.message and "argument" in exc.message:
+            return f"{exc.option_name}: expected a value after the option"
+        return f"{exc.option_name}: {exc.message}"
+    if kind in ("BadParameter", "BadOptionUsage", "BadArgumentUsage") and name:
+        return f"{name}: {exc.message}"
+    return exc.format_message()
 
 #: Order of commands in ``--help`` (modules not listed come after, alphabetically).
 COMMAND_ORDER = ["run", "scenarios", "orbit", "thermal", "modes", "reduce", "loads", "control",
@@ -76,27 +150,41 @@ def _click_flavours():
     def collect(name):
         return tuple(getattr(m.exceptions, name) for m in mods if hasattr(m.exceptions, name))
 
-    return collect("NoArgsIsHelpError"), collect("ClickException"), collect("Abort"), collect("Exit")
+    return (collect("NoArgsIsHelpError"), collect("UsageError"), collect("ClickException"), collect("Abort"),
+            collect("Exit"))
 
 
-_NO_ARGS, _CLICK_ERROR, _ABORT, _EXIT = _click_flavours()
+_NO_ARGS, _USAGE_ERROR, _CLICK_ERROR, _ABORT, _EXIT = _click_flavours()
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``jitterlab`` script; returns (and exits with) the exit code."""
     cmd = typer.main.get_command(app)
+    args = argv if argv is not None else sys.argv[1:]
     try:
-        rc = cmd.main(args=argv if argv is not None else sys.argv[1:], prog_name="jitterlab",
-                      standalone_mode=False)
+        with _signals_raise():
+            rc = cmd.main(args=args, prog_name="jitterlab", standalone_mode=False)
     except _NO_ARGS as exc:  # bare `jitterlab`
         click.echo(exc.ctx.get_help() if exc.ctx else str(exc))
         rc = 0
-    except _CLICK_ERROR as exc:
-        exc.show(file=sys.stderr)
+    except _USAGE_ERROR as exc:  # one line, naming the option, and where the help is
+        ctx = getattr(exc, "ctx", None)
+        where = ctx.command_path if ctx is not None else "jitterlab"
+        click.echo(f"jitterlab: error: {usage_error_line(exc)} (see '{where} --help')", err=True)
         rc = 2
-    except _ABORT:
-        click.echo("jitterlab: aborted", err=True)
-        rc = 1
+    except _CLICK_ERROR as exc:
+        click.echo(f"jitterlab: error: {exc.format_message()}", err=True)
+        rc = 2
+    except _ABORT:  # click turns Ctrl-C into Abort
+        click.echo("jitterlab: interrupted; nothing half-written was left", err=True)
+        rc = 130
+    except KeyboardInterrupt:
+        click.echo("jitterlab: interrupted; nothing half-written was left", err=True)
+        rc = 130
+    except Terminated as exc:
+        click.echo(f"jitterlab: stopped by {signal.Signals(exc.signum).name}; nothing half-written was left",
+                   err=True)
+        rc = 128 + exc.signum
     except (InputError, ConvergenceError) as exc:
         click.echo(f"jitterlab: error: {exc}", err=True)
         rc = 2

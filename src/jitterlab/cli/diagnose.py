@@ -65,7 +65,7 @@ def register(app: typer.Typer) -> None:
             from jitterlab.io import atomic_path
 
             try:
-                with atomic_path(html_out) as tmp:
+                with atomic_path(html_out, clean_stale=True) as tmp:
                     tmp.write_text(render_html(result), encoding="utf-8")
             except OSError as exc:
                 raise InputError(f"--html: cannot write {html_out} ({exc})") from None

@@ -59,7 +59,7 @@ def register(app: typer.Typer) -> None:
         }
         if out is not None:
             try:
-                with atomic_path(out) as tmp:
+                with atomic_path(out, clean_stale=True) as tmp:
                     with open(tmp, "wb") as fh:
                         np.savez(fh, K=cb.K, M=cb.M, boundary=cb.boundary,
                                  fixed_interface_frequencies_hz=cb.fixed_interface_frequencies_hz,

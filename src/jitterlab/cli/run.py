@@ -58,7 +58,8 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
     ----------
     result : jitterlab.chain.ChainResult
     out_dir : Path
-        Created if absent. Existing files of the same names are replaced; others are kept.
+        Created if absent, replaced as a whole if it holds an earlier output (one run per
+        directory); a directory holding other files is refused (`jitterlab.io.check_output_dir`).
     report : bool
         Also write ``figures/*.png`` and ``report.html``.
     diagnosis_html : str, optional
@@ -98,10 +99,10 @@ def register(app: typer.Typer) -> None:
         """Run the whole chain (orbit -> thermal -> loads -> structure -> control -> pointing)."""
         from jitterlab.chain import STAGES, analyze_run, diagnose_run, run_chain
         from jitterlab.config import load_scenario
-        from jitterlab.errors import InputError
 
-        if out.exists() and not out.is_dir():
-            raise InputError(f"--out: {out} exists and is not a directory")
+        from jitterlab.io import check_output_dir
+
+        check_output_dir(out)  # a directory it could not replace is refused before the chain runs
         sc = load_scenario(scenario)
         with progress(f"jitterlab run {sc.name}", total=len(STAGES) + 1) as advance:
             result = run_chain(sc, on_stage=lambda name: advance(1, description=f"stage: {name}"))

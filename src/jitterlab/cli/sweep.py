@@ -25,9 +25,10 @@ def register(app: typer.Typer) -> None:
     ):
         """Run a parameter sweep / Monte Carlo; every case is stored as soon as it finishes."""
         from jitterlab.errors import InputError
-        from jitterlab.sweep import load_spec, run_sweep
+        from jitterlab.sweep import check_cases, load_spec, run_sweep
 
         spec = load_spec(spec_file, where=str(spec_file))
+        check_cases(spec)  # a sweep whose every case would fail is refused before anything starts
         if workers < 1:
             raise InputError(f"--workers: expected a positive integer, got {workers}")
         if batch < 1:
