@@ -532,3 +532,34 @@ def test_usage_errors_are_one_line_naming_the_option(capsys, args, first):
     err = _one_line_error(capsys, rc)
     assert err.startswith(f"jitterlab: error: {first}"), err
     assert "--help" in err
+
+
+# ----------------------------------------------------------------------- options and times
+@pytest.mark.parametrize("args, word", [
+    (["--expected-hz", "nan"], "--expected-hz"), (["--expected-hz", "-1"], "--expected-hz"),
+    (["--expected-hz", "inf"], "--expected-hz"), (["--altitude-km", "600", "--noon-s", "nan"], "--noon-s"),
+    (["--noon-s", "5"], "--noon-s"), (["--window-s", "inf"], "--window-s"), (["--chunk-rows", "1000000000000"], "--chunk-rows"),
+])
+def test_analyze_numeric_options(tmp_path, capsys, args, word):
+    tel = _telemetry_csv(tmp_path / "tel.csv", n=600)
+    _one_line_error(capsys, main(["analyze", str(tel), *args]), word)
+
+
+def test_iso_time_outside_the_nanosecond_range_names_the_right_row(tmp_path, capsys):
+    """Year 1500 overflowed nanoseconds (wrapped) and the error named the next row."""
+    p = tmp_path / "y.csv"
+    p.write_text("time,v1,v2,v3\n2026-01-01T00:00:00Z,0,0,0\n2026-01-01T00:00:01Z,0,0,0\n"
+                 "1500-01-01T00:00:02Z,0,0,0\n2026-01-01T00:00:03Z,0,0,0\n")
+    _one_line_error(capsys, main(["analyze", str(p)]), "row 4", "1500-01-01T00:00:02Z", "before the previous")
+
+
+def test_old_and_far_iso_times_are_read_exactly(tmp_path):
+    from jitterlab.telemetry.readers import read_telemetry
+
+    for year in (1500, 2026, 9999):
+        p = tmp_path / f"y{year}.csv"
+        rows = "".join(f"{year}-06-01T00:00:{k:02d}.5Z,0,1e-7,0\n" for k in range(20))
+        p.write_text("time,v1,v2,v3\n" + rows)
+        tel = read_telemetry(p)
+        np.testing.assert_array_equal(tel.t, np.arange(20.0))
+        assert tel.epoch.startswith(f"{year}-06-01T00:00:00.5")

@@ -559,6 +559,9 @@ def _times(df: pd.DataFrame, source: str, row_offset: int) -> tuple[np.ndarray, 
         t = _numeric(df["t"], cols.get("t", "t"), source, row_offset)
         epoch = None
         name = cols.get("t", "t")
+
+        def label(i):
+            return f"{t[i]:.9g}"
     elif "time" in df.columns:
         name = cols.get("time", "time")
         col = df["time"]
@@ -575,13 +578,18 @@ def _times(df: pd.DataFrame, source: str, row_offset: int) -> tuple[np.ndarray, 
                 i = int(np.argmax(bad))
                 raise InputError(f"{source}: row {i + row_offset}, column {name!r}: expected an ISO-8601 UTC "
                                  f"time, got {s.iloc[i]!r}")
-        ns = ts.to_numpy(dtype="datetime64[ns]")
-        nat = np.isnat(ns)
+        # microseconds: +-290 000 years without overflow (nanoseconds wrap outside 1678..2262)
+        us = np.asarray(ts.dt.tz_convert(None) if getattr(ts.dt, "tz", None) is not None else ts,
+                        dtype="datetime64[us]")
+        nat = np.isnat(us)
         if np.any(nat):
             i = int(np.argmax(nat))
             raise InputError(f"{source}: row {i + row_offset}, column {name!r}: missing time")
-        t = (ns - ns[0]).astype("timedelta64[ns]").astype(np.int64) * 1e-9
-        epoch = str(pd.Timestamp(ns[0], tz="UTC").isoformat())
+        t = (us - us[0]).astype(np.int64) * 1e-6
+        epoch = np.datetime_as_string(us[0], unit="us") + "+00:00"
+
+        def label(i):
+            return np.datetime_as_string(us[i], unit="auto") + "Z"
     else:
         found = ", ".join(df.attrs.get("all_columns", list(df.columns))) or "none"
         raise InputError(f"{source}: missing time column: expected 't' (seconds) or 'time' (ISO-8601 UTC); "
@@ -592,12 +600,12 @@ def _times(df: pd.DataFrame, source: str, row_offset: int) -> tuple[np.ndarray, 
     d = np.diff(t)
     if np.any(d == 0):
         i = int(np.argmax(d == 0)) + 1
-        raise InputError(f"{source}: row {i + row_offset}, column {name!r}: repeated time {t[i]:.9g} "
+        raise InputError(f"{source}: row {i + row_offset}, column {name!r}: repeated time {label(i)} "
                          f"(same as row {i - 1 + row_offset}); expected strictly increasing times")
     if np.any(d < 0):
         i = int(np.argmax(d < 0)) + 1
-        raise InputError(f"{source}: row {i + row_offset}, column {name!r}: time {t[i]:.9g} is before the "
-                         f"previous row's {t[i - 1]:.9g}; expected times sorted in increasing order")
+        raise InputError(f"{source}: row {i + row_offset}, column {name!r}: time {label(i)} is before the "
+                         f"previous row's {label(i - 1)}; expected times sorted in increasing order")
     return t, epoch
 
 
