@@ -7,8 +7,6 @@ exactly (binary: bit for bit; text: to the 16 significant digits written).
 
 from __future__ import annotations
 
-import struct
-
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -16,6 +14,20 @@ import scipy.sparse as sp
 from jitterlab.cli import main
 from jitterlab.errors import InputError
 from jitterlab.structure.op4 import read_op4
+
+
+def _helper():
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("op4_files", Path(__file__).with_name("op4_files.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+_op4 = _helper()
+_fmt, _write_text, _write_binary = _op4.fmt, _op4.write_text, _op4.write_binary
 
 
 def _matrix(n=7, seed=0):
@@ -28,73 +40,6 @@ def _matrix(n=7, seed=0):
     a[:, 3] = a[3, :] = 0.0
     a[0, 5] = a[5, 0] = 0.0  # a hole inside a column: two strings in the sparse layouts
     return a
-
-
-def _fmt(x):
-    return f"{x:23.16E}"
-
-
-def _write_text(path, a, layout="dense", name="KAA", ntype=2):
-    n_rows, n_cols = a.shape
-    lines = [f"{n_cols:8d}{(-n_rows if layout == 'bigmat' else n_rows):8d}{6:8d}{ntype:8d}{name:<8s}1P,3E23.16"]
-
-    def values(v):
-        for k in range(0, len(v), 3):
-            lines.append("".join(_fmt(x) for x in v[k:k + 3]))
-
-    wper = 1 if ntype == 1 else 2
-    for c in range(n_cols):
-        nz = np.flatnonzero(a[:, c])
-        if nz.size == 0:
-            continue
-        if layout == "dense":
-            r0, r1 = nz[0], nz[-1]
-            lines.append(f"{c + 1:8d}{r0 + 1:8d}{r1 - r0 + 1:8d}")
-            values(a[r0:r1 + 1, c])
-            continue
-        strings = np.split(nz, np.flatnonzero(np.diff(nz) > 1) + 1)
-        if layout == "bigmat":
-            nw = sum(len(s) * wper + 2 for s in strings)
-        else:
-            nw = sum(len(s) * wper + 1 for s in strings)
-        lines.append(f"{c + 1:8d}{0:8d}{nw:8d}")
-        for s in strings:
-            if layout == "bigmat":
-                lines.append(f"{len(s) * wper + 1:8d}{s[0] + 1:8d}")
-            else:
-                lines.append(f"{(len(s) * wper + 1) * 65536 + s[0] + 1:d}")
-            values(a[s, c])
-    lines.append(f"{n_cols + 1:8d}{1:8d}{1:8d}")
-    lines.append(_fmt(1.0))
-    path.write_text("\n".join(lines) + "\n")
-    return path
-
-
-def _write_binary(path, a, layout="dense", endian="<", name="MAA"):
-    n_rows, n_cols = a.shape
-    out = bytearray()
-
-    def record(payload):
-        out.extend(struct.pack(endian + "i", len(payload)) + payload + struct.pack(endian + "i", len(payload)))
-
-    record(struct.pack(endian + "4i", n_cols, -n_rows if layout == "bigmat" else n_rows, 6, 2)
-           + f"{name:<8s}".encode())
-    for c in range(n_cols):
-        nz = np.flatnonzero(a[:, c])
-        if nz.size == 0:
-            continue
-        if layout == "dense":
-            r0, r1 = nz[0], nz[-1]
-            v = a[r0:r1 + 1, c]
-            record(struct.pack(endian + "3i", c + 1, r0 + 1, 2 * v.size) + v.astype(endian + "f8").tobytes())
-            continue
-        body = bytearray()
-        for s in np.split(nz, np.flatnonzero(np.diff(nz) > 1) + 1):
-            body += struct.pack(endian + "2i", 2 * len(s) + 1, s[0] + 1) + a[s, c].astype(endian + "f8").tobytes()
-        record(struct.pack(endian + "3i", c + 1, 0, len(body) // 4) + bytes(body))
-    record(struct.pack(endian + "3i", n_cols + 1, 1, 2) + struct.pack(endian + "d", 1.0))
-    path.write_bytes(bytes(out))
-    return path
 
 
 @pytest.mark.parametrize("layout", ["dense", "bigmat", "nonbigmat"])

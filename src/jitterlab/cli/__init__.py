@@ -157,9 +157,20 @@ def _click_flavours():
 _NO_ARGS, _USAGE_ERROR, _CLICK_ERROR, _ABORT, _EXIT = _click_flavours()
 
 
+_COMMAND = None
+
+
+def _command():
+    """The click command of `app`, built once per process (building it costs ~10 ms a call)."""
+    global _COMMAND
+    if _COMMAND is None:
+        _COMMAND = typer.main.get_command(app)
+    return _COMMAND
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``jitterlab`` script; returns (and exits with) the exit code."""
-    cmd = typer.main.get_command(app)
+    cmd = _command()
     args = argv if argv is not None else sys.argv[1:]
     try:
         with _signals_raise():

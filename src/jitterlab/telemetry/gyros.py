@@ -90,9 +90,11 @@ def read_gyro_axes(path) -> np.ndarray:
             toks = toks[1:]
         if len(toks) != 3 or len(nums) != 3:
             raise InputError(f"--gyro-axes {path}: line {lineno}: expected three numbers (V1 V2 V3 components "
-                             f"of a unit input axis), got {text!r}")
+                             f"of a unit input axis), got {text[:200]!r}")
         v = np.array([float(x) for x in toks])
-        nrm = float(np.linalg.norm(v))
+        # components of a unit vector are within [-1, 1]: anything else is refused before the norm
+        # (which would overflow for components near 1e154)
+        nrm = float(np.linalg.norm(v)) if np.all(np.abs(v) <= 2.0) else float("inf")
         if not np.all(np.isfinite(v)) or abs(nrm - 1.0) > 0.01:
             raise InputError(f"--gyro-axes {path}: line {lineno}: expected a unit vector, got length {nrm:.4g}")
         rows.append(v / nrm)
