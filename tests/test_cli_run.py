@@ -63,11 +63,13 @@ def test_failing_report_leaves_nothing(tmp_path, capsys, monkeypatch, orbit_only
     monkeypatch.setattr(jitterlab.report, "write_report", broken)
     out = tmp_path / "out"
     out.mkdir()
-    (out / "keep.txt").write_text("user file")
+    (out / "summary.json").write_text('{"earlier": "run"}')  # an earlier run's output
     rc = main(["run", "--out", str(out)])
-    assert rc == 2
+    err = capsys.readouterr().err
+    assert rc == 2 and "cannot render" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]          # no staging directory left
-    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]           # nothing half-written
+    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]       # nothing half-written
+    assert (out / "summary.json").read_text() == '{"earlier": "run"}'     # the earlier run intact
 
 
 def test_bad_scenario_and_out_are_user_errors(tmp_path, capsys, orbit_only):
