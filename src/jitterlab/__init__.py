@@ -1,6 +1,6 @@
 """jitterlab: spacecraft pointing jitter caused by flexible appendages.
 
-The stages of the chain, one module or sub-package each (see ../shared/DESIGN.md):
+The stages of the chain, one module or sub-package each (see docs/design.md):
 
 =============  ==================================================================
 orbit          circular orbit, beta angle, conical shadow (umbra/penumbra), fluxes

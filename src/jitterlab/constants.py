@@ -5,7 +5,7 @@ Values and their sources:
 - ``R_EARTH`` 6378.137 km, WGS-84 equatorial radius.
 - ``MU_EARTH`` 3.986004418e14 m^3/s^2, IERS/WGS-84 gravitational parameter.
 - ``SUN_ANGULAR_RADIUS`` 0.2666 deg, mean apparent solar radius at 1 au (Astronomical Almanac);
-  the value used in ../shared/reference/verification.md.
+  the value used in docs/reference/verification.md.
 - ``SOLAR_CONSTANT`` 1367 W/m^2, the 1990-era standard value (hst-parameters.md §4); the modern
   TSI is 1361 W/m^2. Scenarios may override it.
 - ``STEFAN_BOLTZMANN`` 5.670374419e-8 W/(m^2 K^4), CODATA 2018 (exact in SI 2019).

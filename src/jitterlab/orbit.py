@@ -40,7 +40,7 @@ component perpendicular to the Sun along +V2 at zero).
 
 References
 ----------
-- ../shared/reference/verification.md (orbit cases) and hst-parameters.md §5.1.
+- docs/reference/verification.md (orbit cases) and hst-parameters.md §5.1.
 - Gilmore, *Spacecraft Thermal Control Handbook*, 2nd ed., Aerospace Press 2002, App. (plate-to-
   sphere view factor).
 - The Astronomical Almanac, "low-precision formulas for the Sun" (accuracy ~0.01 deg, 1950-2050).
@@ -295,7 +295,7 @@ def eclipse_times(altitude: float, beta: float, *, r_earth: float = R_EARTH, mu:
 
     References
     ----------
-    ../shared/reference/verification.md, "Orbit: circular orbit, conical shadow".
+    docs/reference/verification.md, "Orbit: circular orbit, conical shadow".
 
     Examples
     --------

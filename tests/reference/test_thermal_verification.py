@@ -1,4 +1,4 @@
-"""Thermal cases of ../shared/reference/verification.md: the thin closed tube in sunlight and the
+"""Thermal cases of docs/reference/verification.md: the thin closed tube in sunlight and the
 crossed-strings view factors inside a tube.
 
 The worked case quotes R = 17 mm, h = 0.1 mm, α = 0.4, ε = 0.3 but not k, ρ, c. Its analytic

@@ -1,4 +1,4 @@
-"""Orbit cases of ../shared/reference/verification.md and hst-parameters.md §5.1.
+"""Orbit cases of docs/reference/verification.md and hst-parameters.md §5.1.
 
 The table of §5.1 (h = 611.2 km) gives the centre-line eclipse and sunlit durations to 0.01 min
 and one penumbra crossing to 0.01 s; `jitterlab orbit` must reproduce them to that rounding.

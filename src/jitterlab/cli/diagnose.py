@@ -16,7 +16,12 @@ def register(app: typer.Typer) -> None:
     def diagnose_cmd(
         file: Path = typer.Argument(..., help="Telemetry file (CSV, Parquet, HDF5, NetCDF) in the telemetry "
                                     "schema, or an 'analyze --json' document (.json)."),
-        catalog: str = typer.Option("hst", "--catalog", help="Built-in catalog name or path of a catalog TOML file."),
+        catalog: str | None = typer.Option(None, "--catalog", help="Built-in catalog name, path of a catalog TOML "
+                                           "file, or 'auto' (the appendages and coupled modes of --scenario); "
+                                           "default: 'auto' with --scenario, else 'hst'."),
+        scenario: str | None = typer.Option(None, "--scenario", help="The spacecraft the telemetry comes from "
+                                            "(built-in name or TOML path): its own appendages and modes make the "
+                                            "candidate sources."),
         telemetry: Path = typer.Option(None, "--telemetry", help="With a .json analyze document: the telemetry "
                                        "file it came from, for the time-domain tests."),
         rate_unit: str = typer.Option("rad/s", "--rate-unit", help="Unit of v1..v3 (e.g. deg/s)."),
@@ -35,7 +40,21 @@ def register(app: typer.Typer) -> None:
         """
         from jitterlab.diagnose import diagnose, evidence_from_analysis, evidence_from_file, load_catalog, read_series
 
-        cat = load_catalog(catalog)
+        if catalog is None:
+            catalog = "auto" if scenario is not None else "hst"
+        if catalog == "auto":
+            if scenario is None:
+                from jitterlab.errors import InputError
+
+                raise InputError("--catalog auto: needs --scenario NAME_OR_TOML (the spacecraft whose modes it uses)")
+            from jitterlab.config import load_scenario
+            from jitterlab.diagnose.catalog import catalog_from_scenario
+            from jitterlab.structure import run_stage as structure_stage
+
+            sc = load_scenario(scenario)
+            cat = catalog_from_scenario(sc, structure_stage(sc, {}))
+        else:
+            cat = load_catalog(catalog)
         axes = str(gyro_axes) if gyro_axes is not None else None
         if file.suffix.lower() == ".json":
             if not file.is_file():

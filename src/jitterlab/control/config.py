@@ -1,7 +1,7 @@
 """The ``[control]`` scenario table: controllers, sensors, actuators, reference plant.
 
 Every default below that is marked ``estimate=True`` is an engineering estimate (EST in
-../shared/reference/hst-parameters.md §2): the real HST PID gains, SAGA filters, sensor noise and
+docs/reference/hst-parameters.md §2): the real HST PID gains, SAGA filters, sensor noise and
 wheel limits were not found in any source reached. Parameters chosen so that the compensators
 meet the issue's targets (≥10 dB lower |S| at the disturbance frequencies, ≥6 dB gain margin,
 ≥30 deg phase margin) say so in their ``source``.

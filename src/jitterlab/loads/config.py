@@ -2,7 +2,7 @@
 blanket thermal data, and the drum and spreader-bar compensator mechanisms with their friction.
 
 Every default marked ``estimate=True`` is an engineering estimate (EST in
-../shared/reference/hst-parameters.md), not a measured or published value; the reasoning is in
+docs/reference/hst-parameters.md), not a measured or published value; the reasoning is in
 its ``source``. The friction levels in particular are not published anywhere reached here: they
 were chosen so that thermal growth over an orbit makes a handful of slips (the paper's
 "series of disturbances" through the orbital day), and are the first thing to vary in a sweep.

@@ -1,6 +1,6 @@
 """The ``[thermal]`` scenario table: BI-STEM boom cross-section, surfaces, contact, shield, solver.
 
-Every default is SI. Values marked EST are engineering estimates (../shared/reference/
+Every default is SI. Values marked EST are engineering estimates (docs/reference/
 hst-parameters.md says so for every BI-STEM thermal property: diameter, strip thickness,
 coating, contact conductance); PUB are quoted from the paper; DER derived from it.
 

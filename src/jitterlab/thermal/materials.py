@@ -19,7 +19,7 @@ Jacobian, so "stored + emitted = absorbed" closes to round-off every step.
 References
 ----------
 - NIST Cryogenic Material Properties, "304 Stainless (UNS S30400)": log10 k = Σ a_i (log10 T)^i,
-  log10 c_p = Σ b_i (log10 T)^i, both 4-300 K (coefficients in ../shared/reference/
+  log10 c_p = Σ b_i (log10 T)^i, both 4-300 K (coefficients in docs/reference/
   hst-parameters.md §4).
 - Incropera & DeWitt, *Fundamentals of Heat and Mass Transfer*, Table A.1, AISI 304:
   k = 14.9, 16.6 W/(m K) and c_p = 477, 515 J/(kg K) at 300, 400 K (used for the slope of the

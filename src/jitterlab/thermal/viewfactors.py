@@ -23,7 +23,7 @@ References
 - Hottel & Sarofim, *Radiative Transfer*, McGraw-Hill 1967, ch. 2 (crossed strings).
 - Modest, *Radiative Heat Transfer*, 3rd ed., §4.7 (crossed strings) and §5 (gray enclosures,
   Gebhart absorption factors).
-- ../shared/reference/verification.md: F_ij = (4/w) sin(Δ/2) sin²(w/4), F_ii = 1 − 2 sin(w/2)/w.
+- docs/reference/verification.md: F_ij = (4/w) sin(Δ/2) sin²(w/4), F_ii = 1 − 2 sin(w/2)/w.
 """
 
 from __future__ import annotations
