@@ -126,8 +126,10 @@ def test_full_builtin_scenario_runs_and_meets_its_checks(tmp_path, capsys, name)
         assert c["verdict"] == want, c
     if not declared:
         # no references: no verdicts, and the diagnosis names the scenario's own appendages
+        from jitterlab.diagnose.catalog import source_key
+
         top = doc["diagnosis"]["top_source"]
-        assert top in {n.replace("+", "plus_").replace("-", "minus_") for n in sc.spacecraft.appendages}, top
+        assert top in {source_key(n) for n in sc.spacecraft.appendages}, top
     assert "data:image/png;base64," in (out / "report.html").read_text()
     if name == "hst-1990":
         # Forensics on the run's own telemetry finds the lowest mode of each wing within 1 %

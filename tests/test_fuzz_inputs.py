@@ -262,8 +262,8 @@ def _build_hdf5(path, ops, other):
                     f.create_dataset(key, data=np.array([str(v).encode() for v in vals], dtype="S"))
                 else:
                     f.create_dataset(key, shape=(0,), dtype=float)
-            except (ValueError, TypeError, KeyError, OSError, AttributeError):
-                pass  # an operation that h5py refuses to build: skip it
+            except (ValueError, TypeError, KeyError, OSError, AttributeError, RuntimeError):
+                pass  # an operation that h5py refuses to build (e.g. a link over an existing name): skip it
 
 
 @_settings(N["hdf5"])

@@ -60,6 +60,7 @@ from jitterlab.errors import InputError
 __all__ = [
     "DiagnosisConfig",
     "catalog_from_scenario",
+    "source_key",
     "AXES",
     "TEMPORAL_SIGNATURES",
     "Band",
@@ -381,6 +382,19 @@ class DiagnosisConfig:
                          "modes (`catalog_from_scenario`); else a built-in catalog name or a TOML path")
 
 
+def source_key(appendage: str) -> str:
+    """The catalog identifier of an appendage's source: a leading sign spelled out, other
+    characters that are not letters or digits as '_'.
+
+    Examples
+    --------
+    >>> source_key("+V2"), source_key("-V2"), source_key("wing-minus")
+    ('plus_V2', 'minus_V2', 'wing_minus')
+    """
+    head = {"+": "plus_", "-": "minus_"}.get(appendage[:1], appendage[:1])
+    return head + "".join(c if c.isalnum() else "_" for c in appendage[1:])
+
+
 def catalog_from_scenario(scenario, structure) -> Catalog:
     """A catalog whose candidate sources are the scenario's own appendages (and its controller).
 
@@ -426,7 +440,7 @@ def catalog_from_scenario(scenario, structure) -> Catalog:
             continue
         kind = getattr(app, "kind", "")
         thermal = kind == "bistem_wing"
-        sources[name.replace("+", "plus_").replace("-", "minus_")] = {
+        sources[source_key(name)] = {
             "name": f"appendage {name} ({kind})",
             "description": "derived from the scenario's coupled modes",
             "bands": [{"low_hz": float(lo), "high_hz": float(hi), "axes": sorted(ax),

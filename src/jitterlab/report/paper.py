@@ -16,6 +16,7 @@ import dataclasses
 from collections.abc import Mapping
 
 __all__ = ["PaperCheck", "paper_checks", "format_band", "format_value", "checks_markdown", "parse_checks_markdown",
+           "update_checks_docs", "main",
            "CHECKS_BEGIN", "CHECKS_END"]
 
 #: Markers of the generated checks table in docs/paper-checks.md.
@@ -119,3 +120,43 @@ def parse_checks_markdown(text: str) -> dict:
         cells = [c.strip() for c in line.strip().strip("|").split(" | ")]
         out[(cells[0], cells[1])] = (cells[4], cells[6])
     return out
+
+
+def update_checks_docs(paths, summaries) -> None:
+    """Replace the generated checks table in each of `paths` (between `CHECKS_BEGIN` and
+    `CHECKS_END`) by the table of `summaries`."""
+    table = checks_markdown(summaries)
+    for p in paths:
+        with open(p, encoding="utf-8") as fh:
+            text = fh.read()
+        head, rest = text.split(CHECKS_BEGIN, 1)
+        tail = rest.split(CHECKS_END, 1)[1]
+        with open(p, "w", encoding="utf-8") as fh:
+            fh.write(head + table + tail)
+
+
+def main(argv=None) -> int:
+    """``python -m jitterlab.report.paper DOC [DOC ...]``: run every built-in scenario that
+    declares references and rewrite the checks table of each DOC (minutes: whole-chain runs)."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+
+    from jitterlab.config import builtin_scenarios, load_scenario
+
+    paths = list(sys.argv[1:] if argv is None else argv)
+    docs = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in builtin_scenarios():
+            if load_scenario(name).references is None:
+                continue
+            out = subprocess.run([sys.executable, "-m", "jitterlab", "run", name, "--json", "--out",
+                                  f"{tmp}/{name}"], capture_output=True, text=True, check=True).stdout
+            docs.append(json.loads(out))
+    update_checks_docs(paths, docs)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
