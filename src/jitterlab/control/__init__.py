@@ -1,4 +1,4 @@
-"""Pointing control: plant, controllers, loop analysis, closed-loop simulation (issue 6).
+"""Pointing control: plant, controllers, loop analysis, closed-loop simulation.
 
 For the chain: ``run_stage(scenario, upstream) -> ControlResult`` (``.summary`` is the
 ``jitterlab control --json`` document plus ``simulation{...}``; ``.dataset`` holds the loop
@@ -15,6 +15,7 @@ Offers
 ControlConfig, ControllerConfig, FilterConfig, SensorConfig, ActuatorConfig   the [control] table
 Plant, build_plant, reference_modal_model, effective_inertia, discretize_plant   the plant
 DiscreteController, design_controller, design_controllers, pid_gains      controllers
+lti_controller, read_lti_matrices          your own python-control LTI (per axis or MIMO)
 closed_loop, loop_transfer, loop_response, margins, analyze_controller    analysis
 simulate_closed_loop, detect_limit_cycle, sensor_noise                    simulation
 ControlResult, run_stage, control_summary                                 the chain stage
@@ -24,9 +25,11 @@ from jitterlab.control.analysis import (ClosedLoop, ControllerAnalysis, LoopResp
                                         analysis_grid_hz, analyze_controller, closed_loop, loop_response,
                                         loop_transfer, margins)
 from jitterlab.control.config import (ActuatorConfig, ControlConfig, ControllerConfig, FilterConfig,
-                                      GyroConfig, ReferenceModeConfig, ReferencePlantConfig, SensorConfig)
-from jitterlab.control.controllers import (DiscreteController, design_controller, design_controllers,
-                                           dipole_filter, pid_gains, resonant_filter)
+                                      GyroConfig, ReferenceModeConfig, ReferencePlantConfig, SensorConfig,
+                                      TransferFunctionConfig)
+from jitterlab.control.controllers import (DISCRETIZATION_METHODS, DiscreteController, design_controller,
+                                           design_controllers, dipole_filter, lti_controller, pid_gains,
+                                           read_lti_matrices, resonant_filter)
 from jitterlab.control.plant import (DiscretePlant, Plant, build_plant, discretize_plant, effective_inertia,
                                      reference_modal_model)
 from jitterlab.control.sensors import gyro_rates, quantize, saturate, sensor_noise
@@ -35,10 +38,10 @@ from jitterlab.control.stage import ControlResult, control_summary, modal_model_
 
 __all__ = [
     "ActuatorConfig", "ControlConfig", "ControllerConfig", "FilterConfig", "GyroConfig",
-    "ReferenceModeConfig", "ReferencePlantConfig", "SensorConfig",
+    "ReferenceModeConfig", "ReferencePlantConfig", "SensorConfig", "TransferFunctionConfig",
     "Plant", "DiscretePlant", "build_plant", "discretize_plant", "effective_inertia", "reference_modal_model",
     "DiscreteController", "design_controller", "design_controllers", "dipole_filter", "pid_gains",
-    "resonant_filter",
+    "resonant_filter", "lti_controller", "read_lti_matrices", "DISCRETIZATION_METHODS",
     "ClosedLoop", "ControllerAnalysis", "LoopResponse", "Margins", "analysis_grid_hz", "analyze_controller",
     "closed_loop", "loop_response", "loop_transfer", "margins",
     "LimitCycle", "detect_limit_cycle", "sensor_noise", "simulate_closed_loop", "gyro_rates", "quantize",

@@ -15,6 +15,21 @@ Margins, margins            gain / phase / disk margins from a loop-gain functio
 analysis_grid_hz            log grid with points clustered at the modes and disturbances
 ControllerAnalysis, analyze_controller   everything above for one controller and its summary
 
+Margins of a high-order discrete loop: use the frequency response
+----------------------------------------------------------------------
+The loop gain of a flexible spacecraft is of high order (2 states per mode plus the controller:
+168 states for hst-1990) with poles and zeros a hair inside the unit circle (lightly damped
+modes sampled at 40 Hz: |z| ≈ 1 − ζωT). ``control.margin(loop_transfer(...))`` converts it to a
+transfer function and finds the crossovers as roots of polynomials of that order in z; the
+coefficients lose all precision and the answer is nonsense (GM 0.4 dB, PM −6° for hst-1990).
+`margins` instead evaluates the loop gain on a frequency grid from the modal form and the
+controller's state space and refines each crossover with Brent's method; python-control's
+frequency-response path gives the same numbers::
+
+    f = analysis.response.f_hz
+    L = analysis.response.loop[:, 1]                              # axis V2
+    control.stability_margins(control.frd(L, 2 * np.pi * f))      # GM (linear), PM [deg], ...
+
 References
 ----------
 - Foster et al. 1995, Figs. 23-25 (closed-loop frequency responses about V2).
@@ -31,7 +46,7 @@ import numpy as np
 import scipy.optimize
 
 from jitterlab.control.config import AXES, ControlConfig
-from jitterlab.control.controllers import DiscreteController, pid_gains
+from jitterlab.control.controllers import DiscreteController
 from jitterlab.control.plant import DiscretePlant
 from jitterlab.errors import InputError
 
@@ -214,25 +229,12 @@ class LoopResponse:
     load_to_los: np.ndarray
 
 
-def _controller_axis_response(controller: DiscreteController, z):
-    kp, kd, ki = pid_gains(controller.config)
-    dt = controller.dt
-    integ = ki * dt / 2.0 * (z + 1.0) / (z - 1.0)
-    kth = np.empty((len(z), 3), dtype=complex)
-    kom = np.empty((len(z), 3), dtype=complex)
-    for i in range(3):
-        sh = controller.shaping_response(i, z).reshape(-1)
-        J = controller.gains[i, 0] / kp if kp > 0 else 0.0
-        kth[:, i] = -J * sh * (kp + integ)
-        kom[:, i] = -J * sh * kd
-    return kth, kom
-
-
 def loop_response(dplant: DiscretePlant, controller: DiscreteController, f_hz,
                   disturbances: bool = True) -> LoopResponse:
     """Loop gains, sensitivities and disturbance-to-attitude responses on `f_hz`.
 
-    Computed from the modal form (2×2 per mode) and the per-axis controller transfer functions,
+    Computed from the modal form (2×2 per mode) and the controller's own state-space response
+    (`DiscreteController.frequency_response`: per-axis or MIMO, designed or the user's LTI),
     so the cost is linear in the number of modes. With ``disturbances=False`` the load
     responses are skipped (``load_to_los`` is then empty).
     """
@@ -246,8 +248,9 @@ def loop_response(dplant: DiscretePlant, controller: DiscreteController, f_hz,
     Pom = (R[None, :, :] * gv[:, None, :]) @ RgT
     Qth = (R[None, :, :] * gq[:, None, :]) @ F.T
     Qom = (R[None, :, :] * gv[:, None, :]) @ F.T
-    kth, kom = _controller_axis_response(controller, z)
-    Lfull = -(kth[:, :, None] * Pth + kom[:, :, None] * Pom)  # (nf, 3, 3), L = −K P
+    K = controller.frequency_response(z)  # (nf, 3, 6): τ = K [θ; ω]
+    kth, kom = K[:, :, :3], K[:, :, 3:]
+    Lfull = -(kth @ Pth + kom @ Pom)  # (nf, 3, 3), L = −K P
     loop = np.empty((len(z), 3), dtype=complex)
     for i in range(3):
         r = [j for j in range(3) if j != i]
@@ -258,7 +261,7 @@ def loop_response(dplant: DiscretePlant, controller: DiscreteController, f_hz,
         loop[:, i] = Lfull[:, i, i] - np.einsum("fj,fj->f", Lir, sol)
     Sfull = np.linalg.inv(np.eye(3) + Lfull)
     torque_to_los = Pth @ Sfull
-    Mw = kth[:, :, None] * Qth + kom[:, :, None] * Qom
+    Mw = kth @ Qth + kom @ Qom
     load_to_los = Pth @ (Sfull @ Mw) + Qth
     return LoopResponse(f_hz=f_hz, loop=loop, sensitivity=1.0 / (1.0 + loop),
                         torque_to_los=torque_to_los, load_to_los=load_to_los)
@@ -412,11 +415,20 @@ def analyze_controller(dplant: DiscretePlant, controller: DiscreteController, cf
                        f_hz=None) -> ControllerAnalysis:
     """Stability, loop-at-a-time margins and sensitivities of one controller.
 
+    Works for any `DiscreteController` (designed PID, the user's `lti_controller`, per axis or
+    MIMO): the responses come from the controller's state-space matrices. A margin is ``inf``
+    only when the loop gain has no such crossover on the analysis grid (f_min_hz up to 0.999 ×
+    Nyquist), never because the controller could not be analysed: that raises.
+
     Raises
     ------
     InputError
-        If the design does not stabilise the plant (see `closed_loop`).
+        If the design does not stabilise the plant (see `closed_loop`), the controller runs at
+        another rate, has a direct feedthrough, or its loop gain is not finite on the grid.
     """
+    if not isinstance(controller, DiscreteController):
+        raise InputError(f"controller: expected a DiscreteController (see lti_controller for a python-control "
+                         f"system), got {type(controller).__name__}")
     cl = closed_loop(dplant, controller)
     nyq = 0.5 / dplant.dt
     fd = np.asarray(cfg.disturbance_frequencies_hz, dtype=float)
@@ -424,6 +436,11 @@ def analyze_controller(dplant: DiscretePlant, controller: DiscreteController, cf
         f_hz = analysis_grid_hz(cfg.f_min_hz, 0.999 * nyq, cfg.n_frequencies, extra_hz=fd,
                                 modes_hz=dplant.plant.omega / (2 * np.pi), zetas=dplant.plant.zeta)
     resp = loop_response(dplant, controller, f_hz)
+    bad = ~np.all(np.isfinite(resp.loop), axis=1)
+    if np.any(bad):
+        raise InputError(f"controller {controller.name!r}: the loop gain is not finite at "
+                         f"{f_hz[np.argmax(bad)]:.6g} Hz (a pole on the unit circle inside the analysis "
+                         "band); its margins cannot be computed")
     mg = {}
     for i, ax in enumerate(AXES):
         fn = (lambda f, i=i: loop_response(dplant, controller, np.atleast_1d(f), disturbances=False).loop[:, i])
@@ -461,7 +478,9 @@ def analyze_controller(dplant: DiscretePlant, controller: DiscreteController, cf
         "closed_loop_spectral_radius": cl.spectral_radius,
         "meets_margin_requirements": bool(abs(gm) >= cfg.requirement_gain_margin_db
                                           and pm >= cfg.requirement_phase_margin_deg),
-        "description": controller.config.description,
+        "description": controller.description,
+        "kind": "pid" if controller.axis_shaping else "lti",
+        "mimo": controller.is_mimo,
         "axes": axes,
     }
     return ControllerAnalysis(name=controller.name, closed_loop=cl, margins=mg, response=resp,

@@ -9,7 +9,9 @@ meet the issue's targets (≥10 dB lower |S| at the disturbance frequencies, ≥
 Offers
 ------
 ControlConfig         the ``[control]`` table
-ControllerConfig      one named controller: PID per axis + roll-off + augmentation filters
+ControllerConfig      one named controller: PID per axis + roll-off + augmentation filters, or
+                      (``kind = "lti"``) the user's own LTI compensator
+TransferFunctionConfig   one axis's K(s) or K(z) coefficients (``kind = "lti"``)
 FilterConfig          one gain-augmentation (disturbance-rejection) filter
 SensorConfig          gyro and FGS noise and quantisation
 ActuatorConfig        reaction-wheel torque limit, bandwidth, quantisation, friction
@@ -43,6 +45,7 @@ __all__ = [
     "ReferencePlantConfig",
     "ReferenceModeConfig",
     "GyroConfig",
+    "TransferFunctionConfig",
     "AXES",
 ]
 
@@ -83,6 +86,27 @@ class FilterConfig:
 
 
 @dataclasses.dataclass(frozen=True)
+class TransferFunctionConfig:
+    """One axis's compensator K as polynomial coefficients (highest power first).
+
+    In s (``domain = "s"``, SI: s in 1/s) or in z (``domain = "z"``, at the control rate); from
+    the attitude θ_i [rad] to the torque [N·m] in the negative-feedback convention τ = −K·θ
+    (python-control ``feedback(P, K)``); the inertia is part of K.
+    """
+
+    num: tuple[float, ...] = param(doc="numerator coefficients, highest power first")
+    den: tuple[float, ...] = param(doc="denominator coefficients, highest power first")
+
+    def __post_init__(self):
+        if not self.num or not any(self.num):
+            raise InputError("num: expected at least one non-zero coefficient")
+        if not self.den or not any(self.den):
+            raise InputError("den: expected at least one non-zero coefficient")
+        if len(self.den) > 201 or len(self.num) > 201:
+            raise InputError("num/den: at most 201 coefficients (order 200)")
+
+
+@dataclasses.dataclass(frozen=True)
 class ControllerConfig:
     """A named pointing controller: PID per axis at the control rate + filters.
 
@@ -106,6 +130,33 @@ class ControllerConfig:
                                    source="EST: Butterworth")
     filters: tuple[FilterConfig, ...] = param((), doc="gain-augmentation filters")
     description: str = param("", doc="one line shown in listings")
+    kind: str = param("pid", choices=("pid", "lti"),
+                      doc="'pid': the PID + filters above; 'lti': the user's own LTI compensator given by "
+                          "transfer_functions or matrices (the PID keys are then unused)")
+    transfer_functions: dict[str, TransferFunctionConfig] = dataclasses.field(
+        default_factory=lambda: types.MappingProxyType({}),
+        metadata={"doc": "kind 'lti': K per axis, keys V1, V2, V3 or 'all' (θ_i -> τ_i)", "unit": None})
+    matrices: str = param("", doc="kind 'lti': a .npz (no pickle) or .json file with A, B, C, D of a MIMO "
+                              "K (3 outputs τ_V1..3 [N·m]; 3 inputs θ_V1..3 [rad] or 6 with ω_V1..3 "
+                              "[rad/s]), relative to the scenario file's folder")
+    domain: str = param("s", choices=("s", "z"), doc="kind 'lti': 's' = continuous, discretised at the "
+                        "control rate with `discretization`; 'z' = discrete at the control rate")
+    discretization: str = param("tustin", choices=("tustin", "zoh", "foh", "matched", "backward_diff", "euler"),
+                                doc="kind 'lti', domain 's': continuous-to-discrete method")
+    prewarp_hz: float | None = param(None, unit="Hz", gt=0.0, doc="kind 'lti': Tustin prewarping frequency [Hz]")
+
+    def __post_init__(self):
+        if self.kind == "lti":
+            if bool(self.transfer_functions) == bool(self.matrices):
+                raise InputError("kind 'lti': expected exactly one of transfer_functions or matrices")
+            if self.filters:
+                raise InputError("kind 'lti': filters apply to the PID only; put them into the LTI compensator")
+            keys = set(self.transfer_functions)
+            if keys and not (keys == {"all"} or keys == set(AXES)):
+                raise InputError(f"transfer_functions: expected the keys V1, V2, V3 or the one key 'all', "
+                                 f"got {', '.join(sorted(keys))}")
+        elif self.transfer_functions or self.matrices:
+            raise InputError("transfer_functions / matrices: only with kind = 'lti'")
 
 
 @dataclasses.dataclass(frozen=True)

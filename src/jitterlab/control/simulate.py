@@ -103,6 +103,7 @@ def _lin_kernel(a00, a01, a10, a11, g0, g1, r0, r1, r2, Ac, Bc, Cc, loads, phiL,
     n = a00.shape[0]
     k = loads.shape[1]
     gf = np.empty(n)
+    nb = Ac.shape[0]
     nc = Ac.shape[1]
     xc2 = np.empty(nc)
     y = np.empty(6)
@@ -124,17 +125,21 @@ def _lin_kernel(a00, a01, a10, a11, g0, g1, r0, r1, r2, Ac, Bc, Cc, loads, phiL,
             y[3 + a] = co[a] + n_om[s, a]
         for a in range(3):
             acc = 0.0
-            for j in range(nc):
-                acc += Cc[a, j] * xc[a, j]
+            for b in range(nb):
+                for j in range(nc):
+                    acc += Cc[b, a, j] * xc[b, j]
             u[a] = acc
             tau[s, a] = acc
+        for b in range(nb):
             for j in range(nc):
-                acc = Bc[a, j, 0] * y[a] + Bc[a, j, 1] * y[3 + a]
+                acc = 0.0
+                for c in range(6):
+                    acc += Bc[b, j, c] * y[c]
                 for l in range(nc):
-                    acc += Ac[a, j, l] * xc[a, l]
+                    acc += Ac[b, j, l] * xc[b, l]
                 xc2[j] = acc
             for j in range(nc):
-                xc[a, j] = xc2[j]
+                xc[b, j] = xc2[j]
         u0 = u[0] + dtau[s, 0]
         u1 = u[1] + dtau[s, 1]
         u2 = u[2] + dtau[s, 2]
@@ -192,7 +197,8 @@ def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads
     """The linear closed loop, exploiting the plant's modal structure.
 
     The exactly discretised plant is diagonal in its modes (2×2 blocks, `DiscretePlant`), and
-    the loop closes only through the three torques (the controller is block diagonal per axis).
+    the loop closes only through the three torques (the controller: independent state blocks,
+    `DiscreteController.blocks`, three per-axis ones or one MIMO block).
     So one step costs O(n·k) for the loads' generalised force f = Φ_loadsᵀF (skipping loads that
     are zero at that step), O(n) for the modes and O(n_c²) for the controller, instead of the
     O((2n + n_c)² + (2n + n_c)·k) of a dense state-space step.
@@ -207,13 +213,13 @@ def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads
     theta, omega, tau : ndarray (N, 3)
         Attitude [rad], rate [rad/s] and actuator torque [N·m] (the controller's command).
     """
-    Ac, Bc, Cc = (np.ascontiguousarray(x) for x in controller.axis_blocks())
+    Ac, Bc, Cc, _ = (np.ascontiguousarray(x) for x in controller.blocks())
     P = dplant.plant
     R = np.ascontiguousarray(P.phi_rot)
     N = loads.shape[0]
     n = P.n_modes
     if x0 is None:
-        q, v, xc = np.zeros(n), np.zeros(n), np.zeros((3, Ac.shape[1]))
+        q, v, xc = np.zeros(n), np.zeros(n), np.zeros(Ac.shape[:2])
     else:
         q, v, xc = x0.q.copy(), x0.v.copy(), x0.xc.copy()
     Ad, gm = dplant.Ad, dplant.gamma
@@ -240,7 +246,10 @@ def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th
     q = q0.copy()
     v = v0.copy()
     xc = xc0.copy()
+    nb = Ac.shape[0]
     xc2 = np.zeros(nc)
+    sats = np.zeros(3, dtype=np.int64)
+    cmd = np.zeros(3)
     W = wheel0.copy()
     th = np.zeros((N, 3))
     om = np.zeros((N, 3))
@@ -268,34 +277,42 @@ def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th
         for a in range(3):
             # controller output (strictly proper: from the state), then the actuator
             c = 0.0
-            for j in range(nc):
-                c += Cc[a, j] * xc[a, j]
+            for b in range(nb):
+                for j in range(nc):
+                    c += Cc[b, a, j] * xc[b, j]
             if lsb_tau > 0.0:
                 c = lsb_tau * np.round(c / lsb_tau)
-            sat = 0
+            sats[a] = 0
             if c > tau_max:
                 c = tau_max
-                sat = 1
+                sats[a] = 1
             elif c < -tau_max:
                 c = -tau_max
-                sat = -1
+                sats[a] = -1
+            cmd[a] = c
+        for b in range(nb):
             for j in range(nc):
-                acc = Bc[a, j, 0] * y[a] + Bc[a, j, 1] * y[3 + a]
+                acc = 0.0
+                for cc in range(6):
+                    acc += Bc[b, j, cc] * y[cc]
                 for l in range(nc):
-                    acc += Ac[a, j, l] * xc[a, l]
+                    acc += Ac[b, j, l] * xc[b, l]
                 xc2[j] = acc
-            i0 = integ[a]
-            if sat != 0 and i0 >= 0:
+            i0 = integ[b]
+            # a block with an integrator is a per-axis PID block: block b drives axis b
+            if i0 >= 0 and sats[b] != 0:
                 # anti-windup by conditional integration: hold the integrator when its step
                 # would drive the torque further into the limit. The integrator state
                 # accumulates B[0,0]·θ and the law is τ = −J K_i ∫θ, so its torque moves with
                 # −sign(B[0,0]) times its step.
-                step = xc2[i0] - xc[a, i0]
-                push = step * (-1.0 if Bc[a, i0, 0] > 0 else 1.0)
-                if push * sat > 0:
-                    xc2[i0] = xc[a, i0]
+                step = xc2[i0] - xc[b, i0]
+                push = step * (-1.0 if Bc[b, i0, b] > 0 else 1.0)
+                if push * sats[b] > 0:
+                    xc2[i0] = xc[b, i0]
             for j in range(nc):
-                xc[a, j] = xc2[j]
+                xc[b, j] = xc2[j]
+        for a in range(3):
+            c = cmd[a]
             f = 0.0
             if fric > 0.0:
                 f = fric * np.tanh(W[a] / fric_eps)
@@ -332,15 +349,15 @@ def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, lo
     -------
     theta, omega, tau, wheel_speed : ndarray (N, 3)
     """
-    Ac, Bc, Cc = (np.ascontiguousarray(x) for x in controller.axis_blocks())
-    has_int = controller.config.integral_ratio > 0 and anti_windup
-    integ = np.full(3, 0 if has_int else -1, dtype=np.int64)  # the integrator is each block's state 0
+    Ac, Bc, Cc, integ = (np.ascontiguousarray(x) for x in controller.blocks())
+    if not anti_windup:
+        integ = np.full_like(integ, -1)
     act = actuators if actuators is not None else ActuatorConfig(torque_limit=np.inf)
     sen = sensors if sensors is not None else SensorConfig(gyro_arw=0.0, fgs_noise=0.0)
     fric_eps = 1e-3  # rad/s: regularisation of sign(Ω) in the Coulomb friction
     n = dplant.plant.n_modes
     if x0 is None:
-        q0, v0, xc0 = np.zeros(n), np.zeros(n), np.zeros((3, Ac.shape[1]))
+        q0, v0, xc0 = np.zeros(n), np.zeros(n), np.zeros(Ac.shape[:2])
     else:
         q0, v0, xc0 = x0.q, x0.v, x0.xc
     return _nl_kernel(np.ascontiguousarray(dplant.Ad), np.ascontiguousarray(dplant.gamma),
@@ -363,8 +380,8 @@ class InitialState:
     ----------
     q, v : ndarray (n,)
         Modal coordinates [m·√kg] and their rates of the plant's modes.
-    xc : ndarray (3, m)
-        Per-axis controller states, padded as `DiscreteController.axis_blocks`.
+    xc : ndarray (nb, m)
+        Controller states per block, padded as `DiscreteController.blocks`.
     """
 
     q: np.ndarray
@@ -420,11 +437,11 @@ def equilibrium_state(dplant: DiscretePlant, controller: DiscreteController, loa
         u0[k:k + 3] = np.asarray(dtau0, dtype=float).reshape(3)
     x = np.linalg.solve(np.eye(A.shape[0]) - A, B @ u0)
     n = dplant.plant.n_modes
-    m = max(s.nstates for s in controller.axis_systems)
-    xc = np.zeros((3, m))
+    Ac = controller.blocks()[0]
+    xc = np.zeros(Ac.shape[:2])
     off = 2 * n
-    for a, s in enumerate(controller.axis_systems):
-        xc[a, :s.nstates] = x[off:off + s.nstates]
+    for b, s in enumerate(controller.axis_systems or (controller.sys,)):
+        xc[b, :s.nstates] = x[off:off + s.nstates]
         off += s.nstates
     return InitialState(q=x[:n].copy(), v=x[n:2 * n].copy(), xc=xc)
 

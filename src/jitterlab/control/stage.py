@@ -26,6 +26,7 @@ control_summary analysis only (no simulation), for the CLI
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -89,10 +90,15 @@ def modal_model_for(scenario, upstream: dict) -> tuple[ModalModel, str]:
     return reference_modal_model(cfg.reference_plant), "reference"
 
 
-def _analyse(cfg: ControlConfig, model: ModalModel, source: str):
+def _base_dir(scenario):
+    src = str(getattr(scenario, "source", ""))
+    return None if not src or src.startswith("builtin:") else Path(src).parent
+
+
+def _analyse(cfg: ControlConfig, model: ModalModel, source: str, base_dir=None):
     G = [g.direction for g in cfg.sensors.gyros] or None
     plant = build_plant(model, gyro_axes=G, max_flexible_modes=cfg.max_flexible_modes)
-    ctrls = design_controllers(cfg, plant.inertia)
+    ctrls = design_controllers(cfg, plant.inertia, base_dir=base_dir)
     dplant = discretize_plant(plant, 1.0 / cfg.sample_rate_hz)
     analyses = {name: analyze_controller(dplant, k, cfg) for name, k in ctrls.items()}
     summary = {
@@ -140,7 +146,7 @@ def control_summary(scenario, upstream: dict | None = None) -> ControlResult:
     """Analysis only (plant, controllers, margins, sensitivities): the ``jitterlab control`` document."""
     cfg: ControlConfig = scenario.require("control")
     model, source = modal_model_for(scenario, upstream or {})
-    plant, _, ctrls, analyses, summary, ds = _analyse(cfg, model, source)
+    plant, _, ctrls, analyses, summary, ds = _analyse(cfg, model, source, _base_dir(scenario))
     return ControlResult(summary=summary, dataset=ds, plant=plant, controllers=ctrls, analyses=analyses)
 
 
@@ -200,7 +206,7 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
     """Chain stage: analyse every controller and simulate the active one (see module docstring)."""
     cfg: ControlConfig = scenario.require("control")
     model, source = modal_model_for(scenario, upstream)
-    plant, dplant, ctrls, analyses, summary, ds = _analyse(cfg, model, source)
+    plant, dplant, ctrls, analyses, summary, ds = _analyse(cfg, model, source, _base_dir(scenario))
     if cfg.simulate:
         k = ctrls[cfg.active]
         dt = k.dt
