@@ -21,8 +21,10 @@ import xarray as xr
 from jitterlab.chain import run_chain
 from jitterlab.config import load_scenario
 from jitterlab.constants import ARCSEC
+from jitterlab.control import control_summary, reference_modal_model
 from jitterlab.report import FIGURES, paper_checks, render_html, write_report
-from jitterlab.report.figures import render_figures
+from jitterlab.report.figures import (bode_figure, build_figures, caption_of, cg_response_figure,
+                                      frequency_response_figure, render_figures)
 
 AX = ("V1", "V2", "V3")
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -53,12 +55,11 @@ def full_result():
     att = {"V1": 0.002 * env * np.sin(2 * np.pi * 0.1 * t),
            "V2": 0.1 * env * (np.sin(2 * np.pi * 0.10 * t) + np.sin(2 * np.pi * 0.12 * t)),
            "V3": 0.05 * env * np.sin(2 * np.pi * 0.6 * t)}
-    ctrl_ds = xr.Dataset({f"attitude_{a}": ("time", att[a] * ARCSEC, {"units": "rad"}) for a in att}
-                         | {"sensitivity_db": (("frequency", "controller"),
-                                               np.column_stack([np.linspace(-20, 5, 50), np.linspace(-30, 3, 50)]),
-                                               {"units": "dB"})},
-                         coords=_t(t) | {"frequency": ("frequency", np.logspace(-2, 1, 50), {"units": "Hz"}),
-                                         "controller": ("controller", ["baseline", "phase3"])})
+    # The control stage's real loop responses (its dataset layout: controller, frequency, axis)
+    # on the reference plant, with the synthetic closed-loop attitude beside them.
+    ctl = control_summary(sc, {"structure": reference_modal_model(sc.control.reference_plant)})
+    ctrl_ds = xr.merge([ctl.dataset, xr.Dataset({f"attitude_{a}": ("time", att[a] * ARCSEC, {"units": "rad"})
+                                                 for a in att}, coords=_t(t))])
     grad = 30.0 * np.clip(since / 60.0, 0, 1) * (since < 2000)
     thermal = _Stage(xr.Dataset({"gradient": (("case", "time"), np.vstack([grad, 0.8 * grad]), {"units": "K"})},
                                 coords=_t(t) | {"case": ("case", ["seams_away", "seams_toward"])},
@@ -72,7 +73,7 @@ def full_result():
                                               "transition_time": ("transition_time", tt), "axis": list(AX)}),
                    summary={"sun_entry_s": e.umbra_end})
     structure = _Stage(None)
-    control = _Stage(ctrl_ds)
+    control = _Stage(ctrl_ds, summary=ctl.summary)
     res = dataclasses.replace(res, thermal=thermal, loads=loads, structure=structure, control=control)
     return dataclasses.replace(res, pointing=pointing_stage(sc, {"control": control}), missing=())
 
@@ -84,9 +85,13 @@ def _chromium():
     return exe
 
 
+def _all_figure_names(result):
+    return {name for name, _, _ in FIGURES} | {f"bode_{c}" for c in result.control.dataset["controller"].values}
+
+
 def test_every_figure_renders_from_the_synthetic_run(full_result):
     figs = render_figures(full_result, dpi=40)
-    assert set(figs) == {name for name, _, _ in FIGURES}
+    assert set(figs) == _all_figure_names(full_result)
     for name, (_, _, png) in figs.items():
         assert png[:8] == b"\x89PNG\r\n\x1a\n", name
     # Jitter before/after: another controller's run adds a curve (a different image).
@@ -102,24 +107,39 @@ def test_report_renders_in_headless_chromium(full_result, tmp_path):
     exe = _chromium()
     written = write_report(full_result, tmp_path, dpi=50, diagnosis_html="<p id='diag'>solar arrays</p>")
     page = tmp_path / "report.html"
-    assert page in written and len(list((tmp_path / "figures").glob("*.png"))) == len(FIGURES)
+    n_fig = len(_all_figure_names(full_result))
+    assert page in written and len(list((tmp_path / "figures").glob("*.png"))) == n_fig
     text = page.read_text()
-    assert "src='http" not in text and "href='http" not in text  # self-contained
+    # self-contained: no external URL in any attribute or style
+    assert not re.search(r"""(src|href|action)\s*=\s*['"]?\s*(https?:|//)""", text, re.I)
+    assert "url(" not in text and "@import" not in text
     profile = tmp_path / "profile"
     proc = subprocess.run([exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--virtual-time-budget=10000",
-                           "--dump-dom", page.as_uri()], capture_output=True, text=True, timeout=120)
+                           "--enable-logging=stderr", "--v=0", "--dump-dom", page.as_uri()],
+                          capture_output=True, text=True, timeout=120)
     body = re.search(r"<body([^>]*)>", proc.stdout)
     assert body, proc.stderr[-2000:]
     attrs = dict(re.findall(r'data-([a-z-]+)="([^"]*)"', body.group(1)))
     # The page's own script counted the decoded images (naturalWidth > 0) and script errors.
-    assert attrs.get("figures-total") == str(len(FIGURES))
-    assert attrs.get("figures-loaded") == str(len(FIGURES))
+    assert attrs.get("figures-total") == str(n_fig)
+    assert attrs.get("figures-loaded") == str(n_fig)
     assert attrs.get("errors") == "0"
+    # Chromium's console log (what the developer console would show) holds no message from the page
+    assert not [ln for ln in proc.stderr.splitlines() if "CONSOLE" in ln or "Uncaught" in ln], proc.stderr[-2000:]
     assert "id=\"diag\"" in proc.stdout
     shot = tmp_path / "shot.png"
-    subprocess.run([exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--window-size=1000,3000",
-                    f"--screenshot={shot}", page.as_uri()], capture_output=True, timeout=120)
+    subprocess.run([exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "--window-size=1280,2400",
+                    "--hide-scrollbars", f"--screenshot={shot}", page.as_uri()], capture_output=True, timeout=120)
     assert shot.is_file() and shot.read_bytes()[:4] == b"\x89PNG"
+    import matplotlib.image
+
+    img = matplotlib.image.imread(shot)
+    assert img.shape[1] == 1280                      # the 1280-px viewport
+    # the page is laid out within the viewport: something is drawn (not a blank page) and the
+    # right-most 5 % of the width stays background (no table or figure runs off the screen)
+    gray = img[..., :3].mean(axis=2)
+    assert gray.std() > 0.05
+    assert np.all(gray[:, int(0.95 * img.shape[1]):] > 0.95)
 
 
 def test_html_escapes_scenario_text():
@@ -200,3 +220,88 @@ def test_open_loop_frf_of_a_modal_model():
     # Relative error of the asymptotes: (f/f_k)² = 1e-4 below, (f_k/f)² = 1e-4 above.
     assert abs(H[0]) == pytest.approx(0.01**2, rel=2e-3)
     assert abs(H[1]) == pytest.approx(0.01**2 + 0.004**2, rel=2e-3)
+
+
+def test_frequency_response_figure_shows_every_controller_closed_loop(full_result):
+    """The control dataset's dims are (controller, frequency, axis, torque_axis): the figure must
+    find the frequency dimension by name and plot each controller, not fall back to the
+    open-loop plot (which it did when it looked for frequency as the first dimension)."""
+    ds = full_result.control.dataset
+    fig = frequency_response_figure(full_result)
+    assert "no control stage" not in fig.get_suptitle() and "closed loop" in fig.get_suptitle()
+    names = [str(c) for c in ds["controller"].values]
+    for k, ax in enumerate(fig.axes):
+        assert [ln.get_label() for ln in ax.lines] == names
+        for c, ln in enumerate(ax.lines):
+            want = ds["torque_to_los"].isel(controller=c, axis=k, torque_axis=k).values / ARCSEC
+            np.testing.assert_allclose(ln.get_ydata(), want, rtol=1e-12)
+    assert fig.axes[0].get_ylabel().startswith("|θ/τ|")
+
+
+def test_open_loop_frequency_response_says_so(full_result):
+    ds = full_result.control.dataset
+    no_ctl = dataclasses.replace(full_result, control=_Stage(ds[[v for v in ds.data_vars if "attitude" in v]]),
+                                 structure=_Stage(None))
+    assert frequency_response_figure(no_ctl) is None      # no structure model either: nothing to show
+
+
+def test_bode_figure_shows_loop_gain_phase_and_sensitivity_of_that_controller(full_result):
+    ds = full_result.control.dataset
+    for c, name in enumerate(str(x) for x in ds["controller"].values):
+        fig = bode_figure(full_result, name)
+        gain, phase, sens = fig.axes
+        assert (gain.get_ylabel(), phase.get_ylabel(), sens.get_ylabel()) == ("|L| [dB]", "∠L [deg]", "|S| [dB]")
+        assert name in gain.get_title()
+        for ax, var in ((gain, "loop_gain_db"), (phase, "loop_phase_deg"), (sens, "sensitivity_db")):
+            curves = [ln for ln in ax.lines if ln.get_label() in AX]
+            assert [ln.get_label() for ln in curves] == list(AX)
+            for k, ln in enumerate(curves):
+                np.testing.assert_allclose(ln.get_ydata(), ds[var].isel(controller=c, axis=k).values, rtol=1e-12)
+        summ = full_result.control.summary["controllers"][name]
+        gm_line = [ln for ln in gain.lines if ln.get_label().startswith("GM")]
+        if np.isfinite(summ["gain_margin_frequency_hz"]):
+            assert gm_line and gm_line[0].get_xdata()[0] == pytest.approx(summ["gain_margin_frequency_hz"])
+
+
+def test_captions_are_the_whole_first_paragraph():
+    cap = caption_of(cg_response_figure)
+    assert "quarter-sine and physics-derived tip forces" in cap and "\n" not in cap
+
+
+def test_report_page_has_contents_provenance_inputs_and_no_dict_dumps(full_result):
+    from jitterlab.provenance import resolved_parameters, scenario_hash
+
+    summary = full_result.summary() | {"jitterlab_version": "9.9.9",
+                                       "scenario_hash": scenario_hash(full_result.scenario)}
+    figs = {k: (t, c, b"\x89PNG") for k, (t, c, _) in build_figures(full_result).items()}
+    page = render_html(summary, figs, inputs=resolved_parameters(full_result.scenario),
+                       generated="2026-01-02T03:04:05+00:00")
+    for sec in ("Contents", "Checks against reference observations", "Pointing", "Controllers", "Figures",
+                "Inputs", "Results by stage"):
+        assert f">{sec}</" in page
+        assert f"href='#{sec.lower().replace(' ', '-')}'" in page or sec == "Contents"
+    assert "9.9.9" in page and summary["scenario_hash"] in page and "2026-01-02T03:04:05" in page
+    # the inputs table: every resolved parameter, with unit and tag
+    assert "<code>control.sample_rate_hz</code></td><td class='num'>40</td><td>Hz</td><td><span class=tag>PUB</span>" in page
+    assert page.count("<tr><td><code>") >= len(resolved_parameters(full_result.scenario))
+    # no raw Python reprs of nested data, and fractions in one format
+    assert "{'" not in page and "': " not in page
+    frac = full_result.pointing.summary["fraction_within_requirement"]
+    assert f"{100 * frac:.1f} %" in page and f"{frac:.6g}<" not in page
+    assert "Figure 1." in page and caption_of(cg_response_figure) in page
+
+
+def test_checks_list_is_rendered_with_band_and_basis():
+    doc = {"scenario": "x", "checks": [
+        {"id": "peak", "claim": "transition peak 0.1-0.2 arcsec", "value": 0.227, "band": [0.1, 0.2],
+         "basis": "predicted", "verdict": "fail"},
+        {"id": "f1", "claim": "first mode 0.11 Hz", "value": 0.1116, "band": [0.1, 0.12],
+         "basis": "fitted", "verdict": "pass"},
+        {"id": "phase3", "claim": "95 % within", "value": 0.73, "band": [0.9, 1.0],
+         "basis": "predicted", "verdict": "expected-fail"}]}
+    page = render_html(doc)
+    assert "0.227" in page and "0.1 … 0.2" in page and "0.9 … 1" in page
+    assert page.count("tag-predicted") == 2 and page.count("tag-fitted") == 1
+    assert "class='fail'>fail<" in page and "class='xfail'>expected-fail<" in page
+    assert "Foster, Tinker" not in page          # the list replaces the paper table
+    assert "declares no reference" in render_html({"scenario": "x", "checks": []})

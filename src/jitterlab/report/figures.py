@@ -8,10 +8,13 @@ no pyplot state, so rendering is safe in worker processes and tests.
 Offers
 ------
 FIGURES                 (name, title, function) of every figure, in report order
+build_figures           ChainResult -> {name: (title, caption, Figure)} (FIGURES + one Bode per controller)
 render_figures          ChainResult -> {name: (title, caption, png bytes)}
+caption_of              a figure function's caption (its first docstring paragraph)
+controller_names        controllers whose loop responses a run holds
 figure_png              Figure -> PNG bytes
 illumination_figure, disturbance_figure, spectra_figure, gradient_figure, tip_force_figure,
-cg_response_figure, frequency_response_figure, jitter_figure
+cg_response_figure, frequency_response_figure, bode_figure, jitter_figure
 
 Variable conventions read from the stage datasets (each stage documents its own): closed-loop
 ``attitude_V1..3`` [rad] and ``rate_V1..3`` [rad/s] (control), variables with ``gradient`` in the
@@ -34,6 +37,7 @@ from collections.abc import Callable
 import numpy as np
 
 from jitterlab.constants import ARCSEC
+from jitterlab.report.format import format_percent, format_value
 
 __all__ = [
     "FIGURES",
@@ -46,7 +50,11 @@ __all__ = [
     "tip_force_figure",
     "cg_response_figure",
     "frequency_response_figure",
+    "bode_figure",
     "jitter_figure",
+    "build_figures",
+    "caption_of",
+    "controller_names",
 ]
 
 AXES = ("V1", "V2", "V3")
@@ -188,10 +196,15 @@ def spectra_figure(result):
     nper = int(min(t.size, 2 ** int(np.ceil(np.log2(400.0 * fs)))))  # >= 400 s segments: 0.0025 Hz bins
     fig, axs = _figure(1, 1, height=3.4)
     ax = axs[0, 0]
+    top = 0.0
     for k, a in enumerate(AXES):
         f, p = welch(y[k] / ARCSEC, fs=fs, nperseg=nper)
         ax.loglog(f[1:], np.maximum(p[1:], 1e-30), lw=0.9, label=a)
+        top = max(top, float(np.max(p[1:])))
+    # eight decades below the strongest line: what lies lower is rounding, not signal
     ax.set(xlabel="frequency [Hz]", ylabel=f"PSD [{unit}]", xlim=(0.01, min(fs / 2, 5.0)))
+    if top > 0:
+        ax.set_ylim(top * 1e-8, top * 3)
     for f0 in (0.1, 0.12, 0.6):
         ax.axvline(f0, color="0.6", lw=0.6, ls=":")
     ax.legend()
@@ -292,38 +305,103 @@ def _modal_frf(model, f_hz):
     return np.vstack([np.sum(rot[a][:, None] ** 2 / den, axis=0) for a in range(3)])
 
 
-def frequency_response_figure(result):
-    """Frequency responses: the control stage's loop responses when it ran, else the open-loop
-    rotation of the coupled structure per unit torque (paper Figs. 24-25)."""
+def _control_fr(result, var):
+    """(f_hz, controllers, values (nc, nf, ...)) of a control frequency response, or None.
+
+    Looked up by dimension name, not position: the control stage stores its responses with
+    dims (``controller``, ``frequency``, ``axis``[, ...]).
+    """
     ds = _ds(result, "control")
-    fdims = [d for d in ds.dims if "freq" in d.lower()] if ds is not None else []
-    names = []
-    if fdims:
-        fd = fdims[0]
-        names = [v for v in ds.data_vars if ds[v].dims and ds[v].dims[0] == fd and ds[v].dtype.kind == "f"]
-    fig, axs = _figure(1, 1, height=3.6)
-    ax = axs[0, 0]
-    if names:
-        f = _coord(ds, fd)
-        for v in names[:10]:
-            y = np.asarray(ds[v].values, dtype=float).reshape(f.size, -1)
-            other = ds[v].dims[1] if ds[v].ndim == 2 else None
-            labels = [str(x) for x in ds[other].values] if other in ds.coords else None
-            for j in range(y.shape[1]):
-                ax.semilogx(f, y[:, j], lw=0.9, label=f"{v} {labels[j]}" if labels else v)
-        ax.set(xlabel=f"frequency [{ds[fd].attrs.get('units', 'Hz')}]", ylabel=ds[names[0]].attrs.get("units", ""))
+    if ds is None or var not in ds:
+        return None
+    da = ds[var]
+    fd = next((d for d in da.dims if "freq" in d.lower()), None)
+    if fd is None:
+        return None
+    if "controller" in da.dims:
+        da = da.transpose("controller", fd, ...)
+        names = [str(x) for x in ds["controller"].values]
+        vals = np.asarray(da.values, dtype=float)
     else:
-        model = getattr(getattr(result, "structure", None), "model", None)
-        if model is None:
-            return None
-        f = np.logspace(-2, 0.5, 1500)
-        H = _modal_frf(model, f)
+        da = da.transpose(fd, ...)
+        names = [getattr(getattr(result.scenario, "control", None), "active", "controller")]
+        vals = np.asarray(da.values, dtype=float)[None]
+    return _coord(ds, fd), names, vals
+
+
+def frequency_response_figure(result):
+    """Closed-loop response of the attitude to a body-torque disturbance, |θ/τ| about each axis,
+    for every controller of the run (paper Figs. 23-25: the compensators lower it at the array
+    frequencies). Without a control stage: the open-loop rotation of the coupled structure per
+    unit torque."""
+    fr = _control_fr(result, "torque_to_los")
+    fig, axs = _figure(1, 3, height=3.2)
+    if fr is not None:
+        f, names, vals = fr  # vals (nc, nf, axis, torque_axis)
         for k, a in enumerate(AXES):
-            ax.loglog(f, np.abs(H[k]) * (2 * np.pi * f) ** 2, lw=0.9, label=f"{a}: |θ/τ|·ω²")
-        ax.set(xlabel="frequency [Hz]", ylabel="|rotation / torque| · ω² [1/(kg·m²)]",
-               title="open-loop coupled structure (no control stage)")
-    ax.legend(fontsize=7)
-    ax.grid(alpha=0.3, which="both")
+            ax = axs[0, k]
+            for c, name in enumerate(names):
+                ax.loglog(f, vals[c, :, k, k] / ARCSEC, lw=0.9, label=name)
+            ax.set(xlabel="frequency [Hz]", title=f"{a}: torque {a} → attitude {a}")
+            ax.grid(alpha=0.3, which="both")
+        axs[0, 0].set_ylabel("|θ/τ| [arcsec/(N·m)]")
+        axs[0, 0].legend(fontsize=7)
+        fig.suptitle("closed loop, per controller")
+        return fig
+    model = getattr(getattr(result, "structure", None), "model", None)
+    if model is None:
+        return None
+    f = np.logspace(-2, 0.5, 1500)
+    H = _modal_frf(model, f)
+    for k, a in enumerate(AXES):
+        ax = axs[0, k]
+        ax.loglog(f, np.abs(H[k]) * (2 * np.pi * f) ** 2, lw=0.9)
+        ax.set(xlabel="frequency [Hz]", title=f"{a}: |θ/τ|·ω²")
+        ax.grid(alpha=0.3, which="both")
+    axs[0, 0].set_ylabel("|rotation / torque| · ω² [1/(kg·m²)]")
+    fig.suptitle("open-loop coupled structure (no control stage)")
+    return fig
+
+
+def bode_figure(result, controller: str):
+    """Loop-at-a-time loop gain |L| and phase, and sensitivity |S| = |1/(1 + L)|, per axis, of
+    one controller on the run's plant, with the disturbance frequencies and the controller's
+    gain and phase margins marked (python-control's ``stability_margins`` on this frequency
+    response gives the same margins)."""
+    got = [_control_fr(result, v) for v in ("loop_gain_db", "loop_phase_deg", "sensitivity_db")]
+    if any(g is None for g in got) or controller not in got[0][1]:
+        return None
+    f = got[0][0]
+    c = got[0][1].index(controller)
+    gain, phase, sens = (g[2][c] for g in got)  # (nf, axis)
+    summ = ((getattr(getattr(result, "control", None), "summary", {}) or {}).get("controllers") or {}).get(controller, {})
+    fd = ((getattr(getattr(result, "control", None), "summary", {}) or {}).get("disturbance_frequencies_hz") or [])
+    fig, axs = _figure(3, 1, height=2.3, sharex=True)
+    for k, a in enumerate(AXES):
+        axs[0, 0].semilogx(f, gain[:, k], lw=0.9, label=a)
+        axs[1, 0].semilogx(f, phase[:, k], lw=0.9, label=a)
+        axs[2, 0].semilogx(f, sens[:, k], lw=0.9, label=a)
+    axs[0, 0].axhline(0.0, color="k", lw=0.6)
+    axs[1, 0].axhline(-180.0, color="k", lw=0.6)
+    axs[1, 0].axhline(180.0, color="k", lw=0.6)
+    axs[2, 0].axhline(0.0, color="k", lw=0.6)
+    for ax in axs[:, 0]:
+        for f0 in fd:
+            ax.axvline(f0, color="0.6", lw=0.6, ls=":")
+        ax.grid(alpha=0.3, which="both")
+    axs[0, 0].set(ylabel="|L| [dB]", ylim=(max(-80.0, float(np.nanmin(gain))), min(120.0, float(np.nanmax(gain)) + 5)))
+    axs[1, 0].set(ylabel="∠L [deg]", ylim=(-200, 200), yticks=[-180, -90, 0, 90, 180])
+    axs[2, 0].set(ylabel="|S| [dB]", xlabel="frequency [Hz]",
+                  ylim=(max(-80.0, float(np.nanmin(sens))), float(np.nanmax(sens)) + 3))
+    gm, pm = summ.get("gain_margin_db"), summ.get("phase_margin_deg")
+    fgm, fpm = summ.get("gain_margin_frequency_hz"), summ.get("phase_margin_frequency_hz")
+    if isinstance(fgm, float) and np.isfinite(fgm):
+        axs[0, 0].axvline(fgm, color="C3", lw=0.8, ls="--", label=f"GM {format_value(gm)} dB")
+    if isinstance(fpm, float) and np.isfinite(fpm):
+        axs[1, 0].axvline(fpm, color="C4", lw=0.8, ls="--", label=f"PM {format_value(pm)}°")
+    axs[0, 0].legend(fontsize=7, ncol=4)
+    axs[1, 0].legend(fontsize=7, ncol=4)
+    axs[0, 0].set_title(f"controller {controller}")
     return fig
 
 
@@ -343,7 +421,7 @@ def jitter_figure(result, comparisons=None):
         da = ds["los_window_rms"]
         t = _coord(ds, _tdim(da))
         frac = (getattr(r.pointing, "summary", {}) or {}).get("fraction_within_requirement")
-        extra = f", {100 * frac:.0f} % within" if isinstance(frac, float) else ""
+        extra = f", {format_percent(frac)} within" if isinstance(frac, float) else ""
         step = max(1, t.size // 20000)  # plotting resolution only
         ax.semilogy(t[::step], np.maximum(np.asarray(da.values, dtype=float)[::step] / ARCSEC, 1e-6), lw=0.8,
                     label=label + extra)
@@ -364,9 +442,39 @@ FIGURES: tuple[tuple[str, str, Callable], ...] = (
     ("gradients", "Boom temperature gradients", gradient_figure),
     ("tip_forces", "Solar-array tip forces", tip_force_figure),
     ("cg_response", "c.g. response of the coupled system", cg_response_figure),
-    ("frequency_responses", "Controller frequency responses", frequency_response_figure),
+    ("frequency_responses", "Disturbance-to-attitude frequency responses", frequency_response_figure),
     ("jitter", "Jitter against the requirement", jitter_figure),
 )
+
+
+def caption_of(fn) -> str:
+    """The caption of a figure function: the first paragraph of its docstring, in full."""
+    doc = (fn.__doc__ or "").strip()
+    para = doc.split("\n\n")[0]
+    return " ".join(line.strip() for line in para.splitlines())
+
+
+def controller_names(result) -> list[str]:
+    """Controllers whose loop responses the run holds (in the control dataset's order)."""
+    fr = _control_fr(result, "loop_gain_db")
+    return list(fr[1]) if fr is not None else []
+
+
+def build_figures(result, comparisons=None):
+    """Every figure the run supports, unrendered: name -> (title, caption, Figure).
+
+    The static `FIGURES` in order, then one ``bode_<controller>`` per controller of the run.
+    """
+    out = {}
+    for name, title, fn in FIGURES:
+        fig = fn(result, comparisons) if fn is jitter_figure else fn(result)
+        if fig is not None:
+            out[name] = (title, caption_of(fn), fig)
+    for c in controller_names(result):
+        fig = bode_figure(result, c)
+        if fig is not None:
+            out[f"bode_{c}"] = (f"Loop gain and sensitivity, controller {c}", caption_of(bode_figure), fig)
+    return out
 
 
 def render_figures(result, dpi: int = 90, comparisons=None) -> dict[str, tuple[str, str, bytes]]:
@@ -374,11 +482,8 @@ def render_figures(result, dpi: int = 90, comparisons=None) -> dict[str, tuple[s
 
     A figure whose data is absent is left out (its name is not in the result). `comparisons`
     (controller name -> ChainResult of the same loads with that controller, `jitterlab.chain.rerun`)
-    adds curves to the jitter figure.
+    adds curves to the jitter figure. The caption is the figure function's first docstring
+    paragraph (`caption_of`).
     """
-    out = {}
-    for name, title, fn in FIGURES:
-        fig = fn(result, comparisons) if fn is jitter_figure else fn(result)
-        if fig is not None:
-            out[name] = (title, (fn.__doc__ or "").strip().splitlines()[0], figure_png(fig, dpi=dpi))
-    return out
+    return {name: (title, caption, figure_png(fig, dpi=dpi))
+            for name, (title, caption, fig) in build_figures(result, comparisons).items()}
