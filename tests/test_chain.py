@@ -88,7 +88,11 @@ def test_summary_keys_follow_design(hst):
     s = res.summary()
     assert s["scenario"] == "hst-1990"
     assert s["modes"] == st.summary["modes"]
+    assert "modes" not in s["structure"] and "dominant_frequencies_hz" not in s["pointing"]  # once only
     assert s["dominant_frequencies_hz"] == {"V1": 0.1, "V2": 0.1, "V3": 0.6}
+    from jitterlab.provenance import jitterlab_version, scenario_hash
+
+    assert s["jitterlab_version"] == jitterlab_version() and s["scenario_hash"] == scenario_hash(hst)
     assert s["stages_missing"] == ["thermal", "loads", "control"]
     # The orbit stage's summary is the orbit module's (no re-computation in the chain).
     from jitterlab.orbit import orbit_geometry, orbit_summary

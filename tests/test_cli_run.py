@@ -37,8 +37,10 @@ def test_run_writes_every_file_and_one_json_document(tmp_path, capsys, orbit_onl
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # staging removed
     import xarray as xr
 
-    with xr.open_dataset(out / "results.nc") as ds:
-        assert ds["orbit_f"].attrs["units"] == "1" and float(ds["orbit_f"].min()) == 0.0
+    with xr.open_datatree(out / "results.nc") as dt:
+        f = dt["orbit"]["f"]
+        assert f.attrs["units"] == "1" and float(f.min()) == 0.0
+        assert dt.attrs["Conventions"] == "CF-1.10" and dt.attrs["scenario_hash"] == doc["scenario_hash"]
 
 
 def test_failing_stage_leaves_nothing(tmp_path, capsys, monkeypatch):
@@ -111,7 +113,7 @@ MEETS_PAPER = {
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(MEETS_PAPER))
-def test_full_builtin_scenario_runs_and_meets_the_paper(tmp_path, capsys, name):
+def test_full_builtin_scenario_runs_and_meets_the_paper(tmp_path, capsys, name, cf_check):
     from jitterlab.report import paper_checks
 
     out = tmp_path / name
@@ -129,6 +131,11 @@ def test_full_builtin_scenario_runs_and_meets_the_paper(tmp_path, capsys, name):
         assert rows[q].status == "pass", (q, rows[q])
     assert "data:image/png;base64," in (out / "report.html").read_text()
     if name == "hst-1990":
+        # results.nc: CF-1.10 (compliance-checker on the file and each group) and at most 15 MB
+        # (what jitterlab.netcdf keeps at which resolution is stated there)
+        nc = out / "results.nc"
+        assert nc.stat().st_size <= 15e6, nc.stat().st_size
+        assert cf_check(nc) == {}
         # Forensics on the run's own telemetry finds the lowest mode of each wing within 1 %
         # (the full "modes recovered" row is marginal: closed-loop modes near the control
         # bandwidth shift by 2-3 % from the open-loop model's).

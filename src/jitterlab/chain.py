@@ -201,24 +201,37 @@ class ChainResult:
     def summary(self) -> dict:
         """The ``summary.json`` document (``run --json``).
 
-        Keys: ``scenario``, ``description``, ``scenario_source``; one key per stage that ran with that stage's ``summary`` (the
-        structure stage's modes also as top-level ``modes``, per DESIGN.md); the pointing
-        stage's ``dominant_frequencies_hz`` lifted to the top level, else `dominant_frequencies`;
+        Keys: ``scenario``, ``description``, ``scenario_source``, ``scenario_hash``
+        (`jitterlab.provenance.scenario_hash` of the resolved scenario), ``jitterlab_version``;
+        one key per stage that ran with that stage's ``summary`` (the structure stage's modes
+        moved to the top-level ``modes``, per DESIGN.md, and not repeated under
+        ``structure``; the control block's copy of the attitude rms/peak left to
+        ``pointing``); the pointing stage's ``dominant_frequencies_hz`` lifted to the top
+        level, else `dominant_frequencies`;
         ``transition_peak_arcsec`` (`transition_peaks`);
         ``stages_missing`` and ``stages_missing_reasons``.
         """
+        from jitterlab.provenance import jitterlab_version, scenario_hash
+
         out: dict = {"scenario": self.scenario.name, "description": self.scenario.description,
-                     "scenario_source": self.scenario.source}
+                     "scenario_source": self.scenario.source, "scenario_hash": scenario_hash(self.scenario),
+                     "jitterlab_version": jitterlab_version()}
         for name in STAGES:
             res = getattr(self, name)
             if res is None:
                 continue
             summ = dict(res.summary)
-            out[name] = summ
             if name == "structure" and "modes" in summ:
-                out["modes"] = summ["modes"]
+                out["modes"] = summ.pop("modes")  # top level only (DESIGN.md), not twice
             if "dominant_frequencies_hz" in summ and "dominant_frequencies_hz" not in out:
-                out["dominant_frequencies_hz"] = summ["dominant_frequencies_hz"]
+                out["dominant_frequencies_hz"] = summ.pop("dominant_frequencies_hz")
+            out[name] = summ
+        sim = (out.get("control") or {}).get("simulation")
+        if isinstance(sim, dict) and "pointing" in out:
+            # the pointing block states the attitude's rms and peak; the control block keeps the
+            # rest of its simulation record
+            out["control"] = {**out["control"], "simulation": {k: v for k, v in sim.items() if k not in
+                                                               ("peak_attitude_arcsec", "rms_attitude_arcsec")}}
         if "dominant_frequencies_hz" not in out:
             dom = dominant_frequencies(self)
             if dom is not None:
@@ -230,11 +243,19 @@ class ChainResult:
         out["stages_missing_reasons"] = dict(self.why_missing)
         return out
 
+    def to_datatree(self, history: str | None = None) -> xr.DataTree:
+        """The run as a CF-1.10 `xarray.DataTree`, one group per stage: what ``results.nc`` holds
+        (`jitterlab.netcdf.cf_datatree`)."""
+        from jitterlab.netcdf import cf_datatree
+
+        return cf_datatree(self, history=history)
+
     def dataset(self) -> xr.Dataset:
-        """All time histories of the run as one Dataset (``results.nc``), prefixed by stage.
+        """All time histories of the run as one flat Dataset, prefixed by stage (in memory).
 
         Variables and dimensions of stage ``s`` are renamed ``s_<name>`` so that stages with
-        different time grids coexist.
+        different time grids coexist. ``results.nc`` holds the CF-conventional form with one
+        group per stage instead (`to_datatree`).
         """
         parts = []
         attrs: dict = {}

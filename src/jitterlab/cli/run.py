@@ -72,8 +72,10 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
 
     out_dir = Path(out_dir)
     with staged_directory(out_dir) as stage:
+        from jitterlab.netcdf import write_results
+
         summary = result.summary() | dict(extra or {})
-        result.dataset().to_netcdf(stage / "results.nc")
+        write_results(result, stage / "results.nc")
         write_json(stage / "summary.json", summary)
         if report:
             from jitterlab.report import write_report
