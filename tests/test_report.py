@@ -256,7 +256,13 @@ def test_bode_figure_shows_loop_gain_phase_and_sensitivity_of_that_controller(fu
             curves = [ln for ln in ax.lines if ln.get_label() in AX]
             assert [ln.get_label() for ln in curves] == list(AX)
             for k, ln in enumerate(curves):
-                np.testing.assert_allclose(ln.get_ydata(), ds[var].isel(controller=c, axis=k).values, rtol=1e-12)
+                want = ds[var].isel(controller=c, axis=k).values
+                if var == "loop_phase_deg":  # drawn unwrapped: the same angle modulo 360°
+                    np.testing.assert_allclose(np.exp(1j * np.deg2rad(ln.get_ydata())), np.exp(1j * np.deg2rad(want)),
+                                               atol=1e-12)
+                    assert np.max(np.abs(np.diff(ln.get_ydata()))) < 180.0
+                else:
+                    np.testing.assert_allclose(ln.get_ydata(), want, rtol=1e-12)
         summ = full_result.control.summary["controllers"][name]
         gm_line = [ln for ln in gain.lines if ln.get_label().startswith("GM")]
         if np.isfinite(summ["gain_margin_frequency_hz"]):

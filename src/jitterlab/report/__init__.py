@@ -90,8 +90,12 @@ def _flatten(part: Mapping, prefix: str = "") -> list[tuple[str, object]]:
 def _kv_table(part: Mapping, skip=()) -> str:
     rows = []
     for key, v in _flatten({k: v for k, v in part.items() if k not in skip}):
-        leaf = key.rsplit(".", 1)[-1]
-        unit = unit_of(leaf) if not leaf.startswith("fraction") else ""
+        parts = key.split(".")
+        leaf = parts[-1]
+        # the unit is named by the key or, for a table of axes (rms_arcsec.V1), by its parent
+        unit = next((unit_of(p) for p in reversed(parts) if unit_of(p)), "")
+        if any(p.startswith("fraction") or p.endswith("fraction") for p in parts):
+            unit, leaf = "", "fraction"
         rows.append(f"<tr><th>{_esc(key)}</th><td class='num'>{_esc(format_value(v, leaf))}</td>"
                     f"<td>{_esc(unit)}</td></tr>")
     return ("<table class='kv'><tr><th>quantity</th><th>value</th><th>unit</th></tr>"

@@ -368,12 +368,15 @@ def bode_figure(result, controller: str):
     one controller on the run's plant, with the disturbance frequencies and the controller's
     gain and phase margins marked (python-control's ``stability_margins`` on this frequency
     response gives the same margins)."""
+    from matplotlib.ticker import MultipleLocator
+
     got = [_control_fr(result, v) for v in ("loop_gain_db", "loop_phase_deg", "sensitivity_db")]
     if any(g is None for g in got) or controller not in got[0][1]:
         return None
     f = got[0][0]
     c = got[0][1].index(controller)
     gain, phase, sens = (g[2][c] for g in got)  # (nf, axis)
+    phase = np.rad2deg(np.unwrap(np.deg2rad(phase), axis=0))  # continuous through ±180°
     summ = ((getattr(getattr(result, "control", None), "summary", {}) or {}).get("controllers") or {}).get(controller, {})
     fd = ((getattr(getattr(result, "control", None), "summary", {}) or {}).get("disturbance_frequencies_hz") or [])
     fig, axs = _figure(3, 1, height=2.3, sharex=True)
@@ -382,15 +385,17 @@ def bode_figure(result, controller: str):
         axs[1, 0].semilogx(f, phase[:, k], lw=0.9, label=a)
         axs[2, 0].semilogx(f, sens[:, k], lw=0.9, label=a)
     axs[0, 0].axhline(0.0, color="k", lw=0.6)
-    axs[1, 0].axhline(-180.0, color="k", lw=0.6)
-    axs[1, 0].axhline(180.0, color="k", lw=0.6)
+    lo, hi = float(np.nanmin(phase)), float(np.nanmax(phase))
+    for k in range(int(np.floor((lo + 180.0) / 360.0)), int(np.ceil((hi + 180.0) / 360.0)) + 1):
+        axs[1, 0].axhline(-180.0 + 360.0 * k, color="k", lw=0.6)  # the −180° (mod 360°) lines
     axs[2, 0].axhline(0.0, color="k", lw=0.6)
     for ax in axs[:, 0]:
         for f0 in fd:
             ax.axvline(f0, color="0.6", lw=0.6, ls=":")
         ax.grid(alpha=0.3, which="both")
     axs[0, 0].set(ylabel="|L| [dB]", ylim=(max(-80.0, float(np.nanmin(gain))), min(120.0, float(np.nanmax(gain)) + 5)))
-    axs[1, 0].set(ylabel="∠L [deg]", ylim=(-200, 200), yticks=[-180, -90, 0, 90, 180])
+    axs[1, 0].set(ylabel="∠L [deg]", ylim=(lo - 20.0, hi + 20.0))
+    axs[1, 0].yaxis.set_major_locator(MultipleLocator(90.0))
     axs[2, 0].set(ylabel="|S| [dB]", xlabel="frequency [Hz]",
                   ylim=(max(-80.0, float(np.nanmin(sens))), float(np.nanmax(sens)) + 3))
     gm, pm = summ.get("gain_margin_db"), summ.get("phase_margin_deg")
