@@ -22,8 +22,8 @@ import pytest
 
 from jitterlab.cli import main
 from jitterlab.errors import InputError
-from jitterlab.sweep import (case_overrides, case_seed, load_spec, read_store, run_case, run_serial,
-                             run_sweep)
+from jitterlab.sweep import (case_overrides, case_seed, load_spec, read_store, records_frame, run_case,
+                             run_serial, run_sweep)
 
 TESTS = Path(__file__).resolve().parent
 DASK = Path(sys.executable).with_name("dask")
@@ -184,7 +184,7 @@ def test_sweep_on_cluster_equals_serial_and_resumes(cluster, tmp_path):
     store = tmp_path / "a.sweep"
     rep = run_sweep(s, store, scheduler=cluster["address"])
     assert (rep.n_cases, rep.n_run, rep.n_skipped, rep.n_errors) == (12, 12, 0, 0)
-    serial = pd.DataFrame(run_serial(s))
+    serial = records_frame(run_serial(s))
     _frames_equal(read_store(store), serial)
 
     # Resume: drop three finished cases, run again: only those three are computed.
@@ -219,7 +219,7 @@ def test_killing_a_worker_mid_sweep_stores_every_case_once(cluster, tmp_path, mo
     files = sorted(p.name for p in store.glob("case-*.parquet"))
     assert files == [f"case-{i:06d}.parquet" for i in range(30)]  # each stored once
     assert not list(store.glob(".*"))                             # no temporary leftovers
-    _frames_equal(read_store(store), pd.DataFrame(run_serial(s)))
+    _frames_equal(read_store(store), records_frame(run_serial(s)))
 
 
 # ----------------------------------------------------------------------------------- CLI
@@ -234,6 +234,8 @@ def test_cli_sweep_local_cluster(tmp_path, capsys):
     doc = json.loads(out)
     assert doc["n_run"] == 2 and doc["scheduler"] == "local"
     df = read_store(store)
+    # parameters come back typed: the number as given and its unit
+    assert df["param.orbit.beta"].tolist() == [0.0, 70.0] and df["param.orbit.beta.unit"].tolist() == ["deg"] * 2
     # 70 deg exceeds the eclipse limit (66.1 deg at 611 km): no umbra at all.
     assert df["orbit.eclipse_s"].iloc[1] == 0.0 and df["orbit.eclipse_s"].iloc[0] > 2000
 

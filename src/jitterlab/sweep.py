@@ -60,6 +60,7 @@ import importlib
 import itertools
 import json
 import math
+import re
 import tomllib
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -78,6 +79,7 @@ __all__ = [
     "run_cases",
     "run_serial",
     "run_sweep",
+    "records_frame",
     "read_store",
     "flatten",
     "DISTRIBUTIONS",
@@ -475,8 +477,48 @@ def _store_record(store: Path, rec: Mapping) -> None:
         pq.write_table(table, tmp)
 
 
+_NUMBER_UNIT = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+
+
+def _typed_parameters(df):
+    """``param.<key>`` text columns ("15 deg", "0.3") -> numbers, plus ``param.<key>.unit``.
+
+    A column is converted only when every value is a number with an optional unit; others
+    (e.g. a choice such as "lugre", or a list) stay text.
+    """
+    for col in [c for c in df.columns if str(c).startswith("param.") and not str(c).endswith(".unit")]:
+        vals = df[col]
+        if vals.dtype.kind in "if":
+            df[f"{col}.unit"] = ""
+            continue
+        parsed = [_NUMBER_UNIT.match(str(v)) if isinstance(v, str) else None for v in vals]
+        if not parsed or not all(parsed):
+            continue
+        df[col] = [float(m.group(1)) for m in parsed]
+        df[f"{col}.unit"] = [m.group(2) for m in parsed]
+    return df
+
+
+def records_frame(records) -> "pd.DataFrame":
+    """Case records (`run_case`, `run_serial`) as the typed DataFrame `read_store` returns.
+
+    Examples
+    --------
+    >>> df = records_frame([{"case_id": 0, "seed": 1, "param.orbit.beta": "15 deg"}])
+    >>> float(df["param.orbit.beta"].iloc[0]), df["param.orbit.beta.unit"].iloc[0]
+    (15.0, 'deg')
+    """
+    import pandas as pd
+
+    return _typed_parameters(pd.DataFrame(list(records)))
+
+
 def read_store(store: str | Path):
     """All stored case records as a pandas DataFrame sorted by ``case_id``.
+
+    Parameter columns are typed: ``param.<key>`` holds the number as given (``15.0`` for
+    ``"15 deg"``) and ``param.<key>.unit`` its unit (``"deg"``; ``""`` for a plain number);
+    parameters that are not numbers (a choice, a list) stay text.
 
     Raises
     ------
@@ -492,7 +534,8 @@ def read_store(store: str | Path):
     if not files:
         return pd.DataFrame(columns=["case_id", "seed"])
     df = pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
-    return df.sort_values("case_id", kind="stable").reset_index(drop=True)
+    df = df.sort_values("case_id", kind="stable").reset_index(drop=True)
+    return _typed_parameters(df)
 
 
 # ------------------------------------------------------------------------------ execution

@@ -47,8 +47,22 @@ def build_app() -> typer.Typer:
     def _root(
         version: bool = typer.Option(False, "--version", callback=_version_callback, is_eager=True,
                                      help="Print the version and exit."),
+        verbose: int = typer.Option(0, "--verbose", "-v", count=True,
+                                    help="More on stderr: debug messages and Dask's own logging (may be "
+                                    "given after the command too)."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="Only warnings and errors on stderr; no "
+                                   "progress (may be given after the command too)."),
     ):
-        """jitterlab: pointing jitter from flexible appendages."""
+        """jitterlab: pointing jitter from flexible appendages.
+
+        Conventions of every command: --out DIR is the output directory (every file the command
+        writes goes into it, created if absent, all-or-nothing); --json prints exactly one JSON
+        document on stdout; progress and messages go to stderr (-q quiet, -v verbose); a user
+        error exits with code 2 and one line naming the option, field or row.
+        """
+        from jitterlab.cli._common import configure_logging
+
+        configure_logging(-1 if quiet else verbose)
 
     names = [m.name for m in pkgutil.iter_modules(__path__) if not m.name.startswith("_")]
     rank = {n: i for i, n in enumerate(COMMAND_ORDER)}
@@ -82,12 +96,31 @@ def _click_flavours():
 _NO_ARGS, _CLICK_ERROR, _ABORT, _EXIT = _click_flavours()
 
 
+_VERBOSITY_FLAGS = ("-q", "--quiet", "-v", "-vv", "-vvv", "--verbose")
+
+
+def _hoist_verbosity(args: list[str]) -> list[str]:
+    """Move -q/-v given after the command name before it (they are options of the root).
+
+    Examples
+    --------
+    >>> _hoist_verbosity(["run", "hst-1990", "-q", "--json"])
+    ['-q', 'run', 'hst-1990', '--json']
+    >>> _hoist_verbosity(["run", "--", "-v"])
+    ['run', '--', '-v']
+    """
+    end = args.index("--") if "--" in args else len(args)
+    flags = [a for a in args[:end] if a in _VERBOSITY_FLAGS]
+    rest = [a for a in args[:end] if a not in _VERBOSITY_FLAGS]
+    return flags + rest + args[end:]
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``jitterlab`` script; returns (and exits with) the exit code."""
     cmd = typer.main.get_command(app)
     try:
-        rc = cmd.main(args=argv if argv is not None else sys.argv[1:], prog_name="jitterlab",
-                      standalone_mode=False)
+        args = _hoist_verbosity(list(argv if argv is not None else sys.argv[1:]))
+        rc = cmd.main(args=args, prog_name="jitterlab", standalone_mode=False)
     except _NO_ARGS as exc:  # bare `jitterlab`
         click.echo(exc.ctx.get_help() if exc.ctx else str(exc))
         rc = 0

@@ -1,20 +1,91 @@
-"""Helpers shared by the command modules: JSON on stdout, human output and progress on stderr."""
+"""Helpers shared by the command modules: JSON on stdout, human output, logging and progress on stderr.
+
+Conventions every command follows (see also ``jitterlab --help``):
+
+- ``--out DIR``: the output directory. Every file a command writes goes into it (created if
+  absent; files of the same names are replaced, others kept), all-or-nothing. Two commands also
+  accept, as before, a path with their file suffix naming the one file they write
+  (``simulate-telemetry --out rec.csv``, ``reduce --out model.npz``).
+- ``-q/--quiet`` and ``-v/--verbose`` (anywhere on the line): logging on stderr through the
+  ``logging`` module, logger ``jitterlab``. Default: progress and notes (INFO); ``-q``:
+  warnings and errors only, no progress; ``-v``: debug messages, and Dask's own logging
+  (quiet otherwise).
+- Progress: a bar on a terminal; otherwise one plain line per step (no bar, no blank lines).
+- ``--json``: exactly one JSON document on stdout, nothing else there.
+
+Offers
+------
+emit_json(obj)                 one JSON document on stdout
+stderr_console                 rich console on stderr (tables, notes)
+configure_logging(verbosity)   -1 quiet, 0 default, >= 1 verbose
+progress(description, total)   context manager yielding ``advance(step=1, description=None)``
+Steps                          progress over named steps: ``start(description)``, ``done()``
+OUT_HELP                       the one help text of ``--out DIR``
+output_dir(path)               check an ``--out DIR`` (InputError if it names a file)
+print_table(title, rows)       key/value table for human output (stdout)
+log                            the ``jitterlab`` logger
+"""
 
 from __future__ import annotations
 
 import contextlib
 import json
+import logging
+import os
 import sys
+import time
+from pathlib import Path
 
 from rich.console import Console
-from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
+from jitterlab.errors import InputError
 from jitterlab.io import to_jsonable
 
-__all__ = ["emit_json", "stderr_console", "progress", "print_table"]
+__all__ = ["emit_json", "stderr_console", "progress", "print_table", "configure_logging", "Steps", "OUT_HELP",
+           "output_dir", "log"]
 
 #: All human-facing chatter goes to stderr so that ``--json`` stdout stays one clean document.
 stderr_console = Console(stderr=True, highlight=False)
+
+log = logging.getLogger("jitterlab")
+
+OUT_HELP = ("Output directory: every file this command writes goes into it (created if absent, "
+            "written all-or-nothing).")
+
+#: Loggers of the libraries that talk on their own (Dask's "killing worker" ...), quiet unless -v.
+_NOISY = ("distributed", "dask", "bokeh", "tornado", "asyncio")
+
+
+class _StderrHandler(logging.Handler):
+    """Writes to the current ``sys.stderr`` (not the one at creation: tests swap it)."""
+
+    def emit(self, record):
+        try:
+            sys.stderr.write(self.format(record) + "\n")
+            sys.stderr.flush()
+        except Exception:  # pragma: no cover - logging must never raise
+            self.handleError(record)
+
+
+def configure_logging(verbosity: int = 0) -> None:
+    """Route the ``jitterlab`` logger to stderr at the level of `verbosity`.
+
+    ``-1`` (``-q``): WARNING; ``0``: INFO (progress, notes); ``>= 1`` (``-v``): DEBUG, and the
+    Dask / distributed loggers at INFO (ERROR otherwise; also for the workers of a local
+    cluster, through ``DASK_LOGGING__DISTRIBUTED``). Calling it again replaces the setting.
+    """
+    level = logging.WARNING if verbosity < 0 else logging.INFO if verbosity == 0 else logging.DEBUG
+    for h in [h for h in log.handlers if isinstance(h, _StderrHandler)]:
+        log.removeHandler(h)
+    h = _StderrHandler()
+    h.setFormatter(logging.Formatter("%(message)s" if verbosity < 1 else "%(levelname)s %(name)s: %(message)s"))
+    log.addHandler(h)
+    log.setLevel(level)
+    log.propagate = False
+    noisy = logging.INFO if verbosity >= 1 else logging.ERROR
+    for name in _NOISY:
+        logging.getLogger(name).setLevel(noisy)
+    os.environ["DASK_LOGGING__DISTRIBUTED"] = logging.getLevelName(noisy).lower()
 
 
 def emit_json(obj) -> None:
@@ -23,23 +94,79 @@ def emit_json(obj) -> None:
     sys.stdout.flush()
 
 
+def output_dir(path: Path | None, option: str = "--out") -> Path | None:
+    """`path` as an output directory; `InputError` if it exists and is not a directory."""
+    if path is not None and path.exists() and not path.is_dir():
+        raise InputError(f"{option}: {path} exists and is not a directory (expected an output directory)")
+    return path
+
+
 @contextlib.contextmanager
 def progress(description: str, total: float | None = None):
-    """A rich progress bar on stderr; yields ``advance(step=1, description=None)``."""
-    prog = Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
-                    console=stderr_console, transient=False, disable=not stderr_console.is_terminal)
-    with prog:
-        task = prog.add_task(description, total=total)
+    """Progress of a long command on stderr; yields ``advance(step=1, description=None)``.
 
-        def advance(step: float = 1.0, description: str | None = None):
-            kw = {"description": description} if description else {}
-            prog.update(task, advance=step, **kw)
-            if not stderr_console.is_terminal and description:
-                stderr_console.print(f"[{description}]")
+    On a terminal: a rich bar with the elapsed time. Otherwise (a log file, CI): one line per
+    ``advance`` that names a step, ``"<description> [k/total, 12.3 s] <step>"``, and a closing
+    line; nothing at all with ``-q``.
+    """
+    show = log.isEnabledFor(logging.INFO)
+    t0 = time.monotonic()
+    done = [0.0]
+    if show and stderr_console.is_terminal:
+        from rich.progress import (BarColumn, MofNCompleteColumn, Progress, SpinnerColumn, TextColumn,
+                                   TimeElapsedColumn)
 
-        if not stderr_console.is_terminal:
-            stderr_console.print(f"{description} ...")
-        yield advance
+        cols = [SpinnerColumn(), TextColumn("{task.description}"), BarColumn()]
+        if total:
+            cols.append(MofNCompleteColumn())
+        prog = Progress(*cols, TimeElapsedColumn(), console=stderr_console, transient=False,
+                        refresh_per_second=4)
+        with prog:
+            task = prog.add_task(description, total=total)
+
+            def advance(step: float = 1.0, description: str | None = None):
+                kw = {"description": description} if description else {}
+                prog.update(task, advance=step, **kw)
+
+            yield advance
+        return
+
+    def advance(step: float = 1.0, description: str | None = None):
+        done[0] += step
+        if description and show:
+            where = f"{int(done[0])}/{int(total)}, " if total else ""
+            log.info(f"{head} [{where}{time.monotonic() - t0:.1f} s] {description}")
+
+    head = description
+    if show:
+        log.info(f"{description} ...")
+    yield advance
+    if show:
+        log.info(f"{description}: done in {time.monotonic() - t0:.1f} s")
+
+
+class Steps:
+    """Progress over named steps: ``start(name)`` completes the running step and shows the next.
+
+    Examples
+    --------
+    >>> with progress("demo", total=2) as adv:
+    ...     s = Steps(adv)
+    ...     s.start("one"); s.start("two"); s.done()
+    """
+
+    def __init__(self, advance):
+        self._advance = advance
+        self._running = False
+
+    def start(self, description: str) -> None:
+        self._advance(1 if self._running else 0, description=description)
+        self._running = True
+
+    def done(self) -> None:
+        if self._running:
+            self._advance(1)
+        self._running = False
 
 
 def print_table(title: str, rows: list[tuple[str, str]]) -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, print_table
+from jitterlab.cli._common import OUT_HELP, emit_json, print_table
 from jitterlab.errors import InputError
 
 #: Files larger than this are analysed in streaming mode (bounded memory) unless --no-stream.
@@ -19,7 +19,7 @@ def register(app: typer.Typer) -> None:
     def analyze_cmd(
         file: Path = typer.Argument(..., help="Telemetry file: .csv, .parquet, .h5/.hdf5 or .nc (DESIGN.md schema)."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
-        out: Path = typer.Option(None, "--out", help="Directory for analysis.json and the figures."),
+        out: Path = typer.Option(None, "--out", help=OUT_HELP + " Gets analysis.json and the figures."),
         rate_unit: str = typer.Option("rad/s", "--rate-unit", help="Unit of v1..v3 / g1..gN (e.g. deg/s, arcsec/s)."),
         gyro_axes: Path = typer.Option(None, "--gyro-axes",
                                        help="Gyro input axes file (one 'V1 V2 V3' unit vector per gyro g1..gN)."),

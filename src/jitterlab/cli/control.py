@@ -13,7 +13,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, print_table, stderr_console
+from jitterlab.cli._common import OUT_HELP, emit_json, print_table, stderr_console
 from jitterlab.errors import InputError
 
 
@@ -22,7 +22,7 @@ def register(app: typer.Typer) -> None:
     def control_cmd(
         scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or TOML path."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
-        out: Path = typer.Option(None, "--out", help="Directory for control.json and control.nc."),
+        out: Path = typer.Option(None, "--out", help=OUT_HELP + " Gets control.json and control.nc."),
         simulate: bool = typer.Option(False, "--simulate",
                                       help="Also simulate the active controller over one orbit (loads when "
                                       "the loads stage is available)."),

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, stderr_console
+from jitterlab.cli._common import OUT_HELP, emit_json, output_dir, stderr_console
 from jitterlab.errors import InputError
 
 
@@ -25,8 +25,10 @@ def register(app: typer.Typer) -> None:
                                       "test then uses the band envelopes)."),
         antialiased: bool = typer.Option(False, "--antialiased", help="The telemetry was low-pass filtered before "
                                          "sampling: nothing above Nyquist is aliased into it."),
+        out: Path = typer.Option(None, "--out", help=OUT_HELP + " Gets diagnosis.json and diagnosis.html "
+                                 "(the report's section)."),
         html_out: Path = typer.Option(None, "--html", help="Also write the diagnosis as an HTML fragment "
-                                      "(the report's section) to this file."),
+                                      "(the report's section) to this file (kept; --out DIR writes it too)."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
     ):
         """Weigh every candidate source of the catalog against the telemetry evidence.
@@ -35,6 +37,7 @@ def register(app: typer.Typer) -> None:
         """
         from jitterlab.diagnose import diagnose, evidence_from_analysis, evidence_from_file, load_catalog, read_series
 
+        output_dir(out)
         cat = load_catalog(catalog)
         axes = str(gyro_axes) if gyro_axes is not None else None
         if file.suffix.lower() == ".json":
@@ -69,6 +72,13 @@ def register(app: typer.Typer) -> None:
                     tmp.write_text(render_html(result), encoding="utf-8")
             except OSError as exc:
                 raise InputError(f"--html: cannot write {html_out} ({exc})") from None
+        if out is not None:
+            from jitterlab.diagnose import render_html
+            from jitterlab.io import staged_directory, write_json
+
+            with staged_directory(out) as stage:
+                write_json(stage / "diagnosis.json", result.to_dict())
+                (stage / "diagnosis.html").write_text(render_html(result), encoding="utf-8")
         if json_out:
             emit_json(result.to_dict())
             return

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, print_table, progress
+from jitterlab.cli._common import OUT_HELP, emit_json, print_table, progress
 from jitterlab.errors import InputError
 
 
@@ -16,7 +16,7 @@ def register(app: typer.Typer) -> None:
     def loads_cmd(
         scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or a TOML file."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
-        out: Path | None = typer.Option(None, "--out", help="Write loads.nc, summary.json and figures here."),
+        out: Path | None = typer.Option(None, "--out", help=OUT_HELP + " Gets loads.nc, summary.json and figures."),
         friction_model: str | None = typer.Option(None, "--friction-model",
                                                   help="Override [loads] friction_model: karnopp or lugre."),
     ):

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, print_table
+from jitterlab.cli._common import OUT_HELP, emit_json, print_table
 
 
 def register(app: typer.Typer) -> None:
@@ -14,8 +14,8 @@ def register(app: typer.Typer) -> None:
     def modes_cmd(
         scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or a TOML path."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
-        out: Path | None = typer.Option(None, "--out", help="Directory for modes.json and the array mode-shape "
-                                        "figure (paper Fig. 14)."),
+        out: Path | None = typer.Option(None, "--out", help=OUT_HELP + " Gets modes.json and the "
+                                        "array mode-shape figure (paper Fig. 14)."),
     ):
         """Coupled free-free modes: modes: [{frequency_hz, damping_ratio, label}]."""
         from jitterlab.config import load_scenario

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, print_table
+from jitterlab.cli._common import OUT_HELP, emit_json, output_dir, print_table
 from jitterlab.errors import InputError
 
 
@@ -17,8 +17,9 @@ def register(app: typer.Typer) -> None:
         stiffness: Path = typer.Option(..., "--stiffness", help="Stiffness matrix K, same size and formats as M."),
         boundary: Path = typer.Option(..., "--boundary", help="Text file of zero-based boundary DOF indices."),
         modes: int = typer.Option(..., "--modes", help="Fixed-interface normal modes to keep (0: Guyan)."),
-        out: Path | None = typer.Option(None, "--out", help="Write the reduced model (.npz: K, M, boundary, "
-                                        "fixed_interface_frequencies_hz, frequencies_hz)."),
+        out: Path | None = typer.Option(None, "--out", help=OUT_HELP + " Gets reduced.npz (K, M, boundary, "
+                                        "fixed_interface_frequencies_hz, frequencies_hz). A path ending in .npz "
+                                        "names that file itself, as before."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
     ):
         """Craig-Bampton reduction; reports fixed-interface and reduced free-interface frequencies."""
@@ -31,7 +32,9 @@ def register(app: typer.Typer) -> None:
         if modes < 0:
             raise InputError(f"--modes: expected an integer >= 0, got {modes}")
         if out is not None and out.suffix.lower() != ".npz":
-            raise InputError(f"--out: expected a .npz file name, got {out}")
+            if out.suffix and not out.is_dir():
+                raise InputError(f"--out: expected an output directory or a .npz file name, got {out}")
+            out = output_dir(out) / "reduced.npz"
         M = read_matrix(mass, "--mass")
         K = read_matrix(stiffness, "--stiffness")
         b = read_boundary(boundary)

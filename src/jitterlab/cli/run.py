@@ -12,23 +12,26 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, progress, stderr_console
+from jitterlab.cli._common import OUT_HELP, Steps, emit_json, log, output_dir, progress
 
 _CMP_KEYS = ("fraction_within_requirement", "worst_window_rms_arcsec", "rms_arcsec", "peak_arcsec")
 
 
-def _compare_controllers(result, advance) -> dict:
+def _other_controllers(sc) -> list[str]:
+    ctrl = sc.control
+    return [n for n in ctrl.controllers if n != ctrl.active] if ctrl is not None else []
+
+
+def _compare_controllers(result, steps) -> dict:
     """Controller name -> the run with that controller on the same loads (`chain.rerun`)."""
     from jitterlab.chain import rerun
 
-    ctrl = result.scenario.control
-    if result.pointing is None or ctrl is None:
+    if result.pointing is None or result.scenario.control is None:
         return {}
     out = {}
-    for name in ctrl.controllers:
-        if name != ctrl.active:
-            advance(0, description=f"controller {name} on the same loads")
-            out[name] = rerun(result, {"control.active": name})
+    for name in _other_controllers(result.scenario):
+        steps.start(f"controller {name} on the same loads")
+        out[name] = rerun(result, {"control.active": name})
     return out
 
 
@@ -51,7 +54,7 @@ def _diagnosis_html(diag) -> str | None:
 
 
 def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html: str | None = None,
-                  extra: dict | None = None, comparisons: dict | None = None) -> list[Path]:
+                  extra: dict | None = None, comparisons: dict | None = None, steps=None) -> list[Path]:
     """Write the run's files into `out_dir` all-or-nothing; returns their final paths.
 
     Parameters
@@ -67,6 +70,8 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
         Keys added to ``summary.json`` beyond the chain's (e.g. ``diagnosis``).
     comparisons : dict, optional
         Controller name -> ChainResult with that controller, for the report's jitter figure.
+    steps : jitterlab.cli._common.Steps, optional
+        Progress: the writing of results.nc and of the report are steps.
     """
     from jitterlab.io import staged_directory, write_json
 
@@ -75,11 +80,15 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
         from jitterlab.netcdf import write_results
 
         summary = result.summary() | dict(extra or {})
+        if steps is not None:
+            steps.start("writing summary.json and results.nc")
         write_results(result, stage / "results.nc")
         write_json(stage / "summary.json", summary)
         if report:
             from jitterlab.report import write_report
 
+            if steps is not None:
+                steps.start("writing figures and report.html")
             write_report(result, stage, summary=summary, diagnosis_html=diagnosis_html, comparisons=comparisons)
         rel = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
     return [out_dir / r for r in rel]
@@ -89,31 +98,51 @@ def register(app: typer.Typer) -> None:
     @app.command("run")
     def run_cmd(
         scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or path to a TOML file."),
-        out: Path = typer.Option(Path("jitterlab-out"), "--out", help="Output directory."),
+        out: Path = typer.Option(Path("jitterlab-out"), "--out", help=OUT_HELP + " Gets summary.json, "
+                                 "results.nc, figures/*.png and report.html."),
         json_out: bool = typer.Option(False, "--json", help="Print the summary as one JSON document on stdout."),
+        seed: int = typer.Option(None, "--seed", help="Seed of the random sensor noise (closed loop and the "
+                                 "simulated telemetry); default: the scenario's control.sensors.seed."),
         no_report: bool = typer.Option(False, "--no-report", help="Skip figures/, report.html and the analysis "
                                        "and diagnosis of the run's simulated telemetry."),
         compare: bool = typer.Option(True, "--compare-controllers/--no-compare-controllers",
                                      help="Also fly the scenario's other controllers on the same loads "
                                      "(jitter before/after in the report; ~10 s each)."),
     ):
-        """Run the whole chain (orbit -> thermal -> loads -> structure -> control -> pointing)."""
+        """Run the whole chain (orbit -> thermal -> loads -> structure -> control -> pointing).
+
+        The same scenario and --seed give a byte-identical summary.json.
+        """
         from jitterlab.chain import STAGES, analyze_run, diagnose_run, run_chain
         from jitterlab.config import load_scenario
         from jitterlab.errors import InputError
 
-        if out.exists() and not out.is_dir():
-            raise InputError(f"--out: {out} exists and is not a directory")
+        output_dir(out)
+        if seed is not None and seed < 0:
+            raise InputError(f"--seed: expected a non-negative integer, got {seed}")
         sc = load_scenario(scenario)
-        with progress(f"jitterlab run {sc.name}", total=len(STAGES) + 1) as advance:
-            result = run_chain(sc, on_stage=lambda name: advance(1, description=f"stage: {name}"))
-            advance(1, description="diagnosing simulated telemetry, writing results and report")
-            diag = None if no_report else diagnose_run(result)
-            extra = {"diagnosis": _diagnosis_summary(diag)} if diag is not None else {}
-            ident = None if no_report else analyze_run(result)
-            if ident is not None:
-                extra["telemetry_analysis"] = ident
-            comparisons = {} if no_report or not compare else _compare_controllers(result, advance)
+        if seed is not None and sc.control is not None:
+            sc = load_scenario(scenario, overrides={"control.sensors.seed": seed})
+        used_seed = seed if seed is not None else (sc.control.sensors.seed if sc.control is not None else 0)
+        others = [] if no_report or not compare else _other_controllers(sc)
+        n_steps = len(STAGES) + (0 if no_report else 3) + len(others) + 1
+        with progress(f"jitterlab run {sc.name}", total=n_steps) as advance:
+            steps = Steps(advance)
+            result = run_chain(sc, on_stage=lambda name: steps.start(f"stage: {name}"))
+            for name in result.missing:  # stages not run still count, so that the bar completes
+                advance(1)
+            extra: dict = {"seed": used_seed}
+            diag = None
+            if not no_report:
+                steps.start("diagnosing the simulated telemetry")
+                diag = diagnose_run(result, seed=used_seed)
+                if diag is not None:
+                    extra["diagnosis"] = _diagnosis_summary(diag)
+                steps.start("analysing the simulated telemetry")
+                ident = analyze_run(result, seed=used_seed)
+                if ident is not None:
+                    extra["telemetry_analysis"] = ident
+            comparisons = _compare_controllers(result, steps) if others else {}
             if comparisons:
                 extra["controllers_compared"] = {
                     name: {**{k: r.pointing.summary.get(k) for k in _CMP_KEYS}, "flown": False}
@@ -121,9 +150,10 @@ def register(app: typer.Typer) -> None:
                 extra["controllers_compared"][result.scenario.control.active] = {
                     **{k: result.pointing.summary.get(k) for k in _CMP_KEYS}, "flown": True}
             written = write_outputs(result, out, report=not no_report, extra=extra,
-                                    diagnosis_html=_diagnosis_html(diag), comparisons=comparisons)
+                                    diagnosis_html=_diagnosis_html(diag), comparisons=comparisons, steps=steps)
+            steps.done()
         for name, why in result.why_missing.items():
-            stderr_console.print(f"stage {name} not run: {why}")
+            log.info(f"stage {name} not run: {why}")
         summary = result.summary() | extra
         if json_out:
             emit_json(summary)

@@ -6,14 +6,17 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, progress, stderr_console
+from jitterlab.cli._common import OUT_HELP, emit_json, output_dir, progress, stderr_console
 
 
 def register(app: typer.Typer) -> None:
     @app.command("simulate-telemetry")
     def simulate_cmd(
         scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or path to a TOML file."),
-        out: Path = typer.Option(..., "--out", help="Telemetry file: .csv, .parquet, .h5 or .nc."),
+        out: Path = typer.Option(..., "--out", help=OUT_HELP + " Gets telemetry.<format> (and "
+                                 "telemetry.axes.csv with --gyros). A path ending in .csv, .parquet, .h5 or .nc "
+                                 "names the telemetry file itself, as before."),
+        fmt: str = typer.Option("parquet", "--format", help="Telemetry file type in --out DIR: csv, parquet, h5, nc."),
         duration_s: float = typer.Option(None, "--duration-s", help="Record length [s] (default: the whole simulation)."),
         rate_hz: float = typer.Option(10.0, "--rate-hz", help="Sample rate [Hz], at most the control rate."),
         seed: int = typer.Option(0, "--seed", help="Seed of the sensor noise."),
@@ -29,9 +32,17 @@ def register(app: typer.Typer) -> None:
         from jitterlab.errors import InputError
         from jitterlab.simulate import WRITERS, TelemetryNoise, telemetry_from_chain, write_telemetry
 
-        if out.suffix.lower() not in WRITERS:
-            raise InputError(f"--out: unknown telemetry file type {out.suffix!r}; expected one of "
-                             f"{', '.join(sorted(WRITERS))}")
+        if f".{fmt.lower()}" not in WRITERS:
+            raise InputError(f"--format: expected one of {', '.join(s.lstrip('.') for s in sorted(WRITERS))}, "
+                             f"got {fmt!r}")
+        if out.suffix.lower() in WRITERS:
+            target = out  # a telemetry file name (the form before --out DIR)
+        elif out.suffix and not out.is_dir():
+            raise InputError(f"--out: unknown telemetry file type {out.suffix!r}; expected a directory or a file "
+                             f"ending in one of {', '.join(sorted(WRITERS))}")
+        else:
+            output_dir(out)
+            target = out / f"telemetry.{fmt.lower()}"
         if duration_s is not None and not duration_s > 0:
             raise InputError(f"--duration-s: expected a positive duration, got {duration_s:g}")
         if not rate_hz > 0:
@@ -45,7 +56,7 @@ def register(app: typer.Typer) -> None:
                                until="control")
         frame, axes = telemetry_from_chain(result, duration_s=duration_s, rate_hz=rate_hz, seed=seed,
                                            gyros=gyros, noise=noise)
-        written = write_telemetry(frame, out, axes=axes)
+        written = write_telemetry(frame, target, axes=axes)
         doc = {"scenario": sc.name, "files": [str(p) for p in written], "n_samples": len(frame),
                "sample_rate_hz": rate_hz, "duration_s": float(frame["t"].iloc[-1]),
                "columns": list(frame.columns), "t0_from_noon_s": frame.attrs.get("t0_from_noon_s"),

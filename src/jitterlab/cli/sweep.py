@@ -17,8 +17,11 @@ def register(app: typer.Typer) -> None:
                                       help="Address of a running Dask scheduler (tcp://HOST:PORT); "
                                       "default: a local cluster."),
         workers: int = typer.Option(2, "--workers", help="Worker processes of the local cluster (>= 1)."),
-        out: Path = typer.Option(None, "--out", help="Result store (directory of per-case Parquet files); "
-                                 "default: <spec name>.sweep in the working directory."),
+        out: Path = typer.Option(None, "--out", help="Output directory: the result store (sweep.json and one "
+                                 "Parquet file per case, written as each case finishes); default: <spec "
+                                 "name>.sweep in the working directory."),
+        seed: int = typer.Option(None, "--seed", help="Base seed of the per-case seeds (overrides the spec's "
+                                 "seed; the same spec and seed give the same cases)."),
         resume: bool = typer.Option(False, "--resume", help="Skip the cases already in the store."),
         batch: int = typer.Option(1, "--batch", help="Cases per Dask task (>= 1); 10-50 for cases of milliseconds."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
@@ -27,7 +30,13 @@ def register(app: typer.Typer) -> None:
         from jitterlab.errors import InputError
         from jitterlab.sweep import load_spec, run_sweep
 
+        import dataclasses
+
         spec = load_spec(spec_file, where=str(spec_file))
+        if seed is not None:
+            if seed < 0:
+                raise InputError(f"--seed: expected a non-negative integer, got {seed}")
+            spec = dataclasses.replace(spec, seed=int(seed))
         if workers < 1:
             raise InputError(f"--workers: expected a positive integer, got {workers}")
         if batch < 1:

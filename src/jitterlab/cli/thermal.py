@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, print_table, progress
+from jitterlab.cli._common import OUT_HELP, emit_json, print_table, progress
 from jitterlab.errors import InputError
 
 
@@ -15,7 +15,7 @@ def register(app: typer.Typer) -> None:
     def thermal_cmd(
         scenario: str = typer.Argument("hst-1990", help="Built-in scenario name or a TOML file."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
-        out: Path | None = typer.Option(None, "--out", help="Write thermal.nc, summary.json and figures here."),
+        out: Path | None = typer.Option(None, "--out", help=OUT_HELP + " Gets thermal.nc, summary.json and figures."),
         nodes: int | None = typer.Option(None, "--nodes", help="Override nodes per sleeve (>= 2)."),
     ):
         """Boom temperatures over an orbit: max_gradient_K, gradient_rise_time_s, max_gradient_rate_K_per_s."""

@@ -94,7 +94,7 @@ def _check_inputs(dplant, t, loads, torque_disturbance, dt):
     return t, loads, torque_disturbance
 
 
-@numba.njit(cache=True, fastmath=True)
+@numba.njit(cache=True, fastmath=True, nogil=True)
 def _lin_kernel(a00, a01, a10, a11, g0, g1, r0, r1, r2, Ac, Bc, Cc, loads, phiL, phiT, dtau, n_th, n_om, q, v,
                 xc, th, om, tau):  # pragma: no cover - compiled
     # Per-mode coefficients are separate contiguous vectors so the loops over modes vectorise;
@@ -235,7 +235,7 @@ def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads
     return th, om, tau
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th, n_om,
                lsb_th, lsb_om, lsb_tau, tau_max, fric, fric_eps, Iw, wheel0, dt,
                q0, v0, xc0):  # pragma: no cover - compiled
