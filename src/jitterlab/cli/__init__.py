@@ -36,7 +36,11 @@ def build_app() -> typer.Typer:
     app = typer.Typer(
         name="jitterlab",
         help="Spacecraft pointing jitter from flexible appendages: the HST 1990 solar-array "
-        "disturbance as software, for any spacecraft.",
+        "disturbance as software, for any spacecraft.\n\n"
+        "Conventions of every command: --out DIR is the output directory (every file the command "
+        "writes goes into it, created if absent, all-or-nothing); --json prints exactly one JSON "
+        "document on stdout; progress and messages go to stderr (-q quiet, -v verbose, anywhere on "
+        "the line); a user error exits with code 2 and one line naming the option, field or row.",
         no_args_is_help=True,
         add_completion=False,
         pretty_exceptions_enable=False,
@@ -53,13 +57,7 @@ def build_app() -> typer.Typer:
         quiet: bool = typer.Option(False, "--quiet", "-q", help="Only warnings and errors on stderr; no "
                                    "progress (may be given after the command too)."),
     ):
-        """jitterlab: pointing jitter from flexible appendages.
-
-        Conventions of every command: --out DIR is the output directory (every file the command
-        writes goes into it, created if absent, all-or-nothing); --json prints exactly one JSON
-        document on stdout; progress and messages go to stderr (-q quiet, -v verbose); a user
-        error exits with code 2 and one line naming the option, field or row.
-        """
+        """jitterlab: pointing jitter from flexible appendages."""
         from jitterlab.cli._common import configure_logging
 
         configure_logging(-1 if quiet else verbose)
