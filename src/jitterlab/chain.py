@@ -35,6 +35,7 @@ import numpy as np
 import xarray as xr
 
 from jitterlab.config import Scenario
+from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 
 __all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "LazyStage", "StageUnavailable", "diagnose_run", "analyze_run", "rerun",
@@ -57,8 +58,8 @@ REQUIRES: dict[str, tuple[str, ...]] = {
 _NEEDS_TABLE = ("orbit", "thermal", "loads", "structure", "control")
 
 
-@dataclasses.dataclass(frozen=True)
-class OrbitStage:
+@dataclasses.dataclass(frozen=True, repr=False)
+class OrbitStage(StageResult):
     """Result of the orbit stage.
 
     Attributes
@@ -161,7 +162,7 @@ def _lazy_runners() -> dict[str, Callable[[Scenario, dict], Any]]:
 RUNNERS = types.MappingProxyType(_lazy_runners())
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, repr=False)
 class ChainResult:
     """Everything one run of the chain produced, one field per stage (None if not run).
 
@@ -242,6 +243,43 @@ class ChainResult:
         out["stages_missing"] = list(self.missing)
         out["stages_missing_reasons"] = dict(self.why_missing)
         return out
+
+    def __repr__(self) -> str:
+        ran = [n for n in STAGES if getattr(self, n) is not None]
+        head = f"ChainResult(scenario={self.scenario.name!r}, stages run: {', '.join(ran) or 'none'}"
+        if self.missing:
+            head += f"; not run: {', '.join(self.missing)}"
+        p = getattr(self.pointing, "summary", None) or {}
+        if "worst_window_rms_arcsec" in p:
+            head += (f"; worst {p.get('window_s', 0):g}-s window rms {p['worst_window_rms_arcsec']:.3g} arcsec, "
+                     f"{100 * p.get('fraction_within_requirement', float('nan')):.1f} % within requirement")
+        return head + ")"
+
+    def _repr_html_(self) -> str:
+        import html
+
+        rows = []
+        for n in STAGES:
+            r = getattr(self, n)
+            txt = repr(r) if r is not None else f"not run: {self.why_missing.get(n, '')}"
+            rows.append(f"<tr><td><code>.{n}</code></td><td>{html.escape(txt)}</td></tr>")
+        return (f"<div><b>ChainResult</b> of scenario <code>{html.escape(self.scenario.name)}</code>"
+                f"<table>{''.join(rows)}</table><p><code>.summary()</code>, <code>.to_pandas()</code>, "
+                "<code>.to_xarray()</code>; each stage: <code>.to_pandas()</code>, <code>.to_xarray()</code>"
+                "</p></div>")
+
+    def to_pandas(self):
+        """The summary's numbers and labels as a `pandas.Series` indexed by dotted key
+        (``pointing.rms_arcsec.V2`` ...); lists of tables (modes, events) are in `summary`."""
+        import pandas as pd
+
+        from jitterlab.display import flat_summary
+
+        return pd.Series(flat_summary(self.summary()), dtype=object, name=self.scenario.name)
+
+    def to_xarray(self) -> xr.DataTree:
+        """The run as an `xarray.DataTree`, one group per stage (`to_datatree`, what results.nc holds)."""
+        return self.to_datatree()
 
     def to_datatree(self, history: str | None = None) -> xr.DataTree:
         """The run as a CF-1.10 `xarray.DataTree`, one group per stage: what ``results.nc`` holds

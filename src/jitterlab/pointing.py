@@ -46,6 +46,7 @@ import numpy as np
 
 from jitterlab.config import param
 from jitterlab.constants import ARCSEC
+from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 
 __all__ = [
@@ -329,8 +330,8 @@ def jitter_metrics(t, attitude: Mapping[str, np.ndarray], requirement: float = 3
                          worst_window_rms=worst, phases=phases)
 
 
-@dataclasses.dataclass(frozen=True)
-class PointingStage:
+@dataclasses.dataclass(frozen=True, repr=False)
+class PointingStage(StageResult):
     """Result of the chain's pointing stage.
 
     Attributes

@@ -38,14 +38,15 @@ from jitterlab.control.config import AXES, ControlConfig
 from jitterlab.control.controllers import design_controllers
 from jitterlab.control.plant import build_plant, discretize_plant, reference_modal_model
 from jitterlab.control.simulate import detect_limit_cycle, simulate_closed_loop
+from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 from jitterlab.modal import ModalModel
 
 __all__ = ["ControlResult", "run_stage", "control_summary", "modal_model_for"]
 
 
-@dataclasses.dataclass(frozen=True)
-class ControlResult:
+@dataclasses.dataclass(frozen=True, repr=False)
+class ControlResult(StageResult):
     """Result of the control stage.
 
     Attributes

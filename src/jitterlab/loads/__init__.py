@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 from jitterlab.loads.config import LoadsConfig
 from jitterlab.loads.mechanisms import (
@@ -56,8 +57,8 @@ from jitterlab.loads.mechanisms import (
 __all__ = ["run_stage", "LoadsResult", "LoadsConfig", "boom_thermal_from_dataset", "coupled_model"]
 
 
-@dataclasses.dataclass(frozen=True)
-class LoadsResult:
+@dataclasses.dataclass(frozen=True, repr=False)
+class LoadsResult(StageResult):
     """Result of the loads stage.
 
     Attributes

@@ -38,6 +38,7 @@ import dataclasses
 import numpy as np
 import xarray as xr
 
+from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 from jitterlab.modal import CG_DOFS, ModalModel
 from jitterlab.structure.config import StructureConfig
@@ -169,8 +170,8 @@ def modes_summary(model: ModalModel) -> list[dict]:
             for f, z, l in zip(model.frequencies_hz, model.damping_ratio, model.labels)]
 
 
-@dataclasses.dataclass(frozen=True)
-class StructureResult:
+@dataclasses.dataclass(frozen=True, repr=False)
+class StructureResult(StageResult):
     """Result of the structure stage.
 
     Attributes

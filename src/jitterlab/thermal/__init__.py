@@ -46,6 +46,7 @@ import math
 import numpy as np
 import xarray as xr
 
+from jitterlab.display import StageResult
 from jitterlab.thermal.bistem import BoomModel, build_boom
 from jitterlab.thermal.config import SolverConfig, ThermalConfig
 from jitterlab.thermal.metrics import cross_section_gradient, gradient_rate, sun_entry_metrics
@@ -187,8 +188,8 @@ def simulate_case(cfg: ThermalConfig, geom, case: str) -> CaseResult:
     return CaseResult(model=model, transient=res, n_orbits=k, t=t, T=T, gradient=g, metrics=met)
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
-class ThermalResult:
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
+class ThermalResult(StageResult):
     """Result of the thermal stage.
 
     Attributes
