@@ -38,8 +38,10 @@ def test_run_writes_every_file_and_one_json_document(tmp_path, capsys, orbit_onl
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # staging removed
     import xarray as xr
 
-    with xr.open_dataset(out / "results.nc") as ds:
-        assert ds["orbit_f"].attrs["units"] == "1" and float(ds["orbit_f"].min()) == 0.0
+    with xr.open_datatree(out / "results.nc") as dt:
+        f = dt["orbit"]["f"]
+        assert f.attrs["units"] == "1" and float(f.min()) == 0.0
+        assert dt.attrs["Conventions"] == "CF-1.10" and dt.attrs["scenario_hash"] == doc["scenario_hash"]
 
 
 def test_failing_stage_leaves_nothing(tmp_path, capsys, monkeypatch):
@@ -100,7 +102,7 @@ def test_builtin_scenarios_are_listed():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(builtin_scenarios()))
-def test_full_builtin_scenario_runs_and_meets_its_checks(tmp_path, capsys, name):
+def test_full_builtin_scenario_runs_and_meets_its_checks(tmp_path, capsys, name, cf_check):
     """Every built-in scenario runs end to end; every reference check it declares passes, or
     fails as the scenario declares (expected-fail, with its reason); one without references
     gets no verdicts."""
@@ -124,6 +126,22 @@ def test_full_builtin_scenario_runs_and_meets_its_checks(tmp_path, capsys, name)
         assert c["basis"] in ("predicted", "fitted")
         want = "pass" if declared[c["id"]].expected == "pass" else "expected-fail"
         assert c["verdict"] == want, c
+    # the generated checks tables of docs/paper-checks.md and the README are this run's numbers
+    # (3 significant digits: what they print is 4; the runs reproduce to ~1e-9)
+    from pathlib import Path
+
+    from jitterlab.report.paper import parse_checks_markdown
+
+    root = Path(__file__).resolve().parents[1]
+    for doc_file in ("docs/paper-checks.md", "README.md"):
+        table = parse_checks_markdown((root / doc_file).read_text(encoding="utf-8"))
+        for c in doc["checks"]:
+            shown, verdict = table[(name, c["id"])]
+            assert verdict == c["verdict"], (doc_file, c["id"])
+            if isinstance(c["value"], float):
+                assert float(shown) == pytest.approx(c["value"], rel=1e-3), (doc_file, c["id"], shown)
+            else:
+                assert shown == str(c["value"]), (doc_file, c["id"])
     if not declared:
         # no references: no verdicts, and the diagnosis names the scenario's own appendages
         from jitterlab.diagnose.catalog import source_key
@@ -132,6 +150,11 @@ def test_full_builtin_scenario_runs_and_meets_its_checks(tmp_path, capsys, name)
         assert top in {source_key(n) for n in sc.spacecraft.appendages}, top
     assert "data:image/png;base64," in (out / "report.html").read_text()
     if name == "hst-1990":
+        # results.nc: CF-1.10 (compliance-checker on the file and each group) and at most 15 MB
+        # (what jitterlab.netcdf keeps at which resolution is stated there)
+        nc = out / "results.nc"
+        assert nc.stat().st_size <= 15e6, nc.stat().st_size
+        assert cf_check(nc) == {}
         # Forensics on the run's own telemetry finds the lowest mode of each wing within 1 %
         # (the full "modes recovered" row is marginal: closed-loop modes near the control
         # bandwidth shift by 2-3 % from the open-loop model's).

@@ -35,6 +35,7 @@ import numpy as np
 import xarray as xr
 
 from jitterlab.config import Scenario
+from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 
 __all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "LazyStage", "StageUnavailable", "diagnose_run", "analyze_run", "rerun",
@@ -58,8 +59,8 @@ _NEEDS_TABLES = {"orbit": ("orbit",), "thermal": ("thermal", "spacecraft"), "loa
                  "structure": ("spacecraft",), "control": ("control",)}
 
 
-@dataclasses.dataclass(frozen=True)
-class OrbitStage:
+@dataclasses.dataclass(frozen=True, repr=False)
+class OrbitStage(StageResult):
     """Result of the orbit stage.
 
     Attributes
@@ -162,7 +163,7 @@ def _lazy_runners() -> dict[str, Callable[[Scenario, dict], Any]]:
 RUNNERS = types.MappingProxyType(_lazy_runners())
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, repr=False)
 class ChainResult:
     """Everything one run of the chain produced, one field per stage (None if not run).
 
@@ -202,24 +203,37 @@ class ChainResult:
     def summary(self) -> dict:
         """The ``summary.json`` document (``run --json``).
 
-        Keys: ``scenario``, ``description``, ``scenario_source``; one key per stage that ran with that stage's ``summary`` (the
-        structure stage's modes also as top-level ``modes``, per DESIGN.md); the pointing
-        stage's ``dominant_frequencies_hz`` lifted to the top level, else `dominant_frequencies`;
+        Keys: ``scenario``, ``description``, ``scenario_source``, ``scenario_hash``
+        (`jitterlab.provenance.scenario_hash` of the resolved scenario), ``jitterlab_version``;
+        one key per stage that ran with that stage's ``summary`` (the structure stage's modes
+        moved to the top-level ``modes``, per DESIGN.md, and not repeated under
+        ``structure``; the control block's copy of the attitude rms/peak left to
+        ``pointing``); the pointing stage's ``dominant_frequencies_hz`` lifted to the top
+        level, else `dominant_frequencies`;
         ``transition_peak_arcsec`` (`transition_peaks`);
         ``stages_missing`` and ``stages_missing_reasons``.
         """
+        from jitterlab.provenance import jitterlab_version, scenario_hash
+
         out: dict = {"scenario": self.scenario.name, "description": self.scenario.description,
-                     "scenario_source": self.scenario.source}
+                     "scenario_source": self.scenario.source, "scenario_hash": scenario_hash(self.scenario),
+                     "jitterlab_version": jitterlab_version()}
         for name in STAGES:
             res = getattr(self, name)
             if res is None:
                 continue
             summ = dict(res.summary)
-            out[name] = summ
             if name == "structure" and "modes" in summ:
-                out["modes"] = summ["modes"]
+                out["modes"] = summ.pop("modes")  # top level only (DESIGN.md), not twice
             if "dominant_frequencies_hz" in summ and "dominant_frequencies_hz" not in out:
-                out["dominant_frequencies_hz"] = summ["dominant_frequencies_hz"]
+                out["dominant_frequencies_hz"] = summ.pop("dominant_frequencies_hz")
+            out[name] = summ
+        sim = (out.get("control") or {}).get("simulation")
+        if isinstance(sim, dict) and "pointing" in out:
+            # the pointing block states the attitude's rms and peak; the control block keeps the
+            # rest of its simulation record
+            out["control"] = {**out["control"], "simulation": {k: v for k, v in sim.items() if k not in
+                                                               ("peak_attitude_arcsec", "rms_attitude_arcsec")}}
         if "dominant_frequencies_hz" not in out:
             dom = dominant_frequencies(self)
             if dom is not None:
@@ -231,11 +245,56 @@ class ChainResult:
         out["stages_missing_reasons"] = dict(self.why_missing)
         return out
 
+    def __repr__(self) -> str:
+        ran = [n for n in STAGES if getattr(self, n) is not None]
+        head = f"ChainResult(scenario={self.scenario.name!r}, stages run: {', '.join(ran) or 'none'}"
+        if self.missing:
+            head += f"; not run: {', '.join(self.missing)}"
+        p = getattr(self.pointing, "summary", None) or {}
+        if "worst_window_rms_arcsec" in p:
+            head += (f"; worst {p.get('window_s', 0):g}-s window rms {p['worst_window_rms_arcsec']:.3g} arcsec, "
+                     f"{100 * p.get('fraction_within_requirement', float('nan')):.1f} % within requirement")
+        return head + ")"
+
+    def _repr_html_(self) -> str:
+        import html
+
+        rows = []
+        for n in STAGES:
+            r = getattr(self, n)
+            txt = repr(r) if r is not None else f"not run: {self.why_missing.get(n, '')}"
+            rows.append(f"<tr><td><code>.{n}</code></td><td>{html.escape(txt)}</td></tr>")
+        return (f"<div><b>ChainResult</b> of scenario <code>{html.escape(self.scenario.name)}</code>"
+                f"<table>{''.join(rows)}</table><p><code>.summary()</code>, <code>.to_pandas()</code>, "
+                "<code>.to_xarray()</code>; each stage: <code>.to_pandas()</code>, <code>.to_xarray()</code>"
+                "</p></div>")
+
+    def to_pandas(self):
+        """The summary's numbers and labels as a `pandas.Series` indexed by dotted key
+        (``pointing.rms_arcsec.V2`` ...); lists of tables (modes, events) are in `summary`."""
+        import pandas as pd
+
+        from jitterlab.display import flat_summary
+
+        return pd.Series(flat_summary(self.summary()), dtype=object, name=self.scenario.name)
+
+    def to_xarray(self) -> xr.DataTree:
+        """The run as an `xarray.DataTree`, one group per stage (`to_datatree`, what results.nc holds)."""
+        return self.to_datatree()
+
+    def to_datatree(self, history: str | None = None) -> xr.DataTree:
+        """The run as a CF-1.10 `xarray.DataTree`, one group per stage: what ``results.nc`` holds
+        (`jitterlab.netcdf.cf_datatree`)."""
+        from jitterlab.netcdf import cf_datatree
+
+        return cf_datatree(self, history=history)
+
     def dataset(self) -> xr.Dataset:
-        """All time histories of the run as one Dataset (``results.nc``), prefixed by stage.
+        """All time histories of the run as one flat Dataset, prefixed by stage (in memory).
 
         Variables and dimensions of stage ``s`` are renamed ``s_<name>`` so that stages with
-        different time grids coexist.
+        different time grids coexist. ``results.nc`` holds the CF-conventional form with one
+        group per stage instead (`to_datatree`).
         """
         parts = []
         attrs: dict = {}

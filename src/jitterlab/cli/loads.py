@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, parse_set, print_table, progress
+from jitterlab.cli._common import OUT_HELP, emit_json, parse_set, print_table, progress
 from jitterlab.errors import InputError
 
 
@@ -18,7 +18,7 @@ def register(app: typer.Typer) -> None:
         set_: list[str] = typer.Option([], "--set", help="PATH=VALUE: set a scenario key (dotted, as in "
                                        "'scenarios --show --json'; units as in TOML). Repeatable."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
-        out: Path | None = typer.Option(None, "--out", help="Write loads.nc, summary.json and figures here."),
+        out: Path | None = typer.Option(None, "--out", help=OUT_HELP + " Gets loads.nc, summary.json and figures."),
         friction_model: str | None = typer.Option(None, "--friction-model",
                                                   help="Override [loads] friction_model: karnopp or lugre."),
     ):

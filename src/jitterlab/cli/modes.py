@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import emit_json, parse_set, print_table
+from jitterlab.cli._common import OUT_HELP, emit_json, parse_set, print_table
 
 
 def register(app: typer.Typer) -> None:
@@ -16,8 +16,8 @@ def register(app: typer.Typer) -> None:
         set_: list[str] = typer.Option([], "--set", help="PATH=VALUE: set a scenario key (dotted, as in "
                                        "'scenarios --show --json'; units as in TOML). Repeatable."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
-        out: Path | None = typer.Option(None, "--out", help="Directory for modes.json and the array mode-shape "
-                                        "figure (paper Fig. 14)."),
+        out: Path | None = typer.Option(None, "--out", help=OUT_HELP + " Gets modes.json and the "
+                                        "array mode-shape figure (paper Fig. 14)."),
     ):
         """Coupled free-free modes: modes: [{frequency_hz, damping_ratio, label}]."""
         from jitterlab.config import load_scenario

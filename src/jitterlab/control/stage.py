@@ -26,6 +26,7 @@ control_summary analysis only (no simulation), for the CLI
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -37,14 +38,15 @@ from jitterlab.control.config import AXES, ControlConfig
 from jitterlab.control.controllers import design_controllers
 from jitterlab.control.plant import build_plant, discretize_plant, reference_modal_model
 from jitterlab.control.simulate import detect_limit_cycle, simulate_closed_loop
+from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 from jitterlab.modal import ModalModel
 
 __all__ = ["ControlResult", "run_stage", "control_summary", "modal_model_for"]
 
 
-@dataclasses.dataclass(frozen=True)
-class ControlResult:
+@dataclasses.dataclass(frozen=True, repr=False)
+class ControlResult(StageResult):
     """Result of the control stage.
 
     Attributes
@@ -102,11 +104,16 @@ def disturbance_frequencies(cfg: ControlConfig, model: ModalModel, n: int = 4) -
     return tuple(out) or (0.1,)
 
 
-def _analyse(cfg: ControlConfig, model: ModalModel, source: str):
+def _base_dir(scenario):
+    src = str(getattr(scenario, "source", ""))
+    return None if not src or src.startswith("builtin:") else Path(src).parent
+
+
+def _analyse(cfg: ControlConfig, model: ModalModel, source: str, base_dir=None):
     cfg = dataclasses.replace(cfg, disturbance_frequencies_hz=disturbance_frequencies(cfg, model))
     G = [g.direction for g in cfg.sensors.gyros] or None
     plant = build_plant(model, gyro_axes=G, max_flexible_modes=cfg.max_flexible_modes)
-    ctrls = design_controllers(cfg, plant.inertia)
+    ctrls = design_controllers(cfg, plant.inertia, base_dir=base_dir)
     dplant = discretize_plant(plant, 1.0 / cfg.sample_rate_hz)
     analyses = {name: analyze_controller(dplant, k, cfg) for name, k in ctrls.items()}
     summary = {
@@ -154,7 +161,7 @@ def control_summary(scenario, upstream: dict | None = None) -> ControlResult:
     """Analysis only (plant, controllers, margins, sensitivities): the ``jitterlab control`` document."""
     cfg: ControlConfig = scenario.require("control")
     model, source = modal_model_for(scenario, upstream or {})
-    plant, _, ctrls, analyses, summary, ds = _analyse(cfg, model, source)
+    plant, _, ctrls, analyses, summary, ds = _analyse(cfg, model, source, _base_dir(scenario))
     return ControlResult(summary=summary, dataset=ds, plant=plant, controllers=ctrls, analyses=analyses)
 
 
@@ -214,7 +221,7 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
     """Chain stage: analyse every controller and simulate the active one (see module docstring)."""
     cfg: ControlConfig = scenario.require("control")
     model, source = modal_model_for(scenario, upstream)
-    plant, dplant, ctrls, analyses, summary, ds = _analyse(cfg, model, source)
+    plant, dplant, ctrls, analyses, summary, ds = _analyse(cfg, model, source, _base_dir(scenario))
     if cfg.simulate:
         k = ctrls[cfg.active]
         dt = k.dt
