@@ -30,7 +30,9 @@ extensions = [
 # Sources: the user guide, tutorials (MyST notebooks, executed at every build), the scenario and
 # paper-check pages kept in docs/ beside them, the CLI reference generated from the commands and
 # the API reference generated from the docstrings.
-exclude_patterns = ["_build", "**.ipynb_checkpoints", "Thumbs.db", ".DS_Store"]
+# reference/ (the paper, the parameter sheet, the verification cases) and design.md are source
+# material kept beside the docs as plain Markdown, not pages of the site
+exclude_patterns = ["_build", "**.ipynb_checkpoints", "Thumbs.db", ".DS_Store", "reference", "design.md"]
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb"}
 root_doc = "index"
 
