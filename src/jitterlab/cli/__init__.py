@@ -22,7 +22,7 @@ __all__ = ["app", "main", "build_app"]
 
 #: Order of commands in ``--help`` (modules not listed come after, alphabetically).
 COMMAND_ORDER = ["run", "scenarios", "orbit", "thermal", "modes", "reduce", "loads", "control",
-                 "simulate", "analyze", "diagnose", "sweep"]
+                 "simulate", "analyze", "diagnose", "sweep", "calibrate", "sensitivity"]
 
 
 def _version_callback(value: bool):

@@ -14,6 +14,8 @@ ssi_cov_poles      ambient response (m, n) -> poles for each model order
 stabilise          poles by order -> stability flags (the stabilisation diagram)
 cluster_modes      stable poles -> `IdentifiedMode` list (frequency, damping, uncertainty)
 identify           one call: method + orders -> `Identification`
+identify_decay     free decay -> modes, each re-identified in a window matched to its own decay
+modal_amplitudes   complex amplitudes of identified poles in a record (linear least squares)
 log_decrement_damping, hilbert_damping   damping of an isolated, band-passed decay
 decimate_for       integer decimation keeping a band of interest (zero-phase FIR)
 Poles, IdentifiedMode, Identification
@@ -48,6 +50,8 @@ __all__ = [
     "hilbert_damping",
     "decimate_for",
     "output_covariances",
+    "identify_decay",
+    "modal_amplitudes",
 ]
 
 
@@ -529,3 +533,113 @@ def hilbert_damping(t, x, f_hz: float, bandwidth_hz: float | None = None, floor_
     if a1 - a0 < 3 * fs / f_hz:
         raise InputError(f"Hilbert damping at {f_hz:g} Hz: decay shorter than 3 cycles")
     return _fit_envelope(t[a0:a1], env[a0:a1], f_hz)
+
+
+def modal_amplitudes(y, dt: float, frequency_hz, damping_ratio) -> np.ndarray:
+    """Complex amplitudes (m, k) of damped oscillations with the given poles in a free decay:
+    y(t_n) ≈ Re Σ_k a_k e^(λ_k t_n), λ_k = −ζ_k ω_k + i ω_k √(1 − ζ_k²), by linear least squares
+    (a constant per output absorbs a rigid-body rate)."""
+    y = _check_y(y)
+    m, n = y.shape
+    tt = np.arange(n) * dt
+    w = 2 * np.pi * np.asarray(frequency_hz, float)
+    z = np.asarray(damping_ratio, float)
+    lam = -z * w + 1j * w * np.sqrt(1 - z * z)
+    e = np.exp(np.outer(tt, lam))
+    basis = np.hstack([e.real, -e.imag, np.ones((n, 1))])
+    coef, *_ = np.linalg.lstsq(basis, y.T, rcond=None)
+    k = lam.size
+    return (coef[:k] + 1j * coef[k:2 * k]).T
+
+
+def identify_decay(y, fs: float, fmin_hz: float = 0.01, fmax_hz: float | None = None,
+                   orders=range(2, 41, 2), n_time_constants: float = 4.0, min_periods: float = 20.0,
+                   mpc_min: float = 0.0) -> list[dict]:
+    """Modes of a free decay, each re-identified in an analysis window matched to its own decay.
+
+    Modes of very different decay time coexist in one record (the 0.1 Hz arrays' out-of-plane
+    pair at ζ ≈ 0.7 %, time constant ≈ 230 s, beside an in-plane 0.6 Hz mode at 1.5 %, ≈ 18 s):
+    one window is too short for the first or mostly noise for the second. So:
+
+    1. ERA on the whole record (decimated to the band) gives every mode's first estimate;
+    2. for each mode k, ERA again on the first ``n_time_constants / (ζ_k ω_k)`` seconds (at least
+       `min_periods` periods, at most the record), low-pass decimated to ≈ 4 × f_k (the FIR
+       filter removes the higher modes before they could alias), keeping the pole nearest the
+       first estimate. A mode the refined pass does not find keeps its first estimate.
+    3. amplitudes of all refined poles together by linear least squares (`modal_amplitudes`).
+
+    Parameters
+    ----------
+    y : ndarray (m, n) or (n,)
+        The decay (starting after the excitation), rates or displacements.
+    fs : float [Hz]
+    fmin_hz, fmax_hz : float
+        Band of interest.
+    orders : iterable of int
+        ERA model orders.
+    n_time_constants : float
+        Window length in time constants 1/(ζω): 4 leaves e⁻⁴ ≈ 2 % of the initial amplitude, below
+        which a mode ringing at gyro-noise level adds noise, not information.
+    min_periods : float
+        Shortest window, in periods of the mode.
+    mpc_min : float
+        Passed to `era_poles`.
+
+    Returns
+    -------
+    list of dict
+        Ascending frequency: ``frequency_hz``, ``damping_ratio``, ``frequency_std_hz``,
+        ``damping_std`` (order scatter of the refined cluster), ``n_poles``, ``window_s``,
+        ``amplitude`` (largest |a| over the outputs), ``shape`` (|a| per output, unit norm),
+        ``refined`` (False when the first estimate was kept).
+
+    Examples
+    --------
+    >>> fs = 10.0
+    >>> t = np.arange(0, 2000, 1 / fs)
+    >>> y = (np.exp(-2 * np.pi * 0.1 * 0.007 * t) * np.cos(2 * np.pi * 0.1 * t)
+    ...      + 0.5 * np.exp(-2 * np.pi * 0.6 * 0.015 * t) * np.sin(2 * np.pi * 0.6 * t))
+    >>> [(round(d["frequency_hz"], 4), round(d["damping_ratio"], 4)) for d in identify_decay(y, fs, 0.03, 1.0)]
+    [(0.1, 0.007), (0.6, 0.015)]
+    """
+    y = _check_y(y)
+    m, n = y.shape
+    y = y - y.mean(axis=1, keepdims=True)
+    first = identify(y, fs, "era", orders=orders, fmin_hz=fmin_hz, fmax_hz=fmax_hz, mpc_min=mpc_min)
+    out = []
+    for md in first.modes:
+        f0, z0 = md.frequency_hz, md.damping_ratio
+        tau = 1.0 / max(z0 * 2 * np.pi * f0, 1e-12)
+        win = float(np.clip(n_time_constants * tau, min_periods / f0, n / fs))
+        nw = int(round(win * fs))
+        rec = {"frequency_hz": f0, "damping_ratio": z0, "frequency_std_hz": md.frequency_std_hz,
+               "damping_std": md.damping_std, "n_poles": md.n_poles, "window_s": n / fs, "refined": False}
+        try:
+            yd, fsd = decimate_for(y[:, :nw], fs, 1.25 * f0)
+            res = identify(yd, fsd, "era", orders=orders, fmin_hz=max(fmin_hz, 0.5 * f0),
+                           fmax_hz=min(1.5 * f0, 0.95 * fsd / 2), decimate=False, mpc_min=mpc_min)
+        except InputError:
+            res = None
+        if res is not None and res.modes:
+            near = min(res.modes, key=lambda q: abs(q.frequency_hz - f0))
+            if abs(near.frequency_hz - f0) <= 0.01 * f0:
+                rec.update(frequency_hz=near.frequency_hz, damping_ratio=near.damping_ratio,
+                           frequency_std_hz=near.frequency_std_hz, damping_std=near.damping_std,
+                           n_poles=near.n_poles, window_s=nw / fs, refined=True)
+        out.append(rec)
+    out.sort(key=lambda r: r["frequency_hz"])
+    # drop duplicates: two first-pass clusters refined onto the same pole
+    uniq: list[dict] = []
+    for r in out:
+        if uniq and abs(r["frequency_hz"] - uniq[-1]["frequency_hz"]) <= 1e-4 * r["frequency_hz"]:
+            if r["n_poles"] > uniq[-1]["n_poles"]:
+                uniq[-1] = r
+            continue
+        uniq.append(r)
+    if uniq:
+        amps = modal_amplitudes(y, 1.0 / fs, [r["frequency_hz"] for r in uniq], [r["damping_ratio"] for r in uniq])
+        for k, r in enumerate(uniq):
+            a = np.abs(amps[:, k])
+            r["amplitude"] = float(a.max())
+            r["shape"] = [float(x) for x in a / (np.linalg.norm(a) or 1.0)]
+    return uniq

@@ -1,0 +1,148 @@
+"""The model a calibration or a sensitivity study evaluates: parameter values -> reported numbers.
+
+`ChainModel` is plain data (a scenario reference, the parameter keys, the summary paths), so it
+travels to Dask workers as it is; each evaluation loads the scenario with the parameter values as
+overrides and runs only the stages the paths need (`jitterlab.calibration.spec.stages_for`).
+
+Offers
+------
+ChainModel       scenario + keys + paths -> ``model(values) -> ndarray``
+evaluate_many    several parameter vectors, serially or on a Dask client (one task per vector)
+dask_client      context manager: a LocalCluster of N workers, or a client of a running scheduler
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import functools
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from jitterlab.errors import ConvergenceError, InputError
+
+__all__ = ["ChainModel", "evaluate_many", "dask_client"]
+
+
+@functools.lru_cache(maxsize=8)
+def _base_scenario(ref: str):
+    from jitterlab.config import load_scenario
+
+    return load_scenario(ref)
+
+
+@dataclasses.dataclass(frozen=True)
+class ChainModel:
+    """Scenario `ref` evaluated at parameter values: the numbers at `paths` of its summary.
+
+    Attributes
+    ----------
+    ref : str                built-in scenario name or TOML path
+    keys : tuple of str      scenario keys (`spec.parse_scenario_key` syntax), SI values
+    paths : tuple of str     summary paths (`spec.parse_summary_path` syntax)
+
+    Examples
+    --------
+    >>> m = ChainModel("hst-1990", ("orbit.altitude",), ("orbit.period_s",))
+    >>> m.stages
+    ('orbit',)
+    >>> round(float(m([611160.0])[0]), 1)
+    5815.2
+    """
+
+    ref: str
+    keys: tuple
+    paths: tuple
+
+    @functools.cached_property
+    def _parsed(self):
+        from jitterlab.calibration.spec import parse_scenario_key, parse_summary_path, stages_for
+
+        keys = tuple(parse_scenario_key(k) for k in self.keys)
+        paths = tuple(parse_summary_path(p) for p in self.paths)
+        return keys, paths, stages_for(paths)
+
+    @property
+    def stages(self) -> tuple[str, ...]:
+        """The chain stages an evaluation runs."""
+        return self._parsed[2]
+
+    def summary(self, values: Sequence[float]) -> dict:
+        """The ``run --json`` summary of the stages `stages` at `values`."""
+        from jitterlab.calibration.spec import overrides_for
+        from jitterlab.chain import RUNNERS, run_chain
+        from jitterlab.config import load_scenario
+
+        keys, _, stages = self._parsed
+        base = _base_scenario(self.ref)
+        over = overrides_for(base, keys, values)
+        sc = load_scenario(self.ref, overrides=over)
+        runners = {s: RUNNERS[s] for s in stages if s in RUNNERS}
+        return run_chain(sc, runners=runners).summary()
+
+    def __call__(self, values: Sequence[float]) -> np.ndarray:
+        """The reported numbers at `values` (SI, one per key) -> ndarray (len(paths),)."""
+        from jitterlab.calibration.spec import resolve_summary
+
+        _, paths, _ = self._parsed
+        try:
+            summ = self.summary(values)
+        except (InputError, ConvergenceError) as exc:
+            at = ", ".join(f"{k} = {v:.6g}" for k, v in zip(self.keys, values))
+            raise type(exc)(f"model evaluation at {at}: {exc}") from None
+        return np.array([resolve_summary(summ, p) for p in paths], dtype=float)
+
+
+def _call(model: Callable, values) -> np.ndarray:
+    return np.asarray(model(np.asarray(values, float)), dtype=float)
+
+
+def evaluate_many(model: Callable, points: Sequence[Sequence[float]], client=None) -> list[np.ndarray]:
+    """``model(p)`` for every point, in order; on `client` (Dask) one task per point.
+
+    A model raising `InputError` or `ConvergenceError` on a worker raises it here.
+    """
+    pts = [np.asarray(p, float) for p in points]
+    if client is None or len(pts) <= 1:
+        return [_call(model, p) for p in pts]
+    futs = client.map(_call, [model] * len(pts), pts, pure=False)
+    try:
+        return client.gather(futs)
+    finally:
+        for f in futs:
+            f.release()
+
+
+@contextlib.contextmanager
+def dask_client(workers: int | None = None, scheduler: str | None = None):
+    """A Dask client: of `scheduler` if given, else of a LocalCluster of `workers` single-threaded
+    processes (closed at the end); None when neither is given (serial evaluation)."""
+    if scheduler is None and not workers:
+        yield None
+        return
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        if "://" not in scheduler:
+            raise InputError(f"--scheduler: expected an address such as tcp://127.0.0.1:8786, got {scheduler!r}")
+        try:
+            client = Client(scheduler, timeout=20)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise InputError(f"--scheduler: cannot connect to {scheduler!r} ({exc})") from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
+        raise InputError(f"--workers: expected an integer 1..256, got {workers!r}")
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None,
+                           scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()

@@ -1,0 +1,611 @@
+"""Parameter and observation declarations of a calibration (or a sensitivity study).
+
+Parameters are dotted keys of the resolved scenario (the validated `jitterlab.config.Scenario`,
+as ``scenarios --show --json`` prints it), observations are addresses of numbers the chain
+reports in ``run --json``'s summary.
+
+Scenario keys
+-------------
+``orbit.altitude``, ``structure.damping_ratio``, ``control.controllers.baseline.bandwidth_hz``:
+a stage table, then fields of nested tables or entries of named tables. One element of an array
+value is addressed with an index: ``structure.wing_stiffness_scale[1]``. The value is read from
+the validated scenario (SI, in the field's declared unit) and set through
+`jitterlab.config.load_scenario` overrides as a plain SI number (an indexed element replaces
+the whole array with that element changed).
+
+Summary paths
+-------------
+Segments separated by dots; a segment is a name followed by any number of selectors in
+brackets: ``[6]`` (list index, from 0) or ``["label"]`` (the list item whose ``label`` is
+that text, or the mapping entry of that name)::
+
+    thermal.max_gradient_K
+    thermal.cases.seams_toward.max_gradient_K
+    modes[6].frequency_hz
+    modes["-V2 wing out-of-plane 1"].frequency_hz
+    pointing.rms_arcsec.V2
+
+A label is the robust address of a mode: indices shift when a parameter reorders close modes.
+The first segment names the stage that reports the number (``modes`` is the structure stage's,
+``transition_peak_arcsec`` and ``dominant_frequencies_hz`` the control stage's); only that
+stage and the stages it needs are run (`stages_for`).
+
+Parameter file
+--------------
+::
+
+    [[parameter]]
+    key = "structure.wing_stiffness_scale[1]"   # dotted path of the resolved scenario
+    bounds = [0.4, 1.2]                         # numbers in the field's SI unit, or strings with units
+    start = 0.7                                 # optional; default: the scenario's value
+    prior = { mean = 0.7, sigma = 0.2 }         # optional Gaussian prior (same units)
+    label = "-V2 boom EI scale"                 # optional
+
+Observation file
+----------------
+::
+
+    [[observation]]
+    key = 'modes["-V2 wing out-of-plane 1"].frequency_hz'   # summary path (above)
+    value = 0.1116                                          # in the unit the key's name states
+    sigma = 0.001                                           # one-standard-deviation uncertainty, > 0
+    source = "paper Fig. 22"                                # optional: where the number comes from
+
+    [telemetry]                    # optional: observations identified from a telemetry record
+    file = "decay.parquet"         # relative to this file
+    axes = ["V1", "V2", "V3"]      # rate channels the identification needs (default: all three)
+
+Offers
+------
+ScenarioKey, parse_scenario_key, scenario_value   scenario key -> current SI value and unit
+Parameter, load_parameters                         the ``[[parameter]]`` file
+SummaryPath, parse_summary_path, resolve_summary   address of a reported number
+Observation, ObservationSet, load_observations     the ``[[observation]]`` file
+stages_for                                         the chain stages a set of paths needs
+overrides_for                                      parameter values -> load_scenario overrides
+MAX_PARAMETERS, MAX_OBSERVATIONS                   input size bounds
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import tomllib
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from jitterlab.errors import InputError
+
+__all__ = ["ScenarioKey", "parse_scenario_key", "scenario_value", "Parameter", "load_parameters",
+           "SummaryPath", "parse_summary_path", "resolve_summary", "Observation", "ObservationSet",
+           "load_observations", "stages_for", "overrides_for", "read_toml", "MAX_PARAMETERS",
+           "MAX_OBSERVATIONS", "TELEMETRY_SUFFIXES"]
+
+#: Bounds on user-controlled sizes, checked before any evaluation.
+MAX_PARAMETERS = 32
+MAX_OBSERVATIONS = 2000
+
+#: File suffixes read as telemetry when given directly as ``--observe``.
+TELEMETRY_SUFFIXES = (".csv", ".parquet", ".pq", ".h5", ".hdf5", ".nc")
+
+#: Top-level summary keys that are not a stage name -> the stage that reports them.
+SUMMARY_STAGE = {"modes": "structure", "transition_peak_arcsec": "control",
+                 "dominant_frequencies_hz": "control"}
+
+_KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*(\.[A-Za-z_][A-Za-z0-9_\-]*)*(\[\d+\])?$")
+
+
+def read_toml(path, what: str) -> tuple[dict, Path]:
+    """Read a TOML file -> (data, folder); `InputError` naming `what` and the file otherwise."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{what}: {p} not found (expected a TOML file)")
+    try:
+        return tomllib.loads(p.read_text(encoding="utf-8")), p.parent
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{what}: {p}: cannot read the file ({exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{what}: {p}: not valid TOML ({exc})") from None
+
+
+# ------------------------------------------------------------------------------ scenario keys
+@dataclasses.dataclass(frozen=True)
+class ScenarioKey:
+    """A dotted scenario key, optionally with one array index.
+
+    Attributes
+    ----------
+    text : str          as written (``"structure.wing_stiffness_scale[1]"``)
+    path : str          the dotted key without the index (the override key)
+    index : int or None
+    """
+
+    text: str
+    path: str
+    index: int | None = None
+
+
+def parse_scenario_key(text: str, what: str = "key") -> ScenarioKey:
+    """Parse ``a.b.c`` or ``a.b.c[i]``.
+
+    Examples
+    --------
+    >>> parse_scenario_key("structure.wing_stiffness_scale[1]")
+    ScenarioKey(text='structure.wing_stiffness_scale[1]', path='structure.wing_stiffness_scale', index=1)
+    """
+    if not isinstance(text, str) or not _KEY_RE.match(text.strip()):
+        raise InputError(f"{what}: expected a dotted scenario key such as 'orbit.altitude' or "
+                         f"'structure.wing_stiffness_scale[1]', got {text!r}")
+    text = text.strip()
+    if text.endswith("]"):
+        path, idx = text[:-1].split("[")
+        return ScenarioKey(text, path, int(idx))
+    return ScenarioKey(text, text, None)
+
+
+def _field_meta(obj, name):
+    for f in dataclasses.fields(obj):
+        if f.name == name:
+            return f.metadata
+    return {}
+
+
+def scenario_value(scenario, key: ScenarioKey, what: str = "key") -> tuple[float, str]:
+    """Current value of `key` in the validated `scenario` -> ``(value in SI, SI unit or "1")``.
+
+    Raises
+    ------
+    InputError
+        The key does not exist (the message lists the keys allowed at the level that failed),
+        is not a number, or its index is out of range.
+    """
+    parts = key.path.split(".")
+    node: Any = scenario
+    meta: Mapping = {}
+    walked = []
+    for p in parts:
+        if dataclasses.is_dataclass(node):
+            names = [f.name for f in dataclasses.fields(node) if f.name not in ("raw",)]
+            if p not in names or (node is scenario and getattr(node, p) is None):
+                have = [n for n in names if getattr(node, n) is not None] if node is scenario else names
+                at = ".".join(walked) or "the scenario"
+                raise InputError(f"{what}: unknown scenario key {key.text!r}: {p!r} is not a key of {at}; "
+                                 f"allowed: {', '.join(sorted(have))}")
+            meta = _field_meta(node, p)
+            node = getattr(node, p)
+        elif isinstance(node, Mapping):
+            if p not in node:
+                raise InputError(f"{what}: unknown scenario key {key.text!r}: {p!r} is not an entry of "
+                                 f"{'.'.join(walked)}; entries: {', '.join(sorted(map(str, node)))}")
+            node = node[p]
+        else:
+            raise InputError(f"{what}: unknown scenario key {key.text!r}: {'.'.join(walked)} is a value, not a table")
+        walked.append(p)
+    if key.index is not None:
+        if not isinstance(node, (tuple, list)):
+            raise InputError(f"{what}: {key.path!r} is not an array; drop the index [{key.index}]")
+        if not 0 <= key.index < len(node):
+            raise InputError(f"{what}: {key.text!r}: index {key.index} out of range 0..{len(node) - 1}")
+        node = node[key.index]
+    if isinstance(node, bool) or not isinstance(node, (int, float, np.integer, np.floating)):
+        kind = "an array (give an index, e.g. [0])" if isinstance(node, (tuple, list)) else type(node).__name__
+        raise InputError(f"{what}: {key.text!r} is {kind}, not a number that can be fitted")
+    unit = meta.get("unit") or "1"
+    return float(node), unit
+
+
+def overrides_for(scenario, keys: Sequence[ScenarioKey], values: Sequence[float]) -> dict[str, Any]:
+    """`load_scenario` overrides setting each key to its SI value (indexed keys sharing an array
+    are combined into one array override).
+
+    Examples
+    --------
+    >>> from jitterlab.config import load_scenario
+    >>> sc = load_scenario("hst-1990")
+    >>> overrides_for(sc, [parse_scenario_key("orbit.beta")], [0.1])
+    {'orbit.beta': 0.1}
+    """
+    out: dict[str, Any] = {}
+    for k, v in zip(keys, values):
+        if k.index is None:
+            out[k.path] = float(v)
+            continue
+        if k.path not in out:
+            base = _walk(scenario, k.path)
+            out[k.path] = [float(x) for x in base]
+        out[k.path][k.index] = float(v)
+    return out
+
+
+def _walk(scenario, path: str):
+    node: Any = scenario
+    for p in path.split("."):
+        node = node[p] if isinstance(node, Mapping) else getattr(node, p)
+    return node
+
+
+def _quantity(value, unit: str, what: str) -> float:
+    from jitterlab.units import to_si
+
+    u = "" if unit == "1" else unit
+    if isinstance(value, str) and u == "":
+        try:
+            return float(value)
+        except ValueError:
+            raise InputError(f"{what}: expected a dimensionless number, got {value!r}") from None
+    return to_si(value, u, what)
+
+
+@dataclasses.dataclass(frozen=True)
+class Parameter:
+    """One parameter to fit (or to vary, in a sensitivity study), in SI.
+
+    Attributes
+    ----------
+    key : ScenarioKey
+    lower, upper : float     bounds [unit]
+    start : float            start value [unit] (the scenario's value unless given)
+    unit : str               SI unit of the scenario field ("1": dimensionless)
+    nominal : float          the scenario's own value [unit]
+    prior_mean, prior_sigma : float or None   Gaussian prior [unit]
+    label : str
+    """
+
+    key: ScenarioKey
+    lower: float
+    upper: float
+    start: float
+    unit: str
+    nominal: float
+    prior_mean: float | None = None
+    prior_sigma: float | None = None
+    label: str = ""
+
+    @property
+    def name(self) -> str:
+        """The key as written."""
+        return self.key.text
+
+    @property
+    def span(self) -> float:
+        return self.upper - self.lower
+
+    def to_scaled(self, x: float) -> float:
+        """SI value -> position in the bounds, 0 .. 1."""
+        return (x - self.lower) / self.span
+
+    def from_scaled(self, u: float) -> float:
+        """Position in the bounds -> SI value."""
+        return self.lower + u * self.span
+
+
+_PARAM_KEYS = {"key", "bounds", "start", "prior", "label"}
+
+
+def load_parameters(source, scenario, what: str = "--fit", require_start_inside: bool = True) -> list[Parameter]:
+    """Read and validate a ``[[parameter]]`` file (path or parsed mapping) against `scenario`.
+
+    Raises
+    ------
+    InputError
+        Unknown key, a key given twice, bounds not ``[lower, upper]`` with lower < upper,
+        a start (given or the scenario's) outside the bounds, a bad prior; naming the entry.
+    """
+    if isinstance(source, Mapping):
+        data, where = dict(source), what
+    else:
+        data, _ = read_toml(source, what)
+        where = f"{what}: {source}"
+    extra = [k for k in data if k != "parameter"]
+    if extra:
+        raise InputError(f"{where}: unknown table or key {extra[0]!r}; expected [[parameter]] entries")
+    entries = data.get("parameter")
+    if not isinstance(entries, list) or not entries:
+        raise InputError(f"{where}: expected at least one [[parameter]] entry")
+    if len(entries) > MAX_PARAMETERS:
+        raise InputError(f"{where}: {len(entries)} parameters; at most {MAX_PARAMETERS} are supported")
+    out: list[Parameter] = []
+    seen = set()
+    for i, e in enumerate(entries):
+        w = f"{where}: parameter[{i}]"
+        if not isinstance(e, Mapping):
+            raise InputError(f"{w}: expected a table")
+        bad = [k for k in e if k not in _PARAM_KEYS]
+        if bad:
+            raise InputError(f"{w}: unknown key {bad[0]!r}; allowed: {', '.join(sorted(_PARAM_KEYS))}")
+        if "key" not in e:
+            raise InputError(f"{w}: required key 'key' is missing")
+        key = parse_scenario_key(e["key"], f"{w} key")
+        w = f"{where}: parameter {key.text!r}"
+        if key.text in seen:
+            raise InputError(f"{w}: given twice")
+        seen.add(key.text)
+        nominal, unit = scenario_value(scenario, key, w)
+        b = e.get("bounds")
+        if not isinstance(b, list) or len(b) != 2:
+            raise InputError(f"{w}: bounds: expected [lower, upper], got {b!r}")
+        lo, hi = (_quantity(v, unit, f"{w} bounds[{j}]") for j, v in enumerate(b))
+        if not lo < hi:
+            raise InputError(f"{w}: bounds: expected lower < upper, got {b!r}")
+        start = _quantity(e["start"], unit, f"{w} start") if "start" in e else nominal
+        if require_start_inside and not lo <= start <= hi:
+            which = "start" if "start" in e else "the scenario's value (the default start)"
+            raise InputError(f"{w}: bounds {b!r} exclude {which} {start:g} {unit}")
+        pm = ps = None
+        if "prior" in e:
+            pr = e["prior"]
+            if not isinstance(pr, Mapping) or set(pr) != {"mean", "sigma"}:
+                raise InputError(f"{w}: prior: expected {{ mean = ..., sigma = ... }}, got {pr!r}")
+            pm = _quantity(pr["mean"], unit, f"{w} prior.mean")
+            ps = _quantity(pr["sigma"], unit, f"{w} prior.sigma")
+            if not ps > 0:
+                raise InputError(f"{w}: prior.sigma: expected a value > 0, got {pr['sigma']!r}")
+        label = e.get("label", "")
+        if not isinstance(label, str):
+            raise InputError(f"{w}: label: expected a string")
+        out.append(Parameter(key=key, lower=lo, upper=hi, start=start, unit=unit, nominal=nominal,
+                             prior_mean=pm, prior_sigma=ps, label=label))
+    return out
+
+
+# ------------------------------------------------------------------------------ summary paths
+@dataclasses.dataclass(frozen=True)
+class SummaryPath:
+    """A parsed summary address: ``steps`` are names (str), indices (int) or labels (`_Label`)."""
+
+    text: str
+    steps: tuple
+
+    @property
+    def stage(self) -> str:
+        """The stage that reports the number."""
+        head = self.steps[0]
+        return SUMMARY_STAGE.get(head, head)
+
+
+@dataclasses.dataclass(frozen=True)
+class _Label:
+    text: str
+
+
+_SEG_RE = re.compile(r'\s*(?:\.\s*)?([A-Za-z_][A-Za-z0-9_\-+]*)|\[\s*(\d+)\s*\]|\[\s*"((?:[^"\\]|\\.)*)"\s*\]|'
+                     r"\[\s*'([^']*)'\s*\]")
+
+
+def parse_summary_path(text: str, what: str = "key") -> SummaryPath:
+    """Parse a summary path (module docstring).
+
+    Examples
+    --------
+    >>> parse_summary_path('modes["+V2 wing in-plane 1"].frequency_hz').stage
+    'structure'
+    >>> parse_summary_path("thermal.max_gradient_K").steps
+    ('thermal', 'max_gradient_K')
+    """
+    from jitterlab.chain import STAGES
+
+    if not isinstance(text, str) or not text.strip():
+        raise InputError(f"{what}: expected a summary path such as 'thermal.max_gradient_K', got {text!r}")
+    pos, steps = 0, []
+    s = text.strip()
+    while pos < len(s):
+        m = _SEG_RE.match(s, pos)
+        if m is None or m.end() == pos:
+            raise InputError(f"{what}: cannot parse {text!r} at character {pos + 1}; expected name.name, [index] "
+                             'or ["label"]')
+        if m.group(1) is not None:
+            if steps and s[pos:m.end()].lstrip()[:1] != ".":
+                raise InputError(f"{what}: cannot parse {text!r} at character {pos + 1}: names are separated by dots")
+            steps.append(m.group(1))
+        elif m.group(2) is not None:
+            steps.append(int(m.group(2)))
+        else:
+            steps.append(_Label(m.group(3) if m.group(3) is not None else m.group(4)))
+        pos = m.end()
+    if not isinstance(steps[0], str):
+        raise InputError(f"{what}: {text!r} must start with a stage name")
+    p = SummaryPath(text=s, steps=tuple(steps))
+    if p.stage not in STAGES:
+        allowed = ", ".join(list(STAGES) + sorted(SUMMARY_STAGE))
+        raise InputError(f"{what}: {text!r}: {steps[0]!r} is not something the chain reports; the path starts "
+                         f"with one of {allowed}")
+    return p
+
+
+def resolve_summary(summary: Mapping, path: SummaryPath, what: str = "observation") -> float:
+    """The number at `path` in a ``run --json`` summary.
+
+    Raises
+    ------
+    InputError
+        The chain does not report it (naming the step that failed and what is there instead),
+        or it is not a number.
+    """
+    node: Any = summary
+    done = []
+    for st in path.steps:
+        where = "".join(done) or "the summary"
+        if isinstance(st, int):
+            if not isinstance(node, (list, tuple)) or not -len(node) <= st < len(node):
+                n = len(node) if isinstance(node, (list, tuple)) else 0
+                raise InputError(f"{what}: {path.text!r}: the chain does not report it: {where} has no item [{st}] "
+                                 f"({n} items)")
+            node = node[st]
+            done.append(f"[{st}]")
+        elif isinstance(st, _Label):
+            if isinstance(node, Mapping) and st.text in node:
+                node = node[st.text]
+            elif isinstance(node, (list, tuple)):
+                hits = [x for x in node if isinstance(x, Mapping) and x.get("label") == st.text]
+                if not hits:
+                    labels = [x.get("label") for x in node if isinstance(x, Mapping) and x.get("label")]
+                    raise InputError(f"{what}: {path.text!r}: the chain does not report it: no item of {where} is "
+                                     f"labelled {st.text!r}; labels: {', '.join(labels[:12])}"
+                                     f"{' ...' if len(labels) > 12 else ''}")
+                node = hits[0]
+            else:
+                raise InputError(f"{what}: {path.text!r}: the chain does not report it: {where} has no entry {st.text!r}")
+            done.append(f'["{st.text}"]')
+        else:
+            if not isinstance(node, Mapping) or st not in node:
+                keys = sorted(map(str, node)) if isinstance(node, Mapping) else []
+                why = (f"stage {st!r} did not run or is not available" if not done
+                       else f"{where} has no key {st!r}" + (f"; keys: {', '.join(keys[:20])}" if keys else ""))
+                raise InputError(f"{what}: {path.text!r}: the chain does not report it: {why}")
+            node = node[st]
+            done.append(("." if done else "") + st)
+    if isinstance(node, bool) or not isinstance(node, (int, float, np.integer, np.floating)):
+        raise InputError(f"{what}: {path.text!r}: the chain reports {type(node).__name__} there, not a number")
+    return float(node)
+
+
+def stages_for(paths: Sequence[SummaryPath]) -> tuple[str, ...]:
+    """The chain stages needed to report every path (each path's stage and what it requires),
+    in chain order.
+
+    Examples
+    --------
+    >>> stages_for([parse_summary_path("thermal.max_gradient_K")])
+    ('orbit', 'thermal')
+    >>> stages_for([parse_summary_path("modes[6].frequency_hz")])
+    ('structure',)
+    """
+    from jitterlab.chain import REQUIRES, STAGES
+
+    need: set[str] = set()
+    todo = [p.stage for p in paths]
+    while todo:
+        s = todo.pop()
+        if s not in need:
+            need.add(s)
+            todo.extend(REQUIRES.get(s, ()))
+    return tuple(s for s in STAGES if s in need)
+
+
+# ------------------------------------------------------------------------------ observations
+@dataclasses.dataclass(frozen=True)
+class Observation:
+    """One observed number.
+
+    Attributes
+    ----------
+    path : SummaryPath
+    value : float      in the unit the path's last name states (``_hz``, ``_K``, ...; SI otherwise)
+    sigma : float      one-standard-deviation uncertainty, same unit
+    source : str       where it comes from (a paper's words, a telemetry identification)
+    """
+
+    path: SummaryPath
+    value: float
+    sigma: float
+    source: str = ""
+
+    @property
+    def key(self) -> str:
+        return self.path.text
+
+
+@dataclasses.dataclass(frozen=True)
+class ObservationSet:
+    """Observations, and the telemetry record that supplies more of them (if any).
+
+    Attributes
+    ----------
+    observations : tuple of Observation
+    telemetry : Path or None
+    axes : tuple of str      rate channels the telemetry identification needs
+    source : str
+    """
+
+    observations: tuple
+    telemetry: Path | None = None
+    axes: tuple = ("V1", "V2", "V3")
+    source: str = ""
+
+
+_OBS_KEYS = {"key", "value", "sigma", "source"}
+
+
+def _number(v, what):
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise InputError(f"{what}: expected a finite number, got {v!r}")
+    return float(v)
+
+
+def load_observations(source, what: str = "--observe") -> ObservationSet:
+    """Read ``--observe``: an observation TOML (module docstring) or a telemetry file.
+
+    A telemetry file (suffix in `TELEMETRY_SUFFIXES`) is taken as ``[telemetry] file = ...``
+    with no explicit observations.
+
+    Raises
+    ------
+    InputError
+        Unreadable file, unknown key, a path the chain cannot report, a missing or non-positive
+        sigma, more than `MAX_OBSERVATIONS` entries; naming the entry.
+    """
+    if isinstance(source, Mapping):
+        data, base, where = dict(source), Path("."), what
+    else:
+        p = Path(source)
+        if p.suffix.lower() in TELEMETRY_SUFFIXES:
+            if not p.is_file():
+                raise InputError(f"{what}: telemetry file {p} not found")
+            return ObservationSet(observations=(), telemetry=p, source=str(p))
+        data, base = read_toml(p, what)
+        where = f"{what}: {p}"
+    extra = [k for k in data if k not in ("observation", "telemetry")]
+    if extra:
+        raise InputError(f"{where}: unknown table or key {extra[0]!r}; expected [[observation]] entries and an "
+                         "optional [telemetry] table")
+    entries = data.get("observation", [])
+    if not isinstance(entries, list):
+        raise InputError(f"{where}: observation: expected [[observation]] entries")
+    if len(entries) > MAX_OBSERVATIONS:
+        raise InputError(f"{where}: {len(entries)} observations; at most {MAX_OBSERVATIONS} are supported")
+    obs = []
+    for i, e in enumerate(entries):
+        w = f"{where}: observation[{i}]"
+        if not isinstance(e, Mapping):
+            raise InputError(f"{w}: expected a table")
+        bad = [k for k in e if k not in _OBS_KEYS]
+        if bad:
+            raise InputError(f"{w}: unknown key {bad[0]!r}; allowed: {', '.join(sorted(_OBS_KEYS))}")
+        for k in ("key", "value", "sigma"):
+            if k not in e:
+                raise InputError(f"{w}: required key {k!r} is missing")
+        path = parse_summary_path(e["key"], f"{w} key")
+        w = f"{where}: observation {path.text!r}"
+        sigma = _number(e["sigma"], f"{w} sigma")
+        if not sigma > 0:
+            raise InputError(f"{w} sigma: expected a value > 0, got {e['sigma']!r}")
+        src = e.get("source", "")
+        if not isinstance(src, str):
+            raise InputError(f"{w} source: expected a string")
+        obs.append(Observation(path=path, value=_number(e["value"], f"{w} value"), sigma=sigma, source=src))
+    tel, axes = None, ("V1", "V2", "V3")
+    if "telemetry" in data:
+        t = data["telemetry"]
+        if not isinstance(t, Mapping) or "file" not in t:
+            raise InputError(f"{where}: [telemetry]: expected a table with 'file'")
+        bad = [k for k in t if k not in ("file", "axes")]
+        if bad:
+            raise InputError(f"{where}: [telemetry]: unknown key {bad[0]!r}; allowed: axes, file")
+        if not isinstance(t["file"], str):
+            raise InputError(f"{where}: [telemetry] file: expected a path")
+        tel = Path(t["file"])
+        if not tel.is_absolute():
+            tel = base / tel
+        if not tel.is_file():
+            raise InputError(f"{where}: [telemetry] file: {tel} not found")
+        ax = t.get("axes", list(axes))
+        if not isinstance(ax, list) or not ax or any(a not in ("V1", "V2", "V3") for a in ax):
+            raise InputError(f"{where}: [telemetry] axes: expected a list of 'V1', 'V2', 'V3', got {ax!r}")
+        axes = tuple(ax)
+    if not obs and tel is None:
+        raise InputError(f"{where}: no [[observation]] entries and no [telemetry] file: nothing to fit to")
+    return ObservationSet(observations=tuple(obs), telemetry=tel, axes=axes, source=str(source))

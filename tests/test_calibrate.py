@@ -1,0 +1,263 @@
+"""Calibration: recovery of known parameters, honest uncertainties, identifiability, bad input.
+
+Models: the orbit stage (milliseconds per evaluation; the period depends on the altitude only,
+the eclipse on altitude and beta, so the truth and the identifiability are known analytically),
+an analytic exponential decay for the seeded-noise statistics, and the structure stage for the
+telemetry case.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from jitterlab.calibration import (ChainModel, calibrate, load_observations, load_parameters, parse_summary_path,
+                                   resolve_summary)
+from jitterlab.calibration.spec import Observation, Parameter, parse_scenario_key
+from jitterlab.cli import main
+from jitterlab.config import load_scenario
+from jitterlab.errors import InputError
+
+#: The structure keys of the telemetry case (one table, renamed with the scenario schema).
+#: -V2 wing boom EI factor, +V2 factor, modal damping.
+STRUCTURE_KEYS = {"ei_minus_v2": "structure.wing_stiffness_scale[1]",
+                  "ei_plus_v2": "structure.wing_stiffness_scale[0]",
+                  "damping": "structure.damping_ratio"}
+
+ORBIT_PARAMS = {"parameter": [
+    {"key": "orbit.altitude", "bounds": ["550 km", "650 km"]},
+    {"key": "orbit.beta", "bounds": ["0 deg", "40 deg"], "start": "10 deg"},
+]}
+TRUTH = {"orbit.altitude": 600e3, "orbit.beta": math.radians(20.0)}
+OBS_KEYS = ("orbit.period_s", "orbit.eclipse_s", "orbit.penumbra_s")
+
+
+def _truth_obs(sigma=(1.0, 1.0, 0.05)):
+    m = ChainModel("hst-1990", tuple(TRUTH), OBS_KEYS)
+    y = m(list(TRUTH.values()))
+    return [Observation(parse_summary_path(k), float(v), s) for k, v, s in zip(OBS_KEYS, y, sigma)]
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_noise_free_recovery_to_1e6():
+    sc = load_scenario("hst-1990")
+    params = load_parameters(ORBIT_PARAMS, sc)
+    obs = _truth_obs()
+    model = ChainModel("hst-1990", tuple(p.name for p in params), OBS_KEYS)
+    cal = calibrate(params, obs, model)
+    for p, est in zip(params, cal.estimate):
+        assert est == pytest.approx(TRUTH[p.name], rel=1e-6)
+    assert cal.chi2_after < 1e-8 and cal.chi2_before > 100
+    assert cal.identifiable.all() and np.all(np.isfinite(cal.uncertainty))
+    # uncertainty of the altitude from the period alone: sigma_P / (dP/da) with P ∝ a^1.5
+    a = 6378137.0 + 600e3
+    dpda = 1.5 * obs[0].value / a
+    assert cal.uncertainty[0] <= 1.0 / dpda * 1.0001
+
+
+class ExpDecay:
+    """y(t) = A exp(-t / tau): the classic non-linear least-squares case (picklable)."""
+
+    t = np.linspace(0.0, 10.0, 25)
+
+    def __call__(self, theta):
+        a, tau = theta
+        return a * np.exp(-self.t / tau)
+
+
+def test_noisy_recovery_within_reported_uncertainty():
+    """Seeded noise of stated sigma: the truth lies within 2 reported standard deviations in
+    >= 90 % of trials (95 % expected for a correct uncertainty) and within 1 in 55-85 % (68 %
+    expected: the uncertainty is neither inflated nor too small)."""
+    model = ExpDecay()
+    truth = np.array([2.0, 3.0])
+    sigma = 0.05
+    params = [Parameter(parse_scenario_key("a.amplitude"), 0.5, 5.0, 1.0, "1", 1.0),
+              Parameter(parse_scenario_key("a.tau"), 0.5, 10.0, 6.0, "s", 6.0)]
+    within1 = within2 = 0
+    trials = 60
+    for seed in range(trials):
+        rng = np.random.default_rng(seed)
+        y = model(truth) + sigma * rng.standard_normal(model.t.size)
+        obs = [Observation(parse_summary_path(f"orbit.y{i}"), float(v), sigma) for i, v in enumerate(y)]
+        cal = calibrate(params, obs, model)
+        z = np.abs(cal.estimate - truth) / cal.uncertainty
+        within1 += int(np.sum(z <= 1.0))
+        within2 += int(np.sum(z <= 2.0))
+    n = trials * len(params)   # each parameter's interval counted separately
+    assert within2 >= 0.9 * n
+    assert 0.55 * n <= within1 <= 0.85 * n
+
+
+def test_unidentifiable_parameter_reported_not_given_a_small_error():
+    sc = load_scenario("hst-1990")
+    spec = {"parameter": ORBIT_PARAMS["parameter"] + [{"key": "orbit.albedo", "bounds": [0.2, 0.4]}]}
+    params = load_parameters(spec, sc)
+    model = ChainModel("hst-1990", tuple(p.name for p in params), OBS_KEYS)
+    cal = calibrate(params, _truth_obs(), model)
+    doc = cal.document()
+    alb = doc["parameters"][2]
+    assert alb["identifiable"] is False and alb["uncertainty"] is None
+    assert any("orbit.albedo" in w and "not constrained" in w for w in doc["warnings"])
+    assert doc["parameters"][0]["identifiable"] and doc["parameters"][0]["uncertainty"] > 0
+
+
+class SumModel:
+    """Observations that see only a + b (and, weakly, b alone): a trade-off."""
+
+    def __init__(self, eps, n=3):
+        self.eps, self.n = eps, n
+
+    def __call__(self, theta):
+        a, b = theta
+        return np.array([a + b, 2 * (a + b), a + b + self.eps * b])[:self.n]
+
+
+def test_trade_off_and_combination_warnings():
+    params = [Parameter(parse_scenario_key("x.a"), 0.0, 10.0, 2.0, "1", 2.0),
+              Parameter(parse_scenario_key("x.b"), 0.0, 10.0, 2.0, "1", 2.0)]
+    y = SumModel(0.3)([3.0, 4.0])
+    obs = [Observation(parse_summary_path(f"orbit.y{i}"), float(v), 0.01) for i, v in enumerate(y)]
+    cal = calibrate(params, obs, SumModel(0.3))
+    assert cal.identifiable.all()
+    assert abs(cal.correlation[0, 1]) > 0.95
+    assert any("trade off" in w for w in cal.warnings)
+    # exactly degenerate: only the sum is constrained -> both flagged, no uncertainties
+    cal0 = calibrate(params, obs[:2], SumModel(0.0, n=2))
+    assert not cal0.identifiable.any() and np.all(np.isnan(cal0.uncertainty))
+    assert any("only a combination" in w for w in cal0.warnings)
+
+
+def test_summary_paths_by_label_and_index():
+    summ = {"modes": [{"label": "a", "frequency_hz": 1.0}, {"label": "b", "frequency_hz": 2.0}],
+            "thermal": {"cases": {"seams_away": {"max_gradient_K": 30.0}}}}
+    assert resolve_summary(summ, parse_summary_path('modes["b"].frequency_hz')) == 2.0
+    assert resolve_summary(summ, parse_summary_path("modes[0].frequency_hz")) == 1.0
+    assert resolve_summary(summ, parse_summary_path("thermal.cases.seams_away.max_gradient_K")) == 30.0
+    with pytest.raises(InputError, match="labelled 'c'"):
+        resolve_summary(summ, parse_summary_path('modes["c"].frequency_hz'))
+    with pytest.raises(InputError, match="not something the chain reports"):
+        parse_summary_path("nonsense.value")
+
+
+def test_cli_json_contract_and_calibrated_scenario(tmp_path, capsys):
+    obs = "\n".join(f'[[observation]]\nkey = "{o.key}"\nvalue = {o.value!r}\nsigma = {o.sigma}\nsource = "synthetic"\n'
+                    for o in _truth_obs())
+    o = _write(tmp_path / "obs.toml", obs)
+    p = _write(tmp_path / "fit.toml", '[[parameter]]\nkey = "orbit.altitude"\nbounds = ["550 km", "650 km"]\n'
+               '[[parameter]]\nkey = "orbit.beta"\nbounds = ["0 deg", "40 deg"]\nstart = "10 deg"\n')
+    out = tmp_path / "cal"
+    rc = main(["calibrate", "hst-1990", "--observe", str(o), "--fit", str(p), "--out", str(out), "--json"])
+    assert rc == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert {"parameters", "observations", "residuals_before", "residuals_after", "warnings"} <= set(doc)
+    assert set(doc["parameters"][0]) >= {"key", "value", "uncertainty", "unit"}
+    assert doc["parameters"][0]["unit"] == "m" and doc["parameters"][1]["unit"] == "rad"
+    assert max(map(abs, doc["residuals_after"])) < 1e-3 < max(map(abs, doc["residuals_before"]))
+    assert sorted(q.name for q in out.iterdir()) == ["calibrated.toml", "calibration.html", "calibration.json"]
+    text = (out / "calibrated.toml").read_text()
+    assert 'extends = "hst-1990"' in text and "CALIBRATED" in text and "set by orbit.period_s" in text
+    sc = load_scenario(out / "calibrated.toml")
+    assert sc.orbit.altitude == pytest.approx(600e3, rel=1e-6)
+    assert sc.orbit.beta == pytest.approx(math.radians(20), rel=1e-6)
+    assert sc.orbit.inclination == load_scenario("hst-1990").orbit.inclination   # the rest inherited
+
+
+def test_dask_jacobian_matches_serial():
+    from jitterlab.calibration import dask_client
+
+    sc = load_scenario("hst-1990")
+    params = load_parameters(ORBIT_PARAMS, sc)
+    model = ChainModel("hst-1990", tuple(p.name for p in params), OBS_KEYS)
+    serial = calibrate(params, _truth_obs(), model)
+    with dask_client(workers=2) as client:
+        par = calibrate(params, _truth_obs(), model, client=client)
+    np.testing.assert_allclose(par.estimate, serial.estimate, rtol=1e-12)
+    assert par.n_evaluations == serial.n_evaluations
+
+
+def test_mcmc_posterior_agrees_with_least_squares():
+    pytest.importorskip("emcee")
+    model = ExpDecay()
+    rng = np.random.default_rng(3)
+    y = model([2.0, 3.0]) + 0.05 * rng.standard_normal(model.t.size)
+    obs = [Observation(parse_summary_path(f"orbit.y{i}"), float(v), 0.05) for i, v in enumerate(y)]
+    params = [Parameter(parse_scenario_key("a.amplitude"), 0.5, 5.0, 1.0, "1", 1.0),
+              Parameter(parse_scenario_key("a.tau"), 0.5, 10.0, 6.0, "s", 6.0)]
+    cal = calibrate(params, obs, model, mcmc_steps=600, seed=1)
+    post = cal.posterior
+    # a near-linear problem: posterior mean and std match the Jacobian estimate within the
+    # sampling error of ~600 x 8 / (autocorrelation ~30) effective draws (~10 % in std)
+    for j in range(2):
+        assert abs(post["median"][j] - cal.estimate[j]) < 0.3 * cal.uncertainty[j]
+        assert post["std"][j] == pytest.approx(cal.uncertainty[j], rel=0.25)
+
+
+@pytest.mark.parametrize("case, message", [
+    ("unknown_key", "orbit.altitudee"),
+    ("bounds_exclude_start", "exclude start"),
+    ("unreported", "orbit.no_such_number"),
+    ("telemetry_channels", "torque_v3"),
+])
+def test_bad_input_exit_2_naming_it(tmp_path, capsys, case, message):
+    fit = '[[parameter]]\nkey = "orbit.altitude"\nbounds = ["550 km", "650 km"]\n'
+    obs = '[[observation]]\nkey = "orbit.period_s"\nvalue = 5800.0\nsigma = 1.0\n'
+    if case == "unknown_key":
+        fit = fit.replace("orbit.altitude", "orbit.altitudee")
+    elif case == "bounds_exclude_start":
+        fit += 'start = "700 km"\n'
+    elif case == "unreported":
+        obs += '[[observation]]\nkey = "orbit.no_such_number"\nvalue = 1.0\nsigma = 1.0\n'
+    o = _write(tmp_path / "obs.toml", obs)
+    p = _write(tmp_path / "fit.toml", fit)
+    if case == "telemetry_channels":
+        import pandas as pd
+
+        t = np.arange(0, 100, 0.1)
+        pd.DataFrame({"t": t, "v1": 0 * t, "v2": 0 * t, "v3": 0 * t, "torque_v1": 0 * t,
+                      "torque_v2": 0 * t}).to_csv(tmp_path / "tel.csv", index=False)
+        args = ["calibrate", "hst-1990", "--observe", str(tmp_path / "tel.csv")]
+    else:
+        args = ["calibrate", "hst-1990", "--observe", str(o), "--fit", str(p), "--out", str(tmp_path / "out")]
+    rc = main(args)
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert message in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_telemetry_recovers_perturbed_wing(tmp_path):
+    """A pulse-test record of the structure with the -V2 boom EI 15 % low and damping 0.6 %
+    instead of 1 %, calibrated from the unperturbed scenario: the perturbation is recovered
+    within 3 reported standard deviations and within 2 % (EI factor) / 10 % (damping)."""
+    import pandas as pd
+
+    from jitterlab.calibration import pulse_test_record, run_calibration
+
+    base = load_scenario("hst-1990")
+    ei0 = base.structure.wing_stiffness_scale[1]
+    truth = {STRUCTURE_KEYS["ei_minus_v2"]: 0.85 * ei0, STRUCTURE_KEYS["damping"]: 0.006}
+    from jitterlab.calibration.spec import overrides_for
+
+    keys = [parse_scenario_key(k) for k in truth]
+    pert = load_scenario("hst-1990", overrides=overrides_for(base, keys, list(truth.values())))
+    rec = pulse_test_record(pert, seed=4)
+    pd.DataFrame(rec).to_parquet(tmp_path / "pulse.parquet")
+    cal, _, extras = run_calibration("hst-1990", tmp_path / "pulse.parquet")
+    est = dict(zip((p.name for p in cal.parameters), cal.estimate))
+    unc = dict(zip((p.name for p in cal.parameters), cal.uncertainty))
+    for k, v in truth.items():
+        assert abs(est[k] - v) <= 3 * unc[k], (k, est[k], v, unc[k])
+    assert est[STRUCTURE_KEYS["ei_minus_v2"]] == pytest.approx(truth[STRUCTURE_KEYS["ei_minus_v2"]], rel=0.02)
+    assert est[STRUCTURE_KEYS["damping"]] == pytest.approx(0.006, rel=0.10)
+    assert est[STRUCTURE_KEYS["ei_plus_v2"]] == pytest.approx(base.structure.wing_stiffness_scale[0], rel=0.02)
