@@ -537,7 +537,8 @@ class SweepReport:
 
 def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = None, workers: int = 2,
               resume: bool = False, on_case: Callable[[dict], None] | None = None,
-              max_in_flight: int | None = None, client=None, batch: int = 1) -> SweepReport:
+              max_in_flight: int | None = None, client=None, batch: int = 1,
+              task: Callable[[Mapping, list], list[dict]] | None = None) -> SweepReport:
     """Run every case not yet stored on Dask and store each record as soon as it finishes.
 
     Parameters
@@ -564,6 +565,11 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
         stored one file per case, when their task finishes.
     client : distributed.Client, optional
         An existing client to use (and leave open) instead of `scheduler` / a LocalCluster.
+    task : callable, optional
+        ``task(spec.to_dict(), case_ids) -> records`` computing a batch of cases (default
+        `run_cases`). Lets another kind of study (`jitterlab.sensitivity`) use this store and
+        scheduling with its own spec: any object with ``name``, ``n_cases``, ``to_dict()`` and
+        ``fingerprint()``.
 
     Notes
     -----
@@ -578,7 +584,9 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
         raise InputError(f"--workers: expected a positive integer, got {workers!r}")
     if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
         raise InputError(f"--batch: expected a positive integer, got {batch!r}")
-    _case_function(spec.compute)  # fail fast on an unimportable compute function
+    if task is None:
+        _case_function(spec.compute)  # fail fast on an unimportable compute function
+        task = run_cases
     done = _open_store(store, spec, resume)
     todo = [i for i in range(spec.n_cases) if i not in done]
     cluster = None
@@ -608,7 +616,7 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
         batches = iter([todo[k:k + batch] for k in range(0, len(todo), batch)])
 
         def submit(ids):
-            return client.submit(run_cases, spec_d, ids, key=f"jitterlab-cases-{fp}-{ids[0]}-{ids[-1]}", pure=False)
+            return client.submit(task, spec_d, ids, key=f"jitterlab-cases-{fp}-{ids[0]}-{ids[-1]}", pure=False)
 
         ac = as_completed()
         for ids in itertools.islice(batches, limit):

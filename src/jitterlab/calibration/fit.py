@@ -213,7 +213,7 @@ def _identifiability(ju: np.ndarray, params: Sequence[Parameter]) -> tuple[np.nd
 def calibrate(parameters: Sequence[Parameter], observations: Sequence[Observation], model: Callable, *,
               client=None, absolute_sigma: bool = True, mcmc_steps: int = 0, mcmc_walkers: int | None = None,
               seed: int = 0, on_eval: Callable[[int, str], None] | None = None, max_nfev: int = 60,
-              xtol: float = 1e-12, ftol: float = 1e-12, gtol: float = 1e-12) -> Calibration:
+              xtol: float = 1e-10, ftol: float = 1e-10, gtol: float = 1e-10) -> Calibration:
     """Fit `parameters` so that ``model(θ)`` matches `observations`.
 
     Parameters
@@ -308,7 +308,7 @@ def calibrate(parameters: Sequence[Parameter], observations: Sequence[Observatio
 
     u0 = np.array([p.to_scaled(p.start) for p in params])
     f_start = predict_many([u0], "start")[0]
-    res = least_squares(fun, u0, jac=jac, bounds=(np.zeros(n), np.ones(n)), method="trf", x_scale=1.0,
+    res = least_squares(fun, u0, jac=jac, bounds=(np.zeros(n), np.ones(n)), method="trf", x_scale="jac",
                         xtol=xtol, ftol=ftol, gtol=gtol, max_nfev=max_nfev)
     u_hat = np.clip(res.x, 0.0, 1.0)
     f_hat = predict_many([u_hat], "residual")[0]

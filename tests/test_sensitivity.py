@@ -1,0 +1,120 @@
+"""Global sensitivity: Sobol' indices of the Ishigami function against their exact values, a
+parameter a jitterlab metric does not depend on, Dask evaluation and resuming, bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from jitterlab.cli import main
+from jitterlab.errors import InputError
+from jitterlab.sensitivity import (SensitivityStudy, analyse, ishigami, ishigami_indices, make_study, run_study,
+                                   sample_matrix)
+
+PI = float(np.pi)
+
+
+def _ishigami_study(method="sobol", samples=4096):
+    # a fourth, dummy input that the function ignores: its indices must vanish
+    return SensitivityStudy(name="ishigami", scenario="none", keys=("x1", "x2", "x3", "x4"),
+                            bounds=((-PI, PI),) * 4, units=("1",) * 4, metrics=("orbit.y",), method=method,
+                            samples=samples, seed=3)
+
+
+def test_ishigami_sobol_indices_match_exact():
+    study = _ishigami_study()
+    x = sample_matrix(study)
+    res = analyse(study, y=ishigami(x[:, :3]))
+    rows = {r["key"]: r for r in res["metrics"]["orbit.y"]["ranking"]}
+    exact = ishigami_indices()
+    for i, k in enumerate(("x1", "x2", "x3")):
+        # N = 4096: the estimators' bootstrap 95 % half-widths are ~0.02-0.04; 0.04 absolute
+        # is that sampling error, not a fudge (a wrong estimator is off by 0.1 or more)
+        assert rows[k]["S1"] == pytest.approx(exact["S1"][i], abs=0.04)
+        assert rows[k]["ST"] == pytest.approx(exact["ST"][i], abs=0.04)
+        assert abs(rows[k]["ST"] - exact["ST"][i]) <= 2.5 * rows[k]["ST_conf"] + 1e-3
+    assert abs(rows["x4"]["S1"]) < 0.02 and abs(rows["x4"]["ST"]) < 1e-12
+    assert [r["key"] for r in res["metrics"]["orbit.y"]["ranking"]][:2] == ["x1", "x2"]   # ST 0.56 > 0.44
+
+
+def test_ishigami_morris_dummy_is_zero():
+    study = _ishigami_study("morris", samples=40)
+    x = sample_matrix(study)
+    res = analyse(study, y=ishigami(x[:, :3]))
+    rows = {r["key"]: r for r in res["metrics"]["orbit.y"]["ranking"]}
+    assert rows["x4"]["mu_star"] == 0.0
+    assert min(rows[k]["mu_star"] for k in ("x1", "x2", "x3")) > 0.5
+
+
+PARAMS = ('[[parameter]]\nkey = "orbit.altitude"\nbounds = ["550 km", "650 km"]\n'
+          '[[parameter]]\nkey = "orbit.beta"\nbounds = ["0 deg", "40 deg"]\n'
+          '[[parameter]]\nkey = "orbit.albedo"\nbounds = [0.2, 0.4]\n')
+
+
+@pytest.fixture(scope="module")
+def client():
+    """One local Dask cluster (2 workers) for the tests of this module: starting one costs seconds."""
+    from jitterlab.calibration import dask_client
+
+    with dask_client(workers=2) as c:
+        yield c
+
+
+def test_jitterlab_metric_on_dask_resumable(tmp_path, client):
+    """The eclipse does not depend on the albedo: its indices are zero; the orbit period
+    depends on the altitude alone: ST(altitude) ≈ 1. A resumed study recomputes only the
+    missing cases and gives the same indices."""
+    from jitterlab.sweep import read_store
+
+    p = tmp_path / "p.toml"
+    p.write_text(PARAMS)
+    study = make_study("hst-1990", p, ["orbit.eclipse_s", "orbit.period_s"], samples=8, seed=1)
+    store = tmp_path / "store"
+    recs = run_study(study, store, client=client, batch=8)
+    first = analyse(study, recs)
+    for f in sorted(store.glob("case-*.parquet"))[5:12]:
+        f.unlink()
+    done = []
+    recs2 = run_study(study, store, client=client, resume=True, on_case=done.append)
+    assert len(done) == 7 and len(read_store(store)) == study.n_cases
+    again = analyse(study, recs2)
+    assert again == first
+    ecl = {r["key"]: r for r in first["metrics"]["orbit.eclipse_s"]["ranking"]}
+    assert ecl["orbit.albedo"]["S1"] == 0.0 and ecl["orbit.albedo"]["ST"] == 0.0
+    per = {r["key"]: r for r in first["metrics"]["orbit.period_s"]["ranking"]}
+    assert per["orbit.beta"]["ST"] == 0.0 and per["orbit.altitude"]["ST"] > 0.7
+
+
+def test_cli_outputs_and_json(tmp_path, capsys, client):
+    p = tmp_path / "p.toml"
+    p.write_text(PARAMS)
+    out = tmp_path / "study"
+    rc = main(["sensitivity", "hst-1990", "--params", str(p), "--metric", "orbit.eclipse_s", "--samples", "8",
+               "--method", "morris", "--scheduler", client.scheduler.address, "--batch", "16", "--out", str(out), "--json"])
+    assert rc == 0
+    doc = json.loads(capsys.readouterr().out)
+    ranking = doc["metrics"]["orbit.eclipse_s"]["ranking"]
+    assert ranking[-1]["key"] == "orbit.albedo" and ranking[-1]["mu_star"] == 0.0
+    assert {"sensitivity.json", "sensitivity.html", "tornado-0.png"} <= {q.name for q in out.iterdir()}
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--samples", "100"], "power of two"),
+    (["--method", "fast"], "--method"),
+    (["--metric", "orbit.no_such"], "orbit.no_such"),
+])
+def test_bad_input_exit_2(tmp_path, capsys, args, message):
+    p = tmp_path / "p.toml"
+    p.write_text(PARAMS)
+    rc = main(["sensitivity", "hst-1990", "--params", str(p), "--samples", "8", "--out", str(tmp_path / "s")] + args)
+    err = capsys.readouterr().err
+    assert rc == 2 and message in err and "Traceback" not in err
+
+
+def test_unknown_parameter_key(tmp_path):
+    p = tmp_path / "p.toml"
+    p.write_text(PARAMS.replace("orbit.albedo", "orbit.albedoo"))
+    with pytest.raises(InputError, match="orbit.albedoo"):
+        make_study("hst-1990", p, ["orbit.eclipse_s"], samples=8)
