@@ -107,3 +107,88 @@ def test_output_covariances_match_direct_sum():
     lag = 3
     direct = np.array([[yc[i, lag:] @ yc[j, :500 - lag] / (500 - lag) for j in range(2)] for i in range(2)])
     np.testing.assert_allclose(r[lag], direct, rtol=1e-10)
+
+
+# --- free decays whose modes decay at very different rates (per-mode analysis windows) -------
+#: a 0.1 Hz pair at zeta 0.6-0.8 % (time constants 265 / 200 s) beside a 0.6 Hz mode at 1.5 %
+#: (18 s), 3e-7 rad/s initial modal rates (0.1 arcsec at 0.1 Hz, the paper's amplitude) and
+#: gyro noise of the hst-1990 angle random walk, 1.7e-9 rad/s^0.5 at 10 Hz.
+MIXED = ((0.100, 0.006), (0.120, 0.008), (0.600, 0.015))
+SHAPES = np.array([[0.6, 0.4, 0.1], [0.8, 0.6, 0.2], [0.3, 0.2, 1.0]])
+GYRO_SIGMA = 1.7e-9 * np.sqrt(10.0)
+
+
+def _decay(modes, seed, duration=2400.0, fs=10.0, noise=GYRO_SIGMA, shapes=SHAPES):
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, duration, 1 / fs)
+    y = modal_free_decay(t, modes, shapes, 3e-7 * np.ones(len(modes)), rng.uniform(0, 2 * np.pi, len(modes)))
+    return y + noise * rng.standard_normal(y.shape), fs
+
+
+def _nearest(found, modes):
+    out = []
+    for f, z in modes:
+        d = min(found, key=lambda q: abs(q[0] - f))
+        out.append((abs(d[0] - f) / f, abs(d[1] - z) / z))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_identify_decay_mixed_decay_times(seed):
+    """Frequency within 0.1 % and damping within 10 % for every mode, nothing spurious."""
+    y, fs = _decay(MIXED, seed)
+    res = mi.identify_decay(y, fs, fmin_hz=0.03, fmax_hz=0.9)
+    assert len(res) == 3
+    err = _nearest([(d["frequency_hz"], d["damping_ratio"]) for d in res], MIXED)
+    assert np.all(err[:, 0] < 1e-3) and np.all(err[:, 1] < 0.10)
+    # each mode analysed over its own decay: the 0.6 Hz mode's window is a few of its 18-s time
+    # constants, the 0.1 Hz mode's several hundred seconds
+    win = {round(d["frequency_hz"], 1): d["window_s"] for d in res}
+    assert win[0.6] < 100.0 < win[0.1]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_close_pair_kept_and_noise_poles_dropped(seed):
+    """0.100 / 0.102 Hz with different damping, at 30x the gyro noise (the pair's damping
+    scatters by ~10 % across seeds): both members kept, the noise poles that ERA fits at high
+    order dropped by their amplitude significance."""
+    pair = ((0.100, 0.007), (0.102, 0.006), (0.600, 0.015))
+    shapes = np.array([[0.6, 0.4, 0.1], [0.8, -0.6, 0.2], [0.3, 0.2, 1.0]])
+    y, fs = _decay(pair, seed, duration=1200.0, noise=30 * GYRO_SIGMA, shapes=shapes)
+    res = mi.identify_decay(y, fs, fmin_hz=0.03, fmax_hz=0.9)
+    f = sorted(d["frequency_hz"] for d in res)
+    assert len(f) == 3
+    assert f[0] == pytest.approx(0.100, rel=1e-3) and f[1] == pytest.approx(0.102, rel=1e-3)
+
+
+def test_identify_decay_at_least_as_good_as_pyoma2_ssi():
+    """pyOMA2's covariance SSI on the same decimated records, poles picked at the true
+    frequencies (its best case): jitterlab's mean damping and frequency errors are no larger."""
+    pytest.importorskip("pyoma2")
+    import contextlib
+    import io
+    import logging
+    import warnings
+
+    from pyoma2.algorithms import SSI
+    from pyoma2.setup import SingleSetup
+
+    logging.getLogger("pyoma2").setLevel(logging.ERROR)
+    ours, theirs = [], []
+    for seed in (0, 1):
+        y, fs = _decay(MIXED, seed)
+        res = mi.identify_decay(y, fs, fmin_hz=0.03, fmax_hz=0.9)
+        ours.append(_nearest([(d["frequency_hz"], d["damping_ratio"]) for d in res], MIXED))
+        yd, fsd = mi.decimate_for(y, fs, 0.9)
+        with warnings.catch_warnings(), contextlib.redirect_stderr(io.StringIO()), \
+                contextlib.redirect_stdout(io.StringIO()):
+            warnings.simplefilter("ignore")
+            ss = SingleSetup(yd.T.copy(), fs=fsd)
+            alg = SSI(name="SSIcov", method="cov", br=int(30 * fsd), ordmax=40)
+            ss.add_algorithms(alg)
+            ss.run_by_name("SSIcov")
+            ss.mpe("SSIcov", sel_freq=[f for f, _ in MIXED], order_in=40)
+        theirs.append(_nearest(list(zip(np.ravel(alg.result.Fn), np.ravel(alg.result.Xi))), MIXED))
+    ours, theirs = np.array(ours), np.array(theirs)
+    assert ours[..., 1].mean() <= theirs[..., 1].mean()
+    assert ours[..., 0].mean() <= theirs[..., 0].mean()

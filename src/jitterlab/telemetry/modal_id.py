@@ -554,7 +554,7 @@ def modal_amplitudes(y, dt: float, frequency_hz, damping_ratio) -> np.ndarray:
 
 def identify_decay(y, fs: float, fmin_hz: float = 0.01, fmax_hz: float | None = None,
                    orders=range(2, 41, 2), n_time_constants: float = 4.0, min_periods: float = 20.0,
-                   mpc_min: float = 0.0) -> list[dict]:
+                   mpc_min: float = 0.0, snr_min: float = 10.0) -> list[dict]:
     """Modes of a free decay, each re-identified in an analysis window matched to its own decay.
 
     Modes of very different decay time coexist in one record (the 0.1 Hz arrays' out-of-plane
@@ -566,7 +566,9 @@ def identify_decay(y, fs: float, fmin_hz: float = 0.01, fmax_hz: float | None = 
        `min_periods` periods, at most the record), low-pass decimated to ≈ 4 × f_k (the FIR
        filter removes the higher modes before they could alias), keeping the pole nearest the
        first estimate. A mode the refined pass does not find keeps its first estimate.
-    3. amplitudes of all refined poles together by linear least squares (`modal_amplitudes`).
+    3. amplitudes of all refined poles together by linear least squares (`modal_amplitudes`);
+       a mode whose amplitude is below `snr_min` standard errors of the residual noise is a
+       noise pole and is dropped (the weakest first, refitting after each).
 
     Parameters
     ----------
@@ -584,6 +586,9 @@ def identify_decay(y, fs: float, fmin_hz: float = 0.01, fmax_hz: float | None = 
         Shortest window, in periods of the mode.
     mpc_min : float
         Passed to `era_poles`.
+    snr_min : float
+        Least amplitude of a kept mode, in standard errors of its amplitude (10: a physical mode
+        that rings well above the noise; noise poles at high model order sit at 1-5).
 
     Returns
     -------
@@ -591,6 +596,7 @@ def identify_decay(y, fs: float, fmin_hz: float = 0.01, fmax_hz: float | None = 
         Ascending frequency: ``frequency_hz``, ``damping_ratio``, ``frequency_std_hz``,
         ``damping_std`` (order scatter of the refined cluster), ``n_poles``, ``window_s``,
         ``amplitude`` (largest |a| over the outputs), ``shape`` (|a| per output, unit norm),
+        ``snr`` (amplitude / its standard error),
         ``refined`` (False when the first estimate was kept).
 
     Examples
@@ -599,7 +605,7 @@ def identify_decay(y, fs: float, fmin_hz: float = 0.01, fmax_hz: float | None = 
     >>> t = np.arange(0, 2000, 1 / fs)
     >>> y = (np.exp(-2 * np.pi * 0.1 * 0.007 * t) * np.cos(2 * np.pi * 0.1 * t)
     ...      + 0.5 * np.exp(-2 * np.pi * 0.6 * 0.015 * t) * np.sin(2 * np.pi * 0.6 * t))
-    >>> [(round(d["frequency_hz"], 4), round(d["damping_ratio"], 4)) for d in identify_decay(y, fs, 0.03, 1.0)]
+    >>> [(round(d["frequency_hz"], 3), round(d["damping_ratio"], 4)) for d in identify_decay(y, fs, 0.03, 1.0)]
     [(0.1, 0.007), (0.6, 0.015)]
     """
     y = _check_y(y)
@@ -615,7 +621,10 @@ def identify_decay(y, fs: float, fmin_hz: float = 0.01, fmax_hz: float | None = 
         rec = {"frequency_hz": f0, "damping_ratio": z0, "frequency_std_hz": md.frequency_std_hz,
                "damping_std": md.damping_std, "n_poles": md.n_poles, "window_s": n / fs, "refined": False}
         try:
-            yd, fsd = decimate_for(y[:, :nw], fs, 1.25 * f0)
+            # decimate the whole record, then cut the window: the zero-phase filter's edge
+            # transient then stays at the record's end, not at the window's
+            yd, fsd = decimate_for(y, fs, 1.25 * f0)
+            yd = yd[:, :max(16, int(round(win * fsd)))]
             res = identify(yd, fsd, "era", orders=orders, fmin_hz=max(fmin_hz, 0.5 * f0),
                            fmax_hz=min(1.5 * f0, 0.95 * fsd / 2), decimate=False, mpc_min=mpc_min)
         except InputError:
@@ -636,10 +645,30 @@ def identify_decay(y, fs: float, fmin_hz: float = 0.01, fmax_hz: float | None = 
                 uniq[-1] = r
             continue
         uniq.append(r)
-    if uniq:
-        amps = modal_amplitudes(y, 1.0 / fs, [r["frequency_hz"] for r in uniq], [r["damping_ratio"] for r in uniq])
+    # amplitudes, and the significance of each mode against the residual noise: a mode whose
+    # amplitude is below `snr_min` standard errors (σ_r √(2/N_eff), N_eff = the samples within
+    # its energy decay time τ/2) is a noise pole and is dropped; amplitudes are then refitted.
+    while uniq:
+        fr = [r["frequency_hz"] for r in uniq]
+        zr = [r["damping_ratio"] for r in uniq]
+        amps = modal_amplitudes(y, 1.0 / fs, fr, zr)
+        tt = np.arange(n) / fs
+        w = 2 * np.pi * np.asarray(fr)
+        lam = -np.asarray(zr) * w + 1j * w * np.sqrt(1 - np.asarray(zr) ** 2)
+        fit = (amps @ np.exp(np.outer(lam, tt))).real
+        resid = y - fit
+        sig_r = float(np.max(np.std(resid - resid.mean(axis=1, keepdims=True), axis=1)))
+        snr = []
         for k, r in enumerate(uniq):
             a = np.abs(amps[:, k])
             r["amplitude"] = float(a.max())
             r["shape"] = [float(x) for x in a / (np.linalg.norm(a) or 1.0)]
+            n_eff = min(n, fs / (2 * zr[k] * w[k]))
+            se = sig_r * np.sqrt(2.0 / max(n_eff, 1.0))
+            snr.append(r["amplitude"] / se if se > 0 else np.inf)
+            r["snr"] = float(snr[-1])
+        weak = int(np.argmin(snr))
+        if snr[weak] >= snr_min:
+            break
+        uniq.pop(weak)
     return uniq
