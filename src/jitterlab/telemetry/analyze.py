@@ -128,10 +128,14 @@ def _identify(tel: Telemetry, rates, evs, segments, peaks_hz: list[float], warni
             continue
         y = rates[:, ipk:i1] - np.mean(rates[:, ipk:i1], axis=1, keepdims=True)
         try:
-            res = modal_id.identify(y, fs, "era", orders=range(2, 31, 2), fmin_hz=fmin, fmax_hz=fmax, mpc_min=0.5)
+            # each mode re-identified over its own decay (`modal_id.identify_decay`)
+            dec, res = modal_id.identify_decay(y, fs, fmin_hz=fmin, fmax_hz=fmax, orders=range(2, 31, 2),
+                                               mpc_min=0.5, return_identification=True)
         except InputError:
             continue
-        found += [("era", m) for m in res.modes]
+        found += [("era", modal_id.IdentifiedMode(
+            frequency_hz=d["frequency_hz"], damping_ratio=d["damping_ratio"], frequency_std_hz=d["frequency_std_hz"],
+            damping_std=d["damping_std"], n_poles=d["n_poles"], shape=np.asarray(d["shape"]))) for d in dec]
         if ident is None or len(res.modes) > len(ident.modes):
             ident = res
     # ambient segments: usable, outside transients and transition phases

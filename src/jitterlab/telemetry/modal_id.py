@@ -554,7 +554,7 @@ def modal_amplitudes(y, dt: float, frequency_hz, damping_ratio) -> np.ndarray:
 
 def identify_decay(y, fs: float, fmin_hz: float = 0.01, fmax_hz: float | None = None,
                    orders=range(2, 41, 2), n_time_constants: float = 4.0, min_periods: float = 20.0,
-                   mpc_min: float = 0.0, snr_min: float = 10.0) -> list[dict]:
+                   mpc_min: float = 0.0, snr_min: float = 10.0, return_identification: bool = False):
     """Modes of a free decay, each re-identified in an analysis window matched to its own decay.
 
     Modes of very different decay time coexist in one record (the 0.1 Hz arrays' out-of-plane
@@ -597,7 +597,9 @@ def identify_decay(y, fs: float, fmin_hz: float = 0.01, fmax_hz: float | None = 
         ``damping_std`` (order scatter of the refined cluster), ``n_poles``, ``window_s``,
         ``amplitude`` (largest |a| over the outputs), ``shape`` (|a| per output, unit norm),
         ``snr`` (amplitude / its standard error),
-        ``refined`` (False when the first estimate was kept).
+        ``refined`` (False when the first estimate was kept). With `return_identification`,
+        ``(modes, first)`` where `first` is the whole-record `Identification` (for the
+        stabilisation diagram).
 
     Examples
     --------
@@ -671,4 +673,4 @@ def identify_decay(y, fs: float, fmin_hz: float = 0.01, fmax_hz: float | None = 
         if snr[weak] >= snr_min:
             break
         uniq.pop(weak)
-    return uniq
+    return (uniq, first) if return_identification else uniq
