@@ -142,6 +142,8 @@ def test_summary_paths_by_label_and_index():
     assert resolve_summary(summ, parse_summary_path('modes["b"].frequency_hz')) == 2.0
     assert resolve_summary(summ, parse_summary_path("modes[0].frequency_hz")) == 1.0
     assert resolve_summary(summ, parse_summary_path("thermal.cases.seams_away.max_gradient_K")) == 30.0
+    ratio = parse_summary_path('modes["a"].frequency_hz / modes["b"].frequency_hz')
+    assert resolve_summary(summ, ratio) == 0.5 and ratio.stages == ("structure", "structure")
     with pytest.raises(InputError, match="labelled 'c'"):
         resolve_summary(summ, parse_summary_path('modes["c"].frequency_hz'))
     with pytest.raises(InputError, match="not something the chain reports"):

@@ -26,6 +26,9 @@ that text, or the mapping entry of that name)::
     pointing.rms_arcsec.V2
 
 A label is the robust address of a mode: indices shift when a parameter reorders close modes.
+A ratio of two reported numbers is written ``A / B`` (a '/' outside brackets), e.g. the two
+wings' first out-of-plane frequencies
+``modes["-V2 wing out-of-plane 1"].frequency_hz / modes["+V2 wing out-of-plane 1"].frequency_hz``.
 The first segment names the stage that reports the number (``modes`` is the structure stage's,
 ``transition_peak_arcsec`` and ``dominant_frequencies_hz`` the control stage's); only that
 stage and the stages it needs are run (`stages_for`).
@@ -355,16 +358,23 @@ def load_parameters(source, scenario, what: str = "--fit", require_start_inside:
 # ------------------------------------------------------------------------------ summary paths
 @dataclasses.dataclass(frozen=True)
 class SummaryPath:
-    """A parsed summary address: ``steps`` are names (str), indices (int) or labels (`_Label`)."""
+    """A parsed summary address: ``steps`` are names (str), indices (int) or labels (`_Label`);
+    with a `denominator`, the address of a ratio ``A / B`` of two reported numbers."""
 
     text: str
     steps: tuple
+    denominator: "SummaryPath | None" = None
 
     @property
     def stage(self) -> str:
-        """The stage that reports the number."""
+        """The stage that reports the number (the numerator's, for a ratio)."""
         head = self.steps[0]
         return SUMMARY_STAGE.get(head, head)
+
+    @property
+    def stages(self) -> tuple[str, ...]:
+        """The stages that report the number (two for a ratio of numbers of two stages)."""
+        return (self.stage,) + (self.denominator.stages if self.denominator is not None else ())
 
 
 @dataclasses.dataclass(frozen=True)
@@ -385,11 +395,20 @@ def parse_summary_path(text: str, what: str = "key") -> SummaryPath:
     'structure'
     >>> parse_summary_path("thermal.max_gradient_K").steps
     ('thermal', 'max_gradient_K')
+    >>> parse_summary_path("orbit.eclipse_s / orbit.period_s").denominator.text
+    'orbit.period_s'
     """
     from jitterlab.chain import STAGES
 
     if not isinstance(text, str) or not text.strip():
         raise InputError(f"{what}: expected a summary path such as 'thermal.max_gradient_K', got {text!r}")
+    cut = _top_level_slash(text)
+    if cut is not None:
+        num = parse_summary_path(text[:cut], what)
+        den = parse_summary_path(text[cut + 1:], what)
+        if num.denominator is not None or den.denominator is not None:
+            raise InputError(f"{what}: {text!r}: at most one '/' (a ratio of two reported numbers)")
+        return SummaryPath(text=f"{num.text} / {den.text}", steps=num.steps, denominator=den)
     pos, steps = 0, []
     s = text.strip()
     while pos < len(s):
@@ -414,6 +433,24 @@ def parse_summary_path(text: str, what: str = "key") -> SummaryPath:
         raise InputError(f"{what}: {text!r}: {steps[0]!r} is not something the chain reports; the path starts "
                          f"with one of {allowed}")
     return p
+
+
+def _top_level_slash(text: str) -> int | None:
+    """Index of a '/' outside brackets and quotes (a ratio), or None."""
+    depth, quote = 0, None
+    for i, ch in enumerate(text):
+        if quote:
+            if ch == quote:
+                quote = None
+        elif ch in "\"'":
+            quote = ch
+        elif ch == "[":
+            depth += 1
+        elif ch == "]":
+            depth -= 1
+        elif ch == "/" and depth == 0:
+            return i
+    return None
 
 
 def resolve_summary(summary: Mapping, path: SummaryPath, what: str = "observation") -> float:
@@ -460,6 +497,11 @@ def resolve_summary(summary: Mapping, path: SummaryPath, what: str = "observatio
             done.append(("." if done else "") + st)
     if isinstance(node, bool) or not isinstance(node, (int, float, np.integer, np.floating)):
         raise InputError(f"{what}: {path.text!r}: the chain reports {type(node).__name__} there, not a number")
+    if path.denominator is not None:
+        den = resolve_summary(summary, path.denominator, what)
+        if den == 0:
+            raise InputError(f"{what}: {path.text!r}: the denominator is 0")
+        return float(node) / den
     return float(node)
 
 
@@ -477,7 +519,7 @@ def stages_for(paths: Sequence[SummaryPath]) -> tuple[str, ...]:
     from jitterlab.chain import REQUIRES, STAGES
 
     need: set[str] = set()
-    todo = [p.stage for p in paths]
+    todo = [st for p in paths for st in p.stages]
     while todo:
         s = todo.pop()
         if s not in need:
