@@ -174,13 +174,19 @@ def test_cli_json_contract_and_calibrated_scenario(tmp_path, capsys):
 
 
 def test_dask_jacobian_matches_serial():
-    from jitterlab.calibration import dask_client
+    """The Jacobian's columns as Dask tasks (an in-process cluster of two single-threaded
+    workers: a process cluster costs ~10 s to start; the model is plain data, checked to
+    survive serialisation for process workers) give the serial result exactly."""
+    import pickle
+
+    from distributed import Client
 
     sc = load_scenario("hst-1990")
     params = load_parameters(ORBIT_PARAMS, sc)
     model = ChainModel("hst-1990", tuple(p.name for p in params), OBS_KEYS)
+    assert pickle.loads(pickle.dumps(model)) == model
     serial = calibrate(params, _truth_obs(), model)
-    with dask_client(workers=2) as client:
+    with Client(processes=False, n_workers=2, threads_per_worker=1, dashboard_address=None) as client:
         par = calibrate(params, _truth_obs(), model, client=client)
     np.testing.assert_allclose(par.estimate, serial.estimate, rtol=1e-12)
     assert par.n_evaluations == serial.n_evaluations
@@ -263,3 +269,31 @@ def test_telemetry_recovers_perturbed_wing(tmp_path):
     assert est[STRUCTURE_KEYS["ei_minus_v2"]] == pytest.approx(truth[STRUCTURE_KEYS["ei_minus_v2"]], rel=0.02)
     assert est[STRUCTURE_KEYS["damping"]] == pytest.approx(0.006, rel=0.10)
     assert est[STRUCTURE_KEYS["ei_plus_v2"]] == pytest.approx(base.structure.wing_stiffness_scale[0], rel=0.02)
+
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "calibration"
+
+
+def test_hst_worked_case_files_validate():
+    """The worked-case files name existing keys, cite the paper's words, and do not start at
+    the hand-tuned values (the fit has to find them)."""
+    sc = load_scenario("hst-1990")
+    for case in ("structure", "thermal"):
+        params = load_parameters(EXAMPLES / f"hst-1990-{case}-params.toml", sc)
+        obs = load_observations(EXAMPLES / f"hst-1990-{case}-observations.toml")
+        assert obs.observations and all(o.source.startswith(("paper: '", "R10")) for o in obs.observations)
+        assert all(p.start != p.nominal for p in params)
+
+
+@pytest.mark.slow
+def test_hst_structure_worked_case():
+    """Fitted from the paper's 10 % frequency split and the 0.6 / 0.66 Hz in-plane frequencies,
+    the two hand-tuned structure values lie within two standard deviations of the fit."""
+    from jitterlab.calibration import run_calibration
+
+    cal, sc, _ = run_calibration("hst-1990", EXAMPLES / "hst-1990-structure-observations.toml",
+                                 EXAMPLES / "hst-1990-structure-params.toml")
+    assert cal.identifiable.all() and cal.converged
+    for p, est, unc in zip(cal.parameters, cal.estimate, cal.uncertainty):
+        assert abs(est - p.nominal) <= 2 * unc, (p.name, est, unc, p.nominal)
+    assert np.all(np.abs(cal.residuals_after) < 1.0)

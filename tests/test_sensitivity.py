@@ -55,10 +55,12 @@ PARAMS = ('[[parameter]]\nkey = "orbit.altitude"\nbounds = ["550 km", "650 km"]\
 
 @pytest.fixture(scope="module")
 def client():
-    """One local Dask cluster (2 workers) for the tests of this module: starting one costs seconds."""
-    from jitterlab.calibration import dask_client
+    """One Dask cluster of two single-threaded workers for this module's tests, in this process
+    (a process cluster costs ~10 s to start; the study and the records are plain data, and
+    the same code runs with process workers in `jitterlab sensitivity`)."""
+    from distributed import Client
 
-    with dask_client(workers=2) as c:
+    with Client(processes=False, n_workers=2, threads_per_worker=1, dashboard_address=None) as c:
         yield c
 
 

@@ -205,6 +205,9 @@ def _identifiability(ju: np.ndarray, params: Sequence[Parameter]) -> tuple[np.nd
                     warnings.append(f"{combo}: only a combination of these is constrained (singular value "
                                     f"{s_all[k]:.3g} < 1 across the bounds); the parameters are not identifiable "
                                     "separately from these observations")
+                elif newly:
+                    warnings.append(f"{params[newly[0]].name}: not constrained by the observations (it dominates a "
+                                    f"direction of singular value {s_all[k]:.3g} < 1 across the bounds)")
                 for j in newly:
                     ok[j] = False
     return ok, warnings, s
