@@ -192,3 +192,17 @@ def test_identify_decay_at_least_as_good_as_pyoma2_ssi():
     ours, theirs = np.array(ours), np.array(theirs)
     assert ours[..., 1].mean() <= theirs[..., 1].mean()
     assert ours[..., 0].mean() <= theirs[..., 0].mean()
+
+
+@pytest.mark.parametrize("seed", [9, 11])
+def test_ssi_default_block_rows_no_spurious_neighbours(seed):
+    """SSI-cov with its default block rows (3 / fmin: 100 s of lags) on a 5.6-h ambient record:
+    these seeds gave consistent poles 2-5 % beside the 0.1, 0.12 and 0.6 Hz modes (0.0953 /
+    0.1097, 0.1173, 0.6102 Hz), each contributing 2-4 % of its strong neighbour; exactly the
+    three true modes are reported."""
+    fs, n = 2.5, int(20000 * 2.5)
+    y = modal_ambient(n, fs, seed=seed) + 0.05 * np.random.default_rng(seed + 100).standard_normal((3, n))
+    poles = mi.ssi_cov_poles(y, 1 / fs, orders=range(2, 41, 2), fmin_hz=0.03, fmax_hz=1.0)
+    modes = mi.cluster_modes(poles, mi.stabilise(poles))
+    assert len(modes) == 3
+    _check(modes)

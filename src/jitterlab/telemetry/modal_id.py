@@ -65,12 +65,14 @@ class Poles:
     frequency_hz : ndarray (k,)
     damping_ratio : ndarray (k,)
     shapes : ndarray (m, k) complex    output mode shapes (unit norm)
+    contribution : ndarray (k,)        modal contribution |C ψ| |ψ⁻¹ g| (None if not computed)
     """
 
     order: int
     frequency_hz: np.ndarray
     damping_ratio: np.ndarray
     shapes: np.ndarray
+    contribution: np.ndarray | None = None
 
 
 def mpc(shapes: np.ndarray) -> np.ndarray:
@@ -112,12 +114,12 @@ def _poles_from_A(a: np.ndarray, c: np.ndarray, g: np.ndarray, dt: float, order:
     shapes = c @ psi[:, keep]
     nrm = np.linalg.norm(shapes, axis=0)
     shapes = shapes / np.where(nrm > 0, nrm, 1.0)
-    fr, zeta = fr[keep], zeta[keep]
+    fr, zeta, contrib = fr[keep], zeta[keep], contrib[keep]
     if mpc_min > 0 and shapes.shape[0] > 1:
         ok = mpc(shapes) >= mpc_min
-        fr, zeta, shapes = fr[ok], zeta[ok], shapes[:, ok]
+        fr, zeta, shapes, contrib = fr[ok], zeta[ok], shapes[:, ok], contrib[ok]
     o = np.argsort(fr)
-    return Poles(order=order, frequency_hz=fr[o], damping_ratio=zeta[o], shapes=shapes[:, o])
+    return Poles(order=order, frequency_hz=fr[o], damping_ratio=zeta[o], shapes=shapes[:, o], contribution=contrib[o])
 
 
 def _check_y(y, what="y"):
@@ -338,6 +340,7 @@ class IdentifiedMode:
                                               lower bound on the statistical uncertainty)
     n_poles : int                             stable poles in the cluster
     shape : ndarray (m,) complex              median-order mode shape
+    contribution : float                      median modal contribution of the cluster's poles
     """
 
     frequency_hz: float
@@ -346,22 +349,31 @@ class IdentifiedMode:
     damping_std: float
     n_poles: int
     shape: np.ndarray = dataclasses.field(repr=False)
+    contribution: float = float("nan")
 
 
 def cluster_modes(poles: list[Poles], stable: list[np.ndarray], rel_tol: float = 0.01,
-                  min_fraction: float = 0.3) -> list[IdentifiedMode]:
+                  min_fraction: float = 0.3, neighbour_rel: float = 0.15,
+                  neighbour_ratio: float = 0.2) -> list[IdentifiedMode]:
     """Cluster stable poles by frequency (single linkage, relative gap `rel_tol`); clusters with
-    at least `min_fraction` of the orders (and ≥ 3 poles) are modes. Ascending frequency."""
-    fs, zs, sh = [], [], []
+    at least `min_fraction` of the orders (and ≥ 3 poles) are modes. Ascending frequency.
+
+    A cluster whose median modal contribution is below `neighbour_ratio` of a cluster within
+    `neighbour_rel` in frequency is dropped: at high model orders and many block rows the
+    subspace methods fit the estimation error of a strong mode's covariance with consistent
+    poles a few percent to either side of it, contributing 2-18 % of it (a real neighbour, such as
+    the other wing's mode, contributes half of it or more)."""
+    fs, zs, sh, cs = [], [], [], []
     for p, st in zip(poles, stable):
         fs.extend(p.frequency_hz[st])
         zs.extend(p.damping_ratio[st])
         sh.extend(p.shapes[:, st].T)
+        cs.extend(p.contribution[st] if p.contribution is not None else np.full(int(st.sum()), np.nan))
     if not fs:
         return []
-    fs, zs = np.array(fs), np.array(zs)
+    fs, zs, cs = np.array(fs), np.array(zs), np.array(cs, float)
     o = np.argsort(fs)
-    fs, zs = fs[o], zs[o]
+    fs, zs, cs = fs[o], zs[o], cs[o]
     sh = [sh[i] for i in o]
     cuts = np.flatnonzero(np.diff(fs) / fs[:-1] > rel_tol) + 1
     bounds = np.concatenate(([0], cuts, [fs.size]))
@@ -370,18 +382,28 @@ def cluster_modes(poles: list[Poles], stable: list[np.ndarray], rel_tol: float =
     for a, b in zip(bounds[:-1], bounds[1:]):
         if b - a < need:
             continue
-        ff, zz = fs[a:b], zs[a:b]
+        ff, zz, cc = fs[a:b], zs[a:b], cs[a:b]
         # robust core: poles within 3 scaled-MAD of the median
         mf = np.median(ff)
         mad = 1.4826 * np.median(np.abs(ff - mf)) + 1e-12 * mf
         core = np.abs(ff - mf) <= 3 * mad
-        ff, zz = ff[core], zz[core]
+        ff, zz, cc = ff[core], zz[core], cc[core]
         mid = a + int(np.flatnonzero(core)[len(ff) // 2])
         out.append(IdentifiedMode(
             frequency_hz=float(np.median(ff)), damping_ratio=float(np.median(zz)),
             frequency_std_hz=float(np.std(ff, ddof=1)) if ff.size > 1 else 0.0,
             damping_std=float(np.std(zz, ddof=1)) if zz.size > 1 else 0.0,
-            n_poles=int(ff.size), shape=np.asarray(sh[mid])))
+            n_poles=int(ff.size), shape=np.asarray(sh[mid]),
+            contribution=float(np.nanmedian(cc)) if np.any(np.isfinite(cc)) else float("nan")))
+    if neighbour_ratio > 0 and len(out) > 1:
+        keep = []
+        for md in out:
+            near = [q.contribution for q in out if q is not md
+                    and abs(q.frequency_hz - md.frequency_hz) <= neighbour_rel * md.frequency_hz]
+            strongest = max(near, default=np.nan)
+            keep.append(not (np.isfinite(md.contribution) and np.isfinite(strongest)
+                             and md.contribution < neighbour_ratio * strongest))
+        out = [md for md, k in zip(out, keep) if k]
     return out
 
 
