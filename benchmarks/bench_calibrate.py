@@ -97,7 +97,8 @@ def bench_calibration(repeat: int):
               f"(runs: {', '.join(f'{x:.1f}' for x in serial)} / {', '.join(f'{x:.1f}' for x in dask2)})")
         for prm, v, u in zip(cal.parameters, cal.estimate, cal.uncertainty):
             print(f"  {prm.name} = {v:.6g} ± {u:.2g}")
-        print(f"  same estimates on 2 workers: {np.allclose(cal.estimate, cal2.estimate, rtol=1e-12)}")
+        rel = np.max(np.abs(cal2.estimate - cal.estimate) / np.abs(cal.estimate))
+        print(f"  estimates on 2 workers vs serial: max relative difference {rel:.1e}")
         bench_evaluations(rec, cal)
 
 
