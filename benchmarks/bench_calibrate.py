@@ -79,7 +79,7 @@ def bench_calibration(repeat: int):
 
     with tempfile.TemporaryDirectory() as d:
         rec = _record(Path(d))
-        serial, dask2 = [], []
+        serial, dask2, nev = [], [], []
         cal = None
         with dask_client(workers=2) as client:
             run_calibration("hst-1990", rec, client=client)  # warm the workers' imports
@@ -87,19 +87,23 @@ def bench_calibration(repeat: int):
                 t0 = time.perf_counter()
                 cal, _, _ = run_calibration("hst-1990", rec)
                 serial.append(time.perf_counter() - t0)
+                nev.append(cal.n_evaluations)
                 t0 = time.perf_counter()
                 cal2, _, _ = run_calibration("hst-1990", rec, client=client)
                 dask2.append(time.perf_counter() - t0)
+                nev.append(cal2.n_evaluations)
         s, p = statistics.median(serial), statistics.median(dask2)
         print(f"calibration from telemetry (3 parameters, {len(cal.observations)} observations, "
               f"{cal.n_evaluations} evaluations, {cal.n_jacobians} Jacobians), median of {repeat}:")
         print(f"  serial {s:.1f} s, 2 Dask workers {p:.1f} s, speed-up {s / p:.2f}x "
               f"(runs: {', '.join(f'{x:.1f}' for x in serial)} / {', '.join(f'{x:.1f}' for x in dask2)})")
+        print(f"  evaluations per run (serial, 2 workers alternating): {nev}")
         for prm, v, u in zip(cal.parameters, cal.estimate, cal.uncertainty):
             print(f"  {prm.name} = {v:.6g} ± {u:.2g}")
         rel = np.max(np.abs(cal2.estimate - cal.estimate) / np.abs(cal.estimate))
         print(f"  estimates on 2 workers vs serial: max relative difference {rel:.1e}")
-        bench_evaluations(rec, cal)
+        for _ in range(repeat):
+            bench_evaluations(rec, cal)
 
 
 def bench_evaluations(rec, cal):
@@ -122,7 +126,7 @@ def bench_evaluations(rec, cal):
 
     u0 = np.array([p.to_scaled(p.start) for p in params])
     t0 = time.perf_counter()
-    res = least_squares(fun, u0, bounds=(0, 1), method="trf", x_scale="jac", xtol=1e-10, ftol=1e-10, gtol=1e-10,
+    res = least_squares(fun, u0, bounds=(0, 1), method="trf", x_scale="jac", xtol=1e-8, ftol=1e-8, gtol=1e-8,
                         max_nfev=60)
     dt = time.perf_counter() - t0
     est = lo + res.x * span

@@ -297,3 +297,13 @@ def test_hst_structure_worked_case():
     for p, est, unc in zip(cal.parameters, cal.estimate, cal.uncertainty):
         assert abs(est - p.nominal) <= 2 * unc, (p.name, est, unc, p.nominal)
     assert np.all(np.abs(cal.residuals_after) < 1.0)
+
+
+def test_structure_evaluations_are_deterministic():
+    """Finite-difference Jacobians need a model that returns the same numbers for the same
+    parameters: the structure stage's Lanczos start vector is seeded (it was random, which made
+    repeated evaluations differ by ~1e-12 and fits stop on that noise)."""
+    m = ChainModel("hst-1990", (STRUCTURE_KEYS["ei_minus_v2"],),
+                   ('modes["-V2 wing out-of-plane 1"].frequency_hz', 'modes["+V2 wing in-plane 1"].frequency_hz'))
+    a, b = m([0.6]), m([0.6])
+    assert np.array_equal(a, b)

@@ -216,7 +216,7 @@ def _identifiability(ju: np.ndarray, params: Sequence[Parameter]) -> tuple[np.nd
 def calibrate(parameters: Sequence[Parameter], observations: Sequence[Observation], model: Callable, *,
               client=None, absolute_sigma: bool = True, mcmc_steps: int = 0, mcmc_walkers: int | None = None,
               seed: int = 0, on_eval: Callable[[int, str], None] | None = None, max_nfev: int = 60,
-              xtol: float = 1e-10, ftol: float = 1e-10, gtol: float = 1e-10) -> Calibration:
+              xtol: float = 1e-8, ftol: float = 1e-8, gtol: float = 1e-8) -> Calibration:
     """Fit `parameters` so that ``model(θ)`` matches `observations`.
 
     Parameters

@@ -279,7 +279,9 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True) -> CraigB
                              "positive definite interior mass matrix") from None
     else:
         op = spla.LinearOperator((ni, ni), matvec=lu.solve, dtype=float)
-        lam, phi = spla.eigsh(Kii, k=n_modes, M=Mii, sigma=0.0, which="LM", OPinv=op)
+        # a seeded start vector: ARPACK's default is random, which made repeated builds differ at 1e-12
+        v0 = np.random.default_rng(0).standard_normal(ni)
+        lam, phi = spla.eigsh(Kii, k=n_modes, M=Mii, sigma=0.0, which="LM", OPinv=op, v0=v0)
         order = np.argsort(lam)
         lam, phi = lam[order], phi[:, order]
     if np.any(lam < 0):
