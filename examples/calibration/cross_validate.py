@@ -6,6 +6,8 @@ other scenarios.
 2. For every built-in HST scenario, carry a fitted value over only where the scenario has the
    same hardware as hst-1990 for that key (its own value equals hst-1990's): the 1993 arrays
    (SA-II) and their shields are different hardware, so the SA-I fit says nothing about them.
+   (Equal values are a proxy for the same hardware: a scenario that inherits a key unchanged
+   from hst-1990 gets the fitted value.)
 3. Run the whole chain with and without the carried-over values and print the paper's checks
    side by side: dominant frequencies, V2 rms and the fraction of 60-s windows within the
    0.007-arcsec requirement.
@@ -26,7 +28,7 @@ HERE = Path(__file__).resolve().parent
 SCENARIOS = ("hst-1990", "hst-1990-phase1", "hst-1990-phase3", "hst-1993")
 #: The paper's numbers each row is checked against (paper words in docs/paper-checks.md).
 CHECKS = (("dominant_frequencies_hz.V2", "≈0.1 Hz (V1, V2)"), ("dominant_frequencies_hz.V3", "≈0.6 Hz"),
-          ("pointing.rms_arcsec.V2", "—"), ("pointing.fraction_within_requirement", "phase3: ≈95 % of the time"))
+          ("pointing.rms_arcsec.V2", "—"), ("pointing.fraction_within_requirement", "phase3 only: ≈95 % of the time"))
 
 
 def _get(summary, dotted):
