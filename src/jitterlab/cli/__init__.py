@@ -96,7 +96,7 @@ def usage_error_line(exc) -> str:
 
 #: Order of commands in ``--help`` (modules not listed come after, alphabetically).
 COMMAND_ORDER = ["run", "scenarios", "orbit", "thermal", "modes", "reduce", "loads", "control",
-                 "simulate", "analyze", "diagnose", "sweep"]
+                 "simulate", "analyze", "diagnose", "sweep", "calibrate", "sensitivity"]
 
 
 def _version_callback(value: bool):

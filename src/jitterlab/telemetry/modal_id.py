@@ -14,6 +14,8 @@ ssi_cov_poles      ambient response (m, n) -> poles for each model order
 stabilise          poles by order -> stability flags (the stabilisation diagram)
 cluster_modes      stable poles -> `IdentifiedMode` list (frequency, damping, uncertainty)
 identify           one call: method + orders -> `Identification`
+identify_decay     free decay -> modes, each re-identified in a window matched to its own decay
+modal_amplitudes   complex amplitudes of identified poles in a record (linear least squares)
 log_decrement_damping, hilbert_damping   damping of an isolated, band-passed decay
 decimate_for       integer decimation keeping a band of interest (zero-phase FIR)
 Poles, IdentifiedMode, Identification
@@ -48,6 +50,8 @@ __all__ = [
     "hilbert_damping",
     "decimate_for",
     "output_covariances",
+    "identify_decay",
+    "modal_amplitudes",
 ]
 
 
@@ -61,12 +65,14 @@ class Poles:
     frequency_hz : ndarray (k,)
     damping_ratio : ndarray (k,)
     shapes : ndarray (m, k) complex    output mode shapes (unit norm)
+    contribution : ndarray (k,)        modal contribution |C ψ| |ψ⁻¹ g| (None if not computed)
     """
 
     order: int
     frequency_hz: np.ndarray
     damping_ratio: np.ndarray
     shapes: np.ndarray
+    contribution: np.ndarray | None = None
 
 
 def mpc(shapes: np.ndarray) -> np.ndarray:
@@ -108,12 +114,12 @@ def _poles_from_A(a: np.ndarray, c: np.ndarray, g: np.ndarray, dt: float, order:
     shapes = c @ psi[:, keep]
     nrm = np.linalg.norm(shapes, axis=0)
     shapes = shapes / np.where(nrm > 0, nrm, 1.0)
-    fr, zeta = fr[keep], zeta[keep]
+    fr, zeta, contrib = fr[keep], zeta[keep], contrib[keep]
     if mpc_min > 0 and shapes.shape[0] > 1:
         ok = mpc(shapes) >= mpc_min
-        fr, zeta, shapes = fr[ok], zeta[ok], shapes[:, ok]
+        fr, zeta, shapes, contrib = fr[ok], zeta[ok], shapes[:, ok], contrib[ok]
     o = np.argsort(fr)
-    return Poles(order=order, frequency_hz=fr[o], damping_ratio=zeta[o], shapes=shapes[:, o])
+    return Poles(order=order, frequency_hz=fr[o], damping_ratio=zeta[o], shapes=shapes[:, o], contribution=contrib[o])
 
 
 def _check_y(y, what="y"):
@@ -334,6 +340,7 @@ class IdentifiedMode:
                                               lower bound on the statistical uncertainty)
     n_poles : int                             stable poles in the cluster
     shape : ndarray (m,) complex              median-order mode shape
+    contribution : float                      median modal contribution of the cluster's poles
     """
 
     frequency_hz: float
@@ -342,22 +349,31 @@ class IdentifiedMode:
     damping_std: float
     n_poles: int
     shape: np.ndarray = dataclasses.field(repr=False)
+    contribution: float = float("nan")
 
 
 def cluster_modes(poles: list[Poles], stable: list[np.ndarray], rel_tol: float = 0.01,
-                  min_fraction: float = 0.3) -> list[IdentifiedMode]:
+                  min_fraction: float = 0.3, neighbour_rel: float = 0.15,
+                  neighbour_ratio: float = 0.2) -> list[IdentifiedMode]:
     """Cluster stable poles by frequency (single linkage, relative gap `rel_tol`); clusters with
-    at least `min_fraction` of the orders (and ≥ 3 poles) are modes. Ascending frequency."""
-    fs, zs, sh = [], [], []
+    at least `min_fraction` of the orders (and ≥ 3 poles) are modes. Ascending frequency.
+
+    A cluster whose median modal contribution is below `neighbour_ratio` of a cluster within
+    `neighbour_rel` in frequency is dropped: at high model orders and many block rows the
+    subspace methods fit the estimation error of a strong mode's covariance with consistent
+    poles a few percent to either side of it, contributing 2-18 % of it (a real neighbour, such as
+    the other wing's mode, contributes half of it or more)."""
+    fs, zs, sh, cs = [], [], [], []
     for p, st in zip(poles, stable):
         fs.extend(p.frequency_hz[st])
         zs.extend(p.damping_ratio[st])
         sh.extend(p.shapes[:, st].T)
+        cs.extend(p.contribution[st] if p.contribution is not None else np.full(int(st.sum()), np.nan))
     if not fs:
         return []
-    fs, zs = np.array(fs), np.array(zs)
+    fs, zs, cs = np.array(fs), np.array(zs), np.array(cs, float)
     o = np.argsort(fs)
-    fs, zs = fs[o], zs[o]
+    fs, zs, cs = fs[o], zs[o], cs[o]
     sh = [sh[i] for i in o]
     cuts = np.flatnonzero(np.diff(fs) / fs[:-1] > rel_tol) + 1
     bounds = np.concatenate(([0], cuts, [fs.size]))
@@ -366,18 +382,28 @@ def cluster_modes(poles: list[Poles], stable: list[np.ndarray], rel_tol: float =
     for a, b in zip(bounds[:-1], bounds[1:]):
         if b - a < need:
             continue
-        ff, zz = fs[a:b], zs[a:b]
+        ff, zz, cc = fs[a:b], zs[a:b], cs[a:b]
         # robust core: poles within 3 scaled-MAD of the median
         mf = np.median(ff)
         mad = 1.4826 * np.median(np.abs(ff - mf)) + 1e-12 * mf
         core = np.abs(ff - mf) <= 3 * mad
-        ff, zz = ff[core], zz[core]
+        ff, zz, cc = ff[core], zz[core], cc[core]
         mid = a + int(np.flatnonzero(core)[len(ff) // 2])
         out.append(IdentifiedMode(
             frequency_hz=float(np.median(ff)), damping_ratio=float(np.median(zz)),
             frequency_std_hz=float(np.std(ff, ddof=1)) if ff.size > 1 else 0.0,
             damping_std=float(np.std(zz, ddof=1)) if zz.size > 1 else 0.0,
-            n_poles=int(ff.size), shape=np.asarray(sh[mid])))
+            n_poles=int(ff.size), shape=np.asarray(sh[mid]),
+            contribution=float(np.nanmedian(cc)) if np.any(np.isfinite(cc)) else float("nan")))
+    if neighbour_ratio > 0 and len(out) > 1:
+        keep = []
+        for md in out:
+            near = [q.contribution for q in out if q is not md
+                    and abs(q.frequency_hz - md.frequency_hz) <= neighbour_rel * md.frequency_hz]
+            strongest = max(near, default=np.nan)
+            keep.append(not (np.isfinite(md.contribution) and np.isfinite(strongest)
+                             and md.contribution < neighbour_ratio * strongest))
+        out = [md for md, k in zip(out, keep) if k]
     return out
 
 
@@ -529,3 +555,144 @@ def hilbert_damping(t, x, f_hz: float, bandwidth_hz: float | None = None, floor_
     if a1 - a0 < 3 * fs / f_hz:
         raise InputError(f"Hilbert damping at {f_hz:g} Hz: decay shorter than 3 cycles")
     return _fit_envelope(t[a0:a1], env[a0:a1], f_hz)
+
+
+def modal_amplitudes(y, dt: float, frequency_hz, damping_ratio) -> np.ndarray:
+    """Complex amplitudes (m, k) of damped oscillations with the given poles in a free decay:
+    y(t_n) ≈ Re Σ_k a_k e^(λ_k t_n), λ_k = −ζ_k ω_k + i ω_k √(1 − ζ_k²), by linear least squares
+    (a constant per output absorbs a rigid-body rate)."""
+    y = _check_y(y)
+    m, n = y.shape
+    tt = np.arange(n) * dt
+    w = 2 * np.pi * np.asarray(frequency_hz, float)
+    z = np.asarray(damping_ratio, float)
+    lam = -z * w + 1j * w * np.sqrt(1 - z * z)
+    e = np.exp(np.outer(tt, lam))
+    basis = np.hstack([e.real, -e.imag, np.ones((n, 1))])
+    coef, *_ = np.linalg.lstsq(basis, y.T, rcond=None)
+    k = lam.size
+    return (coef[:k] + 1j * coef[k:2 * k]).T
+
+
+def identify_decay(y, fs: float, fmin_hz: float = 0.01, fmax_hz: float | None = None,
+                   orders=range(2, 41, 2), n_time_constants: float = 4.0, min_periods: float = 20.0,
+                   mpc_min: float = 0.0, snr_min: float = 10.0, return_identification: bool = False):
+    """Modes of a free decay, each re-identified in an analysis window matched to its own decay.
+
+    Modes of very different decay time coexist in one record (the 0.1 Hz arrays' out-of-plane
+    pair at ζ ≈ 0.7 %, time constant ≈ 230 s, beside an in-plane 0.6 Hz mode at 1.5 %, ≈ 18 s):
+    one window is too short for the first or mostly noise for the second. So:
+
+    1. ERA on the whole record (decimated to the band) gives every mode's first estimate;
+    2. for each mode k, ERA again on the first ``n_time_constants / (ζ_k ω_k)`` seconds (at least
+       `min_periods` periods, at most the record), low-pass decimated to ≈ 4 × f_k (the FIR
+       filter removes the higher modes before they could alias), keeping the pole nearest the
+       first estimate. A mode the refined pass does not find keeps its first estimate.
+    3. amplitudes of all refined poles together by linear least squares (`modal_amplitudes`);
+       a mode whose amplitude is below `snr_min` standard errors of the residual noise is a
+       noise pole and is dropped (the weakest first, refitting after each).
+
+    Parameters
+    ----------
+    y : ndarray (m, n) or (n,)
+        The decay (starting after the excitation), rates or displacements.
+    fs : float [Hz]
+    fmin_hz, fmax_hz : float
+        Band of interest.
+    orders : iterable of int
+        ERA model orders.
+    n_time_constants : float
+        Window length in time constants 1/(ζω): 4 leaves e⁻⁴ ≈ 2 % of the initial amplitude, below
+        which a mode ringing at gyro-noise level adds noise, not information.
+    min_periods : float
+        Shortest window, in periods of the mode.
+    mpc_min : float
+        Passed to `era_poles`.
+    snr_min : float
+        Least amplitude of a kept mode, in standard errors of its amplitude (10: a physical mode
+        that rings well above the noise; noise poles at high model order sit at 1-5).
+
+    Returns
+    -------
+    list of dict
+        Ascending frequency: ``frequency_hz``, ``damping_ratio``, ``frequency_std_hz``,
+        ``damping_std`` (order scatter of the refined cluster), ``n_poles``, ``window_s``,
+        ``amplitude`` (largest |a| over the outputs), ``shape`` (|a| per output, unit norm),
+        ``snr`` (amplitude / its standard error),
+        ``refined`` (False when the first estimate was kept). With `return_identification`,
+        ``(modes, first)`` where `first` is the whole-record `Identification` (for the
+        stabilisation diagram).
+
+    Examples
+    --------
+    >>> fs = 10.0
+    >>> t = np.arange(0, 2000, 1 / fs)
+    >>> y = (np.exp(-2 * np.pi * 0.1 * 0.007 * t) * np.cos(2 * np.pi * 0.1 * t)
+    ...      + 0.5 * np.exp(-2 * np.pi * 0.6 * 0.015 * t) * np.sin(2 * np.pi * 0.6 * t))
+    >>> [(round(d["frequency_hz"], 3), round(d["damping_ratio"], 4)) for d in identify_decay(y, fs, 0.03, 1.0)]
+    [(0.1, 0.007), (0.6, 0.015)]
+    """
+    y = _check_y(y)
+    m, n = y.shape
+    y = y - y.mean(axis=1, keepdims=True)
+    first = identify(y, fs, "era", orders=orders, fmin_hz=fmin_hz, fmax_hz=fmax_hz, mpc_min=mpc_min)
+    out = []
+    for md in first.modes:
+        f0, z0 = md.frequency_hz, md.damping_ratio
+        tau = 1.0 / max(z0 * 2 * np.pi * f0, 1e-12)
+        win = float(np.clip(n_time_constants * tau, min_periods / f0, n / fs))
+        nw = int(round(win * fs))
+        rec = {"frequency_hz": f0, "damping_ratio": z0, "frequency_std_hz": md.frequency_std_hz,
+               "damping_std": md.damping_std, "n_poles": md.n_poles, "window_s": n / fs, "refined": False}
+        try:
+            # decimate the whole record, then cut the window: the zero-phase filter's edge
+            # transient then stays at the record's end, not at the window's
+            yd, fsd = decimate_for(y, fs, 1.25 * f0)
+            yd = yd[:, :max(16, int(round(win * fsd)))]
+            res = identify(yd, fsd, "era", orders=orders, fmin_hz=max(fmin_hz, 0.5 * f0),
+                           fmax_hz=min(1.5 * f0, 0.95 * fsd / 2), decimate=False, mpc_min=mpc_min)
+        except InputError:
+            res = None
+        if res is not None and res.modes:
+            near = min(res.modes, key=lambda q: abs(q.frequency_hz - f0))
+            if abs(near.frequency_hz - f0) <= 0.01 * f0:
+                rec.update(frequency_hz=near.frequency_hz, damping_ratio=near.damping_ratio,
+                           frequency_std_hz=near.frequency_std_hz, damping_std=near.damping_std,
+                           n_poles=near.n_poles, window_s=nw / fs, refined=True)
+        out.append(rec)
+    out.sort(key=lambda r: r["frequency_hz"])
+    # drop duplicates: two first-pass clusters refined onto the same pole
+    uniq: list[dict] = []
+    for r in out:
+        if uniq and abs(r["frequency_hz"] - uniq[-1]["frequency_hz"]) <= 1e-4 * r["frequency_hz"]:
+            if r["n_poles"] > uniq[-1]["n_poles"]:
+                uniq[-1] = r
+            continue
+        uniq.append(r)
+    # amplitudes, and the significance of each mode against the residual noise: a mode whose
+    # amplitude is below `snr_min` standard errors (σ_r √(2/N_eff), N_eff = the samples within
+    # its energy decay time τ/2) is a noise pole and is dropped; amplitudes are then refitted.
+    while uniq:
+        fr = [r["frequency_hz"] for r in uniq]
+        zr = [r["damping_ratio"] for r in uniq]
+        amps = modal_amplitudes(y, 1.0 / fs, fr, zr)
+        tt = np.arange(n) / fs
+        w = 2 * np.pi * np.asarray(fr)
+        lam = -np.asarray(zr) * w + 1j * w * np.sqrt(1 - np.asarray(zr) ** 2)
+        fit = (amps @ np.exp(np.outer(lam, tt))).real
+        resid = y - fit
+        sig_r = float(np.max(np.std(resid - resid.mean(axis=1, keepdims=True), axis=1)))
+        snr = []
+        for k, r in enumerate(uniq):
+            a = np.abs(amps[:, k])
+            r["amplitude"] = float(a.max())
+            r["shape"] = [float(x) for x in a / (np.linalg.norm(a) or 1.0)]
+            n_eff = min(n, fs / (2 * zr[k] * w[k]))
+            se = sig_r * np.sqrt(2.0 / max(n_eff, 1.0))
+            snr.append(r["amplitude"] / se if se > 0 else np.inf)
+            r["snr"] = float(snr[-1])
+        weak = int(np.argmin(snr))
+        if snr[weak] >= snr_min:
+            break
+        uniq.pop(weak)
+    return (uniq, first) if return_identification else uniq
