@@ -31,28 +31,34 @@ import numpy as np  # noqa: E402
 #: Sobol' benchmark: 8 structure estimates of hst-1990 (keys in one table).
 SOBOL_PARAMS = """
 [[parameter]]
-key = "structure.blanket_areal_mass"
+key = "spacecraft.appendages.+V2.blanket.areal_mass"
+tied = ["spacecraft.appendages.-V2.blanket.areal_mass"]
 bounds = ["0.8 kg/m**2", "1.2 kg/m**2"]
 [[parameter]]
-key = "structure.blanket_tension"
+key = "spacecraft.appendages.+V2.blanket.tension"
+tied = ["spacecraft.appendages.-V2.blanket.tension"]
 bounds = ["10 N", "50 N"]
 [[parameter]]
-key = "structure.blanket_shear_stiffness"
+key = "spacecraft.appendages.+V2.blanket.shear_stiffness"
+tied = ["spacecraft.appendages.-V2.blanket.shear_stiffness"]
 bounds = ["300 N/m", "700 N/m"]
 [[parameter]]
-key = "structure.boom_diameter"
+key = "spacecraft.appendages.+V2.boom.diameter"
+tied = ["spacecraft.appendages.-V2.boom.diameter"]
 bounds = ["20 mm", "24 mm"]
 [[parameter]]
-key = "structure.boom_wall"
+key = "spacecraft.appendages.+V2.boom.outer.thickness"
+tied = ["spacecraft.appendages.-V2.boom.outer.thickness"]
 bounds = ["0.08 mm", "0.12 mm"]
 [[parameter]]
 key = "structure.spreader_bar_mass"
 bounds = ["2 kg", "5 kg"]
 [[parameter]]
-key = "structure.wing_stiffness_scale[1]"
+key = "spacecraft.appendages.-V2.stiffness_factor"
 bounds = [0.6, 0.8]
 [[parameter]]
-key = "structure.damping_ratio"
+key = "spacecraft.appendages.+V2.damping_ratio"
+tied = ["spacecraft.appendages.-V2.damping_ratio"]
 bounds = [0.005, 0.02]
 """
 SOBOL_METRIC = 'modes["-V2 wing out-of-plane 1"].frequency_hz'
@@ -65,8 +71,8 @@ def _record(tmp: Path) -> Path:
     from jitterlab.config import load_scenario
 
     base = load_scenario("hst-1990")
-    truth = {"structure.wing_stiffness_scale[1]": 0.85 * base.structure.wing_stiffness_scale[1],
-             "structure.damping_ratio": 0.006}
+    truth = {"spacecraft.appendages.-V2.stiffness_factor": 0.85 * base.spacecraft.appendages["-V2"].stiffness_factor,
+             "spacecraft.appendages.+V2.damping_ratio": 0.006, "spacecraft.appendages.-V2.damping_ratio": 0.006}
     pert = load_scenario("hst-1990", overrides=overrides_for(base, [parse_scenario_key(k) for k in truth],
                                                                list(truth.values())))
     path = tmp / "pulse.parquet"

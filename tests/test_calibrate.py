@@ -24,9 +24,10 @@ from jitterlab.errors import InputError
 
 #: The structure keys of the telemetry case (one table, renamed with the scenario schema).
 #: -V2 wing boom EI factor, +V2 factor, modal damping.
-STRUCTURE_KEYS = {"ei_minus_v2": "structure.wing_stiffness_scale[1]",
-                  "ei_plus_v2": "structure.wing_stiffness_scale[0]",
-                  "damping": "structure.damping_ratio"}
+STRUCTURE_KEYS = {"ei_minus_v2": "spacecraft.appendages.-V2.stiffness_factor",
+                  "ei_plus_v2": "spacecraft.appendages.+V2.stiffness_factor",
+                  "damping": "spacecraft.appendages.-V2.damping_ratio",
+                  "damping_plus_v2": "spacecraft.appendages.+V2.damping_ratio"}
 
 ORBIT_PARAMS = {"parameter": [
     {"key": "orbit.altitude", "bounds": ["550 km", "650 km"]},
@@ -245,16 +246,17 @@ def test_bad_input_exit_2_naming_it(tmp_path, capsys, case, message):
 
 @pytest.mark.slow
 def test_telemetry_recovers_perturbed_wing(tmp_path):
-    """A pulse-test record of the structure with the -V2 boom EI 15 % low and damping 0.6 %
-    instead of 1 %, calibrated from the unperturbed scenario: the perturbation is recovered
+    """A pulse-test record of the structure with the -V2 boom EI 15 % low and both wings' damping
+    0.6 % instead of 1 %, calibrated from the unperturbed scenario: the perturbation is recovered
     within 3 reported standard deviations and within 2 % (EI factor) / 10 % (damping)."""
     import pandas as pd
 
     from jitterlab.calibration import pulse_test_record, run_calibration
 
     base = load_scenario("hst-1990")
-    ei0 = base.structure.wing_stiffness_scale[1]
-    truth = {STRUCTURE_KEYS["ei_minus_v2"]: 0.85 * ei0, STRUCTURE_KEYS["damping"]: 0.006}
+    ei0 = base.spacecraft.appendages["-V2"].stiffness_factor
+    truth = {STRUCTURE_KEYS["ei_minus_v2"]: 0.85 * ei0, STRUCTURE_KEYS["damping"]: 0.006,
+             STRUCTURE_KEYS["damping_plus_v2"]: 0.006}
     from jitterlab.calibration.spec import overrides_for
 
     keys = [parse_scenario_key(k) for k in truth]
@@ -268,7 +270,9 @@ def test_telemetry_recovers_perturbed_wing(tmp_path):
         assert abs(est[k] - v) <= 3 * unc[k], (k, est[k], v, unc[k])
     assert est[STRUCTURE_KEYS["ei_minus_v2"]] == pytest.approx(truth[STRUCTURE_KEYS["ei_minus_v2"]], rel=0.02)
     assert est[STRUCTURE_KEYS["damping"]] == pytest.approx(0.006, rel=0.10)
-    assert est[STRUCTURE_KEYS["ei_plus_v2"]] == pytest.approx(base.structure.wing_stiffness_scale[0], rel=0.02)
+    assert est[STRUCTURE_KEYS["damping_plus_v2"]] == pytest.approx(0.006, rel=0.10)
+    assert est[STRUCTURE_KEYS["ei_plus_v2"]] == pytest.approx(base.spacecraft.appendages["+V2"].stiffness_factor,
+                                                              rel=0.02)
 
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "calibration"

@@ -130,7 +130,7 @@ def test_two_mirror_image_wings_give_symmetric_modes():
     """HST's two wings alike (no knockdown, no bow) on a bus without products of inertia: every
     eigenspace is invariant under the mirror, so in each (near-)degenerate group of modes each
     wing carries half the kinetic energy (a single mode is symmetric or antisymmetric)."""
-    sc = load_scenario("hst-1990", {"spacecraft.appendages.-V2.stiffness_knockdown": 1.0,
+    sc = load_scenario("hst-1990", {"spacecraft.appendages.-V2.stiffness_factor": 1.0,
                                     "spacecraft.appendages.-V2.bowed_boom": "",
                                     "spacecraft.bus.inertia": [36046, 0, 0, 0, 86868, 0, 0, 0, 93848],
                                     "structure.max_frequency_hz": 1.0})

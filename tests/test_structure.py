@@ -223,7 +223,7 @@ def test_follower_tension_vs_no_tension():
     # stiffness of the blanket exceeds the booms' compressive softening), where a dead compression
     # of T/2 per boom would lower it (and buckle the boom pair at the Euler load)
     # (zero tension would leave the strings as mechanisms, so compare 10 N with 2 N)
-    base = {"spacecraft.appendages.-V2.stiffness_knockdown": 1.0}
+    base = {"spacecraft.appendages.-V2.stiffness_factor": 1.0}
     f_t = coupled_modal_model(load_scenario("hst-1990", base)).frequencies_hz[6]
     f_0 = coupled_modal_model(load_scenario("hst-1990", {**base, "spacecraft.templates.hst-array.blanket.tension": 2.0})
                               ).frequencies_hz[6]

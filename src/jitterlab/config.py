@@ -107,7 +107,7 @@ MOVED_KEYS: dict[str, str] = {
         "boom_torsion_factor": "spacecraft.appendages.NAME.boom.torsion_factor",
         "spreader_bar_mass": "spacecraft.appendages.NAME.spreader_bar_mass",
         "spreader_bar_bending_stiffness": "spacecraft.appendages.NAME.spreader_bar_bending_stiffness",
-        "wing_stiffness_scale": "spacecraft.appendages.NAME.stiffness_knockdown",
+        "wing_stiffness_scale": "spacecraft.appendages.NAME.stiffness_factor",
         "damping_ratio": "spacecraft.appendages.NAME.damping_ratio"}.items()},
     **{f"thermal.{k}": v for k, v in {
         "diameter": "spacecraft.appendages.NAME.boom.diameter", "outer": "spacecraft.appendages.NAME.boom.outer",

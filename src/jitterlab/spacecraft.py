@@ -328,10 +328,10 @@ class BistemWingConfig:
     bowed_boom: str = param("", doc="a boom with a permanent bow, 'BLANKET/inboard' or 'BLANKET/outboard' ('' none)")
     bow_tip_deflection: float = param(0.0, unit="m", ge=0.0, estimate=True, doc="tip offset of that bow",
                                       source="EST")
-    stiffness_knockdown: float = param(1.0, gt=0.0, le=1.0, estimate=True,
-                                       doc="factor on the booms' bending stiffness and the blanket shear stiffness "
-                                       "of this wing (1: as built from the section)",
-                                       source="EST: 1 unless a wing is known to be softer")
+    stiffness_factor: float = param(1.0, gt=0.0, le=2.0, estimate=True,
+                                    doc="factor on the booms' bending stiffness and the blanket shear stiffness "
+                                    "of this wing (1: as built from the section; the loads use the same EI)",
+                                    source="EST: 1 unless a wing is known to differ (e.g. from a measured mode)")
     damping_ratio: float = param(0.01, ge=0.0, lt=1.0, estimate=True,
                                  doc="modal damping of the wing's flexible motion (coupled modes take the "
                                  "kinetic-energy-weighted mean of their appendages')",

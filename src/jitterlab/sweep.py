@@ -35,7 +35,7 @@ Spec format
 
     [grid]                          # cartesian product over dotted scenario keys
     "orbit.beta" = ["0 deg", "20 deg", "40 deg"]
-    "structure.wing_stiffness_scale" = [[1.0, 0.7], [1.0, 0.9]]   # array values replace whole
+    "spacecraft.appendages.-V2.mount" = [[0.5, -2.1, 0.0], [0.6, -2.1, 0.0]]   # array values replace whole
 
     [monte_carlo]                   # optional: `samples` random draws per grid point
     samples = 50
@@ -198,7 +198,7 @@ def _check_value(v, what):
     if isinstance(v, bool) or isinstance(v, (int, float, str)):
         return v
     if isinstance(v, list) and v and all(isinstance(x, (int, float, str)) and not isinstance(x, bool) for x in v):
-        return tuple(v)  # a whole array value, e.g. structure.wing_stiffness_scale = [1.0, 0.7]
+        return tuple(v)  # a whole array value, e.g. spacecraft.appendages.-V2.mount = [0.5, -2.1, 0.0]
     raise InputError(f"{what}: expected a number, a string with units or a list of them, got {v!r}")
 
 

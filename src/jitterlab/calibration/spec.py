@@ -6,9 +6,9 @@ reports in ``run --json``'s summary.
 
 Scenario keys
 -------------
-``orbit.altitude``, ``structure.damping_ratio``, ``control.controllers.baseline.bandwidth_hz``:
+``orbit.altitude``, ``spacecraft.appendages.+V2.damping_ratio``, ``control.controllers.baseline.bandwidth_hz``:
 a stage table, then fields of nested tables or entries of named tables. One element of an array
-value is addressed with an index: ``structure.wing_stiffness_scale[1]``. The value is read from
+value is addressed with an index: ``spacecraft.appendages.+V2.mount[0]``. The value is read from
 the validated scenario (SI, in the field's declared unit) and set through
 `jitterlab.config.load_scenario` overrides as a plain SI number (an indexed element replaces
 the whole array with that element changed).
@@ -38,11 +38,12 @@ Parameter file
 ::
 
     [[parameter]]
-    key = "structure.wing_stiffness_scale[1]"   # dotted path of the resolved scenario
+    key = "spacecraft.appendages.-V2.stiffness_factor"   # dotted path of the resolved scenario
+    tied = []                                   # optional: more keys set to the same value
     bounds = [0.4, 1.2]                         # numbers in the field's SI unit, or strings with units
     start = 0.7                                 # optional; default: the scenario's value
     prior = { mean = 0.7, sigma = 0.2 }         # optional Gaussian prior (same units)
-    label = "-V2 boom EI scale"                 # optional
+    label = "-V2 boom EI factor"                # optional
 
 Observation file
 ----------------
@@ -122,14 +123,18 @@ class ScenarioKey:
 
     Attributes
     ----------
-    text : str          as written (``"structure.wing_stiffness_scale[1]"``)
+    text : str          as written (``"spacecraft.appendages.+V2.mount[0]"``)
     path : str          the dotted key without the index (the override key)
     index : int or None
+    also : tuple of str
+        Further dotted keys (no index) tied to the same value: one physical quantity that the
+        scenario holds in several places (e.g. the same blanket on two wings).
     """
 
     text: str
     path: str
     index: int | None = None
+    also: tuple = ()
 
 
 def parse_scenario_key(text: str, what: str = "key") -> ScenarioKey:
@@ -137,12 +142,12 @@ def parse_scenario_key(text: str, what: str = "key") -> ScenarioKey:
 
     Examples
     --------
-    >>> parse_scenario_key("structure.wing_stiffness_scale[1]")
-    ScenarioKey(text='structure.wing_stiffness_scale[1]', path='structure.wing_stiffness_scale', index=1)
+    >>> parse_scenario_key("spacecraft.appendages.+V2.mount[0]")
+    ScenarioKey(text='spacecraft.appendages.+V2.mount[0]', path='spacecraft.appendages.+V2.mount', index=0, also=())
     """
     if not isinstance(text, str) or not _KEY_RE.match(text.strip()):
         raise InputError(f"{what}: expected a dotted scenario key such as 'orbit.altitude' or "
-                         f"'structure.wing_stiffness_scale[1]', got {text!r}")
+                         f"'spacecraft.appendages.+V2.mount[0]', got {text!r}")
     text = text.strip()
     if text.endswith("]"):
         path, idx = text[:-1].split("[")
@@ -216,6 +221,8 @@ def overrides_for(scenario, keys: Sequence[ScenarioKey], values: Sequence[float]
     for k, v in zip(keys, values):
         if k.index is None:
             out[k.path] = float(v)
+            for a in k.also:
+                out[a] = float(v)
             continue
         if k.path not in out:
             base = _walk(scenario, k.path)
@@ -286,7 +293,7 @@ class Parameter:
         return self.lower + u * self.span
 
 
-_PARAM_KEYS = {"key", "bounds", "start", "prior", "label"}
+_PARAM_KEYS = {"key", "tied", "bounds", "start", "prior", "label"}
 
 
 def load_parameters(source, scenario, what: str = "--fit", require_start_inside: bool = True) -> list[Parameter]:
@@ -322,7 +329,22 @@ def load_parameters(source, scenario, what: str = "--fit", require_start_inside:
             raise InputError(f"{w}: unknown key {bad[0]!r}; allowed: {', '.join(sorted(_PARAM_KEYS))}")
         if "key" not in e:
             raise InputError(f"{w}: required key 'key' is missing")
+        also = e.get("tied", [])
+        if not isinstance(also, list) or not all(isinstance(a, str) for a in also):
+            raise InputError(f"{w} tied: expected a list of dotted scenario keys")
         key = parse_scenario_key(e["key"], f"{w} key")
+        tied = []
+        for a in also:
+            ka = parse_scenario_key(a, f"{w} tied")
+            if ka.index is not None or key.index is not None:
+                raise InputError(f"{w} tied: {a!r}: tied keys take whole values (no [index])")
+            _, unit_a = scenario_value(scenario, ka, f"{w} tied")
+            tied.append((ka.path, unit_a))
+        key = dataclasses.replace(key, also=tuple(p for p, _ in tied))
+        _, unit_k = scenario_value(scenario, dataclasses.replace(key, also=()), w)
+        for pa, ua in tied:
+            if ua != unit_k:
+                raise InputError(f"{w} tied: {pa!r} is in {ua}, the key in {unit_k}: tied keys must be one quantity")
         w = f"{where}: parameter {key.text!r}"
         if key.text in seen:
             raise InputError(f"{w}: given twice")

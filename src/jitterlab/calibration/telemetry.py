@@ -45,9 +45,10 @@ __all__ = ["STRUCTURE_PARAMETERS", "pulse_test_record", "observations_from_telem
 #: Bounds are ESTIMATES: a factor ~2 around the hand-tuned values, damping 0.2-3 % (§3.2 gives
 #: 0.5-2 %).
 STRUCTURE_PARAMETERS: tuple[dict, ...] = (
-    {"key": "structure.wing_stiffness_scale[0]", "bounds": [0.5, 1.5], "label": "+V2 wing boom EI scale"},
-    {"key": "structure.wing_stiffness_scale[1]", "bounds": [0.35, 1.05], "label": "-V2 wing boom EI scale"},
-    {"key": "structure.damping_ratio", "bounds": [0.002, 0.03], "label": "modal damping ratio"},
+    {"key": "spacecraft.appendages.+V2.stiffness_factor", "bounds": [0.5, 1.5], "label": "+V2 wing boom EI factor"},
+    {"key": "spacecraft.appendages.-V2.stiffness_factor", "bounds": [0.35, 1.05], "label": "-V2 wing boom EI factor"},
+    {"key": "spacecraft.appendages.+V2.damping_ratio", "bounds": [0.002, 0.03], "label": "+V2 wing damping ratio"},
+    {"key": "spacecraft.appendages.-V2.damping_ratio", "bounds": [0.002, 0.03], "label": "-V2 wing damping ratio"},
 )
 
 #: Simulated pulse: the wheels' 0.8 N m (hst-1990 [control.actuators] torque_limit, EST) for 2 s.

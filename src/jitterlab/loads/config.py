@@ -205,7 +205,7 @@ class LoadsConfig:
     length_axis: tuple[float, ...] = param((1.0, 0.0, 0.0), doc="ℓ in the body frame")
     width_axis: tuple[float, ...] = param((0.0, 1.0, 0.0), doc="w (drive axis) in the body frame")
     normal_axis: tuple[float, ...] = param((0.0, 0.0, 1.0), doc="n (array normal) in the body frame")
-    stiffness_knockdown: float = param(1.0, gt=0.0, le=1.0, doc="factor on the booms' EI (as the FE beam's)")
+    stiffness_factor: float = param(1.0, gt=0.0, le=2.0, doc="factor on the booms' EI (as the FE beam's)")
     seams_away_name: str = param("", doc="the blanket whose booms have their seams away from the Sun (any name)")
     section_EI: tuple[float, ...] = param((), unit="N*m**2",
                                           doc="the booms' section EI (s-s, s-p, p-s, p-p) of the FE beam, before "
@@ -311,6 +311,6 @@ def loads_problem(scenario, wing: str) -> LoadsConfig:
         drum=drum, compensator=comp, friction_model=st.friction_model, friction_step=st.friction_step,
         output_step=st.output_step, warmup_orbits=st.warmup_orbits, wing=wing, blankets=blankets,
         length_axis=tuple(map(float, frame.length_axis)), width_axis=tuple(map(float, frame.width_axis)),
-        normal_axis=tuple(map(float, frame.normal_axis)), stiffness_knockdown=app.stiffness_knockdown,
+        normal_axis=tuple(map(float, frame.normal_axis)), stiffness_factor=app.stiffness_factor,
         section_EI=tuple(float(x) for x in np.asarray(sec.EI).ravel()),
         seams_away_name=seams_away)

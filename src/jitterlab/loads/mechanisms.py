@@ -118,7 +118,7 @@ def blanket_direction(cfg: LoadsConfig, blanket: str):
 def section_EI(cfg: LoadsConfig, fallback):
     """The booms' EI (2×2) as the FE beam has it (section EI × knockdown), else `fallback`."""
     EI = np.reshape(cfg.section_EI, (2, 2)) if len(cfg.section_EI) == 4 else np.asarray(fallback, dtype=float)
-    return cfg.stiffness_knockdown * EI
+    return cfg.stiffness_factor * EI
 
 
 def concat_boom_thermal(parts) -> "BoomThermal":

@@ -142,7 +142,7 @@ def build_wing(wing, frame, settings=None, mat=None, name: str | None = None) ->
     cfg = settings if settings is not None else StructureConfig()
     mat = mat if mat is not None else MATERIALS[wing.boom.material]
     p = name or frame.name
-    scale = wing.stiffness_knockdown
+    scale = wing.stiffness_factor
     ell, w, n = frame.length_axis, frame.width_axis, frame.normal_axis
     A = np.asarray(frame.mount, dtype=float)
     W, L, ne = wing.drum.length, wing.boom.length, cfg.boom_elements
