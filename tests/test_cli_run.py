@@ -150,6 +150,22 @@ def test_full_builtin_scenario_runs_and_meets_its_checks(tmp_path, capsys, name,
         assert top in {source_key(n) for n in sc.spacecraft.appendages}, top
     assert "data:image/png;base64," in (out / "report.html").read_text()
     if name == "hst-1990":
+        # the before/after table of docs/paper-checks.md states this run's numbers
+        text = (root / "docs/paper-checks.md").read_text(encoding="utf-8")
+        ei = doc["structure"]["appendages"]
+        modes = {m["label"]: m["frequency_hz"] for m in doc["modes"]}
+        p = doc["pointing"]
+        for shown in (f"{ei['+V2']['boom_bending_stiffness_N_m2'][0]:.1f} N·m² (+V2), "
+                      f"{ei['-V2']['boom_bending_stiffness_N_m2'][0]:.1f} (−V2)",
+                      f"{modes['-V2 wing out-of-plane 1']:.3f} / {modes['+V2 wing out-of-plane 1']:.3f} Hz",
+                      f"{modes['-V2 wing in-plane 1']:.3f} / {modes['+V2 wing in-plane 1']:.3f} Hz",
+                      f"| {doc['thermal']['max_gradient_K']:.1f} K |",
+                      f"| {doc['loads']['max_tip_deflection_m']:.3f} m |",
+                      f"| {doc['loads']['equivalent_tip_force_N']:.3f} N |",
+                      f"| {doc['loads']['slip_events']} |",
+                      f"| {doc['loads']['transition']['beat_period_s']:.0f} s |",
+                      f"| {100 * p['fraction_within_requirement']:.1f} % |"):
+            assert shown in text, shown
         # results.nc: CF-1.10 (compliance-checker on the file and each group) and at most 15 MB
         # (what jitterlab.netcdf keeps at which resolution is stated there)
         nc = out / "results.nc"

@@ -100,7 +100,8 @@ TELEMETRY_SUFFIXES = (".csv", ".parquet", ".pq", ".h5", ".hdf5", ".nc")
 SUMMARY_STAGE = {"modes": "structure", "transition_peak_arcsec": "control",
                  "dominant_frequencies_hz": "control"}
 
-_KEY_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_\-]*(\.[A-Za-z_][A-Za-z0-9_\-]*)*(\[\d+\])?$")
+# a segment may start with a sign: appendage names such as "+V2" and "-V2"
+_KEY_RE = re.compile(r"^[A-Za-z_+\-][A-Za-z0-9_\-+]*(\.[A-Za-z_+\-][A-Za-z0-9_\-+]*)*(\[\d+\])?$")
 
 
 def read_toml(path, what: str) -> tuple[dict, Path]:
@@ -404,7 +405,7 @@ class _Label:
     text: str
 
 
-_SEG_RE = re.compile(r'\s*(?:\.\s*)?([A-Za-z_][A-Za-z0-9_\-+]*)|\[\s*(\d+)\s*\]|\[\s*"((?:[^"\\]|\\.)*)"\s*\]|'
+_SEG_RE = re.compile(r'\s*(?:\.\s*)?([A-Za-z_+\-][A-Za-z0-9_\-+]*)|\[\s*(\d+)\s*\]|\[\s*"((?:[^"\\]|\\.)*)"\s*\]|'
                      r"\[\s*'([^']*)'\s*\]")
 
 
