@@ -315,3 +315,26 @@ def test_tension_reacted_by_a_cable_is_a_follower_load():
     # ω² loss ratio follower/dead: 1/6 for a cubic tip-mass shape; distributed boom mass and the
     # true deflected shape shift it slightly (0.174 measured), so ±0.03
     assert (w0 - wf) / (w0 - wd) == pytest.approx(1.0 / 6.0, abs=0.03)
+
+
+@pytest.mark.parametrize("kind", ["general", "symmetric", "array", "array-symmetric", "pattern"])
+def test_matrix_market_reader_matches_scipy_writer(tmp_path, kind):
+    """jitterlab reads MatrixMarket itself (a malformed body must be an error, not a crash of a
+    compiled reader); on files scipy writes it gives scipy's matrix exactly."""
+    import scipy.io
+    import scipy.sparse as sp
+
+    from jitterlab.structure.matrices_io import read_matrix
+
+    A = sp.random(7, 7, density=0.4, random_state=4, format="csr")
+    if "symmetric" in kind:
+        A = A + A.T
+    p = tmp_path / "m.mtx"
+    if kind.startswith("array"):
+        scipy.io.mmwrite(p, A.toarray(), symmetry="symmetric" if "symmetric" in kind else "general")
+    elif kind == "pattern":
+        scipy.io.mmwrite(p, (A != 0).astype(float), field="pattern")
+        A = (A != 0).astype(float)
+    else:
+        scipy.io.mmwrite(p, A, symmetry=kind)
+    np.testing.assert_array_equal(read_matrix(p).toarray(), A.toarray())

@@ -333,6 +333,13 @@ def literal_text(fig):
     """
     from matplotlib.text import Text
 
+    ticks = set()
+    for ax in fig.axes:  # tick labels are the formatters' own mathtext (10^-5 on log axes): keep them
+        for axis in (ax.xaxis, ax.yaxis):
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                ticks.update((id(tick.label1), id(tick.label2)))
+            ticks.add(id(axis.offsetText))
     for t in fig.findobj(Text):
-        t.set_parse_math(False)
+        if id(t) not in ticks:
+            t.set_parse_math(False)
     return fig

@@ -47,8 +47,6 @@ def register(app: typer.Typer) -> None:
             catalog = "auto" if scenario is not None else "hst"
         if catalog == "auto":
             if scenario is None:
-                from jitterlab.errors import InputError
-
                 raise InputError("--catalog auto: needs --scenario NAME_OR_TOML (the spacecraft whose modes it uses)")
             from jitterlab.config import load_scenario
             from jitterlab.diagnose.catalog import catalog_from_scenario

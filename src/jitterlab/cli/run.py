@@ -123,6 +123,7 @@ def register(app: typer.Typer) -> None:
         from jitterlab.config import load_scenario
 
         from jitterlab.cli._common import parse_set
+        from jitterlab.errors import InputError
         from jitterlab.io import check_output_dir
 
         output_dir(out)

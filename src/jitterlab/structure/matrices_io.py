@@ -21,7 +21,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import scipy.io
 import scipy.sparse as sp
 
 from jitterlab.errors import InputError
@@ -56,7 +55,7 @@ def read_matrix(path, what: str = "matrix") -> sp.csc_matrix:
     try:
         if ext == ".mtx":
             _check_mtx_header(p, what)
-            A = scipy.io.mmread(str(p))
+            A = _read_mtx(p, what)
         elif ext == ".npy":
             with open(p, "rb") as fh:
                 _check_npy_header(fh, p.stat().st_size, p, what)
@@ -95,6 +94,65 @@ def read_matrix(path, what: str = "matrix") -> sp.csc_matrix:
     if A.nnz and not np.all(np.isfinite(A.data)):
         raise InputError(f"{what}: {p}: the matrix holds NaN or infinite entries")
     return A
+
+
+def _read_mtx(p, what) -> sp.csc_matrix:
+    """A MatrixMarket file read by jitterlab itself (coordinate or array; real, integer or
+    pattern; general, symmetric or skew-symmetric), every index and count checked, so that a
+    malformed body is an error naming the file, never a crash of a compiled reader."""
+    text = p.read_text(encoding="ascii", errors="replace")
+    lines = text.splitlines()
+    banner = lines[0].split()
+    layout, field, symmetry = banner[2].lower(), banner[3].lower(), banner[4].lower()
+    if symmetry not in ("general", "symmetric", "skew-symmetric"):
+        raise InputError(f"{what}: {p}: MatrixMarket symmetry {symmetry!r}; expected general, symmetric or "
+                         "skew-symmetric")
+    k = 1
+    while k < len(lines) and (not lines[k].strip() or lines[k].lstrip().startswith("%")):
+        k += 1
+    if k >= len(lines):
+        raise InputError(f"{what}: {p}: no MatrixMarket size line")
+    try:
+        size = [int(x) for x in lines[k].split()]
+        body = np.array(" ".join(lines[k + 1:]).split(), dtype=float)
+    except ValueError:
+        raise InputError(f"{what}: {p}: expected numbers in the size line and the entries") from None
+    if layout == "coordinate":
+        if len(size) != 3:
+            raise InputError(f"{what}: {p}: expected 'rows cols entries' on the size line")
+        n, m, nnz = size
+        per = 2 if field == "pattern" else 3
+        if body.size != per * nnz:
+            raise InputError(f"{what}: {p}: declares {nnz} entries but holds {body.size / per:g}")
+        e = body.reshape(nnz, per)
+        ij = e[:, :2]
+        if not np.all(ij == np.round(ij)) or (nnz and (ij[:, 0].min() < 1 or ij[:, 0].max() > n
+                                                        or ij[:, 1].min() < 1 or ij[:, 1].max() > m)):
+            raise InputError(f"{what}: {p}: entry indices must be integers in 1..{n} (rows) and 1..{m} (columns)")
+        i, j = ij[:, 0].astype(np.int64) - 1, ij[:, 1].astype(np.int64) - 1
+        v = np.ones(nnz) if field == "pattern" else e[:, 2]
+    elif layout == "array":
+        if len(size) != 2:
+            raise InputError(f"{what}: {p}: expected 'rows cols' on the size line of an array file")
+        n, m = size
+        if symmetry == "general":
+            if body.size != n * m:
+                raise InputError(f"{what}: {p}: declares {n} x {m} values but holds {body.size}")
+            return sp.csc_matrix(body.reshape(m, n).T)
+        if n != m:
+            raise InputError(f"{what}: {p}: a symmetric array file must be square")
+        rows, cols = np.tril_indices(n, 0 if symmetry == "symmetric" else -1)
+        order = np.lexsort((rows, cols))  # column-major lower triangle
+        if body.size != order.size:
+            raise InputError(f"{what}: {p}: declares a {n} x {n} lower triangle but holds {body.size} values")
+        i, j, v = rows[order], cols[order], body
+    else:
+        raise InputError(f"{what}: {p}: MatrixMarket layout {layout!r}; expected coordinate or array")
+    if symmetry != "general":
+        off = i != j
+        sign = 1.0 if symmetry == "symmetric" else -1.0
+        i, j, v = np.concatenate([i, j[off]]), np.concatenate([j, i[off]]), np.concatenate([v, sign * v[off]])
+    return sp.coo_matrix((v, (i, j)), shape=(n, m)).tocsc()
 
 
 def _check_dims(rows, cols, entries, p, what):
