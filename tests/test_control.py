@@ -15,7 +15,7 @@ from jitterlab.config import parse_section
 from jitterlab.control import (ControlConfig, ControllerConfig, analyze_controller, build_plant, closed_loop,
                                design_controller, design_controllers, discretize_plant, effective_inertia,
                                loop_response, loop_transfer, margins, pid_gains, reference_modal_model,
-                               resonant_filter, dipole_filter)
+                               resonant_filter, dipole_filter, analysis_grid_hz)
 from jitterlab.control.config import ReferenceModeConfig, ReferencePlantConfig
 from jitterlab.errors import InputError
 from jitterlab.modal import ModalModel
@@ -299,3 +299,37 @@ def test_phase3_attenuates_the_second_out_of_plane_pair_more_than_phase1():
     assert np.all(s3 <= s1 - 1.5), (s3, s1)
     c = res.summary["controllers"]["phase3"]
     assert c["gain_margin_db"] >= 6.0 and c["phase_margin_deg"] >= 30.0
+
+
+def test_margins_from_a_precomputed_loop_equal_those_that_evaluate_it(ref_dplant):
+    """Passing the loop gain already evaluated on the grid (as `analyze_controller` does with
+    its `loop_response`) gives exactly the margins of evaluating it again: same numbers, same
+    operations."""
+    k = design_controllers(_cfg({"p3": PHASE3}), ref_dplant.plant.inertia)["p3"]
+    f = analysis_grid_hz(1e-3, 19.9, 3000, modes_hz=[0.11, 0.12, 0.66], zetas=[0.005] * 3)
+    resp = loop_response(ref_dplant, k, f)
+    for i in range(3):
+        fn = lambda x, i=i: loop_response(ref_dplant, k, np.atleast_1d(x), disturbances=False).loop[:, i]  # noqa: E731
+        assert margins(fn, f, loop=resp.loop[:, i]) == margins(fn, f)
+    with pytest.raises(ValueError, match="one value per frequency"):
+        margins(fn, f, loop=resp.loop[:-1, 0])
+
+
+def test_flying_another_controller_reuses_the_analysis_and_changes_only_the_simulation():
+    """The analysis of every controller does not depend on which one is flown: a second
+    control stage on the same structure with another ``active`` reuses it (same objects) and
+    gives the same controller summaries as an analysis from scratch."""
+    from jitterlab.control import stage
+
+    base = _cfg({"baseline": {}, "p3": PHASE3}, simulate=False)
+    model = reference_modal_model(ReferencePlantConfig(inertia=J_HST, modes=MODES))
+    first = stage._analyse(base, model, "reference")
+    flown = parse_section(ControlConfig, {"controllers": {"baseline": {}, "p3": PHASE3}, "active": "p3",
+                                          "simulate": False}, "[control]")
+    again = stage._analyse(flown, model, "reference")
+    assert again[3] is first[3]  # the analyses themselves, not recomputed
+    assert again[4]["active"] == "p3" and first[4]["active"] == "baseline"
+    fresh = stage._analyse_uncached(flown, model, "reference")
+    assert again[4] == fresh[4]
+    other = _cfg({"baseline": {"bandwidth_hz": 0.05}, "p3": PHASE3}, simulate=False)
+    assert stage._analyse(other, model, "reference")[3] is not first[3]  # another design: recomputed

@@ -322,10 +322,12 @@ def _refine(fun, f, idx):
     return np.array(out)
 
 
-def margins(loop_fn, f_hz) -> Margins:
+def margins(loop_fn, f_hz, loop=None) -> Margins:
     """Gain, phase and disk margins of the loop gain ``loop_fn(f_hz) -> L`` (complex, vectorised).
 
     Crossings are located on the grid `f_hz` and refined with Brent's method on `loop_fn`.
+    `loop`, when given, is ``loop_fn(f_hz)`` already evaluated (it is then not evaluated again
+    on the whole grid; the result is the same).
 
     Examples
     --------
@@ -337,7 +339,9 @@ def margins(loop_fn, f_hz) -> Margins:
     (6.0206, 1.732051)
     """
     f = np.asarray(f_hz, dtype=float)
-    L = np.asarray(loop_fn(f), dtype=complex)
+    L = np.asarray(loop_fn(f) if loop is None else loop, dtype=complex)
+    if L.shape != f.shape:
+        raise ValueError(f"loop: expected shape {f.shape} (one value per frequency), got {L.shape}")
     im = L.imag
     idx = np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0)
     pc = _refine(lambda x: float(np.imag(loop_fn(np.array([x]))[0])), f, idx)
@@ -427,7 +431,7 @@ def analyze_controller(dplant: DiscretePlant, controller: DiscreteController, cf
     mg = {}
     for i, ax in enumerate(AXES):
         fn = (lambda f, i=i: loop_response(dplant, controller, np.atleast_1d(f), disturbances=False).loop[:, i])
-        mg[ax] = margins(fn, f_hz)
+        mg[ax] = margins(fn, f_hz, loop=resp.loop[:, i])
     s_d = loop_response(dplant, controller, fd, disturbances=False).sensitivity
     s_db = 20.0 * np.log10(np.abs(s_d))
     axes = {}

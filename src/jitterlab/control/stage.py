@@ -25,6 +25,7 @@ control_summary analysis only (no simulation), for the CLI
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from typing import Any
 
@@ -89,7 +90,39 @@ def modal_model_for(scenario, upstream: dict) -> tuple[ModalModel, str]:
     return reference_modal_model(cfg.reference_plant), "reference"
 
 
+#: The last analysis (`_analyse`) as ``(model, key config, source, result)``. The analysis of
+#: every controller does not depend on which one is flown (``active``), so flying the
+#: scenario's other controllers on the same structure (`jitterlab.chain.rerun` with
+#: ``control.active``) reuses it instead of recomputing every controller's frequency responses.
+#: Hit only for the very same model object and an equal configuration (``active`` aside).
+_LAST_ANALYSIS: list = []
+
+
+def _analysis_key(cfg: ControlConfig) -> ControlConfig:
+    """`cfg` with ``active`` set to the first controller: what the analysis depends on."""
+    return dataclasses.replace(cfg, active=next(iter(cfg.controllers)))
+
+
 def _analyse(cfg: ControlConfig, model: ModalModel, source: str):
+    """Plant, controllers, their analyses, the summary and the response dataset (memoised once)."""
+    key = _analysis_key(cfg)
+    if _LAST_ANALYSIS:
+        m0, k0, s0, out = _LAST_ANALYSIS[0]
+        try:
+            same = m0 is model and s0 == source and k0 == key
+        except (ValueError, TypeError):  # a field that does not compare as one bool
+            same = False
+        if same:
+            plant, dplant, ctrls, analyses, summary, ds = out
+            summary = copy.deepcopy(summary)
+            summary["active"] = cfg.active
+            return plant, dplant, ctrls, analyses, summary, ds.copy()
+    out = _analyse_uncached(cfg, model, source)
+    _LAST_ANALYSIS[:] = [(model, key, source, (*out[:4], copy.deepcopy(out[4]), out[5]))]
+    return out
+
+
+def _analyse_uncached(cfg: ControlConfig, model: ModalModel, source: str):
     G = [g.direction for g in cfg.sensors.gyros] or None
     plant = build_plant(model, gyro_axes=G, max_flexible_modes=cfg.max_flexible_modes)
     ctrls = design_controllers(cfg, plant.inertia)
