@@ -20,18 +20,39 @@ simulate_closed_loop, detect_limit_cycle, sensor_noise                    simula
 ControlResult, run_stage, control_summary                                 the chain stage
 """
 
-from jitterlab.control.analysis import (ClosedLoop, ControllerAnalysis, LoopResponse, Margins,
-                                        analysis_grid_hz, analyze_controller, closed_loop, loop_response,
-                                        loop_transfer, margins)
-from jitterlab.control.config import (ActuatorConfig, ControlConfig, ControllerConfig, FilterConfig,
-                                      GyroConfig, ReferenceModeConfig, ReferencePlantConfig, SensorConfig)
-from jitterlab.control.controllers import (DiscreteController, design_controller, design_controllers,
-                                           dipole_filter, pid_gains, resonant_filter)
-from jitterlab.control.plant import (DiscretePlant, Plant, build_plant, discretize_plant, effective_inertia,
-                                     reference_modal_model)
-from jitterlab.control.sensors import gyro_rates, quantize, saturate, sensor_noise
-from jitterlab.control.simulate import LimitCycle, detect_limit_cycle, simulate_closed_loop
-from jitterlab.control.stage import ControlResult, control_summary, modal_model_for, run_stage
+import importlib
+
+#: Public name -> the submodule that defines it. Imported on first use (PEP 562), so that
+#: reading the ``[control]`` table (`jitterlab.control.config`) does not import python-control,
+#: matplotlib or numba.
+_SOURCES = {
+    "analysis": ("ClosedLoop", "ControllerAnalysis", "LoopResponse", "Margins", "analysis_grid_hz",
+                 "analyze_controller", "closed_loop", "loop_response", "loop_transfer", "margins"),
+    "config": ("ActuatorConfig", "ControlConfig", "ControllerConfig", "FilterConfig", "GyroConfig",
+               "ReferenceModeConfig", "ReferencePlantConfig", "SensorConfig"),
+    "controllers": ("DiscreteController", "design_controller", "design_controllers", "dipole_filter",
+                    "pid_gains", "resonant_filter"),
+    "plant": ("DiscretePlant", "Plant", "build_plant", "discretize_plant", "effective_inertia",
+              "reference_modal_model"),
+    "sensors": ("gyro_rates", "quantize", "saturate", "sensor_noise"),
+    "simulate": ("LimitCycle", "detect_limit_cycle", "simulate_closed_loop"),
+    "stage": ("ControlResult", "control_summary", "modal_model_for", "run_stage"),
+}
+_WHERE = {name: mod for mod, names in _SOURCES.items() for name in names}
+
+
+def __getattr__(name):
+    mod = _WHERE.get(name)
+    if mod is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{mod}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_WHERE))
+
 
 __all__ = [
     "ActuatorConfig", "ControlConfig", "ControllerConfig", "FilterConfig", "GyroConfig",

@@ -37,21 +37,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from jitterlab.errors import InputError
 from jitterlab.loads.config import LoadsConfig
-from jitterlab.loads.mechanisms import (
-    BoomThermal,
-    MechanismsResult,
-    boom_case,
-    boom_thermal_from_nodes,
-    paper_boom_thermal,
-    simulate_mechanisms,
-)
+
+if TYPE_CHECKING:  # imported where used: reading the [loads] table must not compile kernels
+    import xarray as xr
+
+    from jitterlab.loads.mechanisms import BoomThermal, MechanismsResult
 
 __all__ = ["run_stage", "LoadsResult", "LoadsConfig", "boom_thermal_from_dataset", "coupled_model"]
 
@@ -91,6 +87,8 @@ def boom_thermal_from_dataset(ds: xr.Dataset, cfg: LoadsConfig) -> BoomThermal:
     """`BoomThermal` from the thermal stage's Dataset (``temperature(case, time, node)`` with the
     node coordinates ``sleeve``, ``phi(case, node)``, ``arc``, ``radius``, ``thickness``; shield
     nodes carry no load and are dropped)."""
+    from jitterlab.loads.mechanisms import boom_case, boom_thermal_from_nodes
+
     try:
         T = ds["temperature"]
         sleeve = np.asarray(ds["sleeve"].values).astype(str)
@@ -146,6 +144,10 @@ def coupled_model(scenario):
 
 
 def _thermal(scenario, upstream, geom, cfg):
+    import xarray as xr
+
+    from jitterlab.loads.mechanisms import paper_boom_thermal
+
     th = upstream.get("thermal")
     ds = getattr(th, "dataset", None)
     if ds is None and scenario.thermal is not None:
@@ -203,6 +205,8 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         thermal_transition_loads,
         transition_response,
     )
+
+    from jitterlab.loads.mechanisms import boom_case, simulate_mechanisms
 
     upstream = upstream or {}
     cfg: LoadsConfig = scenario.require("loads")
@@ -266,6 +270,8 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
 
 
 def _dataset(mech: MechanismsResult, thermal: BoomThermal, t_tr, tr, trt, orr, cfg) -> xr.Dataset:
+    import xarray as xr
+
     units = ["N*m" if d.split(":")[1].startswith("rot_") else "N" for d in mech.load_dofs]
     mnames = sorted(mech.mechanism_histories)
     data = {

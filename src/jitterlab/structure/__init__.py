@@ -35,8 +35,9 @@ from __future__ import annotations
 
 import dataclasses
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
 
 from jitterlab.errors import InputError
 from jitterlab.modal import CG_DOFS, ModalModel
@@ -46,8 +47,20 @@ from jitterlab.structure.fe import BeamSection, FEAssembler, FEModel
 from jitterlab.structure.matrices_io import read_boundary, read_matrix
 from jitterlab.structure.system import (CoupledArraySystem, build_coupled_system, load_dof_groups,
                                         load_dof_names)
-from jitterlab.structure.transient import ModalResponse, modal_foh_response
 from jitterlab.structure.wing import WingModel, build_wing, wing_axes
+
+if TYPE_CHECKING:  # imported where used: reading the [structure] table stays light
+    import xarray as xr
+
+    from jitterlab.structure.transient import ModalResponse
+
+
+def __getattr__(name):  # the numba transient kernel, imported on first use (PEP 562)
+    if name in ("ModalResponse", "modal_foh_response"):
+        from jitterlab.structure import transient
+
+        return getattr(transient, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "coupled_modal_model",
@@ -159,6 +172,8 @@ def modal_response(model: ModalModel, t, F, q0=None, qd0=None, generalized: bool
         if F.shape != (len(t), len(model.load_dofs)):
             raise InputError(f"F: expected shape ({len(t)}, {len(model.load_dofs)}) on model.load_dofs, got {F.shape}")
         f = F @ np.asarray(model.phi_loads)
+    from jitterlab.structure.transient import ModalResponse, modal_foh_response
+
     q, qd = modal_foh_response(model.omega, model.damping_ratio, h, f, q0, qd0)
     return ModalResponse(t=t, q=q, qd=qd, phi_cg=np.asarray(model.phi_cg))
 
@@ -194,6 +209,8 @@ class StructureResult:
 
 def run_stage(scenario, upstream: dict | None = None) -> StructureResult:
     """The chain's structure stage: build the coupled model of the scenario's ``[structure]``."""
+    import xarray as xr
+
     cs = build_coupled_system(_structure_config(scenario))
     m = cs.model
     summary = {

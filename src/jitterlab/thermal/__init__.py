@@ -43,13 +43,18 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numpy as np
-import xarray as xr
+from typing import TYPE_CHECKING
 
-from jitterlab.thermal.bistem import BoomModel, build_boom
+import numpy as np
+
 from jitterlab.thermal.config import SolverConfig, ThermalConfig
 from jitterlab.thermal.metrics import cross_section_gradient, gradient_rate, sun_entry_metrics
-from jitterlab.thermal.network import TransientResult, integrate_ivp, periodic_state, steady_state
+
+if TYPE_CHECKING:  # imported where used: reading the [thermal] table must not compile kernels
+    import xarray as xr
+
+    from jitterlab.thermal.bistem import BoomModel
+    from jitterlab.thermal.network import TransientResult
 
 __all__ = ["run_stage", "simulate_case", "ThermalResult", "CaseResult", "output_times", "ThermalConfig"]
 
@@ -148,6 +153,9 @@ def simulate_case(cfg: ThermalConfig, geom, case: str) -> CaseResult:
     >>> r.T.shape[1], r.transient.energy_error < 1e-9
     (22, True)
     """
+    from jitterlab.thermal.bistem import build_boom
+    from jitterlab.thermal.network import integrate_ivp, periodic_state, steady_state
+
     model = build_boom(cfg, geom, case)
     net = model.network
     s = cfg.solver
@@ -257,6 +265,8 @@ def run_stage(scenario, upstream: dict | None = None) -> ThermalResult:
     True
     """
     from jitterlab.orbit import orbit_geometry
+
+    import xarray as xr
 
     upstream = upstream or {}
     cfg: ThermalConfig = scenario.require("thermal")
