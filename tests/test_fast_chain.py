@@ -61,3 +61,208 @@ def test_cli_limits_blas_threads_unless_the_user_chose_a_count(monkeypatch):
     monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
     with limited_threads():
         assert os.environ["OPENBLAS_NUM_THREADS"] == "2" and "OMP_NUM_THREADS" not in os.environ
+
+
+# --- the on-disk stage cache -----------------------------------------------------------------
+
+#: One override per scenario table, each a valid value different from hst-1990's (the thermal,
+#: loads and structure keys are grouped here so that they can follow a schema change).
+CHANGE_ONE_INPUT = {
+    "orbit": ("orbit.beta", "10 deg"),
+    "thermal": ("thermal.worst_case", "seams_toward"),
+    "loads": ("loads.transition_gradient", "25 K"),
+    "structure": ("structure.damping_ratio", 0.02),
+    "control": ("control.active", "phase3"),
+    "pointing": ("pointing.window", "30 s"),
+}
+
+#: The stages each change must recompute: the stage reading the table and everything downstream
+#: of it (the loads stage reads [structure] too: it builds the coupled model for its open-loop
+#: responses). The orbit stage is never cached (it always runs).
+RECOMPUTED = {
+    "orbit": {"orbit", "thermal", "loads", "control", "pointing"},
+    "thermal": {"orbit", "thermal", "loads", "control", "pointing"},
+    "loads": {"orbit", "loads", "control", "pointing"},
+    "structure": {"orbit", "loads", "structure", "control", "pointing"},
+    "control": {"orbit", "control", "pointing"},
+    "pointing": {"orbit", "pointing"},
+}
+
+
+class _Recorded:
+    """A stand-in stage result: a summary and a small dataset naming the inputs it saw."""
+
+    def __init__(self, name, upstream):
+        import numpy as np
+        import xarray as xr
+
+        self.summary = {"stage": name, "upstream": tuple(sorted(upstream))}
+        self.dataset = xr.Dataset({"x": ("t", np.arange(3.0) + len(upstream))}, coords={"t": [0.0, 1.0, 2.0]})
+
+
+def _recording_runners(calls):
+    from jitterlab.chain import STAGES
+
+    def make(name):
+        def run(scenario, upstream):
+            calls.append(name)
+            return _Recorded(name, upstream)
+        return run
+
+    return {name: make(name) for name in STAGES}
+
+
+@pytest.mark.parametrize("table", list(CHANGE_ONE_INPUT))
+def test_changing_one_input_recomputes_exactly_the_downstream_stages(table, tmp_path):
+    from jitterlab.cache import StageCache
+    from jitterlab.chain import run_chain
+    from jitterlab.config import apply_overrides, load_scenario, scenario_from_raw
+
+    sc = load_scenario("hst-1990")
+    cache = StageCache(tmp_path)
+    calls: list = []
+    run_chain(sc, runners=_recording_runners(calls), cache=cache)
+    assert set(calls) == {"orbit", "thermal", "loads", "structure", "control", "pointing"}
+    calls.clear()
+    run_chain(sc, runners=_recording_runners(calls), cache=cache)
+    assert calls == ["orbit"]  # same inputs: everything else read back
+    path, value = CHANGE_ONE_INPUT[table]
+    changed = scenario_from_raw(apply_overrides(sc.raw, {path: value}, where="test"), sc.source, sc.name)
+    calls.clear()
+    again = run_chain(changed, runners=_recording_runners(calls), cache=cache)
+    assert set(calls) == RECOMPUTED[table]
+    assert again.pointing.summary["stage"] == "pointing"
+
+
+def test_an_absent_upstream_stage_is_part_of_the_key(tmp_path):
+    """The loads stage without a thermal stage upstream (it then takes the paper's gradient) is
+    another computation than with one: not read back from the run that had it."""
+    from jitterlab.cache import StageCache
+    from jitterlab.chain import run_chain
+    from jitterlab.config import load_scenario
+
+    sc = load_scenario("hst-1990")
+    cache = StageCache(tmp_path)
+    run_chain(sc, runners=_recording_runners([]), cache=cache)
+    calls: list = []
+    runners = _recording_runners(calls)
+    del runners["thermal"]
+    run_chain(sc, runners=runners, cache=cache)
+    assert set(calls) == {"orbit", "loads", "control", "pointing"}
+
+
+def test_stage_results_read_back_exactly(tmp_path):
+    """Summaries (tuples, inf/nan, numpy scalars, nested mappings), datasets (dtypes incl.
+    strings and complex, coordinates, attributes) and the structure's modal model come back
+    equal and of the same types."""
+    import types
+
+    import numpy as np
+    import xarray as xr
+
+    from jitterlab.cache import StageCache
+    from jitterlab.modal import ModalModel
+
+    summary = {"a": 1, "b": (0.1, 2), "c": float("inf"), "d": float("nan"), "e": np.float64(3.5),
+               "f": [{"g": None, "h": "text"}], "i": types.MappingProxyType({"j": True}), "k": np.arange(3)}
+    ds = xr.Dataset({"x": (("time", "axis"), np.random.default_rng(0).normal(size=(5, 3)), {"units": "rad"}),
+                     "phase": ("time", np.array(["day", "night", "day", "transition", "day"])),
+                     "z": ("f", np.array([1 + 2j, 3 - 1j])), "n": ("time", np.arange(5, dtype=np.int32))},
+                    coords={"time": ("time", np.linspace(0, 4, 5), {"units": "s"}), "axis": ["V1", "V2", "V3"],
+                            "f": [0.1, 0.2], "w": ("time", np.ones(5))},
+                    attrs={"period_s": 5815.2, "flag": True, "axis_B": (1.0, 0.0, 0.0), "arr": np.array([1.0, 2.0])})
+    model = ModalModel(np.array([0.0, 0.5]), np.array([0.0, 0.01]), ("rigid", "mode"),
+                       np.ones((6, 2)), ("a:V1",), np.array([[0.1, 0.2]]))
+
+    class Result:
+        pass
+
+    res = Result()
+    res.summary, res.dataset, res.model = summary, ds, model
+    cache = StageCache(tmp_path)
+    assert cache.store("structure", "k1", res) and cache.stored == ["structure"]
+    back = cache.load("structure", "k1")
+    xr.testing.assert_identical(back.dataset, ds)
+    for v in ds.variables:
+        assert back.dataset[v].dtype == ds[v].dtype
+    assert back.dataset.attrs["flag"] is True and back.dataset.attrs["axis_B"] == (1.0, 0.0, 0.0)
+    s = back.summary
+    assert s["b"] == (0.1, 2) and s["c"] == float("inf") and np.isnan(s["d"])
+    assert type(s["e"]) is np.float64 and isinstance(s["i"], types.MappingProxyType) and s["f"] == summary["f"]
+    np.testing.assert_array_equal(s["k"], summary["k"])
+    for name in ("frequencies_hz", "damping_ratio", "phi_cg", "phi_loads"):
+        np.testing.assert_array_equal(getattr(back.model, name), getattr(model, name))
+    assert back.model.labels == model.labels and back.model.load_dofs == model.load_dofs
+    assert cache.load("structure", "another key") is None
+
+
+def test_unstorable_results_are_not_stored_and_damaged_entries_are_misses(tmp_path):
+    import numpy as np
+    import xarray as xr
+
+    from jitterlab.cache import StageCache
+
+    class Result:
+        summary = {"a": 1}
+        dataset = xr.Dataset({"o": ("n", np.array([{"x": 1}], dtype=object))})
+
+    cache = StageCache(tmp_path)
+    assert not cache.store("control", "k", Result())  # an object array needs pickle: refused
+    assert not any(tmp_path.iterdir())
+
+    class Fine:
+        summary = {"a": 1}
+        dataset = xr.Dataset({"x": ("n", np.arange(3.0))})
+
+    assert cache.store("control", "k", Fine())
+    entry = next(tmp_path.iterdir())
+    (entry / "arrays.npz").write_bytes(b"not an npz")
+    assert cache.load("control", "k") is None and not entry.exists()
+
+
+def test_cache_directory_from_the_environment(monkeypatch, tmp_path):
+    from jitterlab.cache import CACHE_DIR_ENV, StageCache, default_cache_dir
+
+    monkeypatch.setenv(CACHE_DIR_ENV, str(tmp_path / "c"))
+    assert default_cache_dir() == tmp_path / "c" and StageCache().root == tmp_path / "c"
+    monkeypatch.delenv(CACHE_DIR_ENV)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert default_cache_dir() == tmp_path / "xdg" / "jitterlab" / "stages"
+
+
+def test_the_cache_stays_within_its_size_bound(tmp_path):
+    import numpy as np
+    import xarray as xr
+
+    from jitterlab.cache import StageCache
+
+    class Big:
+        summary = {}
+        dataset = xr.Dataset({"x": ("n", np.zeros(200_000))})  # 1.6 MB
+
+    cache = StageCache(tmp_path, max_mb=4.0)
+    for k in range(5):
+        assert cache.store("loads", f"k{k}", Big())
+    size = sum(f.stat().st_size for f in tmp_path.rglob("*") if f.is_file())
+    assert size <= 4 * 2**20
+    assert cache.load("loads", "k4") is not None  # the newest entry is kept
+
+
+@pytest.mark.slow
+def test_a_run_read_from_the_cache_equals_the_computed_run(tmp_path):
+    """The whole hst-1990 chain: the second run reads every cached stage back, and its summary
+    and every time history equal the first run's exactly (the cache stores the values as they
+    were computed, no conversion)."""
+    import xarray as xr
+
+    from jitterlab.cache import StageCache
+    from jitterlab.chain import run_chain
+    from jitterlab.config import load_scenario
+
+    sc = load_scenario("hst-1990")
+    first = run_chain(sc, cache=StageCache(tmp_path))
+    cache = StageCache(tmp_path)
+    second = run_chain(sc, cache=cache)
+    assert cache.hits == ["thermal", "loads", "structure", "control", "pointing"]
+    assert second.summary() == first.summary()
+    xr.testing.assert_identical(second.dataset(), first.dataset())

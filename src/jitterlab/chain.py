@@ -255,7 +255,7 @@ class ChainResult:
 
 def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None, *,
               until: str | None = None, runners: dict | None = None,
-              reuse: dict | None = None) -> ChainResult:
+              reuse: dict | None = None, cache=None) -> ChainResult:
     """Run every available stage of the chain for `scenario`, in the order of `STAGES`.
 
     Parameters
@@ -270,6 +270,10 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
     reuse : dict, optional
         Stage -> an already computed result to take as is instead of running the stage (see
         `rerun`); the caller vouches that it belongs to this scenario.
+    cache : jitterlab.cache.StageCache, optional
+        Read each stage's result from this on-disk cache when it holds one for the stage's key
+        (the content of the scenario tables it reads and of its upstream stages' keys), and
+        store what is computed; a hit is a `jitterlab.cache.CachedStage`. None: no cache.
 
     Returns
     -------
@@ -288,10 +292,15 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
     last = STAGES.index(until) if until is not None else len(STAGES) - 1
     results: dict[str, Any] = {}
     why: dict[str, str] = {}
+    keys: dict[str, str | None] = {}
     for k, name in enumerate(STAGES):
         runner = runners.get(name)
         lacking = [r for r in REQUIRES.get(name, ()) if r not in results]
         if reuse and reuse.get(name) is not None and k <= last:
+            if cache is not None:  # its key still enters the later stages' keys
+                from jitterlab.cache import _stage_key
+
+                keys[name] = _stage_key(name, scenario, keys, present=results)
             results[name] = reuse[name]
         elif k > last:
             why[name] = f"after until={until!r}"
@@ -310,17 +319,30 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
                     continue
             if on_stage is not None:
                 on_stage(name)
+            key = None
+            if cache is not None:
+                from jitterlab.cache import _stage_key
+
+                keys[name] = key = _stage_key(name, scenario, keys, present=results)
+                hit = cache.load(name, key)
+                if hit is not None:
+                    results[name] = hit
+                    continue
             results[name] = runner(scenario, dict(results))
+            if cache is not None:
+                cache.store(name, key, results[name])
     return ChainResult(scenario=scenario, missing=tuple(why), why_missing=types.MappingProxyType(why), **results)
 
 
 def rerun(result: ChainResult, overrides: dict, from_stage: str = "control",
-          on_stage: Callable[[str], None] | None = None, until: str | None = None) -> ChainResult:
+          on_stage: Callable[[str], None] | None = None, until: str | None = None,
+          cache=None) -> ChainResult:
     """The same run with scenario `overrides`, recomputing only `from_stage` and after.
 
     The stages before `from_stage` are reused as they are, so the overrides must only concern
     `from_stage` and later stages (e.g. ``{"control.active": "phase3"}`` with the default
-    ``from_stage="control"``: the same loads flown with another controller).
+    ``from_stage="control"``: the same loads flown with another controller). `cache` as for
+    `run_chain`.
 
     Examples
     --------
@@ -338,7 +360,7 @@ def rerun(result: ChainResult, overrides: dict, from_stage: str = "control",
     raw = apply_overrides(sc0.raw, overrides, where=f"{sc0.source} (overrides)")
     sc = scenario_from_raw(raw, sc0.source, sc0.name)
     keep = STAGES[: STAGES.index(from_stage)]
-    return run_chain(sc, on_stage, until=until, reuse={n: getattr(result, n) for n in keep})
+    return run_chain(sc, on_stage, until=until, reuse={n: getattr(result, n) for n in keep}, cache=cache)
 
 
 def body_rates(result: ChainResult):

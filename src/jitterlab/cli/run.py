@@ -17,7 +17,7 @@ from jitterlab.cli._common import emit_json, progress, stderr_console
 _CMP_KEYS = ("fraction_within_requirement", "worst_window_rms_arcsec", "rms_arcsec", "peak_arcsec")
 
 
-def _compare_controllers(result, advance) -> dict:
+def _compare_controllers(result, advance, cache=None) -> dict:
     """Controller name -> the run with that controller on the same loads (`chain.rerun`)."""
     from jitterlab.chain import rerun
 
@@ -28,7 +28,7 @@ def _compare_controllers(result, advance) -> dict:
     for name in ctrl.controllers:
         if name != ctrl.active:
             advance(0, description=f"controller {name} on the same loads")
-            out[name] = rerun(result, {"control.active": name})
+            out[name] = rerun(result, {"control.active": name}, cache=cache)
     return out
 
 
@@ -93,7 +93,11 @@ def register(app: typer.Typer) -> None:
                                        "and diagnosis of the run's simulated telemetry."),
         compare: bool = typer.Option(True, "--compare-controllers/--no-compare-controllers",
                                      help="Also fly the scenario's other controllers on the same loads "
-                                     "(jitter before/after in the report; ~10 s each)."),
+                                     "(jitter before/after in the report)."),
+        no_cache: bool = typer.Option(False, "--no-cache", help="Recompute every stage: neither read nor "
+                                      "write the stage cache ($JITTERLAB_CACHE_DIR, else the user cache "
+                                      "directory; entries are keyed by the content of each stage's inputs "
+                                      "and the jitterlab code)."),
     ):
         """Run the whole chain (orbit -> thermal -> loads -> structure -> control -> pointing)."""
         from jitterlab.chain import STAGES, analyze_run, diagnose_run, run_chain
@@ -103,15 +107,20 @@ def register(app: typer.Typer) -> None:
         if out.exists() and not out.is_dir():
             raise InputError(f"--out: {out} exists and is not a directory")
         sc = load_scenario(scenario)
+        cache = None
+        if not no_cache:
+            from jitterlab.cache import StageCache
+
+            cache = StageCache()
         with progress(f"jitterlab run {sc.name}", total=len(STAGES) + 1) as advance:
-            result = run_chain(sc, on_stage=lambda name: advance(1, description=f"stage: {name}"))
+            result = run_chain(sc, on_stage=lambda name: advance(1, description=f"stage: {name}"), cache=cache)
             advance(1, description="diagnosing simulated telemetry, writing results and report")
             diag = None if no_report else diagnose_run(result)
             extra = {"diagnosis": _diagnosis_summary(diag)} if diag is not None else {}
             ident = None if no_report else analyze_run(result)
             if ident is not None:
                 extra["telemetry_analysis"] = ident
-            comparisons = {} if no_report or not compare else _compare_controllers(result, advance)
+            comparisons = {} if no_report or not compare else _compare_controllers(result, advance, cache)
             if comparisons:
                 extra["controllers_compared"] = {
                     name: {**{k: r.pointing.summary.get(k) for k in _CMP_KEYS}, "flown": False}
@@ -122,6 +131,8 @@ def register(app: typer.Typer) -> None:
                                     diagnosis_html=_diagnosis_html(diag), comparisons=comparisons)
         for name, why in result.why_missing.items():
             stderr_console.print(f"stage {name} not run: {why}")
+        if cache is not None and cache.hits:
+            stderr_console.print(f"from the stage cache ({cache.root}): {', '.join(cache.hits)}")
         summary = result.summary() | extra
         if json_out:
             emit_json(summary)
