@@ -67,3 +67,25 @@ def test_modal_fit_recovers_modes():
     assert fit.inertia == pytest.approx(J, rel=0.1)
     assert fit.delay_s == pytest.approx(0.5 / fs, rel=0.2)  # the zero-order hold's half sample
     assert fit.scenario_modes()[0].keys() == {"frequency_hz", "damping_ratio"}
+
+
+def test_analytic_jacobian_fit_equals_the_finite_difference_fit():
+    """The analytic Jacobian of the modal model changes only the cost of the fit: the same
+    Gauss-Newton iterations as scipy's finite differences, the same modes (to the optimizer's
+    tolerance, relative 1e-6 here), and the parameter covariance within the finite-difference
+    error of the Jacobian."""
+    fs = 4.0
+    u, y = _simulate(fs)
+    fr = frf_estimate(u, y, fs, nperseg=int(2000 * fs))
+    a = fit_modal_frf(fr, fmin_hz=0.02, fmax_hz=1.5)
+    b = fit_modal_frf(fr, fmin_hz=0.02, fmax_hz=1.5, jacobian="2-point")
+    assert len(a.modes) == len(b.modes) == 2
+    for ma, mb in zip(a.modes, b.modes):
+        for k in ("frequency_hz", "damping_ratio", "residue"):
+            assert ma[k] == pytest.approx(mb[k], rel=1e-6)
+        for k in ("frequency_std_hz", "damping_std"):
+            assert ma[k] == pytest.approx(mb[k], rel=1e-3)
+    assert a.inertia == pytest.approx(b.inertia, rel=1e-6)
+    assert a.delay_s == pytest.approx(b.delay_s, rel=1e-5)
+    with pytest.raises(Exception, match="jacobian"):
+        fit_modal_frf(fr, jacobian="3-point")

@@ -22,8 +22,14 @@ def register(app: typer.Typer) -> None:
         arw_deg_rt_h: float = typer.Option(1e-5, "--arw-deg-rt-h",
                                            help="Gyro angle random walk [deg/sqrt(h)] (EST default); 0: noise-free."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
+        no_cache: bool = typer.Option(False, "--no-cache", help="Recompute every stage: neither read nor "
+                                      "write the stage cache (as for `run`)."),
     ):
-        """Simulate an orbit with the whole chain and write its gyro telemetry."""
+        """Simulate an orbit with the whole chain and write its gyro telemetry.
+
+        The stages come from the stage cache when a run of the same inputs stored them (`run`,
+        an earlier `simulate-telemetry`), so that a record then costs in proportion to its length.
+        """
         from jitterlab.chain import STAGES, run_chain
         from jitterlab.config import load_scenario
         from jitterlab.errors import InputError
@@ -40,9 +46,14 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--seed: expected a non-negative integer, got {seed}")
         noise = TelemetryNoise(arw_deg_rt_h) if arw_deg_rt_h != 0 else None
         sc = load_scenario(scenario)
+        cache = None
+        if not no_cache:
+            from jitterlab.cache import StageCache
+
+            cache = StageCache()
         with progress(f"simulate {sc.name}", total=len(STAGES)) as advance:
             result = run_chain(sc, on_stage=lambda name: advance(1, description=f"stage: {name}"),
-                               until="control")
+                               until="control", cache=cache)
         frame, axes = telemetry_from_chain(result, duration_s=duration_s, rate_hz=rate_hz, seed=seed,
                                            gyros=gyros, noise=noise)
         written = write_telemetry(frame, out, axes=axes)

@@ -129,11 +129,13 @@ class ModalFit:
 
 
 def fit_modal_frf(fr: FrequencyResponse, n_modes: int | None = None, fmin_hz: float | None = None,
-                  fmax_hz: float | None = None, min_coherence: float = 0.5) -> ModalFit:
+                  fmax_hz: float | None = None, min_coherence: float = 0.5, jacobian: str = "analytic") -> ModalFit:
     """Fit rigid body + modes to H1 where the coherence is at least `min_coherence`.
 
     Initial modes: the `n_modes` most prominent peaks of |H1·jω| (the rigid-body 1/ω trend
-    removed); initial damping from the half-power width (≥ one bin).
+    removed); initial damping from the half-power width (≥ one bin). The least-squares fit uses
+    the model's analytic Jacobian; ``jacobian="2-point"`` takes scipy's finite differences
+    instead (slower by about the number of parameters; kept to check the analytic one).
 
     Examples
     --------
@@ -196,10 +198,37 @@ def fit_modal_frf(fr: FrequencyResponse, n_modes: int | None = None, fmin_hz: fl
         e = (frf_model(ff, invj, modes) * np.exp(-1j * w * p[-1]) - hh) / scale * wt
         return np.concatenate([e.real, e.imag])
 
+    jw = 1j * w
+    w2 = w ** 2
+    weight = wt / scale
+
+    def jac(p):
+        """d resid / d p: columns for log(1/J), then (log f_k, log ζ_k, r_k) per mode, then τ."""
+        invj, modes = unpack(p)
+        delay = np.exp(-1j * w * p[-1])
+        cols = np.empty((w.size, p.size), dtype=complex)
+        cols[:, 0] = invj / jw
+        total = invj / jw
+        for k, (fk, zk, rk) in enumerate(modes):
+            wk = 2 * np.pi * fk
+            d = wk ** 2 - w2 + 2j * zk * wk * w
+            t = jw / d
+            total = total + rk * t
+            cols[:, 3 + 3 * k] = t                                          # d/d r_k
+            cols[:, 1 + 3 * k] = -rk * t / d * (2 * wk + 2j * zk * w) * wk  # d/d log f_k (dω_k = ω_k d log f_k)
+            cols[:, 2 + 3 * k] = -rk * t / d * (2j * wk * w) * zk           # d/d log ζ_k
+        cols[:, :-1] *= delay[:, None]
+        cols[:, -1] = -jw * total * delay
+        cols *= weight[:, None]
+        return np.concatenate([cols.real, cols.imag])
+
+    if jacobian not in ("analytic", "2-point"):
+        raise InputError(f"jacobian: expected 'analytic' or '2-point', got {jacobian!r}")
     xs = np.ones_like(p0)
     xs[3:-1:3] = np.maximum(np.abs(p0[3:-1:3]), 1e-30)
     xs[-1] = max(p0[-1], 1e-6)
-    sol = optimize.least_squares(resid, p0, x_scale=xs, method="trf", max_nfev=2000)
+    sol = optimize.least_squares(resid, p0, jac=jac if jacobian == "analytic" else "2-point", x_scale=xs,
+                                 method="trf", max_nfev=2000)
     invj, modes = unpack(sol.x)
     # parameter covariance from the Jacobian (residual variance scaled)
     jac = sol.jac

@@ -1,0 +1,99 @@
+"""Benchmark: wall time of the CLI commands, a 'before' and an 'after' source tree side by side.
+
+Each command runs as a fresh ``jitterlab`` process (the user's view: imports, scenario loading,
+kernel cache loading and the work), alternately with ``PYTHONPATH=BEFORE`` and
+``PYTHONPATH=AFTER``, ``--repeat`` times; the table gives the median of each, the ratio, and the
+1-minute load average of the (shared) machine around the runs. No thread variables are set
+(the user's default environment); set them in the shell to measure otherwise.
+
+The 'after' rows of ``run`` use ``--no-cache`` (every stage computed) unless the row says
+``cached``: that row first runs the scenario once to fill a fresh cache (not timed), then times
+a run of the same scenario with only the flown controller changed (``extends`` + ``[control]
+active``), the issue's "second run" target.
+
+Usage::
+
+    .venv/bin/python benchmarks/bench_fast_chain.py --before /path/to/main/src --after src \
+        [--repeat 3] [--only run,thermal]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+EXE = str(Path(sys.executable).with_name("jitterlab"))
+
+
+def _commands(tmp: Path) -> dict[str, tuple[list[str], list[str]]]:
+    """Row name -> (argv before, argv after)."""
+    out = lambda name: str(tmp / name)  # noqa: E731
+    tel = str(tmp / "tel.csv")
+    return {
+        "run": (["run", "hst-1990", "--out", out("r")], ["run", "hst-1990", "--out", out("r"), "--no-cache"]),
+        "run cached, controller changed": (None, ["run", str(tmp / "phase3.toml"), "--out", out("r2")]),
+        "thermal": (["thermal", "hst-1990", "--json"],) * 2,
+        "modes": (["modes", "hst-1990", "--json"],) * 2,
+        "loads": (["loads", "hst-1990", "--json"],) * 2,
+        "control": (["control", "hst-1990", "--json"],) * 2,
+        "scenarios": (["scenarios", "--json"],) * 2,
+        "orbit": (["orbit", "--altitude-km", "611", "--beta-deg", "0", "--json"],) * 2,
+        "simulate-telemetry 600 s": (["simulate-telemetry", "hst-1990", "--duration-s", "600", "--out", tel],) * 2,
+        "simulate-telemetry 60 s": (["simulate-telemetry", "hst-1990", "--duration-s", "60", "--out", tel],) * 2,
+    }
+
+
+def _time(argv, src, env_extra=None) -> float:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(src)
+    env.update(env_extra or {})
+    t0 = time.perf_counter()
+    subprocess.run([EXE, *argv], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--before", required=True)
+    ap.add_argument("--after", required=True)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--only", default="")
+    a = ap.parse_args()
+    before, after = Path(a.before).resolve(), Path(a.after).resolve()
+    tmp = Path(tempfile.mkdtemp(prefix="bench-fast-chain-"))
+    (tmp / "phase3.toml").write_text('name = "hst-1990-phase3-flown"\nextends = "hst-1990"\n\n'
+                                     '[control]\nactive = "phase3"\n')
+    cache_env = {"JITTERLAB_CACHE_DIR": str(tmp / "cache")}
+    rows = _commands(tmp)
+    only = [s for s in a.only.split(",") if s]
+    print("| command | before [s] | after [s] | before / after | load avg (1 min) |")
+    print("|---|---|---|---|---|")
+    for name, (argv_b, argv_a) in rows.items():
+        if only and not any(name.startswith(o) for o in only):
+            continue
+        tb, ta, loads = [], [], []
+        for _ in range(a.repeat):
+            loads.append(os.getloadavg()[0])
+            if argv_b is not None:
+                tb.append(_time(argv_b, before))
+            if "cached" in name:
+                shutil.rmtree(tmp / "cache", ignore_errors=True)
+                _time(["run", "hst-1990", "--out", str(tmp / "r1")], after, cache_env)  # fill the cache
+            ta.append(_time(argv_a, after, cache_env))
+            loads.append(os.getloadavg()[0])
+        mb = statistics.median(tb) if tb else float("nan")
+        ma = statistics.median(ta)
+        print(f"| `jitterlab {' '.join(argv_a).replace(str(tmp) + '/', '')}` ({name}) | {mb:.2f} | {ma:.2f} | "
+              f"{mb / ma:.2f}x | {min(loads):.1f}-{max(loads):.1f} |", flush=True)
+    shutil.rmtree(tmp, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    main()
