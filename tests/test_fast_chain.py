@@ -266,3 +266,35 @@ def test_a_run_read_from_the_cache_equals_the_computed_run(tmp_path):
     assert cache.hits == ["thermal", "loads", "structure", "control", "pointing"]
     assert second.summary() == first.summary()
     xr.testing.assert_identical(second.dataset(), first.dataset())
+
+
+# --- diagnose: the telemetry file read once ----------------------------------------------------
+
+def test_diagnose_reads_the_file_once_and_keeps_the_same_context_channels(tmp_path, monkeypatch):
+    """`evidence_from_file` takes the context channels (the file's columns beyond the schema)
+    from the frame the telemetry reader read: one read of the file, the same channels as
+    reading the file again for them."""
+    import numpy as np
+    import pandas as pd
+
+    from jitterlab.diagnose import evidence_from_file
+    from jitterlab.diagnose.evidence import series_from_telemetry
+    from jitterlab.telemetry.readers import read_telemetry_and_frame
+
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 600.0, 0.5)
+    df = pd.DataFrame({"t": t, "v1": 1e-7 * np.sin(2 * np.pi * 0.1 * t), "v2": 1e-8 * rng.standard_normal(t.size),
+                       "v3": 1e-7 * np.cos(2 * np.pi * 0.6 * t), "array_angle_deg": 0.01 * t + 1 / 3})
+    path = tmp_path / "tlm.csv"
+    df.to_csv(path, index=False)
+    tel, raw = read_telemetry_and_frame(path)
+    once, _ = series_from_telemetry(tel, path, frame=raw)
+    again, _ = series_from_telemetry(tel, path)
+    assert set(once.context) == set(again.context) == {"array_angle_deg"}
+    np.testing.assert_array_equal(once.context["array_angle_deg"], again.context["array_angle_deg"])
+
+    reads = []
+    real = pd.read_csv
+    monkeypatch.setattr(pd, "read_csv", lambda *a, **k: reads.append(a[0]) or real(*a, **k))
+    ev = evidence_from_file(path, identify_modes=False)
+    assert len(reads) == 1 and ev is not None

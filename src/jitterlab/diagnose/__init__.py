@@ -87,13 +87,13 @@ def evidence_from_file(path, rate_unit: str = "rad/s", gyro_axes=None, identify_
     import dataclasses as _dc
 
     from jitterlab.diagnose.evidence import series_from_telemetry
-    from jitterlab.telemetry import read_telemetry
     from jitterlab.telemetry.analyze import analyze
+    from jitterlab.telemetry.readers import read_telemetry_and_frame
 
-    tel = read_telemetry(path, rate_unit=rate_unit, gyro_axes=gyro_axes)
+    tel, raw = read_telemetry_and_frame(path, rate_unit=rate_unit, gyro_axes=gyro_axes)  # one read
     an = analyze(tel, identify_modes=identify_modes)
     # the same usable samples as the forensics stage (manoeuvres and their settling masked)
-    series, warnings = series_from_telemetry(tel, path, mask=an.events.usable)
+    series, warnings = series_from_telemetry(tel, path, mask=an.events.usable, frame=raw)
     ev = evidence_from_analysis(an.summary, series, where=str(path))
     extra = tuple(w for w in warnings if w not in ev.warnings)
     return _dc.replace(ev, warnings=ev.warnings + extra)

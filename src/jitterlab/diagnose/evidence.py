@@ -350,16 +350,19 @@ def series_from_arrays(t, rate_B, *, sun=None, torque_B=None, context=None, wher
     return Series(t=t, rate_B=rate_B, sun=sun, torque_B=torque_B, context=ctx)
 
 
-def _context_columns(path: Path, n: int) -> dict[str, np.ndarray]:
+def _context_columns(path: Path, n: int, frame=None) -> dict[str, np.ndarray]:
     # The telemetry reader keeps only the schema's columns; context channels (array angle,
     # antenna gimbal, FGS state, ...) are the file's other numeric columns, row-aligned with it.
+    # `frame`: the file's raw frame when the caller has read it already (not read again).
     import pandas as pd
 
     from jitterlab.telemetry.readers import canonical_name
 
     suffix = path.suffix.lower()
     try:
-        if suffix in (".csv", ".txt"):
+        if frame is not None:
+            df = frame
+        elif suffix in (".csv", ".txt"):
             df = pd.read_csv(path, comment="#")
         elif suffix in (".parquet", ".pq"):
             df = pd.read_parquet(path)
@@ -384,13 +387,15 @@ def _context_columns(path: Path, n: int) -> dict[str, np.ndarray]:
     return out
 
 
-def series_from_telemetry(tel, path=None, mask: np.ndarray | None = None) -> tuple[Series, tuple[str, ...]]:
+def series_from_telemetry(tel, path=None, mask: np.ndarray | None = None,
+                          frame=None) -> tuple[Series, tuple[str, ...]]:
     """`Series` from the telemetry stage's validated `jitterlab.telemetry.Telemetry`.
 
     The diagnosis needs one uniformly sampled record, so it keeps the longest contiguous run of
     valid samples (and, with `mask`, of samples the forensics stage found usable, e.g. outside
     manoeuvres) and says so in the returned warnings. With `path`, the file's extra numeric
-    columns become context channels.
+    columns become context channels (taken from `frame`, the file's raw frame
+    `jitterlab.telemetry.readers.read_raw_frame`, when given, else read from `path`).
 
     Returns
     -------
@@ -406,7 +411,8 @@ def series_from_telemetry(tel, path=None, mask: np.ndarray | None = None) -> tup
     if i1 - i0 < tel.t.size:
         warnings.append(f"diagnosis uses the longest contiguous usable run, rows {i0 + 2}-{i1 + 1} "
                         f"({tel.t[i1 - 1] - tel.t[i0]:.0f} s of {tel.duration_s:.0f} s)")
-    ctx = {k: v[i0:i1] for k, v in _context_columns(Path(path), tel.t.size).items()} if path is not None else {}
+    ctx = ({k: v[i0:i1] for k, v in _context_columns(Path(path), tel.t.size, frame).items()}
+           if path is not None else {})
     torque = tel.torque[:, i0:i1] if tel.torque is not None else None
     if torque is not None and not np.all(np.isfinite(torque)):
         warnings.append("torque_v1..3 have missing values in the diagnosed run: the controller test is not made")

@@ -289,6 +289,12 @@ def read_frame(path) -> pd.DataFrame:
     Unknown columns are dropped; duplicate mappings (two source columns for one canonical
     name) are an error.
     """
+    return _rename(read_raw_frame(path), str(Path(path)))
+
+
+def read_raw_frame(path) -> pd.DataFrame:
+    """Read a telemetry file into a DataFrame with all its columns as the file names them
+    (CSV values as text; no renaming, no validation). `read_frame` is this, renamed."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such file")
@@ -299,8 +305,7 @@ def read_frame(path) -> pd.DataFrame:
     if path.stat().st_size == 0:
         raise InputError(f"{path}: the file is empty")
     reader = {"csv": _read_csv, "parquet": _read_parquet, "hdf5": _read_hdf5, "netcdf": _read_netcdf}[fmt]
-    df = reader(path)
-    return _rename(df, str(path))
+    return reader(path)
 
 
 def _rename(df: pd.DataFrame, source: str) -> pd.DataFrame:
@@ -564,13 +569,21 @@ def read_telemetry(path, rate_unit: str = "rad/s", gyro_axes=None, max_rate: flo
     >>> tel.warnings[0]
     "column 'v2': 1 missing/NaN values in 1 runs (first at row 4); excluded, not interpolated"
     """
+    return read_telemetry_and_frame(path, rate_unit, gyro_axes, max_rate)[0]
+
+
+def read_telemetry_and_frame(path, rate_unit: str = "rad/s", gyro_axes=None,
+                             max_rate: float = MAX_PLAUSIBLE_RATE) -> tuple[Telemetry, pd.DataFrame]:
+    """`read_telemetry` and the file's raw frame (`read_raw_frame`: every column, e.g. the
+    context channels the schema does not name), from one read of the file."""
     from jitterlab.telemetry.gyros import read_gyro_axes
 
     axes = None
     if gyro_axes is not None:
         axes = read_gyro_axes(gyro_axes) if isinstance(gyro_axes, (str, Path)) else np.asarray(gyro_axes, float)
-    df = read_frame(path)
-    return validate_frame(df, source=str(path), rate_unit=rate_unit, gyro_axes=axes, max_rate=max_rate)
+    raw = read_raw_frame(path)
+    df = _rename(raw, str(Path(path)))
+    return validate_frame(df, source=str(path), rate_unit=rate_unit, gyro_axes=axes, max_rate=max_rate), raw
 
 
 def file_columns(path) -> list[str]:
