@@ -223,16 +223,17 @@ def test_killing_a_worker_mid_sweep_stores_every_case_once(cluster, tmp_path, mo
 
 
 # ----------------------------------------------------------------------------------- CLI
-def test_cli_sweep_local_cluster(tmp_path, capsys):
+@pytest.mark.parametrize("workers, where", [("1", "in-process"), ("2", "local")])
+def test_cli_sweep_local_cluster(tmp_path, capsys, workers, where):
     spec = tmp_path / "spec.toml"
     spec.write_text('name = "cli"\ncompute = "orbit"\noutputs = ["orbit.eclipse_s"]\n'
                     '[grid]\n"orbit.beta" = ["0 deg", "70 deg"]\n')
     store = tmp_path / "cli.sweep"
-    rc = main(["sweep", str(spec), "--workers", "1", "--out", str(store), "--json"])
+    rc = main(["sweep", str(spec), "--workers", workers, "--out", str(store), "--json"])
     out = capsys.readouterr().out
     assert rc == 0, out
     doc = json.loads(out)
-    assert doc["n_run"] == 2 and doc["scheduler"] == "local"
+    assert doc["n_run"] == 2 and doc["scheduler"] == where
     df = read_store(store)
     # 70 deg exceeds the eclipse limit (66.1 deg at 611 km): no umbra at all.
     assert df["orbit.eclipse_s"].iloc[1] == 0.0 and df["orbit.eclipse_s"].iloc[0] > 2000
@@ -271,3 +272,19 @@ def test_example_specs_validate(path):
     assert s.n_cases >= 2
     for i in (0, s.n_cases - 1):
         load_scenario(s.scenario, overrides=case_overrides(s, i))
+
+
+def test_one_worker_without_a_scheduler_runs_in_process_and_equals_serial(tmp_path):
+    s = _spec(samples=3)
+    rep = run_sweep(s, tmp_path / "st", workers=1)
+    assert rep.scheduler == "in-process" and rep.n_run == s.n_cases
+    _frames_equal(read_store(tmp_path / "st"), pd.DataFrame(run_serial(s)))
+
+
+def test_automatic_batch_size():
+    from jitterlab.sweep import auto_batch_size
+
+    assert auto_batch_size(0.001, 10_000, 2) == 500      # 0.5 s tasks of 1-ms cases
+    assert auto_batch_size(0.001, 40, 2) == 5             # but a quarter of each worker's share
+    assert auto_batch_size(3.0, 20, 2) == 1               # whole-chain cases one by one
+    assert auto_batch_size(0.0, 100, 2) == 12             # no estimate yet: bounded by the share

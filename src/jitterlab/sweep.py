@@ -58,6 +58,7 @@ import dataclasses
 import hashlib
 import importlib
 import itertools
+import time
 import json
 import math
 import tomllib
@@ -503,10 +504,53 @@ def run_cases(spec: SweepSpec | Mapping, case_ids) -> list[dict]:
     return [run_case(spec, int(i)) for i in case_ids]
 
 
+def _run_cases_timed(spec_d: Mapping, case_ids) -> tuple[list[dict], float]:
+    """`run_cases` and the worker's wall time for them [s] (for the automatic batch size)."""
+    t0 = time.perf_counter()
+    recs = run_cases(spec_d, case_ids)
+    return recs, time.perf_counter() - t0
+
+
+#: Wall time [s] a task of the automatic batch size aims at: long beside Dask's per-task
+#: overhead (a few ms of scheduling and transfer), short enough to balance the workers.
+AUTO_BATCH_TARGET_S = 0.5
+
+
+def auto_batch_size(seconds_per_case: float, remaining: int, n_workers: int,
+                    target_s: float = AUTO_BATCH_TARGET_S) -> int:
+    """Cases per task for cases of `seconds_per_case`: about `target_s` per task, and at most
+    a quarter of each worker's share of the `remaining` cases (so that the workers stay
+    balanced to the end).
+
+    Examples
+    --------
+    >>> auto_batch_size(0.004, 200, 2), auto_batch_size(5.0, 20, 2), auto_batch_size(0.001, 3, 2)
+    (25, 1, 1)
+    """
+    if not seconds_per_case > 0:
+        seconds_per_case = 1e-6
+    share = max(1, remaining // (4 * max(1, n_workers)))
+    return int(max(1, min(share, round(target_s / seconds_per_case))))
+
+
 def run_serial(spec: SweepSpec, case_ids=None) -> list[dict]:
     """Every case (or `case_ids`) computed in this process, in order; nothing stored."""
     ids = range(spec.n_cases) if case_ids is None else case_ids
     return [run_case(spec, i) for i in ids]
+
+
+def _run_in_process(spec: SweepSpec, store: Path, todo, done, on_case) -> "SweepReport":
+    """`run_sweep` with one worker and no scheduler: the cases in this process, each stored
+    as soon as it is computed (the store is the same as a Dask run's)."""
+    n_err = 0
+    for cid in todo:
+        rec = run_case(spec, cid)
+        _store_record(store, rec)
+        n_err += bool(rec.get("error"))
+        if on_case is not None:
+            on_case(rec)
+    return SweepReport(store=store, n_cases=spec.n_cases, n_skipped=len(done), n_run=len(todo),
+                       n_errors=n_err, scheduler="in-process")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -519,7 +563,8 @@ class SweepReport:
     n_cases, n_skipped, n_run, n_errors : int
         All cases; already stored (resume); computed now; with an ``error`` message.
     scheduler : str
-        Scheduler address used ("local" for the LocalCluster).
+        Scheduler address used ("local" for the LocalCluster, "in-process" for one worker
+        without a scheduler).
     """
 
     store: Path
@@ -537,7 +582,7 @@ class SweepReport:
 
 def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = None, workers: int = 2,
               resume: bool = False, on_case: Callable[[dict], None] | None = None,
-              max_in_flight: int | None = None, client=None, batch: int = 1) -> SweepReport:
+              max_in_flight: int | None = None, client=None, batch: int | None = None) -> SweepReport:
     """Run every case not yet stored on Dask and store each record as soon as it finishes.
 
     Parameters
@@ -550,7 +595,9 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
         Address of an existing Dask scheduler (``tcp://host:port``); default: a LocalCluster of
         `workers` single-threaded worker processes, closed at the end.
     workers : int
-        LocalCluster size (ignored with `scheduler`).
+        LocalCluster size (ignored with `scheduler`). ``workers=1`` without a scheduler or
+        client runs the cases in this process (no cluster: the same records, without Dask's
+        start-up and per-task costs).
     resume : bool
         Skip the cases already in `store` (otherwise a non-empty store is an error).
     on_case : callable, optional
@@ -558,10 +605,12 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
     max_in_flight : int, optional
         Tasks submitted ahead of completion (default 4 per worker): bounds memory on the
         scheduler for large sweeps.
-    batch : int
-        Cases per Dask task (default 1). Cases of a few milliseconds (orbit summaries) spend
-        most of their time in task overhead; batches of 10-50 amortise it. Records are still
-        stored one file per case, when their task finishes.
+    batch : int, optional
+        Cases per Dask task. Default (None): automatic, from the workers' measured time per
+        case (`auto_batch_size`: tasks of about `AUTO_BATCH_TARGET_S`); the first task per
+        worker holds one case. Cases of a few milliseconds (orbit summaries) then go in
+        batches of tens; cases of seconds one by one. Records are still stored one file per
+        case, when their task finishes.
     client : distributed.Client, optional
         An existing client to use (and leave open) instead of `scheduler` / a LocalCluster.
 
@@ -576,11 +625,13 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
     store = Path(store)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise InputError(f"--workers: expected a positive integer, got {workers!r}")
-    if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
+    if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
         raise InputError(f"--batch: expected a positive integer, got {batch!r}")
     _case_function(spec.compute)  # fail fast on an unimportable compute function
     done = _open_store(store, spec, resume)
     todo = [i for i in range(spec.n_cases) if i not in done]
+    if client is None and scheduler is None and workers == 1:
+        return _run_in_process(spec, store, todo, done, on_case)
     cluster = None
     own_client = client is None
     if client is not None:
@@ -605,17 +656,36 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
         limit = max_in_flight or 4 * n_workers
         spec_d = spec.to_dict()
         fp = spec.fingerprint()
-        batches = iter([todo[k:k + batch] for k in range(0, len(todo), batch)])
+        queue = list(todo)
+        per_case: list[float] = []  # warm per-case times reported by the workers [s]
+
+        def next_ids(first_wave: bool):
+            if not queue:
+                return None
+            if batch is not None:
+                k = batch
+            elif first_wave or not per_case:
+                k = 1
+            else:
+                k = auto_batch_size(min(per_case), len(queue), n_workers)
+            ids = queue[:k]
+            del queue[:k]
+            return ids
 
         def submit(ids):
-            return client.submit(run_cases, spec_d, ids, key=f"jitterlab-cases-{fp}-{ids[0]}-{ids[-1]}", pure=False)
+            return client.submit(_run_cases_timed, spec_d, ids, key=f"jitterlab-cases-{fp}-{ids[0]}-{ids[-1]}",
+                                 pure=False)
 
         ac = as_completed()
-        for ids in itertools.islice(batches, limit):
+        for k in range(limit):
+            ids = next_ids(first_wave=True)
+            if ids is None:
+                break
             ac.add(submit(ids))
         for fut in ac:
-            recs = fut.result()
+            recs, seconds = fut.result()
             fut.release()
+            per_case.append(seconds / max(1, len(recs)))
             for rec in recs:
                 cid = int(rec["case_id"])
                 if cid in stored:  # a case is stored once even if a retry reported it twice
@@ -625,7 +695,7 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
                 n_err += bool(rec.get("error"))
                 if on_case is not None:
                     on_case(rec)
-            nxt = next(batches, None)
+            nxt = next_ids(first_wave=False)
             if nxt is not None:
                 ac.add(submit(nxt))
     finally:

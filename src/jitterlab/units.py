@@ -94,6 +94,14 @@ def dimension_name(unit: str) -> str:
     return _DIMENSION_NAMES.get(dim, dim)
 
 
+#: (text, SI unit) -> the converted value, for texts that converted: a process that reads many
+#: scenarios (a sweep worker, the controller comparison of a run) parses each text with pint
+#: once. Only successful conversions are kept (a bad value is reported every time, with its
+#: `what`); bounded.
+_CONVERTED: dict[tuple[str, str], float] = {}
+_CONVERTED_MAX = 100_000
+
+
 def to_si(value, unit: str, what: str) -> float:
     """Convert one user value to a float in the SI unit `unit`.
 
@@ -129,6 +137,8 @@ def to_si(value, unit: str, what: str) -> float:
         raise InputError(f"{what}: expected a {dimension_name(unit)} in {unit}, got a boolean {value!r}")
     if isinstance(value, (int, float, np.integer, np.floating)):
         out = float(value)
+    elif isinstance(value, str) and (value, unit) in _CONVERTED:
+        out = _CONVERTED[(value, unit)]
     elif isinstance(value, str):
         q = _parse(value, what)
         ureg = _registry()
@@ -140,6 +150,8 @@ def to_si(value, unit: str, what: str) -> float:
                 f"which is a {_DIMENSION_NAMES.get(got, got)}"
             )
         out = float(q.to(target).magnitude)
+        if len(_CONVERTED) < _CONVERTED_MAX:
+            _CONVERTED[(value, unit)] = out
     else:
         raise InputError(
             f"{what}: expected a number or a string with units ({unit}), got {type(value).__name__} {value!r}"

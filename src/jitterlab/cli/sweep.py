@@ -20,7 +20,8 @@ def register(app: typer.Typer) -> None:
         out: Path = typer.Option(None, "--out", help="Result store (directory of per-case Parquet files); "
                                  "default: <spec name>.sweep in the working directory."),
         resume: bool = typer.Option(False, "--resume", help="Skip the cases already in the store."),
-        batch: int = typer.Option(1, "--batch", help="Cases per Dask task (>= 1); 10-50 for cases of milliseconds."),
+        batch: int = typer.Option(None, "--batch", help="Cases per Dask task (>= 1); default: automatic, "
+                                  "from the measured time per case (tasks of about 0.5 s)."),
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
     ):
         """Run a parameter sweep / Monte Carlo; every case is stored as soon as it finishes."""
@@ -30,7 +31,7 @@ def register(app: typer.Typer) -> None:
         spec = load_spec(spec_file, where=str(spec_file))
         if workers < 1:
             raise InputError(f"--workers: expected a positive integer, got {workers}")
-        if batch < 1:
+        if batch is not None and batch < 1:
             raise InputError(f"--batch: expected a positive integer, got {batch}")
         if scheduler is not None and "://" not in scheduler:
             raise InputError(f"--scheduler: expected an address such as tcp://127.0.0.1:8786, got {scheduler!r}")
