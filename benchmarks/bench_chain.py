@@ -70,12 +70,23 @@ def bench_sweep(n_cases: int, compute: str, batch: int):
                 # workers import the package and validate a scenario once (as the serial loop did)
                 client.run(lambda: __import__("jitterlab.sweep").sweep.run_case(spec.to_dict(), 0))
                 startup[w] = time.perf_counter() - t0
-                for b in sorted({1, batch}):
+                for b in _batches(batch):
                     t0 = time.perf_counter()
                     rep = run_sweep(spec, Path(d) / f"s{b}", client=client, batch=b)
-                    times[f"LocalCluster, {w} worker{'s' if w > 1 else ''}, batch {b}"] = time.perf_counter() - t0
+                    times[f"LocalCluster, {w} worker{'s' if w > 1 else ''}, batch {b or 'auto'}"] = \
+                        time.perf_counter() - t0
                     assert rep.n_run == spec.n_cases
+    with tempfile.TemporaryDirectory() as d:
+        t0 = time.perf_counter()
+        rep = run_sweep(spec, Path(d) / "inproc", workers=1)
+        times["run_sweep --workers 1 (in-process)"] = time.perf_counter() - t0
+        assert rep.n_run == spec.n_cases and rep.scheduler == "in-process"
     return spec.n_cases, times, startup
+
+
+def _batches(batch: int) -> list:
+    """Batch sizes measured: 1, `batch` and automatic (None); `batch` 0: only the automatic one."""
+    return [None] if batch == 0 else [1, batch, None]
 
 
 def main():
@@ -84,22 +95,28 @@ def main():
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--cases", type=int, default=200)
     ap.add_argument("--compute", default="orbit", help="chain stage each sweep case runs up to")
-    ap.add_argument("--batch", type=int, default=20, help="cases per task, besides 1")
+    ap.add_argument("--batch", type=int, default=20, help="cases per task, besides 1 and automatic (0: none)")
     ap.add_argument("--skip-run", action="store_true")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} CPUs, python {sys.version.split()[0]}")
     if not args.skip_run:
         wall, peak = bench_run(args.scenario, args.repeat)
         print(f"jitterlab run {args.scenario}: wall {wall:.2f} s (best of {args.repeat}), peak RSS {peak:.0f} MiB")
-    n, times, startup = bench_sweep(args.cases, args.compute, args.batch)
+    from jitterlab.cli import limited_threads
+
+    print(f"load average (1, 5, 15 min) at the start: {os.getloadavg()}")
+    with limited_threads():  # the serial loop with one BLAS thread, as Dask's workers get
+        n, times, startup = bench_sweep(args.cases, args.compute, args.batch)
     print(f"sweep of {n} cases, compute={args.compute!r} (cluster start-up excluded: "
           f"{startup[1]:.1f} s for 1 worker, {startup[2]:.1f} s for 2):")
     base = times["serial loop (no Dask)"]
     for k, v in times.items():
         print(f"  {k:<36} {v:8.2f} s   ratio to serial loop {v / base:6.2f}")
-    for b in sorted({1, args.batch}):
+    for b in _batches(args.batch):
+        b = b or "auto"
         t1, t2 = times[f"LocalCluster, 1 worker, batch {b}"], times[f"LocalCluster, 2 workers, batch {b}"]
         print(f"  batch {b}: speed-up 2 vs 1 worker {t1 / t2:.2f}x; scaling efficiency T1/(2 T2) = {t1 / (2 * t2):.0%}")
+    print(f"load average (1, 5, 15 min) at the end: {os.getloadavg()}")
 
 
 if __name__ == "__main__":
