@@ -6,15 +6,16 @@ kernel cache loading and the work), alternately with ``PYTHONPATH=BEFORE`` and
 1-minute load average of the (shared) machine around the runs. No thread variables are set
 (the user's default environment); set them in the shell to measure otherwise.
 
-The 'after' rows of ``run`` use ``--no-cache`` (every stage computed) unless the row says
-``cached``: that row first runs the scenario once to fill a fresh cache (not timed), then times
-a run of the same scenario with only the flown controller changed (``extends`` + ``[control]
-active``), the issue's "second run" target.
+The 'after' rows use ``--no-cache`` (every stage computed) unless the row says ``cached``: a
+cached row first runs ``run hst-1990`` once to fill a fresh cache (not timed). ``run cached,
+controller changed`` then times a run of the same scenario with only the flown controller
+changed (``extends`` + ``[control] active``), the issue's "second run" target; the cached
+``simulate-telemetry`` rows time records of several lengths from the cached stages.
 
 Usage::
 
     .venv/bin/python benchmarks/bench_fast_chain.py --before /path/to/main/src --after src \
-        [--repeat 3] [--only run,thermal]
+        [--repeat 3] [--only run,thermal] [--telemetry orbit.csv]
 """
 
 from __future__ import annotations
@@ -45,8 +46,16 @@ def _commands(tmp: Path) -> dict[str, tuple[list[str], list[str]]]:
         "control": (["control", "hst-1990", "--json"],) * 2,
         "scenarios": (["scenarios", "--json"],) * 2,
         "orbit": (["orbit", "--altitude-km", "611", "--beta-deg", "0", "--json"],) * 2,
-        "simulate-telemetry 600 s": (["simulate-telemetry", "hst-1990", "--duration-s", "600", "--out", tel],) * 2,
-        "simulate-telemetry 60 s": (["simulate-telemetry", "hst-1990", "--duration-s", "60", "--out", tel],) * 2,
+        "simulate-telemetry 600 s": (["simulate-telemetry", "hst-1990", "--duration-s", "600", "--out", tel],
+                                     ["simulate-telemetry", "hst-1990", "--duration-s", "600", "--out", tel,
+                                      "--no-cache"]),
+        "simulate-telemetry 600 s cached": (None, ["simulate-telemetry", "hst-1990", "--duration-s", "600",
+                                                   "--out", tel]),
+        "simulate-telemetry 60 s cached": (None, ["simulate-telemetry", "hst-1990", "--duration-s", "60",
+                                                  "--out", tel]),
+        "simulate-telemetry 5815 s cached": (None, ["simulate-telemetry", "hst-1990", "--out", tel]),
+        "analyze": (["analyze", "ORBIT", "--json"],) * 2,
+        "diagnose": (["diagnose", "ORBIT", "--json"],) * 2,
     }
 
 
@@ -65,6 +74,9 @@ def main() -> None:
     ap.add_argument("--after", required=True)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--only", default="")
+    ap.add_argument("--telemetry", default=None,
+                    help="10 Hz telemetry of one orbit for the analyze/diagnose rows (simulate-telemetry "
+                    "hst-1990 --out FILE.csv); without it those rows are skipped")
     a = ap.parse_args()
     before, after = Path(a.before).resolve(), Path(a.after).resolve()
     tmp = Path(tempfile.mkdtemp(prefix="bench-fast-chain-"))
@@ -78,6 +90,10 @@ def main() -> None:
     for name, (argv_b, argv_a) in rows.items():
         if only and not any(name.startswith(o) for o in only):
             continue
+        if name in ("analyze", "diagnose"):
+            if a.telemetry is None:
+                continue
+            argv_b = argv_a = [x if x != "ORBIT" else str(Path(a.telemetry).resolve()) for x in argv_a]
         tb, ta, loads = [], [], []
         for _ in range(a.repeat):
             loads.append(os.getloadavg()[0])
@@ -86,6 +102,8 @@ def main() -> None:
             if "cached" in name:
                 shutil.rmtree(tmp / "cache", ignore_errors=True)
                 _time(["run", "hst-1990", "--out", str(tmp / "r1")], after, cache_env)  # fill the cache
+            elif "--no-cache" not in argv_a and argv_a[0] in ("run", "simulate-telemetry"):
+                raise SystemExit(f"{name}: an uncached row must say --no-cache")
             ta.append(_time(argv_a, after, cache_env))
             loads.append(os.getloadavg()[0])
         mb = statistics.median(tb) if tb else float("nan")
