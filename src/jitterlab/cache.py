@@ -58,12 +58,16 @@ __all__ = ["STAGE_INPUTS", "STAGE_UPSTREAM", "CACHED_STAGES", "CACHE_DIR_ENV", "
 #: Scenario tables each stage reads (attribute names of `jitterlab.config.Scenario`). When a
 #: table moves (e.g. the spacecraft description into ``[spacecraft]``, the Sun direction into
 #: ``[attitude]``), this map is the one place to change.
+#: A table the scenario does not have (or a schema without it) enters the key as absent, so the
+#: ``[spacecraft]`` and ``[attitude]`` entries are already in place for the one-spacecraft schema
+#: (the spacecraft description that thermal, loads and structure read; the Sun direction of the
+#: orbit geometry).
 STAGE_INPUTS: dict[str, tuple[str, ...]] = {
-    "orbit": ("orbit",),
-    "thermal": ("orbit", "thermal"),
-    "loads": ("orbit", "thermal", "loads", "structure"),  # loads builds the coupled model from [structure]
-    "structure": ("structure",),
-    "control": ("control", "structure"),  # [structure] when no structure stage result is upstream
+    "orbit": ("orbit", "attitude"),
+    "thermal": ("orbit", "attitude", "thermal", "spacecraft"),
+    "loads": ("orbit", "attitude", "thermal", "loads", "structure", "spacecraft"),  # loads builds the coupled model
+    "structure": ("structure", "spacecraft"),
+    "control": ("control", "structure", "spacecraft"),  # the model when no structure stage result is upstream
     "pointing": ("pointing",),
 }
 
