@@ -65,7 +65,7 @@ __all__ = ["STAGE_INPUTS", "STAGE_UPSTREAM", "CACHED_STAGES", "CACHE_DIR_ENV", "
 STAGE_INPUTS: dict[str, tuple[str, ...]] = {
     "orbit": ("orbit", "attitude"),
     "thermal": ("orbit", "attitude", "thermal", "spacecraft"),
-    "loads": ("orbit", "attitude", "thermal", "loads", "structure", "spacecraft"),  # loads builds the coupled model
+    "loads": ("orbit", "attitude", "thermal", "loads", "structure", "spacecraft"),  # + the coupled model
     "structure": ("structure", "spacecraft"),
     "control": ("control", "structure", "spacecraft"),  # the model when no structure stage result is upstream
     "pointing": ("pointing",),
