@@ -22,7 +22,7 @@ def _other_controllers(sc) -> list[str]:
     return [n for n in ctrl.controllers if n != ctrl.active] if ctrl is not None else []
 
 
-def _compare_controllers(result, steps) -> dict:
+def _compare_controllers(result, steps, cache=None) -> dict:
     """Controller name -> the run with that controller on the same loads (`chain.rerun`)."""
     from jitterlab.chain import rerun
 
@@ -31,7 +31,7 @@ def _compare_controllers(result, steps) -> dict:
     out = {}
     for name in _other_controllers(result.scenario):
         steps.start(f"controller {name} on the same loads")
-        out[name] = rerun(result, {"control.active": name})
+        out[name] = rerun(result, {"control.active": name}, cache=cache)
     return out
 
 
@@ -113,7 +113,11 @@ def register(app: typer.Typer) -> None:
                                        "'scenarios --show --json'; units as in TOML). Repeatable."),
         compare: bool = typer.Option(True, "--compare-controllers/--no-compare-controllers",
                                      help="Also fly the scenario's other controllers on the same loads "
-                                     "(jitter before/after in the report; ~10 s each)."),
+                                     "(jitter before/after in the report)."),
+        no_cache: bool = typer.Option(False, "--no-cache", help="Recompute every stage: neither read nor "
+                                      "write the stage cache ($JITTERLAB_CACHE_DIR, else the user cache "
+                                      "directory; entries are keyed by the content of each stage's inputs "
+                                      "and the jitterlab code)."),
     ):
         """Run the whole chain (orbit -> thermal -> loads -> structure -> control -> pointing).
 
@@ -137,9 +141,14 @@ def register(app: typer.Typer) -> None:
         used_seed = seed if seed is not None else (sc.control.sensors.seed if sc.control is not None else 0)
         others = [] if no_report or not compare else _other_controllers(sc)
         n_steps = len(STAGES) + (0 if no_report else 3) + len(others) + 1
+        cache = None
+        if not no_cache:
+            from jitterlab.cache import StageCache
+
+            cache = StageCache()
         with progress(f"jitterlab run {sc.name}", total=n_steps) as advance:
             steps = Steps(advance)
-            result = run_chain(sc, on_stage=lambda name: steps.start(f"stage: {name}"))
+            result = run_chain(sc, on_stage=lambda name: steps.start(f"stage: {name}"), cache=cache)
             for name in result.missing:  # stages not run still count, so that the bar completes
                 advance(1)
             extra: dict = {"seed": used_seed}
@@ -153,7 +162,7 @@ def register(app: typer.Typer) -> None:
                 ident = analyze_run(result, seed=used_seed)
                 if ident is not None:
                     extra["telemetry_analysis"] = ident
-            comparisons = _compare_controllers(result, steps) if others else {}
+            comparisons = _compare_controllers(result, steps, cache) if others else {}
             if comparisons:
                 extra["controllers_compared"] = {
                     name: {**{k: r.pointing.summary.get(k) for k in _CMP_KEYS}, "flown": False}
@@ -168,6 +177,8 @@ def register(app: typer.Typer) -> None:
             steps.done()
         for name, why in result.why_missing.items():
             log.info(f"stage {name} not run: {why}")
+        if cache is not None and cache.hits:
+            log.info(f"from the stage cache ({cache.root}): {', '.join(cache.hits)}")
         summary = result.summary() | extra
         if json_out:
             emit_json(summary)

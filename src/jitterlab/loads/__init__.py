@@ -37,24 +37,18 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 from jitterlab.loads.config import LoadsConfig
-from jitterlab.loads.mechanisms import (
-    section_EI,
-    BoomThermal,
-    MechanismsResult,
-    boom_case,
-    boom_thermal_from_nodes,
-    concat_boom_thermal,
-    paper_boom_thermal,
-    simulate_mechanisms,
-)
+
+if TYPE_CHECKING:  # imported where used: reading the [loads] table must not compile kernels
+    import xarray as xr
+
+    from jitterlab.loads.mechanisms import BoomThermal, MechanismsResult
 
 __all__ = ["run_stage", "LoadsResult", "LoadsConfig", "boom_thermal_from_dataset", "coupled_model"]
 
@@ -96,6 +90,8 @@ def boom_thermal_from_dataset(ds: xr.Dataset, cfg: LoadsConfig) -> BoomThermal:
     """`BoomThermal` from the thermal stage's Dataset (``temperature(case, time, node)`` with the
     node coordinates ``sleeve``, ``phi(case, node)``, ``arc``, ``radius``, ``thickness``; shield
     nodes carry no load and are dropped)."""
+    from jitterlab.loads.mechanisms import boom_case, boom_thermal_from_nodes
+
     try:
         T = ds["temperature"]
         sleeve = np.asarray(ds["sleeve"].values).astype(str)
@@ -155,6 +151,10 @@ def coupled_model(scenario, upstream=None):
 
 def _thermal(scenario, upstream, geom, cfgs):
     """Per wing: its booms' `BoomThermal` (thermal stage, else the paper's quarter sine)."""
+    import xarray as xr
+
+    from jitterlab.loads.mechanisms import paper_boom_thermal
+
     th = upstream.get("thermal")
     if th is None and scenario.thermal is not None:
         try:
@@ -219,6 +219,7 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
     from jitterlab.loads.config import loads_problem
     from jitterlab.loads.transition import merge_columns
     from jitterlab.spacecraft import wings
+    from jitterlab.loads.mechanisms import boom_case, concat_boom_thermal, section_EI, simulate_mechanisms
 
     upstream = upstream or {}
     st = scenario.require("loads")
@@ -299,6 +300,10 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
 
 
 def _dataset(mech: MechanismsResult, thermal: BoomThermal, t_tr, tr, trt, orr, cfg) -> xr.Dataset:
+    import xarray as xr
+
+    from jitterlab.loads.mechanisms import section_EI
+
     units = ["N*m" if d.split(":")[1].startswith("rot_") else "N" for d in mech.load_dofs]
     mnames = sorted(mech.mechanism_histories)
     data = {

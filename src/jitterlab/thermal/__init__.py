@@ -43,14 +43,19 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
 
 from jitterlab.display import StageResult
-from jitterlab.thermal.bistem import BoomModel, build_boom
 from jitterlab.thermal.config import SolverConfig, ThermalConfig
 from jitterlab.thermal.metrics import cross_section_gradient, gradient_rate, sun_entry_metrics
-from jitterlab.thermal.network import TransientResult, integrate_ivp, periodic_state, steady_state
+
+if TYPE_CHECKING:  # imported where used: reading the [thermal] table must not compile kernels
+    import xarray as xr
+
+    from jitterlab.thermal.bistem import BoomModel
+    from jitterlab.thermal.network import TransientResult
 
 __all__ = ["run_stage", "simulate_case", "simulate_config", "ThermalResult", "CaseResult", "output_times", "ThermalConfig"]
 
@@ -149,6 +154,9 @@ def simulate_case(cfg: ThermalConfig, geom, case: str) -> CaseResult:
     >>> r.T.shape[1], r.transient.energy_error < 1e-9
     (22, True)
     """
+    from jitterlab.thermal.bistem import build_boom
+    from jitterlab.thermal.network import integrate_ivp, periodic_state, steady_state
+
     model = build_boom(cfg, geom, case)
     net = model.network
     s = cfg.solver
@@ -262,6 +270,8 @@ def run_stage(scenario, upstream: dict | None = None) -> ThermalResult:
     from jitterlab.orbit import scenario_orbit_geometry
     from jitterlab.spacecraft import wings
     from jitterlab.thermal.config import thermal_problem
+
+    import xarray as xr
 
     upstream = upstream or {}
     orb = upstream.get("orbit")
