@@ -579,9 +579,14 @@ def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, c
     if catalog == "auto":
         from jitterlab.diagnose.catalog import catalog_from_scenario
 
-        if getattr(result.structure, "system", None) is None:
+        structure = result.structure
+        if structure is None:
             return None
-        cat = catalog_from_scenario(result.scenario, result.structure)
+        if getattr(structure, "system", None) is None:  # read back from the stage cache: rebuild it
+            from jitterlab.structure import run_stage as structure_stage
+
+            structure = structure_stage(result.scenario, {})
+        cat = catalog_from_scenario(result.scenario, structure)
     else:
         cat = load_catalog(catalog)
     return diagnose(evidence_from_series(series), cat)

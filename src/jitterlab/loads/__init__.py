@@ -163,9 +163,20 @@ def _thermal(scenario, upstream, geom, cfgs):
             thermal_stage = None
         if thermal_stage is not None:
             th = thermal_stage(scenario, upstream)
+    by_app = getattr(th, "by_appendage", None)
+    if th is not None and not by_app and len(cfgs) > 1:
+        # a thermal result without its per-wing parts (read back from the stage cache): its one
+        # dataset serves every wing only if every wing has the same thermal problem
+        from jitterlab.thermal.config import thermal_problem
+
+        if len({repr(thermal_problem(scenario, w)) for w in cfgs}) > 1:
+            from jitterlab.thermal import run_stage as thermal_stage
+
+            th = thermal_stage(scenario, upstream)
+            by_app = th.by_appendage
     out = {}
     for w, cfg in cfgs.items():
-        res = (getattr(th, "by_appendage", None) or {}).get(w, th)
+        res = (by_app or {}).get(w, th)
         ds = getattr(res, "dataset", None)
         out[w] = boom_thermal_from_dataset(ds, cfg) if isinstance(ds, xr.Dataset) else paper_boom_thermal(geom, cfg)
     return out
