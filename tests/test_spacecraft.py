@@ -258,3 +258,14 @@ def test_bad_spacecraft_input_exit_2_naming_the_key(tmp_path, capsys, extra, nee
     err = _bad(capsys, ["modes", str(p), "--json"])
     for n in needles:
         assert n in err, err
+
+
+def test_boom_material_by_name_reaches_the_thermal_network():
+    """The boom's material is one name: beryllium copper (k = 105 W/(m K), 7x the stainless
+    steel's) evens out the cross-section, so the same boom in the same orbit has a smaller
+    gradient — conduction-dominated, roughly in proportion (k h / R² ≫ 4 ε σ T³)."""
+    g = {}
+    for m in ("stainless-304", "beryllium-copper"):
+        sc = load_scenario("smallsat-550", {"spacecraft.appendages.solar.boom.material": m})
+        g[m] = run_chain(sc, until="thermal").thermal.summary["max_gradient_K"]
+    assert g["beryllium-copper"] < 0.5 * g["stainless-304"]

@@ -319,6 +319,8 @@ def simulate_config(cfg: ThermalConfig, geom) -> ThermalResult:
     >>> list(r.summary["cases"]), r.summary["max_gradient_K"] > 0
     (['seams_away'], True)
     """
+    import xarray as xr
+
     cases = {c: simulate_case(cfg, geom, c) for c in cfg.cases}
     first = cases[cfg.cases[0]]
     m0 = first.model

@@ -297,7 +297,10 @@ def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: 
     starts_a = np.array(starts)
     space = nb
 
-    steel = tabulate("ss304", ss304_conductivity, ss304_specific_heat, cfg.density)
+    if cfg.material_law == "ss304":
+        steel = tabulate("ss304", ss304_conductivity, ss304_specific_heat, cfg.density)
+    else:  # another material by name: its constant k and c_p (jitterlab.spacecraft.MATERIALS)
+        steel = constant_material("strip", cfg.conductivity, cfg.specific_heat, cfg.density)
     materials = [steel]
     mat = np.zeros(nb + 1, dtype=np.int64)
     if sh.enabled:

@@ -173,6 +173,11 @@ class ThermalConfig:
     shield: ShieldConfig = param(ShieldConfig(), doc="the 1993 thermal shield")
     solver: SolverConfig = param(SolverConfig(), doc="transient solver")
     density: float = param(7900.0, unit="kg/m**3", gt=0.0, doc="strip density (AISI 304)")
+    material_law: str = param("ss304", choices=("ss304", "constant"),
+                              doc="strip k(T), c_p(T): the NIST AISI 304 fits, or the constants below")
+    conductivity: float = param(14.9, unit="W/(m*K)", gt=0.0, doc="strip conductivity (material_law 'constant')")
+    specific_heat: float = param(477.0, unit="J/(kg*K)", gt=0.0,
+                                 doc="strip specific heat (material_law 'constant')")
     cases: tuple[str, ...] = param(_CASES, doc="boom configurations to simulate: seams_away, seams_toward")
     worst_case: str = param("seams_away", choices=_CASES,
                             doc="case reported in the summary (PUB: seams away from the Sun is the worst case)")
@@ -263,12 +268,11 @@ def thermal_problem(scenario, appendage: str) -> ThermalConfig:
     if boom.section != "bistem":
         raise InputError(f"[spacecraft.appendages.{appendage}] boom.section: the thermal network models BI-STEM "
                          f"booms; got {boom.section!r}")
-    if mat.thermal_law != "ss304":
-        raise InputError(f"[spacecraft.appendages.{appendage}] boom.material: the thermal network has k(T), c_p(T) "
-                         f"for stainless steel only; got {boom.material!r}")
     return ThermalConfig(diameter=boom.diameter, nodes_per_sleeve=settings.nodes_per_sleeve, outer=boom.outer,
                          inner=boom.inner, surfaces=dict(surfaces(sc)), contact=boom.contact, shield=boom.shield,
                          solver=settings.solver, density=mat.density, cases=settings.cases,
+                         material_law=mat.thermal_law or "constant", conductivity=mat.conductivity,
+                         specific_heat=mat.specific_heat,
                          worst_case=settings.worst_case, penumbra=settings.penumbra,
                          boom_axis=tuple(float(x) for x in np.asarray(frame.length_axis)),
                          internal_radiation=settings.internal_radiation,
