@@ -71,7 +71,9 @@ CHANGE_ONE_INPUT = {
     "orbit": ("orbit.beta", "10 deg"),
     "thermal": ("thermal.worst_case", "seams_toward"),
     "loads": ("loads.transition_gradient", "25 K"),
-    "structure": ("structure.damping_ratio", 0.02),
+    "structure": ("structure.max_frequency_hz", 4.0),
+    "spacecraft": ("spacecraft.appendages.-V2.damping_ratio", 0.02),
+    "attitude": ("attitude.sun_angle_from_v1", "80 deg"),
     "control": ("control.active", "phase3"),
     "pointing": ("pointing.window", "30 s"),
 }
@@ -84,6 +86,10 @@ RECOMPUTED = {
     "thermal": {"orbit", "thermal", "loads", "control", "pointing"},
     "loads": {"orbit", "loads", "control", "pointing"},
     "structure": {"orbit", "loads", "structure", "control", "pointing"},
+    # the spacecraft is read by every stage that derives from it
+    "spacecraft": {"orbit", "thermal", "loads", "structure", "control", "pointing"},
+    # the Sun direction places the orbit's attitude and the arrays' orientation
+    "attitude": {"orbit", "thermal", "loads", "structure", "control", "pointing"},
     "control": {"orbit", "control", "pointing"},
     "pointing": {"orbit", "pointing"},
 }

@@ -501,7 +501,7 @@ def _dask_children_after(args, tmp_path, signal_after=None):
 
 def test_sweep_leaves_no_dask_processes(tmp_path):
     (tmp_path / "s.toml").write_text('name = "s"\n[grid]\n"orbit.beta" = ["0 deg", "10 deg"]\n')
-    rc, seen, alive, err = _dask_children_after(["s.toml", "--workers", "1"], tmp_path)
+    rc, seen, alive, err = _dask_children_after(["s.toml", "--workers", "2"], tmp_path)
     assert rc == 0, err
     assert seen and not alive
 
@@ -511,7 +511,7 @@ def test_sweep_stopped_by_sigterm_leaves_no_dask_processes(tmp_path):
 
     (tmp_path / "s.toml").write_text('name = "s"\n[monte_carlo]\nsamples = 2000\n'
                                      '[monte_carlo.params."orbit.albedo"]\ndist = "uniform"\nlow = 0.2\nhigh = 0.4\n')
-    rc, seen, alive, err = _dask_children_after(["s.toml", "--workers", "1"], tmp_path, signal_after=signal.SIGTERM)
+    rc, seen, alive, err = _dask_children_after(["s.toml", "--workers", "2"], tmp_path, signal_after=signal.SIGTERM)
     assert rc == 128 + signal.SIGTERM, err
     assert "Traceback" not in err
     assert seen and not alive

@@ -281,7 +281,7 @@ def test_one_worker_without_a_scheduler_runs_in_process_and_equals_serial(tmp_pa
     s = _spec(samples=3)
     rep = run_sweep(s, tmp_path / "st", workers=1)
     assert rep.scheduler == "in-process" and rep.n_run == s.n_cases
-    _frames_equal(read_store(tmp_path / "st"), pd.DataFrame(run_serial(s)))
+    _frames_equal(read_store(tmp_path / "st"), records_frame(run_serial(s)))
 
 
 def test_automatic_batch_size():

@@ -66,8 +66,8 @@ STAGE_INPUTS: dict[str, tuple[str, ...]] = {
     "orbit": ("orbit", "attitude"),
     "thermal": ("orbit", "attitude", "thermal", "spacecraft"),
     "loads": ("orbit", "attitude", "thermal", "loads", "structure", "spacecraft"),  # + the coupled model
-    "structure": ("structure", "spacecraft"),
-    "control": ("control", "structure", "spacecraft"),  # the model when no structure stage result is upstream
+    "structure": ("structure", "spacecraft", "attitude"),  # the arrays' normals follow the Sun
+    "control": ("control", "structure", "spacecraft", "attitude"),  # the model when no structure result is upstream
     "pointing": ("pointing",),
 }
 
