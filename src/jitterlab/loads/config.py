@@ -15,6 +15,7 @@ import math
 
 from jitterlab.config import param
 from jitterlab.errors import InputError
+from jitterlab.spacecraft import CompensatorConfig, DrumConfig  # the wing's mechanisms, defined once there
 
 __all__ = ["LoadsConfig", "LoadsSettings", "loads_problem", "DrumConfig", "CompensatorConfig", "WINGS", "BLANKETS",
            "BOOMS", "boom_names"]
@@ -40,75 +41,14 @@ def boom_names(wing: str | None = None, blankets=BLANKETS) -> tuple[str, ...]:
     return tuple(f"{w}/{b}/{m}" for w in ws for b in blankets for m in BOOMS)
 
 
-def _check_friction(where: str, static: float, kinetic: float):
-    if static < kinetic:
-        raise InputError(f"{where}: static friction ({static:g}) must not be below kinetic friction ({kinetic:g})")
-
-
-@dataclasses.dataclass(frozen=True)
-class DrumConfig:
-    """``[loads.drum]``: the blanket drum on its dry-lubricated ball bearings (one per wing)."""
-
-    inertia: float = param(0.5, unit="kg*m**2", gt=0.0, estimate=True,
-                           doc="drum + rolled-up remainder of both blankets about the spar axis",
-                           source="EST: 0.2 m drum (PUB diameter) of a few kg plus the stowed blanket roll")
-    radius: float = param(0.1, unit="m", gt=0.0, doc="drum radius",
-                          source="PUB: drum diameter ≈20 cm (hst-parameters.md §3.1)")
-    blanket_stiffness: float = param(2000.0, unit="N/m", gt=0.0, estimate=True,
-                                     doc="axial stiffness of one blanket load path drum -> spreader bar, the "
-                                     "compensator tension springs in series with the blanket",
-                                     source="EST: the blanket alone is ≈2e4 N/m (Kapton E·t·w/L); the soft "
-                                     "linear springs of the compensation mechanism (paper Fig. 5) dominate")
-    static_torque: float = param(0.20, unit="N*m", ge=0.0, estimate=True,
-                                 doc="bearing breakaway (static) friction torque",
-                                 source="EST: a few percent of the negator-spring torque (≈2 x 30 N x 0.1 m)")
-    kinetic_torque: float = param(0.12, unit="N*m", ge=0.0, estimate=True,
-                                  doc="bearing kinetic (Coulomb) friction torque",
-                                  source="EST: 60 % of the static torque, typical dry-lubricant ratio")
-    stribeck_velocity: float = param(1e-4, unit="rad/s", ge=0.0, estimate=True,
-                                     doc="Stribeck velocity of the bearing friction",
-                                     source="EST: 1e-5 m/s at the drum rim")
-    damping_ratio: float = param(0.05, ge=0.0, lt=1.0, estimate=True,
-                                 doc="viscous damping of the drum-blanket oscillator",
-                                 source="EST: blanket material damping")
-    brake: bool = param(False, doc="drum brake engaged after deployment (the 1993 SA-II redesign): the "
-                        "drum does not rotate, so it cannot slip",
-                        source="PUB: paper, 'Solar-Array Redesign'")
-
-    def __post_init__(self):
-        _check_friction("[loads.drum] static_torque", self.static_torque, self.kinetic_torque)
-
-
-@dataclasses.dataclass(frozen=True)
-class CompensatorConfig:
-    """``[loads.compensator]``: the spreader-bar boom-length compensation at the boom tips."""
-
-    kind: str = param("rails", choices=("rails", "bedsprings"),
-                      doc="'rails': steel tapes, rollers and tension springs, the spreader bar sliding on rails "
-                      "with dry friction (SA-I, paper Fig. 5); 'bedsprings': 15 soft springs, no sliding "
-                      "(SA-II, paper Fig. 28)", source="PUB: paper")
-    slider_mass: float = param(1.75, unit="kg", gt=0.0, estimate=True,
-                               doc="spreader-bar end mass that slides on one rail",
-                               source="EST: half of a 3.5 kg spreader bar (hst-parameters.md §3.2: 2-5 kg)")
-    spring_stiffness: float = param(2000.0, unit="N/m", gt=0.0, estimate=True,
-                                    doc="compensator tension-spring stiffness at one rail",
-                                    source="EST: soft enough to absorb the ≈1 in. boom mismatch at tens of N")
-    bedspring_stiffness: float = param(300.0, unit="N/m", gt=0.0, estimate=True,
-                                       doc="total stiffness of the SA-II bedsprings at one boom tip",
-                                       source="EST: 'soft bedsprings' (paper); 15 springs of ≈40 N/m")
-    static_force: float = param(2.0, unit="N", ge=0.0, estimate=True, doc="rail breakaway friction",
-                                source="EST: rollers and tapes under a 30 N blanket tension, μ_s ≈ 0.07")
-    kinetic_force: float = param(1.2, unit="N", ge=0.0, estimate=True, doc="rail kinetic friction",
-                                 source="EST: 60 % of static")
-    stribeck_velocity: float = param(1e-5, unit="m/s", ge=0.0, estimate=True,
-                                     doc="Stribeck velocity of the rail friction",
-                                     source="EST: of the order of the thermal drive rates (1e-6 m/s) so that "
-                                     "Karnopp and LuGre agree (see friction.py)")
-    damping_ratio: float = param(0.05, ge=0.0, lt=1.0, estimate=True,
-                                 doc="viscous damping of the slider on its spring", source="EST")
-
-    def __post_init__(self):
-        _check_friction("[loads.compensator] static_force", self.static_force, self.kinetic_force)
+def _check_steps(cfg) -> None:
+    """The checks shared by `LoadsSettings` and the `LoadsConfig` derived from it."""
+    if cfg.output_step < cfg.friction_step:
+        raise InputError(f"output_step ({cfg.output_step:g} s) must not be below friction_step "
+                         f"({cfg.friction_step:g} s)")
+    if cfg.transition_duration < 2.0 * cfg.transition_rise_time:
+        raise InputError(f"transition_duration ({cfg.transition_duration:g} s) must be at least twice "
+                         f"transition_rise_time ({cfg.transition_rise_time:g} s)")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -190,8 +130,9 @@ class LoadsConfig:
                                       doc="boom wall heat capacity per area, used only without a thermal stage",
                                       source="EST: 7900 kg/m^3 x 469 J/(kg K) x 0.15 mm")
     # ---- mechanisms
-    drum: DrumConfig = param(DrumConfig(), doc="[loads.drum] table")
-    compensator: CompensatorConfig = param(CompensatorConfig(), doc="[loads.compensator] table")
+    drum: DrumConfig = param(DrumConfig(), doc="the wing's drum (jitterlab.spacecraft.DrumConfig)")
+    compensator: CompensatorConfig = param(CompensatorConfig(),
+                                           doc="the wing's compensator (jitterlab.spacecraft.CompensatorConfig)")
     friction_model: str = param("karnopp", choices=("karnopp", "lugre"),
                                 doc="friction law of the orbit simulation (both are tested to agree)")
     friction_step: float = param(2e-3, unit="s", gt=0.0, le=0.05,
@@ -215,12 +156,7 @@ class LoadsConfig:
         if self.bowed_boom and self.bowed_boom not in boom_names(self.wing, self.blankets):
             raise InputError(f"bowed_boom: expected '' or one of {', '.join(boom_names(self.wing, self.blankets))}, "
                              f"got {self.bowed_boom!r}")
-        if self.output_step < self.friction_step:
-            raise InputError(f"output_step ({self.output_step:g} s) must not be below friction_step "
-                             f"({self.friction_step:g} s)")
-        if self.transition_duration < 2.0 * self.transition_rise_time:
-            raise InputError(f"transition_duration ({self.transition_duration:g} s) must be at least twice "
-                             f"transition_rise_time ({self.transition_rise_time:g} s)")
+        _check_steps(self)
         if not math.isfinite(self.bow_tip_deflection) or self.bow_tip_deflection > self.boom_length:
             raise InputError("bow_tip_deflection: expected a value below boom_length")
 
@@ -259,12 +195,7 @@ class LoadsSettings:
     warmup_orbits: int = param(1, ge=0, le=5, doc="orbits simulated before the reported one (periodic state)")
 
     def __post_init__(self):
-        if self.output_step < self.friction_step:
-            raise InputError(f"output_step ({self.output_step:g} s) must not be below friction_step "
-                             f"({self.friction_step:g} s)")
-        if self.transition_duration < 2.0 * self.transition_rise_time:
-            raise InputError(f"transition_duration ({self.transition_duration:g} s) must be at least twice "
-                             f"transition_rise_time ({self.transition_rise_time:g} s)")
+        _check_steps(self)
 
 
 def loads_problem(scenario, wing: str) -> LoadsConfig:
@@ -283,15 +214,6 @@ def loads_problem(scenario, wing: str) -> LoadsConfig:
     sec = boom_section(app.boom, mat)
     finish = surfaces(sc)[app.boom.outer.outside]
     bowed = f"{wing}/{app.bowed_boom}" if app.bowed_boom else ""
-    drum = DrumConfig(inertia=app.drum.inertia, radius=app.drum.radius, blanket_stiffness=app.drum.blanket_stiffness,
-                      static_torque=app.drum.static_torque, kinetic_torque=app.drum.kinetic_torque,
-                      stribeck_velocity=app.drum.stribeck_velocity, damping_ratio=app.drum.damping_ratio,
-                      brake=app.drum.brake)
-    c = app.compensator
-    comp = CompensatorConfig(kind=c.kind, slider_mass=c.slider_mass, spring_stiffness=c.spring_stiffness,
-                             bedspring_stiffness=c.bedspring_stiffness, static_force=c.static_force,
-                             kinetic_force=c.kinetic_force, stribeck_velocity=c.stribeck_velocity,
-                             damping_ratio=c.damping_ratio)
     wall = float(np.sum(sec.thickness * sec.arc * sec.radius) / (2 * math.pi * float(np.mean(sec.radius))))
     blankets = tuple(app.blankets)
     seams_away = app.seams_away
@@ -308,7 +230,7 @@ def loads_problem(scenario, wing: str) -> LoadsConfig:
         blanket_heat_capacity=app.blanket.areal_mass * app.blanket.specific_heat,
         boom_absorptance=finish.absorptance, boom_emittance=finish.emittance,
         boom_heat_capacity=mat.density * mat.specific_heat * wall,
-        drum=drum, compensator=comp, friction_model=st.friction_model, friction_step=st.friction_step,
+        drum=app.drum, compensator=app.compensator, friction_model=st.friction_model, friction_step=st.friction_step,
         output_step=st.output_step, warmup_orbits=st.warmup_orbits, wing=wing, blankets=blankets,
         length_axis=tuple(map(float, frame.length_axis)), width_axis=tuple(map(float, frame.width_axis)),
         normal_axis=tuple(map(float, frame.normal_axis)), stiffness_factor=app.stiffness_factor,

@@ -158,6 +158,19 @@ class SolverConfig:
 _CASES = ("seams_away", "seams_toward")
 
 
+def _check_cases(cases, worst_case) -> None:
+    """The cases checks shared by `ThermalSettings` and the `ThermalConfig` derived from it."""
+    if not cases:
+        raise InputError("cases: expected at least one of 'seams_away', 'seams_toward'")
+    for c in cases:
+        if c not in _CASES:
+            raise InputError(f"cases: unknown case {c!r}; expected 'seams_away' or 'seams_toward'")
+    if len(set(cases)) != len(cases):
+        raise InputError("cases: each case at most once")
+    if worst_case not in cases:
+        raise InputError(f"worst_case: {worst_case!r} is not among cases {list(cases)}")
+
+
 @dataclasses.dataclass(frozen=True)
 class ThermalConfig:
     """The ``[thermal]`` table: a BI-STEM boom cross-section over one orbit."""
@@ -199,15 +212,7 @@ class ThermalConfig:
         for where, name in refs:
             if name not in merged:
                 raise InputError(f"{where}: unknown surface {name!r}; known surfaces: {', '.join(sorted(merged))}")
-        if not self.cases:
-            raise InputError("cases: expected at least one of 'seams_away', 'seams_toward'")
-        for c in self.cases:
-            if c not in _CASES:
-                raise InputError(f"cases: unknown case {c!r}; expected 'seams_away' or 'seams_toward'")
-        if len(set(self.cases)) != len(self.cases):
-            raise InputError("cases: each case at most once")
-        if self.worst_case not in self.cases:
-            raise InputError(f"worst_case: {self.worst_case!r} is not among cases {list(self.cases)}")
+        _check_cases(self.cases, self.worst_case)
         if len(self.boom_axis) != 3 or math.hypot(*self.boom_axis) == 0:
             raise InputError(f"boom_axis: expected a non-zero 3-vector, got {list(self.boom_axis)}")
         t_wall = self.outer.thickness + self.inner.thickness
@@ -238,15 +243,7 @@ class ThermalSettings:
     solver: SolverConfig = param(SolverConfig(), doc="transient solver")
 
     def __post_init__(self):
-        if not self.cases:
-            raise InputError("cases: expected at least one of 'seams_away', 'seams_toward'")
-        for c in self.cases:
-            if c not in _CASES:
-                raise InputError(f"cases: unknown case {c!r}; expected 'seams_away' or 'seams_toward'")
-        if len(set(self.cases)) != len(self.cases):
-            raise InputError("cases: each case at most once")
-        if self.worst_case not in self.cases:
-            raise InputError(f"worst_case: {self.worst_case!r} is not among cases {list(self.cases)}")
+        _check_cases(self.cases, self.worst_case)
 
 
 def thermal_problem(scenario, appendage: str) -> ThermalConfig:
