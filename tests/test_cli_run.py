@@ -51,7 +51,7 @@ def test_failing_stage_leaves_nothing(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(chain, "RUNNERS", {"orbit": chain.RUNNERS["orbit"], "thermal": bad})
     monkeypatch.setattr(chain, "_NEEDS_TABLES", {"orbit": ("orbit",)})
     out = tmp_path / "out"
-    rc = main(["run", "hst-1990", "--out", str(out)])
+    rc = main(["run", "hst-1990", "--out", str(out), "--no-cache"])  # the stand-in must run
     cap = capsys.readouterr()
     assert rc == 2 and "absorptance" in cap.err and "Traceback" not in cap.err
     assert list(tmp_path.iterdir()) == []
