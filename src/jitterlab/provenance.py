@@ -30,7 +30,8 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["ParameterRow", "resolved_parameters", "scenario_hash", "provenance_tag", "jitterlab_version"]
+__all__ = ["ParameterRow", "resolved_parameters", "scenario_hash", "provenance_tag", "jitterlab_version",
+           "comment_tags", "scenario_comment_tags"]
 
 _NOT_PARAMETERS = {"name", "description", "source", "raw"}
 
@@ -135,6 +136,138 @@ def _walk(obj, prefix: tuple, raw, out: list):
                                     set_by_scenario=_raw_get(raw, path)))
 
 
+def _comment_tag(comment: str) -> str:
+    import re
+
+    up = comment.strip().upper()
+    if "CHOSEN TO MATCH" in up or up.startswith("FIT"):
+        return "FIT"
+    m = re.search(r"\b(EST|PUB|SEC|DER)\b", up)  # the first tag word ("kg m^2, SEC (§1)")
+    if m is None:
+        return ""
+    return "EST" if m.group(1) == "EST" else "PUB"
+
+
+def _split_key(text: str) -> list[str]:
+    """Dotted TOML key -> parts (quoted parts kept whole: ``a."+V2".b``)."""
+    parts, cur, quote = [], "", None
+    for ch in text.strip():
+        if quote:
+            if ch == quote:
+                quote = None
+            else:
+                cur += ch
+        elif ch in "\"'":
+            quote = ch
+        elif ch == ".":
+            parts.append(cur.strip())
+            cur = ""
+        else:
+            cur += ch
+    parts.append(cur.strip())
+    return parts
+
+
+def comment_tags(text: str) -> dict[str, tuple[str, str]]:
+    """``{dotted key: (tag, comment)}`` of a scenario file's ``key = value  # TAG: reasoning``
+    lines: the provenance the built-in scenarios (and a careful user's) write beside each value.
+
+    Tags as `provenance_tag`: FIT (``CHOSEN TO MATCH``), EST, PUB (``PUB``, ``SEC``, ``DER``).
+    Arrays of tables (``[[...]]``) and values without a tagged comment are left out; the file is
+    read as text, never executed.
+
+    Examples
+    --------
+    >>> comment_tags('[orbit]\\naltitude = "330 nmi"   # PUB: the paper\\nalbedo = 0.3  # EST: typical')
+    {'orbit.altitude': ('PUB', 'PUB: the paper'), 'orbit.albedo': ('EST', 'EST: typical')}
+    """
+    out: dict[str, tuple[str, str]] = {}
+    table: list[str] | None = []
+    for line in text.splitlines()[:100_000]:
+        st = line.strip()
+        if not st or st.startswith("#"):
+            continue
+        if st.startswith("[["):
+            table = None
+            continue
+        if st.startswith("["):
+            table = _split_key(st.strip("[] ").split("]")[0])
+            continue
+        if table is None or "=" not in st:
+            continue
+        key, rest = st.split("=", 1)
+        # the comment starts at the first '#' outside a string
+        quote, cut = None, None
+        for i, ch in enumerate(rest):
+            if quote:
+                if ch == quote:
+                    quote = None
+            elif ch in "\"'":
+                quote = ch
+            elif ch == "#":
+                cut = i
+                break
+        if cut is None:
+            continue
+        comment = rest[cut + 1:].strip()
+        tag = _comment_tag(comment)
+        if tag:
+            out[".".join(table + _split_key(key))] = (tag, comment[:500])
+    return out
+
+
+def _scenario_texts(source: str, depth: int = 0) -> list[str]:
+    """The texts of a scenario file and of those it extends, base first."""
+    import importlib.resources
+    import tomllib
+    from pathlib import Path
+
+    if depth > 16:
+        return []
+    try:
+        if source.startswith("builtin:"):
+            text = (importlib.resources.files("jitterlab") / "scenarios" / f"{source[8:]}.toml").read_text("utf-8")
+            base = None
+        else:
+            text = Path(source).read_text("utf-8")
+            base = Path(source).parent
+        parent = tomllib.loads(text).get("extends")
+    except (OSError, ValueError):
+        return []
+    if not isinstance(parent, str):
+        return [text]
+    if parent.endswith(".toml"):
+        ref = str(base / parent) if base is not None and not Path(parent).is_absolute() else parent
+    else:
+        ref = f"builtin:{parent}"
+    return _scenario_texts(ref, depth + 1) + [text]
+
+
+def scenario_comment_tags(scenario) -> dict[str, tuple[str, str]]:
+    """`comment_tags` of a scenario and the files it extends, keyed as the resolved scenario:
+    a template's comments apply to every appendage made from it (an appendage's own win)."""
+    from jitterlab.config import _read_raw
+
+    tags: dict[str, tuple[str, str]] = {}
+    for text in _scenario_texts(str(getattr(scenario, "source", ""))):
+        tags.update(comment_tags(text))
+    try:
+        raw, _ = _read_raw(scenario.source[8:] if scenario.source.startswith("builtin:") else scenario.source)
+    except Exception:  # a scenario built in memory: no files to read
+        return tags
+    apps = (raw.get("spacecraft") or {}).get("appendages") or {}
+    out = dict(tags)
+    for name, table in apps.items():
+        t = table.get("template") if isinstance(table, Mapping) else None
+        if not isinstance(t, str):
+            continue
+        pre = f"spacecraft.templates.{t}."
+        for k, v in tags.items():
+            if k.startswith(pre):
+                out.setdefault(f"spacecraft.appendages.{name}.{k[len(pre):]}", v)
+    return out
+
+
 def resolved_parameters(scenario) -> list[ParameterRow]:
     """Every parameter of the validated scenario, in the order of its dataclass fields.
 
@@ -154,7 +287,10 @@ def resolved_parameters(scenario) -> list[ParameterRow]:
         val = getattr(scenario, f.name)
         if dataclasses.is_dataclass(val) and not isinstance(val, type):
             _walk(val, (f.name,), raw, out)
-    return out
+    # a value the scenario file sets carries its provenance in that file's comment
+    tags = scenario_comment_tags(scenario) if out else {}
+    return [dataclasses.replace(r, tag=tags[r.key][0], source=tags[r.key][1])
+            if r.set_by_scenario and r.key in tags else r for r in out]
 
 
 def _canonical(v):
