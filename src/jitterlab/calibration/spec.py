@@ -538,16 +538,22 @@ def stages_for(paths: Sequence[SummaryPath]) -> tuple[str, ...]:
     ('orbit', 'thermal')
     >>> stages_for([parse_summary_path("modes[6].frequency_hz")])
     ('structure',)
+    >>> stages_for([parse_summary_path("pointing.worst_window_rms_arcsec")])
+    ('orbit', 'thermal', 'loads', 'structure', 'control', 'pointing')
     """
     from jitterlab.chain import REQUIRES, STAGES
 
+    # besides what a stage cannot run without (REQUIRES), what it reads when present: the closed
+    # loop flies the loads' disturbance, and the loads read the thermal gradients and the
+    # coupled structure; a pointing number without them would be the undisturbed loop's
+    feeds = {"control": ("loads",), "loads": ("thermal", "structure")}
     need: set[str] = set()
     todo = [st for p in paths for st in p.stages]
     while todo:
         s = todo.pop()
         if s not in need:
             need.add(s)
-            todo.extend(REQUIRES.get(s, ()))
+            todo.extend(REQUIRES.get(s, ()) + feeds.get(s, ()))
     return tuple(s for s in STAGES if s in need)
 
 
