@@ -215,7 +215,12 @@ def test_a_scenario_without_references_has_no_verdicts():
     sc = scenario_from_raw(raw, "no-refs")
     assert sc.references is None and evaluate_checks({"orbit": {"period_s": 1.0}}, sc.references) == []
     page = render_html({"scenario": "no-refs", "checks": []})
-    assert "Reference checks" not in page
+    assert "declares no reference observations" in page
+    assert "class='pass'" not in page and "class='fail'" not in page and "class='xfail'" not in page
+    # the same page with one check does show a verdict (the assertions above can fail)
+    one = render_html({"scenario": "refs", "checks": [{"id": "p", "claim": "c", "value": 1.0, "band": [0, 2],
+                                                       "basis": "predicted", "verdict": "pass"}]})
+    assert "class='pass'" in one and "declares no reference observations" not in one
 
 
 def test_open_loop_frf_of_a_modal_model():

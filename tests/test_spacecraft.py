@@ -41,6 +41,12 @@ def boom_variants():
     }
 
 
+def _sleeves_ei(D, t):
+    """Σ t R_mid³ of a BI-STEM's two sleeves of thickness t (thin-wall EI / (E π), seams aside)."""
+    R = D / 2
+    return t * ((R - t / 2) ** 3 + (R - 1.5 * t) ** 3)
+
+
 def _first_mode(doc, wing="+V2"):
     return min(m["frequency_hz"] for m in doc["modes"] if m["label"].startswith(f"{wing} wing out-of-plane"))
 
@@ -63,8 +69,9 @@ def test_a_larger_boom_diameter_moves_every_stage(boom_variants):
     b, d = boom_variants["base"], boom_variants["diameter"]
     EI0 = b["structure"]["appendages"]["+V2"]["boom_bending_stiffness_N_m2"][0]
     EI1 = d["structure"]["appendages"]["+V2"]["boom_bending_stiffness_N_m2"][0]
-    # EI of thin sleeves ∝ R_mid³ t: 1.3³ to the 1 % that the fixed wall moves the mid-radius by
-    assert EI1 / EI0 == pytest.approx(1.3**3, rel=0.01)
+    # EI of two thin sleeves ∝ Σ t R_mid³ (R_mid = R − t/2 and R − 3t/2); 1e-5: the seams' shift
+    # of the centroid couples the sleeves at that level (measured 6e-7)
+    assert EI1 / EI0 == pytest.approx(_sleeves_ei(28.6e-3, 1e-4) / _sleeves_ei(22e-3, 1e-4), rel=1e-5)
     assert d["thermal"]["max_gradient_K"] > 1.1 * b["thermal"]["max_gradient_K"]
     assert d["loads"]["max_tip_deflection_m"] > 1.1 * b["loads"]["max_tip_deflection_m"]
     assert d["loads"]["equivalent_tip_force_N"] > 1.5 * b["loads"]["equivalent_tip_force_N"]
@@ -79,7 +86,7 @@ def test_thicker_sleeves_move_every_stage(boom_variants):
     b, w = boom_variants["base"], boom_variants["wall"]
     EI0 = b["structure"]["appendages"]["+V2"]["boom_bending_stiffness_N_m2"][0]
     EI1 = w["structure"]["appendages"]["+V2"]["boom_bending_stiffness_N_m2"][0]
-    assert EI1 / EI0 == pytest.approx(1.5, rel=0.03)
+    assert EI1 / EI0 == pytest.approx(_sleeves_ei(22e-3, 1.5e-4) / _sleeves_ei(22e-3, 1e-4), rel=1e-5)
     assert w["thermal"]["max_gradient_K"] < 0.85 * b["thermal"]["max_gradient_K"]
     assert w["loads"]["max_tip_deflection_m"] < 0.85 * b["loads"]["max_tip_deflection_m"]
     thermal_force = (EI1 * w["loads"]["max_tip_deflection_m"]) / (EI0 * b["loads"]["max_tip_deflection_m"])

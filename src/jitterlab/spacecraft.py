@@ -64,12 +64,8 @@ __all__ = [
     "SpacecraftConfig", "BusConfig", "BoomConfig", "BlanketConfig", "DrumConfig", "CompensatorConfig",
     "BistemWingConfig", "HingedPanelsConfig", "TipMassBoomConfig", "MaterialConfig", "APPENDAGE_KINDS",
     "MATERIALS", "expand_templates", "material", "boom_section", "BoomSectionProperties", "appendage_frame",
-    "AppendageFrame", "HST_INERTIA", "wings", "surfaces",
+    "AppendageFrame", "wings", "surfaces",
 ]
-
-#: HST inertia about the c.g., V1-V2-V3 axes [kg·m²] (hst-parameters.md §1, SEC: course code /
-#: Wie's textbook; the configuration epoch is not stated; entries treated as tensor elements).
-HST_INERTIA = (36046.0, -706.0, 1491.0, -706.0, 86868.0, 449.0, 1491.0, 449.0, 93848.0)
 
 
 # --------------------------------------------------------------------------- materials

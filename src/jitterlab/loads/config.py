@@ -52,116 +52,6 @@ def _check_steps(cfg) -> None:
 
 
 @dataclasses.dataclass(frozen=True)
-class LoadsConfig:
-    """The ``[loads]`` table (see the module docstring)."""
-
-    # ---- booms: thermoelastic
-    boom_modulus: float = param(193e9, unit="Pa", gt=0.0, doc="BI-STEM Young's modulus",
-                                source="handbook 301/304 SS (hst-parameters.md §3.2: 193-200 GPa)")
-    boom_expansion: float = param(17e-6, unit="1/K", gt=0.0, estimate=True,
-                                  doc="BI-STEM thermal expansion coefficient",
-                                  source="EST: 16-17e-6 /K for 301/17-7PH SS (hst-parameters.md §3.2)")
-    boom_length: float = param(5.9, unit="m", gt=0.0, estimate=True, doc="boom length, drum to spreader bar",
-                               source="EST: 12.1 m wing with a central drum (hst-parameters.md §3.2)")
-    section_radius: float = param(0.011, unit="m", gt=0.0, estimate=True,
-                                  doc="boom radius, used only when no thermal-stage cross-section is available",
-                                  source="EST: 22 mm BI-STEM (hst-parameters.md §3.2)")
-    section_wall: float = param(0.15e-3, unit="m", gt=0.0, estimate=True,
-                                doc="effective boom wall, used only without a thermal-stage cross-section",
-                                source="EST: as [structure] boom_wall (0.1-0.2 mm, two nested strips)")
-    seams_away_blanket: str = param("aft", choices=("fwd", "aft"), estimate=True,
-                                    doc="the blanket whose booms have their seams away from the Sun (the other "
-                                    "blanket's face it), on both wings",
-                                    source="PUB: one blanket each way (paper); which one is not stated: EST")
-    bowed_boom: str = param("", doc="the boom with a permanent bow ('' for none)",
-                            source="PUB: the inboard boom of the upper blanket on the -V2 array had a significant "
-                            "curvature (paper Fig. 6); 'upper' = fwd is an EST mapping")
-    bow_tip_deflection: float = param(0.5, unit="m", ge=0.0, estimate=True,
-                                      doc="tip offset of that bow (out of the array plane)",
-                                      source="EST: a 12 deg twist (PUB) across the 2.5 m spreader bar ≈ 0.5 m")
-    tension_offset: float = param(0.1, unit="m", ge=0.0, estimate=True,
-                                  doc="offset between the boom axis and the blanket base (paper Fig. 2): a "
-                                  "tension change ΔT puts ΔT·offset/L out of plane at the tip (the wing's "
-                                  "boom_offset, the same geometric offset the FE model has)",
-                                  source="EST: the drum radius")
-    # ---- the paper's transition assumption (Fig. 21)
-    transition_gradient: float = param(28.0, unit="K", gt=0.0,
-                                       doc="boom gradient (hottest minus coldest node) after sun entry, "
-                                       "seams away from the Sun",
-                                       source="PUB: 'a nominal 28 °C thermal gradient' (paper, Fig. 21)")
-    transition_gradient_source: str = param(
-        "config", choices=("config", "thermal"),
-        doc="gradient behind the quarter-sine tip forces: 'config' = transition_gradient and seams_toward_ratio "
-        "(the paper's assumption); 'thermal' = the thermal stage's peak gradients of the two cases (e.g. "
-        "shielded booms)", source="modelling choice")
-    seams_toward_ratio: float = param(0.6, ge=0.0, le=1.0, estimate=True,
-                                      doc="gradient of the seams-toward booms relative to seams-away",
-                                      source="EST: the paper says only that seams away is the worst case")
-    transition_rise_time: float = param(60.0, unit="s", gt=0.0,
-                                        doc="quarter-sine build-up time of the gradient and tip forces",
-                                        source="PUB: 'assumed to build up over a 60-s period' (paper, Fig. 21)")
-    transition_duration: float = param(600.0, unit="s", gt=0.0,
-                                       doc="simulated span of the open-loop transition response "
-                                       "(long enough to resolve the beat of two modes 10 % apart)")
-    transition_step: float = param(0.05, unit="s", gt=0.0, le=1.0,
-                                   doc="time step of the transition response (exact first-order hold)")
-    # ---- blankets (drive of the drum)
-    blanket_length: float = param(5.9, unit="m", gt=0.0, estimate=True, doc="deployed blanket length",
-                                  source="EST: as boom_length")
-    blanket_expansion: float = param(6e-6, unit="1/K", ge=0.0, estimate=True,
-                                     doc="effective thermal expansion of the blanket along its length",
-                                     source="EST: silicon cells and cover glass (2.6-3e-6) on Kapton (20e-6)")
-    blanket_absorptance: float = param(0.75, gt=0.0, le=1.0, estimate=True,
-                                       doc="solar absorptance of the cell side",
-                                       source="EST: typical BSFR silicon cells with cover glass")
-    blanket_emittance: float = param(1.6, gt=0.0, le=2.0, estimate=True,
-                                     doc="sum of the front and back hemispherical emittances",
-                                     source="EST: 0.8 cover glass + 0.8 Kapton back")
-    blanket_heat_capacity: float = param(810.0, unit="J/(m**2*K)", gt=0.0, estimate=True,
-                                         doc="blanket heat capacity per area",
-                                         source="EST: 0.9 kg/m^2 (as [structure]) x 900 J/(kg K)")
-    boom_absorptance: float = param(0.5, gt=0.0, le=1.0, estimate=True,
-                                    doc="boom solar absorptance, used only without a thermal stage",
-                                    source="EST: bare SS worst case (hst-parameters.md §5.3)")
-    boom_emittance: float = param(0.13, gt=0.0, le=1.0, estimate=True,
-                                  doc="boom emittance, used only without a thermal stage",
-                                  source="EST: bare SS (hst-parameters.md §5.3)")
-    boom_heat_capacity: float = param(556.0, unit="J/(m**2*K)", gt=0.0, estimate=True,
-                                      doc="boom wall heat capacity per area, used only without a thermal stage",
-                                      source="EST: 7900 kg/m^3 x 469 J/(kg K) x 0.15 mm")
-    # ---- mechanisms
-    drum: DrumConfig = param(DrumConfig(), doc="the wing's drum (jitterlab.spacecraft.DrumConfig)")
-    compensator: CompensatorConfig = param(CompensatorConfig(),
-                                           doc="the wing's compensator (jitterlab.spacecraft.CompensatorConfig)")
-    friction_model: str = param("karnopp", choices=("karnopp", "lugre"),
-                                doc="friction law of the orbit simulation (both are tested to agree)")
-    friction_step: float = param(2e-3, unit="s", gt=0.0, le=0.05,
-                                 doc="integration step of the stick-slip simulation")
-    output_step: float = param(0.1, unit="s", gt=0.0, le=10.0,
-                               doc="sampling of the orbit force/torque histories")
-    warmup_orbits: int = param(1, ge=0, le=5, doc="orbits simulated before the reported one (periodic state)")
-    # ---- the wing these loads act on (derived from [spacecraft] by `loads_problem`)
-    wing: str = param("+V2", doc="name of the wing")
-    blankets: tuple[str, ...] = param(BLANKETS, doc="its blankets (the first along +ℓ, the second along -ℓ)")
-    length_axis: tuple[float, ...] = param((1.0, 0.0, 0.0), doc="ℓ in the body frame")
-    width_axis: tuple[float, ...] = param((0.0, 1.0, 0.0), doc="w (drive axis) in the body frame")
-    normal_axis: tuple[float, ...] = param((0.0, 0.0, 1.0), doc="n (array normal) in the body frame")
-    stiffness_factor: float = param(1.0, gt=0.0, le=2.0, doc="factor on the booms' EI (as the FE beam's)")
-    seams_away_name: str = param("", doc="the blanket whose booms have their seams away from the Sun (any name)")
-    section_EI: tuple[float, ...] = param((), unit="N*m**2",
-                                          doc="the booms' section EI (s-s, s-p, p-s, p-p) of the FE beam, before "
-                                          "the knockdown; empty: from the closed tube of section_radius/wall")
-
-    def __post_init__(self):
-        if self.bowed_boom and self.bowed_boom not in boom_names(self.wing, self.blankets):
-            raise InputError(f"bowed_boom: expected '' or one of {', '.join(boom_names(self.wing, self.blankets))}, "
-                             f"got {self.bowed_boom!r}")
-        _check_steps(self)
-        if not math.isfinite(self.bow_tip_deflection) or self.bow_tip_deflection > self.boom_length:
-            raise InputError("bow_tip_deflection: expected a value below boom_length")
-
-
-@dataclasses.dataclass(frozen=True)
 class LoadsSettings:
     """The ``[loads]`` table: the paper's transition assumption and the integration settings.
 
@@ -198,6 +88,87 @@ class LoadsSettings:
         _check_steps(self)
 
 
+@dataclasses.dataclass(frozen=True)
+class LoadsConfig(LoadsSettings):
+    """One wing's loads problem: the ``[loads]`` settings (inherited from `LoadsSettings`) with
+    the wing's booms, blankets, mechanisms and frame (`loads_problem` derives it from
+    ``[spacecraft]``)."""
+
+    # ---- booms: thermoelastic
+    boom_modulus: float = param(193e9, unit="Pa", gt=0.0, doc="BI-STEM Young's modulus",
+                                source="handbook 301/304 SS (hst-parameters.md §3.2: 193-200 GPa)")
+    boom_expansion: float = param(17e-6, unit="1/K", gt=0.0, estimate=True,
+                                  doc="BI-STEM thermal expansion coefficient",
+                                  source="EST: 16-17e-6 /K for 301/17-7PH SS (hst-parameters.md §3.2)")
+    boom_length: float = param(5.9, unit="m", gt=0.0, estimate=True, doc="boom length, drum to spreader bar",
+                               source="EST: 12.1 m wing with a central drum (hst-parameters.md §3.2)")
+    section_radius: float = param(0.011, unit="m", gt=0.0, estimate=True,
+                                  doc="boom radius, used only when no thermal-stage cross-section is available",
+                                  source="EST: 22 mm BI-STEM (hst-parameters.md §3.2)")
+    section_wall: float = param(0.15e-3, unit="m", gt=0.0, estimate=True,
+                                doc="effective boom wall, used only without a thermal-stage cross-section",
+                                source="EST: as [structure] boom_wall (0.1-0.2 mm, two nested strips)")
+    seams_away_blanket: str = param("aft", estimate=True,
+                                    doc="the blanket whose booms have their seams away from the Sun (the other "
+                                    "blanket's face it), on both wings",
+                                    source="PUB: one blanket each way (paper); which one is not stated: EST")
+    bowed_boom: str = param("", doc="the boom with a permanent bow ('' for none)",
+                            source="PUB: the inboard boom of the upper blanket on the -V2 array had a significant "
+                            "curvature (paper Fig. 6); 'upper' = fwd is an EST mapping")
+    bow_tip_deflection: float = param(0.5, unit="m", ge=0.0, estimate=True,
+                                      doc="tip offset of that bow (out of the array plane)",
+                                      source="EST: a 12 deg twist (PUB) across the 2.5 m spreader bar ≈ 0.5 m")
+    tension_offset: float = param(0.1, unit="m", ge=0.0, estimate=True,
+                                  doc="offset between the boom axis and the blanket base (paper Fig. 2): a "
+                                  "tension change ΔT puts ΔT·offset/L out of plane at the tip (the wing's "
+                                  "boom_offset, the same geometric offset the FE model has)",
+                                  source="EST: the drum radius")
+    # ---- blankets (drive of the drum)
+    blanket_expansion: float = param(6e-6, unit="1/K", ge=0.0, estimate=True,
+                                     doc="effective thermal expansion of the blanket along its length",
+                                     source="EST: silicon cells and cover glass (2.6-3e-6) on Kapton (20e-6)")
+    blanket_absorptance: float = param(0.75, gt=0.0, le=1.0, estimate=True,
+                                       doc="solar absorptance of the cell side",
+                                       source="EST: typical BSFR silicon cells with cover glass")
+    blanket_emittance: float = param(1.6, gt=0.0, le=2.0, estimate=True,
+                                     doc="sum of the front and back hemispherical emittances",
+                                     source="EST: 0.8 cover glass + 0.8 Kapton back")
+    blanket_heat_capacity: float = param(810.0, unit="J/(m**2*K)", gt=0.0, estimate=True,
+                                         doc="blanket heat capacity per area",
+                                         source="EST: 0.9 kg/m^2 (as [structure]) x 900 J/(kg K)")
+    boom_absorptance: float = param(0.5, gt=0.0, le=1.0, estimate=True,
+                                    doc="boom solar absorptance, used only without a thermal stage",
+                                    source="EST: bare SS worst case (hst-parameters.md §5.3)")
+    boom_emittance: float = param(0.13, gt=0.0, le=1.0, estimate=True,
+                                  doc="boom emittance, used only without a thermal stage",
+                                  source="EST: bare SS (hst-parameters.md §5.3)")
+    boom_heat_capacity: float = param(556.0, unit="J/(m**2*K)", gt=0.0, estimate=True,
+                                      doc="boom wall heat capacity per area, used only without a thermal stage",
+                                      source="EST: 7900 kg/m^3 x 469 J/(kg K) x 0.15 mm")
+    # ---- mechanisms
+    drum: DrumConfig = param(DrumConfig(), doc="the wing's drum (jitterlab.spacecraft.DrumConfig)")
+    compensator: CompensatorConfig = param(CompensatorConfig(),
+                                           doc="the wing's compensator (jitterlab.spacecraft.CompensatorConfig)")
+    # ---- the wing these loads act on (derived from [spacecraft] by `loads_problem`)
+    wing: str = param("+V2", doc="name of the wing")
+    blankets: tuple[str, ...] = param(BLANKETS, doc="its blankets (the first along +ℓ, the second along -ℓ)")
+    length_axis: tuple[float, ...] = param((1.0, 0.0, 0.0), doc="ℓ in the body frame")
+    width_axis: tuple[float, ...] = param((0.0, 1.0, 0.0), doc="w (drive axis) in the body frame")
+    normal_axis: tuple[float, ...] = param((0.0, 0.0, 1.0), doc="n (array normal) in the body frame")
+    stiffness_factor: float = param(1.0, gt=0.0, le=2.0, doc="factor on the booms' EI (as the FE beam's)")
+    section_EI: tuple[float, ...] = param((), unit="N*m**2",
+                                          doc="the booms' section EI (s-s, s-p, p-s, p-p) of the FE beam, before "
+                                          "the knockdown; empty: from the closed tube of section_radius/wall")
+
+    def __post_init__(self):
+        if self.bowed_boom and self.bowed_boom not in boom_names(self.wing, self.blankets):
+            raise InputError(f"bowed_boom: expected '' or one of {', '.join(boom_names(self.wing, self.blankets))}, "
+                             f"got {self.bowed_boom!r}")
+        super().__post_init__()
+        if not math.isfinite(self.bow_tip_deflection) or self.bow_tip_deflection > self.boom_length:
+            raise InputError("bow_tip_deflection: expected a value below boom_length")
+
+
 def loads_problem(scenario, wing: str) -> LoadsConfig:
     """The loads problem of one BI-STEM wing: its booms' material and section (the FE beam's EI),
     blankets, mechanisms and frame from ``[spacecraft]`` with the ``[loads]`` settings."""
@@ -218,21 +189,16 @@ def loads_problem(scenario, wing: str) -> LoadsConfig:
     blankets = tuple(app.blankets)
     seams_away = app.seams_away
     return LoadsConfig(
+        **{f.name: getattr(st, f.name) for f in dataclasses.fields(LoadsSettings)},
         boom_modulus=mat.youngs_modulus, boom_expansion=mat.expansion, boom_length=app.boom.length,
-        section_radius=0.5 * app.boom.diameter, section_wall=wall,
-        seams_away_blanket=seams_away if seams_away in ("fwd", "aft") else "aft",
+        section_radius=0.5 * app.boom.diameter, section_wall=wall, seams_away_blanket=seams_away,
         bowed_boom=bowed, bow_tip_deflection=app.bow_tip_deflection, tension_offset=app.boom_offset,
-        transition_gradient=st.transition_gradient, transition_gradient_source=st.transition_gradient_source,
-        seams_toward_ratio=st.seams_toward_ratio, transition_rise_time=st.transition_rise_time,
-        transition_duration=st.transition_duration, transition_step=st.transition_step,
-        blanket_length=app.boom.length, blanket_expansion=app.blanket.expansion,
-        blanket_absorptance=app.blanket.absorptance, blanket_emittance=app.blanket.emittance,
+        blanket_expansion=app.blanket.expansion, blanket_absorptance=app.blanket.absorptance,
+        blanket_emittance=app.blanket.emittance,
         blanket_heat_capacity=app.blanket.areal_mass * app.blanket.specific_heat,
         boom_absorptance=finish.absorptance, boom_emittance=finish.emittance,
         boom_heat_capacity=mat.density * mat.specific_heat * wall,
-        drum=app.drum, compensator=app.compensator, friction_model=st.friction_model, friction_step=st.friction_step,
-        output_step=st.output_step, warmup_orbits=st.warmup_orbits, wing=wing, blankets=blankets,
+        drum=app.drum, compensator=app.compensator, wing=wing, blankets=blankets,
         length_axis=tuple(map(float, frame.length_axis)), width_axis=tuple(map(float, frame.width_axis)),
         normal_axis=tuple(map(float, frame.normal_axis)), stiffness_factor=app.stiffness_factor,
-        section_EI=tuple(float(x) for x in np.asarray(sec.EI).ravel()),
-        seams_away_name=seams_away)
+        section_EI=tuple(float(x) for x in np.asarray(sec.EI).ravel()))

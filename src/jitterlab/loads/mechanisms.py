@@ -45,7 +45,7 @@ import numpy as np
 
 from jitterlab.constants import STEFAN_BOLTZMANN
 from jitterlab.errors import InputError
-from jitterlab.loads.config import BLANKETS, BOOMS, WINGS, LoadsConfig, boom_names
+from jitterlab.loads.config import BOOMS, LoadsConfig, boom_names
 from jitterlab.loads.friction import FrictionParams, simulate_stick_slip
 from jitterlab.loads.thermoelastic import (
     cosine_section,
@@ -61,7 +61,6 @@ __all__ = [
     "lumped_temperature",
     "MechanismsResult",
     "simulate_mechanisms",
-    "wing_axes",
     "wing_frame",
     "blanket_direction",
     "section_EI",
@@ -70,23 +69,6 @@ __all__ = [
     "chord_shortening",
     "quarter_sine",
 ]
-
-
-def wing_axes(side: str, array_rotation: float = 0.0):
-    """Unit vectors (length ℓ, width w, normal n) of a wing in body axes — the structure stage's
-    convention (`jitterlab.structure.wing.wing_axes`): ℓ along the fwd booms, n out of the array
-    plane (+V3 at rotation 0, facing the Sun).
-
-    Examples
-    --------
-    >>> [v.tolist() for v in wing_axes("+V2")]
-    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-    """
-    s = 1.0 if side == "+V2" else -1.0
-    c, si = math.cos(array_rotation), math.sin(array_rotation)
-    # drop round-off components (cos 90° = 6e-17) so that no spurious load DOF appears
-    c, si = (0.0 if abs(c) < 1e-12 else c), (0.0 if abs(si) < 1e-12 else si)
-    return np.array([c, 0.0, -si]) + 0.0, np.array([0.0, s, 0.0]), np.array([si, 0.0, c])
 
 
 def boom_case(boom: str, cfg: LoadsConfig) -> str:
@@ -99,7 +81,7 @@ def boom_case(boom: str, cfg: LoadsConfig) -> str:
     ('seams_away', 'seams_toward')
     """
     blanket = boom.split("/")[1]
-    away = cfg.seams_away_name or cfg.seams_away_blanket
+    away = cfg.seams_away_blanket
     return "seams_away" if blanket == away else "seams_toward"
 
 
@@ -460,7 +442,7 @@ def simulate_mechanisms(geom, thermals, cfgs) -> MechanismsResult:
         Tbl = lumped_temperature(tb, geom.visible_fraction(tb), cfg.blanket_absorptance * geom.solar_constant,
                                  cfg.blanket_emittance, cfg.blanket_heat_capacity, period=P)
         Tbl_d = np.interp(np.mod(td, P), np.concatenate([tb, [P]]), np.concatenate([Tbl, Tbl[:1]]))
-        dL_blanket = cfg.blanket_expansion * cfg.blanket_length * (Tbl_d - Tbl.mean())
+        dL_blanket = cfg.blanket_expansion * cfg.boom_length * (Tbl_d - Tbl.mean())  # the blanket spans the boom
         idx = {b: i for i, b in enumerate(thermal.booms)}
         bow = 2.0 * cfg.bow_tip_deflection / L**2
         # boom length change: axial strain minus the chord shortening of its (bow + thermal) curvature

@@ -30,7 +30,7 @@ of each blanket of both wings, and the moment [N·m] about the drum axis (V2) at
 ``model.phi_loads`` gives the displacement [m] / rotation [rad] at those DOFs per unit modal
 coordinate (array tip motion), ``model.phi_cg`` the c.g. translations and rotations; the
 generalised force of a load history F (nt, k) is ``F @ model.phi_loads``. Blanket axes
-(length/width/normal) for projecting in-plane and out-of-plane loads: `wing.wing_axes`.
+(length/width/normal) for projecting in-plane and out-of-plane loads: `jitterlab.spacecraft.appendage_frame`.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ from jitterlab.structure.fe import BeamSection, FEAssembler, FEModel
 from jitterlab.structure.matrices_io import read_boundary, read_matrix
 from jitterlab.structure.system import (CoupledArraySystem, build_coupled_system, load_dof_groups,
                                         load_dof_names)
-from jitterlab.structure.wing import WingModel, build_wing, wing_axes
+from jitterlab.structure.wing import WingModel, build_wing
 
 if TYPE_CHECKING:  # imported where used: reading the [structure] table stays light
     import xarray as xr
@@ -86,7 +86,6 @@ __all__ = [
     "build_hinged_panels",
     "build_tip_mass_boom",
     "AppendageModel",
-    "wing_axes",
     "StructureConfig",
     "modes_summary",
     "read_matrix",

@@ -1,18 +1,19 @@
-"""Solar-array wing builder: one HST-type double roll-out wing as a beam/truss FE model.
+"""Solar-array wing builder: one roll-out BI-STEM blanket wing as a beam/truss FE model.
 
-Geometry (body axes V1, V2, V3; ``s = ±1`` for the ±V2 wing; θ = ``array_rotation`` about V2):
+Geometry (body axes V1, V2, V3) from the wing's `jitterlab.spacecraft.AppendageFrame`:
 
-- unit axes: width ``w = s·V2`` (along the mast and drum), length ``ℓ = R_V2(θ)·V1`` (along the
-  booms), normal ``n = R_V2(θ)·V3`` (out of the array plane; +V3 at θ = 0, facing the Sun);
-- attach point (the Craig–Bampton boundary node) ``A = (attach_v1, s·attach_radius, 0)``;
+- unit axes: width ``w`` (the drive axis, along the mast and drum), length ``ℓ`` (along the
+  booms) and normal ``n`` (out of the array plane, facing the Sun as the array tracks it);
+- attach point (the Craig–Bampton boundary node) ``A``: the wing's ``mount``;
 - mast: beam from A along w, ``mast_length`` long, to the drum's inboard end;
-- drum + spar: beam along w, ``drum_length`` long, mass = ``wing_mass`` less every other part,
-  with the two boom actuators as point masses at its ends;
-- two blankets, "fwd" (+ℓ) and "aft" (−ℓ), each ``blanket_length`` long: ``n_strips`` tensioned
+- drum + spar: beam along w, ``drum.length`` long, mass = the wing's ``mass`` less every other
+  part, with the two boom actuators as point masses at its ends;
+- one or two blankets (the first along +ℓ, the second along −ℓ), each ``boom.length`` long: ``n_strips`` tensioned
   strips (trusses with pre-tension T/n_strips and the blanket's distributed mass; their string
   stiffness is the membrane's out-of-plane stiffness), cross-braced by truss diagonals that give
   the membrane's in-plane shear stiffness G·t;
-- two BI-STEM booms per blanket (inboard and outboard edge), thin-tube beams, offset by
+- two BI-STEM booms per blanket (inboard and outboard edge), beams with the section of the
+  boom's two sleeves (`jitterlab.spacecraft.boom_section`, the thermal network's sleeves), offset by
   ``boom_offset`` toward −n by rigid links at the drum and at the spreader bar; each carries the
   compression T/2 that reacts the blanket tension (geometric stiffness). Because the same
   tension acts in the strips, which pull the spreader bar back toward the drum, the pre-load is
@@ -20,15 +21,14 @@ Geometry (body axes V1, V2, V3; ``s = ±1`` for the ±V2 wing; θ = ``array_rota
   dead compressive load would;
 - spreader bar: beam along w across the blanket tip.
 
-Named points (node names) for loads and outputs, per wing ``W`` in {"+V2", "-V2"} and blanket
-``B`` in {"fwd", "aft"}: ``W/attach``, ``W/drum`` (drum centre), ``W/B/boom-inboard-tip``,
+Named points (node names) for loads and outputs, per wing ``W`` (its appendage name, e.g.
+"+V2") and blanket ``B`` (its blanket names, e.g. "fwd", "aft"): ``W/attach``, ``W/drum`` (drum centre), ``W/B/boom-inboard-tip``,
 ``W/B/boom-outboard-tip``, ``W/B/spreader-bar-mid``.
 
 Offers
 ------
 WingModel        the FE model of one wing plus its axes and named points
 build_wing       a `jitterlab.spacecraft.BistemWingConfig` + its frame -> WingModel
-wing_axes        (length, width, normal) unit vectors of a wing in body axes
 """
 
 from __future__ import annotations
@@ -40,27 +40,7 @@ import numpy as np
 from jitterlab.errors import InputError
 from jitterlab.structure.fe import BeamSection, FEAssembler, FEModel
 
-__all__ = ["WingModel", "build_wing", "wing_axes", "SIDES", "BLANKETS"]
-
-SIDES = ("+V2", "-V2")
-BLANKETS = ("fwd", "aft")
-
-
-def wing_axes(side: str, array_rotation: float):
-    """Unit vectors (length ℓ, width w, normal n) of a wing in body axes.
-
-    Examples
-    --------
-    >>> [v.round(12) + 0.0 for v in wing_axes("-V2", np.pi / 2)]
-    [array([ 0.,  0., -1.]), array([ 0., -1.,  0.]), array([1., 0., 0.])]
-    """
-    s = 1.0 if side == "+V2" else -1.0
-    c, si = np.cos(array_rotation), np.sin(array_rotation)
-    length = np.array([c, 0.0, -si])
-    normal = np.array([si, 0.0, c])
-    width = np.array([0.0, s, 0.0])
-    return length, width, normal
-
+__all__ = ["WingModel", "build_wing"]
 
 @dataclasses.dataclass(frozen=True)
 class WingModel:

@@ -172,59 +172,6 @@ def _check_cases(cases, worst_case) -> None:
 
 
 @dataclasses.dataclass(frozen=True)
-class ThermalConfig:
-    """The ``[thermal]`` table: a BI-STEM boom cross-section over one orbit."""
-
-    diameter: float = param(22e-3, unit="m", gt=0.0, le=1.0, estimate=True,
-                            doc="outer diameter of the boom",
-                            source="EST: hst-parameters.md §7 baseline D = 22 mm (SA-I BI-STEM size not found)")
-    nodes_per_sleeve: int = param(11, ge=2, le=2000, doc="nodes per sleeve (the paper: 11 of 30 deg)")
-    outer: SleeveConfig = param(SleeveConfig(), doc="outer sleeve")
-    inner: SleeveConfig = param(SleeveConfig(), doc="inner sleeve")
-    surfaces: dict[str, SurfaceConfig] | None = param(None, doc="extra or overriding surface finishes by name")
-    contact: ContactConfig = param(ContactConfig(), doc="inter-sleeve contact conductance")
-    shield: ShieldConfig = param(ShieldConfig(), doc="the 1993 thermal shield")
-    solver: SolverConfig = param(SolverConfig(), doc="transient solver")
-    density: float = param(7900.0, unit="kg/m**3", gt=0.0, doc="strip density (AISI 304)")
-    material_law: str = param("ss304", choices=("ss304", "constant"),
-                              doc="strip k(T), c_p(T): the NIST AISI 304 fits, or the constants below")
-    conductivity: float = param(14.9, unit="W/(m*K)", gt=0.0, doc="strip conductivity (material_law 'constant')")
-    specific_heat: float = param(477.0, unit="J/(kg*K)", gt=0.0,
-                                 doc="strip specific heat (material_law 'constant')")
-    cases: tuple[str, ...] = param(_CASES, doc="boom configurations to simulate: seams_away, seams_toward")
-    worst_case: str = param("seams_away", choices=_CASES,
-                            doc="case reported in the summary (PUB: seams away from the Sun is the worst case)")
-    penumbra: str = param("disk", choices=("disk", "linear"),
-                          doc="solar flux through the penumbra: disk-overlap fraction, or a linear ramp (the paper's model)")
-    boom_axis: tuple[float, ...] = param((1.0, 0.0, 0.0), doc="boom axis in the body frame (V1 for HST)")
-    internal_radiation: bool = param(True, doc="radiation exchange inside the tube (crossed strings)")
-    space_temperature: float = param(2.7, unit="K", ge=0.0, doc="deep-space sink temperature")
-
-    def __post_init__(self):
-        merged = dict(DEFAULT_SURFACES)
-        if self.surfaces:
-            merged.update(self.surfaces)
-        object.__setattr__(self, "surfaces", types.MappingProxyType(merged))
-        refs = [("outer.outside", self.outer.outside), ("outer.inside", self.outer.inside),
-                ("inner.outside", self.inner.outside), ("inner.inside", self.inner.inside)]
-        if self.shield.enabled:
-            refs += [("shield.outside", self.shield.outside), ("shield.inside", self.shield.inside)]
-        for where, name in refs:
-            if name not in merged:
-                raise InputError(f"{where}: unknown surface {name!r}; known surfaces: {', '.join(sorted(merged))}")
-        _check_cases(self.cases, self.worst_case)
-        if len(self.boom_axis) != 3 or math.hypot(*self.boom_axis) == 0:
-            raise InputError(f"boom_axis: expected a non-zero 3-vector, got {list(self.boom_axis)}")
-        t_wall = self.outer.thickness + self.inner.thickness
-        if t_wall >= 0.5 * self.diameter:
-            raise InputError(f"outer.thickness + inner.thickness ({t_wall:g} m) must be well below the radius "
-                             f"({0.5 * self.diameter:g} m)")
-        if self.shield.enabled and self.shield.diameter <= self.diameter * 1.05:
-            raise InputError(f"shield.diameter ({self.shield.diameter:g} m) must exceed the boom diameter "
-                             f"({self.diameter:g} m) by a visible gap")
-
-
-@dataclasses.dataclass(frozen=True)
 class ThermalSettings:
     """The ``[thermal]`` table: how the boom cross-sections of the spacecraft are simulated.
 
@@ -246,6 +193,52 @@ class ThermalSettings:
         _check_cases(self.cases, self.worst_case)
 
 
+@dataclasses.dataclass(frozen=True)
+class ThermalConfig(ThermalSettings):
+    """One boom's thermal problem: the ``[thermal]`` settings (inherited from `ThermalSettings`)
+    with the boom's cross-section, finishes, contact, shield, material and axis
+    (`thermal_problem` derives it from ``[spacecraft]``)."""
+
+    diameter: float = param(22e-3, unit="m", gt=0.0, le=1.0, estimate=True,
+                            doc="outer diameter of the boom",
+                            source="EST: hst-parameters.md §7 baseline D = 22 mm (SA-I BI-STEM size not found)")
+    outer: SleeveConfig = param(SleeveConfig(), doc="outer sleeve")
+    inner: SleeveConfig = param(SleeveConfig(), doc="inner sleeve")
+    surfaces: dict[str, SurfaceConfig] | None = param(None, doc="extra or overriding surface finishes by name")
+    contact: ContactConfig = param(ContactConfig(), doc="inter-sleeve contact conductance")
+    shield: ShieldConfig = param(ShieldConfig(), doc="the 1993 thermal shield")
+    density: float = param(7900.0, unit="kg/m**3", gt=0.0, doc="strip density (AISI 304)")
+    material_law: str = param("ss304", choices=("ss304", "constant"),
+                              doc="strip k(T), c_p(T): the NIST AISI 304 fits, or the constants below")
+    conductivity: float = param(14.9, unit="W/(m*K)", gt=0.0, doc="strip conductivity (material_law 'constant')")
+    specific_heat: float = param(477.0, unit="J/(kg*K)", gt=0.0,
+                                 doc="strip specific heat (material_law 'constant')")
+    boom_axis: tuple[float, ...] = param((1.0, 0.0, 0.0), doc="boom axis in the body frame (V1 for HST)")
+
+    def __post_init__(self):
+        merged = dict(DEFAULT_SURFACES)
+        if self.surfaces:
+            merged.update(self.surfaces)
+        object.__setattr__(self, "surfaces", types.MappingProxyType(merged))
+        refs = [("outer.outside", self.outer.outside), ("outer.inside", self.outer.inside),
+                ("inner.outside", self.inner.outside), ("inner.inside", self.inner.inside)]
+        if self.shield.enabled:
+            refs += [("shield.outside", self.shield.outside), ("shield.inside", self.shield.inside)]
+        for where, name in refs:
+            if name not in merged:
+                raise InputError(f"{where}: unknown surface {name!r}; known surfaces: {', '.join(sorted(merged))}")
+        super().__post_init__()
+        if len(self.boom_axis) != 3 or math.hypot(*self.boom_axis) == 0:
+            raise InputError(f"boom_axis: expected a non-zero 3-vector, got {list(self.boom_axis)}")
+        t_wall = self.outer.thickness + self.inner.thickness
+        if t_wall >= 0.5 * self.diameter:
+            raise InputError(f"outer.thickness + inner.thickness ({t_wall:g} m) must be well below the radius "
+                             f"({0.5 * self.diameter:g} m)")
+        if self.shield.enabled and self.shield.diameter <= self.diameter * 1.05:
+            raise InputError(f"shield.diameter ({self.shield.diameter:g} m) must exceed the boom diameter "
+                             f"({self.diameter:g} m) by a visible gap")
+
+
 def thermal_problem(scenario, appendage: str) -> ThermalConfig:
     """The thermal problem of one appendage's boom: its ``[spacecraft]`` boom (diameter, sleeves,
     optics, contact, shield, material) in its own frame (boom axis = the wing's length axis,
@@ -265,12 +258,9 @@ def thermal_problem(scenario, appendage: str) -> ThermalConfig:
     if boom.section != "bistem":
         raise InputError(f"[spacecraft.appendages.{appendage}] boom.section: the thermal network models BI-STEM "
                          f"booms; got {boom.section!r}")
-    return ThermalConfig(diameter=boom.diameter, nodes_per_sleeve=settings.nodes_per_sleeve, outer=boom.outer,
-                         inner=boom.inner, surfaces=dict(surfaces(sc)), contact=boom.contact, shield=boom.shield,
-                         solver=settings.solver, density=mat.density, cases=settings.cases,
+    return ThermalConfig(**{f.name: getattr(settings, f.name) for f in dataclasses.fields(ThermalSettings)},
+                         diameter=boom.diameter, outer=boom.outer, inner=boom.inner, surfaces=dict(surfaces(sc)),
+                         contact=boom.contact, shield=boom.shield, density=mat.density,
                          material_law=mat.thermal_law or "constant", conductivity=mat.conductivity,
                          specific_heat=mat.specific_heat,
-                         worst_case=settings.worst_case, penumbra=settings.penumbra,
-                         boom_axis=tuple(float(x) for x in np.asarray(frame.length_axis)),
-                         internal_radiation=settings.internal_radiation,
-                         space_temperature=settings.space_temperature)
+                         boom_axis=tuple(float(x) for x in np.asarray(frame.length_axis)))
