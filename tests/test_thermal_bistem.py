@@ -255,7 +255,7 @@ def test_closed_bonded_sleeves_reduce_to_the_thin_tube_formula():
     cfg = ThermalConfig(nodes_per_sleeve=N, outer=SleeveConfig(seam_gap=0.0, thickness=t),
                         inner=SleeveConfig(seam_gap=0.0, thickness=t), internal_radiation=False,
                         contact=ContactConfig(mean_conductance=1e6, pressure_profile=(0.074 * PSI,),
-                                              radiation_floor=False))
+                                              radiation="none"))
     m = build_boom(cfg, GEOM, "seams_away")
     T = steady_state(m.network, m.loads.q_direct, np.full(m.network.n, 350.0))[:-1]
     outer = m.sleeve == "outer"

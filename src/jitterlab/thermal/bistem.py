@@ -5,7 +5,9 @@ a finite-difference cross-section of the boom, inner and outer sleeves of 11 nod
 seams diametrically opposed, seams toward or away from the Sun, temperature-dependent k and c_p,
 contact conductance between the sleeves proportional to an estimated contact pressure (average
 0.074 psi ↔ 2.5 Btu/(h·ft²·°F)) with the linearised inter-sleeve radiation as a lower bound,
-330 n mi, β = 0, solar flux ramped through the penumbra.
+330 n mi, β = 0, solar flux ramped through the penumbra. Here the radiation across the interface
+is by default added to the contact conductance (``contact.radiation = "parallel"``: the two
+heat paths act at once); the paper's lower-bound form is ``"floor"``.
 
 Geometry (per metre of boom; the cross-section is 2-D)
 ------------------------------------------------------
@@ -321,7 +323,9 @@ def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: 
             length = rad_a[i] * 0.5 * (arc_a[i] + arc_a[j])
             conductors.append((int(i), int(j), thick_a[i] / length, int(mat[i])))
 
-    # inter-sleeve contact, proportional to pressure, floored by linearised radiation
+    # inter-sleeve interface: contact proportional to pressure, and the linearised radiation
+    # between the facing faces (parallel plates across the micro-gap, ε* = 1/(1/ε₁ + 1/ε₂ − 1)):
+    # 'parallel' as a second conductor (G = h L + 4σε*L T̄³), 'floor' as max(h L, 4σε*L T̄³)
     ct = cfg.contact
     prof = np.asarray(ct.pressure_profile, dtype=float)
     e_star = 1.0 / (1.0 / surf[cfg.outer.inside].emittance + 1.0 / surf[cfg.inner.outside].emittance - 1.0)
@@ -340,10 +344,14 @@ def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: 
             p = _periodic_interp(prof, theta)
             L = r_contact * ov
             h = ct.mean_conductance * p / ct.mean_pressure
-            floor = e_star * L if ct.radiation_floor else 0.0
-            if h * L <= 0 and floor <= 0:
+            if ct.radiation == "floor":
+                if h * L > 0 or e_star * L > 0:
+                    conductors.append((int(i), int(j), h * L, -1, e_star * L))
                 continue
-            conductors.append((int(i), int(j), h * L, -1, floor))
+            if h * L > 0:
+                conductors.append((int(i), int(j), h * L, -1))
+            if ct.radiation == "parallel":
+                conductors.append((int(i), int(j), 0.0, -1, e_star * L))   # max(0, 4σε*L T̄³): radiation alone
 
     # exterior surfaces: (node, start, end, radius, surface name)
     ext = []

@@ -10,7 +10,7 @@ Tables
 [thermal.outer]         outer sleeve: thickness, seam_gap, outside/inside surface names
 [thermal.inner]         inner sleeve: the same
 [thermal.surfaces.NAME] absorptance, emittance (add any name; referenced by the sleeves/shield)
-[thermal.contact]       mean_conductance, mean_pressure, pressure_profile, radiation_floor
+[thermal.contact]       mean_conductance, mean_pressure, pressure_profile, radiation
 [thermal.shield]        the 1993 bellows shield: enabled, diameter, thickness, nodes, surfaces, material
 [thermal.solver]        Crank-Nicolson tolerances and step caps, periodic convergence, output grid
 """
@@ -99,8 +99,14 @@ class ContactConfig:
                                                 doc="contact pressure at equally spaced angles from the outer seam "
                                                     "(periodic, interpolated linearly); h = mean_conductance p / mean_pressure",
                                                 source="EST: shape 1 - 0.8 cos 2θ assumed (paper Fig. 16 not readable), mean 0.074 psi")
-    radiation_floor: bool = param(True, doc="use the linearised inter-sleeve radiation 4σε*T̄³ as a lower bound "
-                                            "(the paper's lower bound)")
+    radiation: str = param("parallel", choices=("parallel", "floor", "none"),
+                           doc="linearised inter-sleeve radiation 4σε*T̄³ per area (ε* of the two facing faces): "
+                               "'parallel' adds it to the contact conductance (two heat paths across the interface), "
+                               "'floor' uses it only as a lower bound max(h, h_rad) (the paper's wording), "
+                               "'none' leaves it out",
+                           source="heat crosses a contact interface by solid contact and by radiation across the "
+                                  "gaps between the asperities at the same time (Gilmore, Spacecraft Thermal Control "
+                                  "Handbook, ch. 'Interface conductance'), so the two add")
 
     def __post_init__(self):
         if len(self.pressure_profile) < 1:
