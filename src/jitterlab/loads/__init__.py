@@ -7,7 +7,7 @@ Offers
 run_stage(scenario, upstream) -> LoadsResult   the chain's entry point (``jitterlab loads``)
 LoadsResult                                    summary (the ``loads --json`` document) + dataset
 thermoelastic   section_properties, thermal_bending, tip_deflection, tip_slope,
-                equivalent_tip_force, element_thermal_loads, cosine_section
+                equivalent_tip_force, element_thermal_loads, thermal_load_columns, cosine_section
 friction        FrictionParams, simulate_stick_slip (Karnopp / LuGre, numba),
                 belt_stick_slip_analytic, stribeck_curve
 mechanisms      BoomThermal, boom_thermal_from_nodes, paper_boom_thermal, lumped_temperature,
@@ -19,14 +19,15 @@ config          LoadsConfig (the ``[loads]`` table), DrumConfig, CompensatorConf
 Dataset (``LoadsResult.dataset``)
 ---------------------------------
 - ``force`` (time, load_dof) [N or N·m, see ``load_unit``]: internal loads on the structure
-  stage's named points over one orbit from orbital noon — thermal equivalent tip forces, blanket
+  stage's named points over one orbit from orbital noon — the booms' thermal end moments
+  (consistent curvature loads at their tips and roots), blanket
   tension changes, compensator couples and drum friction torques. The control and chain stages
   feed these into the closed loop (apply with their reactions: zero their rigid-body
   generalised force).
 - ``tip_deflection`` (boom, time, section_axis) [m]: quasi-static thermal tip deflection.
-- ``curvature`` (boom, time, section_axis) [1/m]: the booms' thermal curvature, the second form
-  of the thermal loads (consistent element loads via `element_thermal_loads`; section axes s
-  toward the Sun = the array normal, p = s × boom axis).
+- ``curvature`` (boom, time, section_axis) [1/m]: the booms' thermal curvature behind the end
+  moments of ``force`` (consistent element loads via `element_thermal_loads`; section axes s
+  toward the Sun = the array normal, p = s × the wing's length axis).
 - ``mechanism_x`` (mechanism, time): drum angle [rad] / slider position [m].
 - ``transition_rate`` (transition_time, axis) [rad/s]: c.g. rates after sun entry for the
   quarter-sine tip forces; ``transition_thermal_rate`` for the physics-derived ones.
@@ -346,7 +347,7 @@ def _dataset(mech: MechanismsResult, thermal: BoomThermal, t_tr, tr, trt, orr, c
         data["transition_rate"] = (("transition_time", "axis"), tr.rate,
                                    {"units": "rad/s", "long_name": "c.g. rates, quarter-sine tip forces"})
         data["transition_thermal_rate"] = (("transition_time", "axis"), trt.rate,
-                                           {"units": "rad/s", "long_name": "c.g. rates, physics-derived tip forces"})
+                                           {"units": "rad/s", "long_name": "c.g. rates, physics-derived boom end moments"})
         data["orbit_rate"] = (("time", "axis"), orr.rate,
                               {"units": "rad/s", "long_name": "open-loop c.g. rates under the orbit loads"})
     return xr.Dataset(data, coords=coords, attrs={"thermal_source": thermal.source})

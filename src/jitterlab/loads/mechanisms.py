@@ -15,8 +15,9 @@ Kinematics (paper, "Description of Original Solar-Array Mechanisms"; one wing):
   curvature changes with the gradient) is the drive x_d = (ΔL_inboard − ΔL_outboard)/2 of a
   slider (mass, tension spring, rail friction). Its spring force pushes the two tips in opposite
   directions along the booms (an in-plane couple). The 1993 bedsprings have no sliding parts.
-- Thermal bending of each boom (`jitterlab.loads.thermoelastic`) gives its quasi-static
-  equivalent tip force 3 EI δ / L³, and a tension change ΔT_b gives ΔT_b·e/L out of plane at the
+- Thermal bending of each boom (`jitterlab.loads.thermoelastic`) gives the quasi-static
+  consistent loads of its curvature, end moments ±EI κ at its tip and root
+  (`thermal_load_columns`), and a tension change ΔT_b gives ΔT_b·e/L out of plane at the
   tips (e the offset of boom and blanket base, paper Fig. 2).
 
 The drum and the compensators are simulated separately (their coupling through the blanket is
@@ -49,8 +50,8 @@ from jitterlab.loads.config import BOOMS, LoadsConfig, boom_names
 from jitterlab.loads.friction import FrictionParams, simulate_stick_slip
 from jitterlab.loads.thermoelastic import (
     cosine_section,
-    equivalent_tip_force,
     thermal_bending,
+    thermal_load_columns,
     tip_deflection,
 )
 
@@ -333,8 +334,8 @@ class MechanismsResult:
     load_dofs : tuple of str (k,)
         Names of the loaded DOFs (structure-stage point names + ``:V1`` .. ``:rot_V3``).
     loads : ndarray (nt, k) [N or N·m]
-        Total internal loads: thermal equivalent tip forces + tension changes + compensator
-        couples + drum friction torque.
+        Total internal loads: the booms' thermal end moments (consistent curvature loads) +
+        tension changes + compensator couples + drum friction torque.
     slip_events : list of dict
         ``{"mechanism", "t_s", "duration_s", "size", "size_unit", "load_step"}`` sorted by time.
     mechanism_histories : dict
@@ -466,21 +467,14 @@ def simulate_mechanisms(geom, thermals, cfgs) -> MechanismsResult:
             dissipated[name] = float(res.dissipated)
             return res, x, force, fric
 
-        # thermal equivalent tip forces (quasi-static), body frame, with the FE beam's EI
-        kap_o, _ = thermal.at(t_out)
-        defl = tip_deflection(kap_o, L)                      # (nb, nt, 2)
-        defls.append(defl)
-        F_s = equivalent_tip_force(section_EI(cfg, thermal.EI), defl, L)      # (nb, nt, 2)
+        # thermal bending of the booms (quasi-static): the consistent loads of their curvature
+        th_names, th_loads = thermal_load_columns(thermal, cfg, t_out)
+        for name, col in zip(th_names, th_loads.T):
+            book.add_dof(name, col)
+        defls.append(tip_deflection(thermal.at(t_out)[0], L))   # (nb, nt, 2)
         ell, width, n = wing_frame(cfg)
         u = {}
         for bl in cfg.blankets:
-            a = blanket_direction(cfg, bl)
-            p_hat = np.cross(n, a)
-            for bm in BOOMS:
-                i = idx[f"{w}/{bl}/{bm}"]
-                pt = f"{w}/{bl}/boom-{bm}-tip"
-                book.add(pt, n, F_s[i, :, 0])
-                book.add(pt, p_hat, F_s[i, :, 1])
             u[bl] = 0.5 * (dL[f"{w}/{bl}/inboard"] + dL[f"{w}/{bl}/outboard"]) - dL_blanket
         nb = len(cfg.blankets)
         # ---- drum

@@ -18,11 +18,16 @@ tip slope −κ L along each axis.
 
 Loads for the structural model, both ways:
 
+- thermal curvature on beam elements (what the chain applies): an Euler-Bernoulli element with
+  curvature κ_e carries the consistent nodal load (0, +EI κ_e, 0, −EI κ_e) on (w₁, θ₁, w₂, θ₂),
+  which an FE model solves exactly (Hermite shape functions reproduce a uniform curvature). For
+  a boom of uniform κ the interior nodes cancel and only the end moments remain: −EI κ at the
+  tip and +EI κ at the root (reacted on the drum/spar), a self-equilibrated pair;
 - the paper's equivalent tip force F = 3 EI δ / L³ (the cantilever tip force that gives the same
-  tip deflection δ), with its root reaction so that the pair is self-equilibrated;
-- thermal curvature on beam elements: an Euler-Bernoulli element with curvature κ_e carries the
-  consistent nodal load (0, +EI κ_e, 0, −EI κ_e) on (w₁, θ₁, w₂, θ₂), which an FE model solves
-  exactly (Hermite shape functions reproduce a uniform curvature).
+  tip deflection δ), kept as the paper's comparison case (its Fig. 21 quarter-sine transition).
+  On a cantilever it gives the same tip deflection but the tip slope −(3/4) κ L instead of
+  −κ L, a curvature growing linearly from 0 at the tip to (3/2) κ at the root, and it needs a
+  root force and moment to be in equilibrium.
 
 Offers
 ------
@@ -32,6 +37,8 @@ thermal_bending(...)        N_T, M_T, κ, ε₀ from node temperatures (any lead
 tip_deflection(kappa, L)    δ = −κ L²/2 [m];  tip_slope(kappa, L) = −κ L [rad]
 equivalent_tip_force(...)   F = 3 EI δ / L³ [N]
 element_thermal_loads(...)  consistent nodal loads of thermal curvature on beam elements
+thermal_load_columns(...)   one wing's boom thermal loads on the structure's named DOFs
+                            (consistent end moments, or the paper's tip forces)
 cosine_section(...)         a closed thin tube of n nodes with T = T₀ + T₁ cos φ (for checks)
 
 References
@@ -62,7 +69,12 @@ __all__ = [
     "element_thermal_loads",
     "cosine_section",
     "ThermalBending",
+    "thermal_load_columns",
+    "THERMAL_LOAD_FORMS",
 ]
+
+#: Forms of the booms' thermal loads on the structure (see `thermal_load_columns`).
+THERMAL_LOAD_FORMS = ("consistent", "tip_force")
 
 
 def _arc_integrals(phi, arc):
@@ -325,3 +337,78 @@ def cosine_section(n_nodes: int, radius: float, thickness: float, mean_temperatu
     phi = np.arange(n_nodes) * w
     return (phi, np.full(n_nodes, w), np.full(n_nodes, float(radius)), np.full(n_nodes, float(thickness)),
             mean_temperature + first_harmonic * np.cos(phi))
+
+
+def thermal_load_columns(thermal, cfg, t, *, form: str = "consistent", relative_to: float | None = None):
+    """Load columns of one wing's booms' thermal bending on the structure's named DOFs.
+
+    Each boom's curvature κ = (κ_s, κ_p) (uniform along it) at times `t` becomes, in body axes:
+
+    - ``form="consistent"``: the consistent element loads of `element_thermal_loads`, which for a
+      uniform curvature are the end moments M = EI κ: −M at the tip
+      (``W/B/boom-X-tip:rot_V*``) and +M at the root (``W/B/boom-X-root:rot_V*``, reacted on the
+      drum). The moment about â × ŝ bends the boom in the (â, ŝ) plane (â from root to tip);
+      the pair is self-equilibrated (zero net force and moment).
+    - ``form="tip_force"``: the paper's equivalent tip force F = 3 EI δ / L³ along ŝ and p̂
+      (``W/B/boom-X-tip:V*``), without a root reaction (the paper's Eq. 3).
+
+    The section axes are ŝ = the wing normal n (toward the Sun) and p̂ = ŝ × ℓ (ℓ the wing's
+    length axis, the thermal network's boom axis), fixed in the body for both blankets.
+
+    Parameters
+    ----------
+    thermal : jitterlab.loads.mechanisms.BoomThermal
+        The wing's booms (``thermal.at(t)`` gives their curvature).
+    cfg : jitterlab.loads.config.LoadsConfig
+        The wing's loads problem (its frame, boom length and the FE beam's EI).
+    t : array_like (nt,) [s]
+    form : {"consistent", "tip_force"}
+    relative_to : float [s], optional
+        Subtract the curvature at this time (loads relative to that state).
+
+    Returns
+    -------
+    names : tuple of str
+        Sorted load DOF names (only columns that are not identically zero).
+    loads : ndarray (nt, k) [N·m or N]
+    """
+    from jitterlab.loads.config import BOOMS
+    from jitterlab.loads.mechanisms import blanket_direction, section_EI, wing_frame
+
+    if form not in THERMAL_LOAD_FORMS:
+        raise InputError(f"thermal load form: expected one of {', '.join(THERMAL_LOAD_FORMS)}, got {form!r}")
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    kap, _ = thermal.at(t)                                   # (nb, nt, 2)
+    if relative_to is not None:
+        kap = kap - thermal.at(np.array([float(relative_to)]))[0]
+    EI = section_EI(cfg, thermal.EI)
+    L = cfg.boom_length
+    ell, _, n = wing_frame(cfg)
+    p_hat = np.cross(n, ell)
+    idx = {b: i for i, b in enumerate(thermal.booms)}
+    cols: dict[str, np.ndarray] = {}
+
+    def put(point, kind, vec):                               # vec (nt, 3) in body axes
+        for j, ax in enumerate(("V1", "V2", "V3")):
+            if np.any(vec[:, j] != 0.0):
+                name = f"{point}:{kind}{ax}"
+                cols[name] = cols.get(name, 0.0) + vec[:, j]
+
+    for bl in cfg.blankets:
+        a = blanket_direction(cfg, bl)
+        for bm in BOOMS:
+            k = kap[idx[f"{cfg.wing}/{bl}/{bm}"]]            # (nt, 2)
+            base = f"{cfg.wing}/{bl}/boom-{bm}"
+            if form == "consistent":
+                M = k @ EI.T                                 # (M_s, M_p) = EI κ
+                # one element of uniform κ: (root, tip) = (+EI κ, −EI κ) per bending plane
+                ms = element_thermal_loads(1.0, M[:, :1])
+                mp = element_thermal_loads(1.0, M[:, 1:])
+                ax_s, ax_p = np.cross(a, n), np.cross(a, p_hat)
+                for end, e in (("root", 0), ("tip", 1)):
+                    put(f"{base}-{end}", "rot_", ms[:, e:e + 1] * ax_s + mp[:, e:e + 1] * ax_p)
+            else:
+                F = equivalent_tip_force(EI, tip_deflection(k, L), L)   # (nt, 2)
+                put(f"{base}-tip", "", F[:, :1] * n + F[:, 1:] * p_hat)
+    names = tuple(sorted(cols))
+    return names, (np.column_stack([cols[c] for c in names]) if names else np.zeros((t.size, 0)))

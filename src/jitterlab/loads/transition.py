@@ -6,8 +6,10 @@ the modal equations are integrated exactly for piecewise-linear forces by the st
 first-order-hold recursion (`jitterlab.structure.transient.modal_foh_response`); the c.g. rates
 are Φ_cg,rot q̇ (Eq. 11).
 
-Thermal and mechanism loads are internal to the vehicle: the boom tip force has its reaction at
-the boom root. The reaction does no work on a rigid-body motion, so applying the loads
+Thermal and mechanism loads are internal to the vehicle. The booms' thermal curvature is applied
+as its consistent loads, end moments at the tip and (reacted) at the root of each boom, which
+are self-equilibrated by construction. The paper's quarter-sine tip forces have their reaction
+at the boom root; it does no work on a rigid-body motion, so applying the loads
 "self-equilibrated" is done by zeroing their generalised force on the rigid-body modes (the
 flexible work of the root reaction, at the stiff drum, is neglected). With
 ``self_equilibrated=False`` the tip forces act alone, as written in the paper's Eq. (3), and
@@ -16,7 +18,7 @@ the vehicle also drifts.
 Offers
 ------
 quarter_sine_loads(...)       the paper's quarter-sine tip forces over 60 s (Fig. 21)
-thermal_transition_loads(...) the physics-derived tip forces around sun entry
+thermal_transition_loads(...) the physics-derived boom end moments around sun entry
 TransitionResult              c.g. rates and their peaks, dominant frequencies, beat period
 transition_response(...)      loads on a ModalModel -> TransitionResult
 dominant_frequency(t, x)      the spectral peak of a record [Hz]
@@ -42,7 +44,8 @@ from jitterlab.errors import InputError
 from jitterlab.loads.config import BOOMS, LoadsConfig
 from jitterlab.loads.mechanisms import (BoomThermal, blanket_direction, boom_case, quarter_sine, section_EI,
                                         wing_frame)
-from jitterlab.loads.thermoelastic import cosine_section, equivalent_tip_force, section_properties, tip_deflection
+from jitterlab.loads.thermoelastic import (cosine_section, equivalent_tip_force, section_properties,
+                                          thermal_load_columns, tip_deflection)
 
 __all__ = [
     "quarter_sine_loads",
@@ -130,22 +133,20 @@ def quarter_sine_loads(t, cfg: LoadsConfig, EI: float | None = None):
     return _tip_load_columns(forces, cfg)
 
 
-def thermal_transition_loads(t, thermal: BoomThermal, t_entry: float, cfg: LoadsConfig):
-    """Physics-derived transition loads: the equivalent tip forces of the booms' thermal
-    curvature (from node temperatures) at times `t_entry + t`, relative to their value at t = 0.
+def thermal_transition_loads(t, thermal: BoomThermal, t_entry: float, cfg: LoadsConfig, *,
+                             form: str = "consistent"):
+    """Physics-derived transition loads: the booms' thermal curvature (from node temperatures)
+    at times `t_entry + t`, relative to its value at ``t_entry + t[0]``, as the consistent end
+    moments ±EI κ at each boom's tip and root (`thermoelastic.thermal_load_columns`; with
+    ``form="tip_force"`` the paper's equivalent tip forces instead, for comparison).
 
     Returns
     -------
     names : tuple of str
-    loads : ndarray (nt, k) [N]
+    loads : ndarray (nt, k) [N·m, or N for the tip forces]
     """
     t = np.asarray(t, dtype=float)
-    kap, _ = thermal.at(t_entry + t)
-    kap0, _ = thermal.at(np.array([t_entry + t[0]]))
-    F = equivalent_tip_force(section_EI(cfg, thermal.EI), tip_deflection(kap - kap0, cfg.boom_length),
-                             cfg.boom_length)
-    forces = {b: F[i] for i, b in enumerate(thermal.booms)}
-    return _tip_load_columns(forces, cfg)
+    return thermal_load_columns(thermal, cfg, t_entry + t, form=form, relative_to=t_entry + t[0])
 
 
 def dominant_frequency(t, x, f_min: float = 0.02) -> float:

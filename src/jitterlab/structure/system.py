@@ -15,8 +15,11 @@ free-free problem and packs the result into a `jitterlab.modal.ModalModel` with:
 
   ``W/B/boom-inboard-tip:V1|V2|V3``, ``W/B/boom-outboard-tip:V1|V2|V3`` (BI-STEM boom tips),
   ``W/B/spreader-bar-mid:V1|V2|V3`` (spreader-bar centre: compensator stick-slip forces act
-  here, in-plane along the blanket length axis), for W in {+V2, -V2}, B in {fwd, aft}; and
-  ``W/drum:rot_V2`` (moment about the drum axis, drum stick-slip torque).
+  here, in-plane along the blanket length axis), for W in {+V2, -V2}, B in {fwd, aft};
+  ``W/B/boom-inboard-tip:rot_V1|rot_V2|rot_V3``, ``W/B/boom-outboard-tip:rot_V*`` and
+  ``W/B/boom-inboard-root:rot_V*``, ``W/B/boom-outboard-root:rot_V*`` (moments [N·m] at the
+  booms' two ends: the consistent loads of their thermal curvature, the root ones reacted on
+  the drum/spar); and ``W/drum:rot_V2`` (moment about the drum axis, drum stick-slip torque).
 
 Offers
 ------
@@ -57,7 +60,10 @@ def load_dof_names(side: str, blanket: str | None = None) -> list[str]:
     """
     if blanket is None:
         return [f"{side}/drum:rot_V2"]
-    return [f"{side}/{blanket}/{p}:{a}" for p in _POINT_KINDS for a in _AXES]
+    forces = [f"{side}/{blanket}/{p}:{a}" for p in _POINT_KINDS for a in _AXES]
+    moments = [f"{side}/{blanket}/boom-{e}-{end}:rot_{a}" for e in ("inboard", "outboard")
+               for end in ("root", "tip") for a in _AXES]
+    return forces + moments
 
 
 def load_dof_groups(model: ModalModel) -> dict:
@@ -276,8 +282,13 @@ def build_coupled_system(scenario, settings=None) -> CoupledArraySystem:
                         rows.append(_point_rows(w, cb, p, (comp,)) @ T2)
                         names.append(f"{p}:rot_{ax}")
                 continue
-            rows.append(_point_rows(w, cb, p, ("ux", "uy", "uz")) @ T2)
-            names += [f"{p}:{a}" for a in _AXES]
+            if not p.endswith("-root"):
+                rows.append(_point_rows(w, cb, p, ("ux", "uy", "uz")) @ T2)
+                names += [f"{p}:{a}" for a in _AXES]
+            if "/boom-" in p and p.endswith(("-tip", "-root")):
+                # boom end moments (the consistent loads of the booms' thermal curvature)
+                rows.append(_point_rows(w, cb, p, ("rx", "ry", "rz")) @ T2)
+                names += [f"{p}:rot_{a}" for a in _AXES]
     phi_loads = np.vstack(rows) @ Phi[:, keep] if rows else np.zeros((0, len(keep)))
     labels, shares = _labels({"wings": wings, "system": system}, freqs, Phi, keep)
     zeta = np.zeros(len(keep))

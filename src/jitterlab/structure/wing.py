@@ -23,7 +23,9 @@ Geometry (body axes V1, V2, V3) from the wing's `jitterlab.spacecraft.AppendageF
 
 Named points (node names) for loads and outputs, per wing ``W`` (its appendage name, e.g.
 "+V2") and blanket ``B`` (its blanket names, e.g. "fwd", "aft"): ``W/attach``, ``W/drum`` (drum centre), ``W/B/boom-inboard-tip``,
-``W/B/boom-outboard-tip``, ``W/B/spreader-bar-mid``.
+``W/B/boom-outboard-tip``, ``W/B/spreader-bar-mid``, and the booms' first nodes
+``W/B/boom-inboard-root``, ``W/B/boom-outboard-root`` (rigidly linked to the drum: the end
+moments of the booms' thermal curvature react there).
 
 Offers
 ------
@@ -201,12 +203,13 @@ def build_wing(wing, frame, settings=None, mat=None, name: str | None = None) ->
         # booms, offset toward -n, rigidly linked to the drum and spreader-bar edge nodes
         for edge, kst in (("inboard", k_in), ("outboard", k_out)):
             y = stations[kst]
-            names = [f"{q}/boom-{edge}/{i}" for i in range(ne)] + [f"{q}/boom-{edge}-tip"]
+            names = ([f"{q}/boom-{edge}-root"] + [f"{q}/boom-{edge}/{i}" for i in range(1, ne)]
+                     + [f"{q}/boom-{edge}-tip"])
             nodes = fe.add_nodes(names, [D0 + w * y + dirn * L * i / ne - n * wing.boom_offset for i in range(ne + 1)])
             fe.add_beams(nodes[:-1], nodes[1:], boom_sec, orientation=n, axial_force=-T / 2.0, mass=cfg.mass_matrix)
             fe.add_rigid_link(drum[kst], nodes[0])
             fe.add_rigid_link(tip[kst], nodes[-1])
-            points.append(f"{q}/boom-{edge}-tip")
+            points += [f"{q}/boom-{edge}-root", f"{q}/boom-{edge}-tip"]
         points.append(f"{q}/spreader-bar-mid")
     model = fe.build(corotational_node=f"{p}/attach")
     rb = model.rigid_body_modes(A)
