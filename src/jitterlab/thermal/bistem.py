@@ -23,6 +23,16 @@ the inner seam form one enclosure (crossed-strings view factors, gray exchange).
 the boom's outer faces and the shield's inner (aluminium) face form an annular enclosure and the
 shield's Teflon face takes the external fluxes.
 
+The shield is finite: as long as the boom, open to space at none, one or both ends. The
+cross-section is then the length average of the annular cavity: its 2-D view factors are scaled
+so that the boom and the shield see space through the ends with the length-averaged view
+factors of the cavity (`shield_end_view_factors`, Monte Carlo from the end annulus), the ends
+being a black surface at the space node. A bellows' folds (V-grooves) raise the apparent
+emittance and absorptance of both faces and add film per metre. Not modelled: sunlight and
+Earth fluxes entering through the open ends (none reaches the ends' annulus for a Sun normal to
+the boom, as in the built-in attitudes) and the shield's axial conduction, which only matters
+within a fin length √(k t / (4 Σε σ T³)) ≈ 3 mm of an end for a 0.13 mm FEP film at 220 K.
+
 Offers
 ------
 BoomModel                 network + node metadata + loads for one case
@@ -31,6 +41,7 @@ BoomLoads                 heat loads (direct solar × visible fraction, tabulate
 visible_fraction(geom, t, mode)   solar-disk visible fraction, "disk" or "linear" penumbra ramp
 arc_cosine_integral(a, b) ∫ max(cos φ, 0) dφ over [a, b] (exact)
 thin_tube(...)            the closed thin tube of verification.md (for tests and benchmarks)
+shield_end_view_factors(shield, r_boom, boom_length)   length-averaged views through the shield's ends
 """
 
 from __future__ import annotations
@@ -41,14 +52,14 @@ import math
 import numpy as np
 
 from jitterlab.errors import InputError
-from jitterlab.thermal.config import ThermalConfig
+from jitterlab.thermal.config import SurfaceConfig, ThermalConfig
 from jitterlab.thermal.materials import (constant_material, ss304, ss304_conductivity, ss304_specific_heat,
                                          tabulate)
 from jitterlab.thermal.network import ThermalNetwork, build_network
-from jitterlab.thermal.viewfactors import arc_view_factors, gray_exchange
+from jitterlab.thermal.viewfactors import annulus_end_view_factors, arc_view_factors, gray_exchange
 
 __all__ = ["BoomModel", "BoomLoads", "build_boom", "visible_fraction", "arc_cosine_integral",
-           "thin_tube", "CASES"]
+           "thin_tube", "shield_end_view_factors", "CASES"]
 
 CASES = ("seams_away", "seams_toward")
 
@@ -172,6 +183,9 @@ class BoomModel:
     loads : BoomLoads
     boom : ndarray of bool (k,)
         True for sleeve nodes (the gradient is taken over these).
+    shield_openings : dict or None
+        With a shield: `shield_end_view_factors` (the boom's and the shield's view of space
+        through the open ends, averaged over the length).
     """
 
     case: str
@@ -184,6 +198,7 @@ class BoomModel:
     index_from_seam: np.ndarray
     loads: BoomLoads
     boom: np.ndarray
+    shield_openings: dict | None = None
 
     @property
     def n_nodes(self) -> int:
@@ -251,7 +266,21 @@ def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: 
     """
     if case not in CASES:
         raise InputError(f"thermal case: expected one of {', '.join(CASES)}, got {case!r}")
-    surf = cfg.surfaces
+    surf = dict(cfg.surfaces)
+    sh = cfg.shield
+    fold = 1.0
+    sh_out, sh_in = sh.outside, sh.inside
+    if sh.enabled and sh.convolution_half_angle < math.pi / 2:
+        # bellows folds: V-grooves of half-angle θ; each face's apparent emittance and
+        # absorptance from the uniform-radiosity cavity, x_a = x / (x + (1 − x) sin θ), and
+        # 1/sin θ of film per metre of shield
+        sin_t = math.sin(sh.convolution_half_angle)
+        fold = 1.0 / sin_t
+        for key, name in (("shield:outside", sh.outside), ("shield:inside", sh.inside)):
+            base = surf[name]
+            surf[key] = SurfaceConfig(absorptance=_groove(base.absorptance, sin_t),
+                                      emittance=_groove(base.emittance, sin_t))
+        sh_out, sh_in = "shield:outside", "shield:inside"
     N = cfg.nodes_per_sleeve
     R = 0.5 * cfg.diameter
     to, ti = cfg.outer.thickness, cfg.inner.thickness
@@ -276,7 +305,6 @@ def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: 
             thick.append(sc.thickness)
             idx_seam.append(k)
             starts.append(start)
-    sh = cfg.shield
     if sh.enabled:
         Rs = 0.5 * sh.diameter
         ws = 2 * math.pi / sh.nodes
@@ -309,7 +337,8 @@ def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: 
         materials.append(constant_material("shield", sh.conductivity, sh.specific_heat, sh.density))
         mat[:nb][sleeve_a == "shield"] = 1
     dens = np.where(sleeve_a == "shield", sh.density, cfg.density)
-    mass = np.concatenate([dens * thick_a * rad_a * arc_a, [0.0]])
+    film = np.where(sleeve_a == "shield", fold, 1.0)        # bellows: more film per metre
+    mass = np.concatenate([dens * thick_a * rad_a * arc_a * film, [0.0]])
 
     conductors = []
     # circumferential conduction: G = k t / (r Δs), per metre of boom
@@ -321,7 +350,7 @@ def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: 
         pairs = list(zip(ids[:-1], ids[1:])) + ([(ids[-1], ids[0])] if closed else [])
         for i, j in pairs:
             length = rad_a[i] * 0.5 * (arc_a[i] + arc_a[j])
-            conductors.append((int(i), int(j), thick_a[i] / length, int(mat[i])))
+            conductors.append((int(i), int(j), thick_a[i] * film[i] / length, int(mat[i])))
 
     # inter-sleeve interface: contact proportional to pressure, and the linearised radiation
     # between the facing faces (parallel plates across the micro-gap, ε* = 1/(1/ε₁ + 1/ε₂ − 1)):
@@ -365,6 +394,7 @@ def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: 
             lo, hi = _overlap_bounds(gap_o[0], gap_o[1], starts_a[j], starts_a[j] + arc_a[j])
             ext.append((int(j), lo, hi, r_contact, cfg.inner.outside))
     radiators = []
+    shield_openings = None
     a_hat, s_perp, s_side, s_norm = _cross_section_frame(geom, cfg.boom_axis)
 
     def normal(ph):
@@ -373,12 +403,13 @@ def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: 
     if sh.enabled:
         # the shield takes the environment; the boom's outer faces see the shield's inner face
         sh_ids = np.flatnonzero(sleeve_a == "shield")
-        env = [(int(i), starts_a[i], starts_a[i] + arc_a[i], 0.5 * sh.diameter, sh.outside) for i in sh_ids]
+        env = [(int(i), starts_a[i], starts_a[i] + arc_a[i], 0.5 * sh.diameter, sh_out) for i in sh_ids]
         boom_faces = [(int(i), starts_a[i], starts_a[i] + arc_a[i], r_out_face, cfg.outer.outside) for i in out_ids]
         boom_faces += [(n_, lo, hi, r_out_face, s_) for (n_, lo, hi, _, s_) in ext]
-        encl = [(int(i), starts_a[i], starts_a[i] + arc_a[i], 0.5 * sh.diameter, sh.inside) for i in sh_ids]
+        encl = [(int(i), starts_a[i], starts_a[i] + arc_a[i], 0.5 * sh.diameter, sh_in) for i in sh_ids]
         encl += boom_faces
-        radiators += _enclosure(encl, surf, r_inner=r_out_face)
+        shield_openings = shield_end_view_factors(sh, r_out_face, cfg.boom_length)
+        radiators += _enclosure(encl, surf, r_inner=r_out_face, opening=shield_openings, opening_node=space)
     else:
         env = ext
     for node, lo, hi, r, s in env:
@@ -415,7 +446,7 @@ def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: 
                         boundary={"space": cfg.space_temperature}, conductors=conductors, radiators=radiators)
     return BoomModel(case=case, network=net, sleeve=sleeve_a, phi=np.array(phi), arc=arc_a, radius=rad_a,
                      thickness=thick_a, index_from_seam=np.array(idx_seam), loads=loads,
-                     boom=sleeve_a != "shield")
+                     boom=sleeve_a != "shield", shield_openings=shield_openings)
 
 
 def _overlap_bounds(a0, a1, b0, b1):
@@ -441,14 +472,78 @@ def _periodic_interp(values, theta):
     return float(values[k] * (1 - u) + values[(k + 1) % m] * u)
 
 
-def _enclosure(surfaces, surf_props, r_inner):
-    """Radiators (node_i, node_j, GR) of a closed 2-D enclosure of arcs."""
+def _groove(x, sin_t):
+    """Apparent emittance (or absorptance) of a diffuse gray V-groove of half-angle θ with
+    uniform radiosity: x / (x + (1 − x) sin θ) (Modest §6, isothermal cavities)."""
+    return x / (x + (1.0 - x) * sin_t)
+
+
+def shield_end_view_factors(shield, r_boom: float, boom_length: float) -> dict:
+    """View factors to space through the open ends of a shield, averaged over its length.
+
+    The annular cavity between the boom (radius `r_boom`) and the shield (``diameter/2``) is as
+    long as the boom. A closed end is a mirror, so a shield open at one end is the half of a
+    cavity twice as long open at both (image method). With F_e→1 and F_e→2 the view factors of
+    an open end to the boom and to the shield (`annulus_end_view_factors`), reciprocity gives
+
+        f_boom = 2 A_e F_e→1 / A_1,   f_shield = 2 A_e F_e→2 / A_2
+
+    (A_e = π(R_s² − R_b²) one end, A_1, A_2 the walls of the cavity, both ends open), times
+    ``end_open_fraction``.
+
+    Returns
+    -------
+    dict
+        ``f_boom``, ``f_shield`` (fractions of their views that leave through the ends),
+        ``area_per_length`` [m²/m] (open area per metre of boom), ``ends``.
+    """
+    if shield.ends == "closed":
+        return {"f_boom": 0.0, "f_shield": 0.0, "area_per_length": 0.0, "ends": "closed"}
+    Rs = 0.5 * shield.diameter
+    n_open = 2 if shield.ends == "both" else 1
+    l_cav = boom_length * (2 // n_open)
+    v = annulus_end_view_factors(r_boom, Rs, l_cav)
+    Ae = math.pi * (Rs * Rs - r_boom * r_boom)
+    frac = shield.end_open_fraction
+    return {"f_boom": frac * 2.0 * Ae * v["inner"] / (2.0 * math.pi * r_boom * l_cav),
+            "f_shield": frac * 2.0 * Ae * v["outer"] / (2.0 * math.pi * Rs * l_cav),
+            "area_per_length": frac * n_open * Ae / boom_length, "ends": shield.ends}
+
+
+def _enclosure(surfaces, surf_props, r_inner, opening=None, opening_node=None):
+    """Radiators (node_i, node_j, GR) of a 2-D enclosure of arcs, closed, or (`opening`) open
+    to space through the ends of a finite annular cavity.
+
+    The crossed-strings matrix F of the cross-section is made three-dimensional with the
+    length-averaged views through the ends: the boom (convex arcs) sees the ends with f_boom and
+    the shield with 1 − f_boom; the shield sees the boom with (R_b/R_s)(1 − f_boom) (reciprocity),
+    the ends with f_shield and itself with the rest. Each block of F is scaled by one factor
+    (so F stays reciprocal), the angular distribution inside a block is the 2-D one, and the
+    ends are a black surface at the space node.
+    """
     arcs = [(r, lo, hi) for (_, lo, hi, r, _) in surfaces]
     F = arc_view_factors(arcs, r_inner=r_inner)
     area = np.array([r * (hi - lo) for (_, lo, hi, r, _) in surfaces])
     eps = np.array([surf_props[s].emittance for (*_, s) in surfaces])
-    GR = gray_exchange(F, area, eps)
     nodes = [s[0] for s in surfaces]
+    if opening is not None and (opening["f_boom"] > 0 or opening["f_shield"] > 0):
+        radii = np.array([a[0] for a in arcs])
+        convex = radii <= r_inner * (1 + 1e-12)
+        rr = r_inner / float(radii[~convex].max())
+        fb, fs = opening["f_boom"], opening["f_shield"]
+        c_ss = max(0.0, 1.0 - rr * (1.0 - fb) - fs) / (1.0 - rr)
+        F = F.copy()
+        F[np.ix_(convex, ~convex)] *= 1.0 - fb
+        F[np.ix_(~convex, convex)] *= 1.0 - fb
+        F[np.ix_(~convex, ~convex)] *= c_ss
+        col = np.where(convex, fb, fs)
+        A_o = opening["area_per_length"]
+        row = area * col / A_o
+        F = np.block([[F, col[:, None]], [row[None, :], np.array([[max(0.0, 1.0 - row.sum())]])]])
+        area = np.append(area, A_o)
+        eps = np.append(eps, 1.0)
+        nodes.append(opening_node)
+    GR = gray_exchange(F, area, eps)
     acc: dict = {}
     for a in range(len(nodes)):
         for b in range(a + 1, len(nodes)):

@@ -11,7 +11,8 @@ Tables
 [thermal.inner]         inner sleeve: the same
 [thermal.surfaces.NAME] absorptance, emittance (add any name; referenced by the sleeves/shield)
 [thermal.contact]       mean_conductance, mean_pressure, pressure_profile, radiation
-[thermal.shield]        the 1993 bellows shield: enabled, diameter, thickness, nodes, surfaces, material
+[thermal.shield]        the 1993 bellows shield: enabled, diameter, thickness, nodes, surfaces, material,
+                        open ends, bellows folds
 [thermal.solver]        Crank-Nicolson tolerances and step caps, periodic convergence, output grid
 """
 
@@ -24,7 +25,7 @@ import types
 from jitterlab.config import param
 from jitterlab.errors import InputError
 
-__all__ = ["SurfaceConfig", "SleeveConfig", "ContactConfig", "ShieldConfig", "SolverConfig",
+__all__ = ["SurfaceConfig", "SleeveConfig", "ContactConfig", "ShieldConfig", "SolverConfig", "SHIELD_ENDS",
            "ThermalConfig", "ThermalSettings", "thermal_problem", "DEFAULT_SURFACES", "default_pressure_profile"]
 
 PSI = 6894.757293168
@@ -113,9 +114,20 @@ class ContactConfig:
             raise InputError("pressure_profile: expected at least one value")
 
 
+SHIELD_ENDS = ("closed", "root", "tip", "both")
+
+
 @dataclasses.dataclass(frozen=True)
 class ShieldConfig:
-    """The 1993 thermal shield: a bellows around the boom (paper, Figs. 26-27)."""
+    """The 1993 thermal shield: a bellows around the boom (paper, Figs. 26-27).
+
+    The shield is a cylinder (`diameter`) as long as the boom (it deploys and retracts with it),
+    of a film (`thickness`, its own material and optics) folded into a bellows whose folds have
+    the half-angle `convolution_half_angle` (90 deg: a smooth cylinder). Its ends are closed or
+    open to space (`ends`, `end_open_fraction`). The boom sees the shield's inner face and,
+    through the open ends, space, with the view factors of the finite annular cavity
+    (`jitterlab.thermal.viewfactors.annulus_end_view_factors`); see `jitterlab.thermal.bistem`.
+    """
 
     enabled: bool = param(False, doc="model the shield (hst-1993)")
     diameter: float = param(50e-3, unit="m", gt=0.0, estimate=True,
@@ -133,6 +145,18 @@ class ShieldConfig:
     conductivity: float = param(0.2, unit="W/(m*K)", gt=0.0, estimate=True,
                                 doc="film conductivity (circumferential conduction of the bellows)",
                                 source="EST: FEP Teflon handbook value; the aluminium layer is too thin to matter")
+    ends: str = param("closed", choices=SHIELD_ENDS,
+                      doc="which ends of the shield are open to space: 'closed' (none: the ideal shield), "
+                          "'root' (at the drum), 'tip' (at the spreader bar) or 'both'; a closed end acts as "
+                          "a mirror (the enclosure is then as long again)")
+    end_open_fraction: float = param(1.0, gt=0.0, le=1.0,
+                                     doc="open fraction of the annular gap between boom and shield at an open end "
+                                         "(the rest is blocked by the end fitting, taken as a mirror)")
+    convolution_half_angle: float = param(math.pi / 2, unit="rad", gt=0.0, le=math.pi / 2,
+                                          doc="half-angle of the bellows folds (90 deg: a smooth cylinder); the "
+                                              "folds are V-grooves that raise the apparent emittance and absorptance "
+                                              "of both faces (ε_a = ε / (ε + (1 − ε) sin θ)) and add film "
+                                              "(1 / sin θ per metre: heat capacity and circumferential conduction)")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -220,6 +244,8 @@ class ThermalConfig(ThermalSettings):
     specific_heat: float = param(477.0, unit="J/(kg*K)", gt=0.0,
                                  doc="strip specific heat (material_law 'constant')")
     boom_axis: tuple[float, ...] = param((1.0, 0.0, 0.0), doc="boom axis in the body frame (V1 for HST)")
+    boom_length: float = param(5.9, unit="m", gt=0.0, le=1000.0,
+                               doc="boom length (the shield's length: its end view factors)")
 
     def __post_init__(self):
         merged = dict(DEFAULT_SURFACES)
@@ -268,5 +294,5 @@ def thermal_problem(scenario, appendage: str) -> ThermalConfig:
                          diameter=boom.diameter, outer=boom.outer, inner=boom.inner, surfaces=dict(surfaces(sc)),
                          contact=boom.contact, shield=boom.shield, density=mat.density,
                          material_law=mat.thermal_law or "constant", conductivity=mat.conductivity,
-                         specific_heat=mat.specific_heat,
+                         specific_heat=mat.specific_heat, boom_length=boom.length,
                          boom_axis=tuple(float(x) for x in np.asarray(frame.length_axis)))

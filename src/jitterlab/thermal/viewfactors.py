@@ -11,6 +11,8 @@ tube_arc_view_factor(delta, w)        closed form F_ij for equal arcs inside a c
 geodesic_length(r1, a1, r2, a2, rb)   shortest path between two points outside a disk
 arc_view_factors(arcs, r_inner)       crossed-strings matrix for arcs on two concentric circles
 gray_exchange(F, area, emittance)     radiative conductors GR_ij = ε_i A_i 𝔅_ij (Gebhart)
+annulus_end_view_factors(r1, r2, l)   3-D: from one end of a coaxial annular cavity to its walls
+                                      and other end (quasi-Monte Carlo ray trace)
 
 Conventions
 -----------
@@ -32,7 +34,8 @@ import numpy as np
 
 from jitterlab.errors import InputError
 
-__all__ = ["tube_arc_view_factor", "geodesic_length", "arc_view_factors", "gray_exchange"]
+__all__ = ["tube_arc_view_factor", "geodesic_length", "arc_view_factors", "gray_exchange",
+           "annulus_end_view_factors"]
 
 
 def tube_arc_view_factor(delta, w):
@@ -216,3 +219,71 @@ def gray_exchange(F, area, emittance) -> np.ndarray:
     B = np.linalg.solve(np.eye(n) - F * (1.0 - eps)[None, :], F * eps[None, :])
     GR = (eps * area)[:, None] * B
     return 0.5 * (GR + GR.T)
+
+
+def annulus_end_view_factors(r_inner: float, r_outer: float, length: float, n_rays: int = 2**18):
+    """View factors from one end of a coaxial annular cavity to its walls and its other end.
+
+    The cavity lies between a cylinder of radius `r_inner` (the boom; 0 for none) and the inner
+    face of a cylinder of radius `r_outer` (the shield), from z = 0 to z = `length`. Diffuse
+    rays leave the annular end z = 0 (uniform over its area, cosine-distributed about +z) and
+    the first surface each one meets is counted: the outer face of the inner cylinder, the
+    inner face of the outer cylinder, or the far end z = `length`. The points are a scrambled
+    Sobol' sequence with a fixed seed (deterministic; error ~5e-4 absolute for 2¹⁸ rays).
+
+    Parameters
+    ----------
+    r_inner, r_outer : float [m]
+        0 ≤ r_inner < r_outer.
+    length : float [m]
+    n_rays : int
+        Number of rays (rounded up to a power of two, at most 2²²).
+
+    Returns
+    -------
+    dict
+        ``inner``, ``outer``, ``end``: F from the end annulus to each (they sum to 1).
+
+    References
+    ----------
+    Modest, *Radiative Heat Transfer*, 3rd ed., §4.2 (view factors) and §8 (Monte Carlo).
+    The disc-to-disc closed form (r_inner = 0) and the finite concentric cylinders of Howell's
+    catalogue (C-91) check it in the tests.
+
+    Examples
+    --------
+    Two coaxial discs of radius 1 one radius apart: (3 − √5)/2 = 0.382.
+
+    >>> round(annulus_end_view_factors(0.0, 1.0, 1.0)["end"], 2)
+    0.38
+    """
+    from scipy.stats import qmc
+
+    r1, r2, ln = float(r_inner), float(r_outer), float(length)
+    if not (0.0 <= r1 < r2) or not ln > 0:
+        raise InputError(f"annulus view factors: expected 0 <= r_inner < r_outer and length > 0, got "
+                         f"{r1:g}, {r2:g}, {ln:g}")
+    m = int(np.ceil(np.log2(max(int(n_rays), 16))))
+    if m > 22:
+        raise InputError(f"annulus view factors: n_rays {n_rays} above 2**22")
+    u = qmc.Sobol(d=3, scramble=True, seed=12345).random_base2(m)
+    r = np.sqrt(r1 * r1 + u[:, 0] * (r2 * r2 - r1 * r1))
+    st = np.sqrt(u[:, 1])
+    psi = 2.0 * np.pi * u[:, 2]
+    dx, dy, dz = st * np.cos(psi), st * np.sin(psi), np.sqrt(1.0 - u[:, 1])
+    a = dx * dx + dy * dy
+    b = 2.0 * r * dx
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # outer cylinder, seen from inside: the positive root
+        t_out = np.where(a > 0, (-b + np.sqrt(np.maximum(b * b - 4.0 * a * (r * r - r2 * r2), 0.0))) / (2.0 * a),
+                         np.inf)
+        if r1 > 0:
+            disc = b * b - 4.0 * a * (r * r - r1 * r1)
+            t_in = np.where((a > 0) & (disc > 0) & (b < 0), (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a),
+                            np.inf)
+        else:
+            t_in = np.full_like(r, np.inf)
+        t_end = np.where(dz > 0, ln / dz, np.inf)
+    first = np.argmin(np.stack([t_in, t_out, t_end]), axis=0)
+    counts = np.bincount(first, minlength=3) / first.size
+    return {"inner": float(counts[0]), "outer": float(counts[1]), "end": float(counts[2])}
