@@ -491,11 +491,29 @@ def shield_end_view_factors(shield, r_boom: float, boom_length: float) -> dict:
     (A_e = π(R_s² − R_b²) one end, A_1, A_2 the walls of the cavity, both ends open), times
     ``end_open_fraction``.
 
+    Parameters
+    ----------
+    shield : ShieldConfig
+        Its diameter, ``ends`` and ``end_open_fraction``.
+    r_boom : float [m]
+        Outer radius of the boom.
+    boom_length : float [m]
+        Length of the boom (and of the shield that deploys with it).
+
     Returns
     -------
     dict
         ``f_boom``, ``f_shield`` (fractions of their views that leave through the ends),
         ``area_per_length`` [m²/m] (open area per metre of boom), ``ends``.
+
+    Examples
+    --------
+    A 5.9 m boom of 22 mm in a 50 mm shield open at both ends sees space over ~0.2 % of its view:
+
+    >>> from jitterlab.thermal.config import ShieldConfig
+    >>> f = shield_end_view_factors(ShieldConfig(enabled=True, ends="both"), 0.011, 5.9)
+    >>> round(f["f_boom"], 4)
+    0.0017
     """
     if shield.ends == "closed":
         return {"f_boom": 0.0, "f_shield": 0.0, "area_per_length": 0.0, "ends": "closed"}
