@@ -371,6 +371,20 @@ def thermal_load_columns(thermal, cfg, t, *, form: str = "consistent", relative_
     names : tuple of str
         Sorted load DOF names (only columns that are not identically zero).
     loads : ndarray (nt, k) [N·m or N]
+
+    Examples
+    --------
+    Every boom of the wing at κ_s = 0.01 /m with EI = 100 N·m²: end moments of ±1 N·m about
+    the axis â × ŝ (+V2 for the aft blanket, whose booms point along −V1):
+
+    >>> from jitterlab.loads.config import LoadsConfig, boom_names
+    >>> from jitterlab.loads.mechanisms import BoomThermal
+    >>> th = BoomThermal(time=np.arange(2.0), period=2.0, booms=boom_names("+V2"),
+    ...                  curvature=np.tile([0.01, 0.0], (4, 2, 1)), axial_strain=np.zeros((4, 2)),
+    ...                  EI=np.diag([100.0, 100.0]), gradient=np.zeros((4, 2)), source="example")
+    >>> names, M = thermal_load_columns(th, LoadsConfig(), [0.0])
+    >>> names[:2], M[0, :2].round(6).tolist()
+    (('+V2/aft/boom-inboard-root:rot_V2', '+V2/aft/boom-inboard-tip:rot_V2'), [1.0, -1.0])
     """
     from jitterlab.loads.config import BOOMS
     from jitterlab.loads.mechanisms import blanket_direction, section_EI, wing_frame

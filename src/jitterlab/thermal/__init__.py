@@ -361,6 +361,8 @@ def simulate_config(cfg: ThermalConfig, geom) -> ThermalResult:
     summary.update({
         "case": cfg.worst_case,
         "shield": bool(cfg.shield.enabled),
+        "shield_end_view_factors": ({k: m0.shield_openings[k] for k in ("f_boom", "f_shield")}
+                                    if m0.shield_openings is not None else None),
         "nodes_per_sleeve": cfg.nodes_per_sleeve,
         "sun_entry_s": float(e.penumbra_end),
         "cases": {c: _case_summary(cases[c].metrics) for c in cfg.cases},
