@@ -26,6 +26,8 @@ of each blanket of both wings, and the moment [N·m] about the drum axis (V2) at
     "+V2/fwd/boom-inboard-tip:V1"  … ":V3"    (also boom-outboard-tip, spreader-bar-mid;
     "-V2/aft/spreader-bar-mid:V2"                wings +V2/-V2, blankets fwd/aft)
     "+V2/drum:rot_V2"                         (drum stick-slip torque)
+    "+V2/fwd/boom-inboard-tip:rot_V1" … ":rot_V3", "+V2/fwd/boom-inboard-root:rot_V1" …
+                                              (boom end moments: thermal curvature loads)
 
 ``model.phi_loads`` gives the displacement [m] / rotation [rad] at those DOFs per unit modal
 coordinate (array tip motion), ``model.phi_cg`` the c.g. translations and rotations; the
