@@ -146,3 +146,14 @@ def test_the_default_shield_is_the_closed_ideal_cylinder():
     for i in np.flatnonzero(m.boom):
         assert space not in _radiators(m, i)
     assert m.shield_openings["f_boom"] == 0.0
+
+
+def test_axial_conduction_of_the_film_reaches_only_millimetres():
+    # the module's reason for leaving the shield's axial conduction out: the fin length of the
+    # film, √(k t / (4 Σε σ T³)), with both faces radiating, is ≈ 4 mm at 220 K (vs a 5.9 m shield)
+    from jitterlab.constants import STEFAN_BOLTZMANN as SIGMA
+
+    sh, surf = ShieldConfig(enabled=True), ThermalConfig().surfaces
+    sum_eps = surf[sh.outside].emittance + surf[sh.inside].emittance
+    fin = math.sqrt(sh.conductivity * sh.thickness / (4.0 * sum_eps * SIGMA * 220.0**3))
+    assert fin == pytest.approx(4e-3, abs=0.5e-3)

@@ -31,7 +31,8 @@ being a black surface at the space node. A bellows' folds (V-grooves) raise the 
 emittance and absorptance of both faces and add film per metre. Not modelled: sunlight and
 Earth fluxes entering through the open ends (none reaches the ends' annulus for a Sun normal to
 the boom, as in the built-in attitudes) and the shield's axial conduction, which only matters
-within a fin length √(k t / (4 Σε σ T³)) ≈ 3 mm of an end for a 0.13 mm FEP film at 220 K.
+within a fin length √(k t / (4 Σε σ T³)) ≈ 4 mm of an end for a 0.13 mm FEP film at 220 K
+(Σε = 0.75 + 0.05, both faces).
 
 Offers
 ------
