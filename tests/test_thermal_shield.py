@@ -157,3 +157,14 @@ def test_axial_conduction_of_the_film_reaches_only_millimetres():
     sum_eps = surf[sh.outside].emittance + surf[sh.inside].emittance
     fin = math.sqrt(sh.conductivity * sh.thickness / (4.0 * sum_eps * SIGMA * 220.0**3))
     assert fin == pytest.approx(4e-3, abs=0.5e-3)
+
+
+def test_open_ends_with_sunlight_along_the_boom_are_refused():
+    from jitterlab.errors import InputError
+
+    sun = tuple(float(x) for x in GEOM.sun_B)
+    cfg = dataclasses.replace(_cfg(ends="tip"), boom_axis=sun)      # the Sun straight down the boom
+    with pytest.raises(InputError, match="shield.ends"):
+        build_boom(cfg, GEOM)
+    # closed ends take any Sun direction
+    build_boom(dataclasses.replace(cfg, shield=ShieldConfig(enabled=True)), GEOM)

@@ -29,8 +29,11 @@ so that the boom and the shield see space through the ends with the length-avera
 factors of the cavity (`shield_end_view_factors`, Monte Carlo from the end annulus), the ends
 being a black surface at the space node. A bellows' folds (V-grooves) raise the apparent
 emittance and absorptance of both faces and add film per metre. Not modelled: sunlight and
-Earth fluxes entering through the open ends (none reaches the ends' annulus for a Sun normal to
-the boom, as in the built-in attitudes) and the shield's axial conduction, which only matters
+Earth fluxes entering through the open ends (no sunlight enters for a Sun normal to the boom,
+which holds for every wing tracking the Sun about its drive axis: the Sun stays in the plane of
+the array normal and the drive axis, both normal to the booms; `build_boom` refuses open ends
+otherwise; the diffuse Earth fluxes through ends of ~0.2 % of the boom's view are negligible)
+and the shield's axial conduction, which only matters
 within a fin length √(k t / (4 Σε σ T³)) ≈ 4 mm of an end for a 0.13 mm FEP film at 220 K
 (Σε = 0.75 + 0.05, both faces).
 
@@ -397,6 +400,12 @@ def build_boom(cfg: ThermalConfig, geom, case: str = "seams_away", *, table_dt: 
     radiators = []
     shield_openings = None
     a_hat, s_perp, s_side, s_norm = _cross_section_frame(geom, cfg.boom_axis)
+    if sh.enabled and sh.ends != "closed":
+        s_axial = abs(float(np.asarray(geom.sun_B, dtype=float) @ a_hat))
+        if s_axial > 0.01:
+            raise InputError(f"shield.ends = {sh.ends!r}: the Sun has a component {s_axial:.3f} along the boom "
+                             "axis, and sunlight entering the open ends is not modelled; expected the Sun normal "
+                             "to the boom (as for an array tracking it about its drive axis) or ends = 'closed'")
 
     def normal(ph):
         return np.cos(ph)[:, None] * s_perp[None, :] + np.sin(ph)[:, None] * s_side[None, :]

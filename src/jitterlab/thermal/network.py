@@ -101,7 +101,9 @@ class ThermalNetwork:
     g_mat : ndarray of int (m,)
         Material whose k(T) scales the conductor, −1 for none.
     g_floor : ndarray (m,) [m²]
-        Linearised-radiation lower bound: G = max(G, 4 σ g_floor T̄³) (0 for none).
+        Linearised-radiation lower bound: G = max(G, 4 σ g_floor T̄³) (0 for none). A conductor
+        with g0 = 0 and a floor is a pure linearised radiation conductor; beside a contact
+        conductor between the same nodes it adds to it (the two paths in parallel).
     r_i, r_j : ndarray of int (p,)
         Radiative conductors' end nodes.
     gr : ndarray (p,) [m²]
