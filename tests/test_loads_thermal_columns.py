@@ -147,3 +147,22 @@ def test_relative_columns_subtract_the_reference_state():
     assert names == ref_names
     np.testing.assert_allclose(cols[0], 0.0, atol=1e-15)
     np.testing.assert_allclose(cols[1], ref[0], rtol=1e-12)
+
+
+def test_coupled_model_takes_the_end_moments_without_rigid_body_work():
+    # the structure's load DOFs carry the booms' end moments at tips and roots; on the coupled
+    # free-free vehicle their generalised force on the six rigid-body modes vanishes (to the
+    # round-off of the modes), so they excite only flexible motion
+    from jitterlab.config import load_scenario
+    from jitterlab.loads.config import loads_problem
+    from jitterlab.structure import coupled_modal_model
+
+    sc = load_scenario("hst-1990", {"structure.max_flexible_modes": 12})
+    model = coupled_modal_model(sc)
+    for wing in ("+V2", "-V2"):
+        cfg = loads_problem(sc, wing)
+        names, cols = thermal_load_columns(_thermal(cfg), cfg, [0.0])
+        assert len(names) >= 16 and set(names) <= set(model.load_dofs)
+        q = cols[0] @ np.asarray(model.phi_loads)[model.load_index(list(names))]
+        rigid = model.rigid_mask()
+        assert np.max(np.abs(q[rigid])) < 1e-9 * np.max(np.abs(q[~rigid]))
