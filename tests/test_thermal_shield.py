@@ -10,10 +10,10 @@ from jitterlab.orbit import OrbitConfig, orbit_geometry
 from jitterlab.thermal.bistem import build_boom, shield_end_view_factors
 from jitterlab.thermal.config import ShieldConfig, ThermalConfig
 from jitterlab.thermal.network import steady_state
-from jitterlab.thermal.viewfactors import annulus_end_view_factors
+from jitterlab.thermal.viewfactors import annulus_end_view_factors, annulus_wall_view_factors
 
 GEOM = orbit_geometry(OrbitConfig(beta=0.0))
-# 2¹⁸ quasi-random rays: the counted fractions are good to ~5e-4 (checked against the closed
+# 2¹⁸ quasi-random rays: the counted fractions are good to ~1e-4 (checked against the closed
 # forms below); 2e-3 leaves room for the derived quantities' amplification by A_e / A_wall
 TOL = 2e-3
 
@@ -59,6 +59,27 @@ def test_annulus_end_factors_reproduce_the_concentric_cylinders(r1, r2, length):
     F21, F22 = _concentric(r1, r2, length)
     assert r1 / r2 * (1.0 - f_b) == pytest.approx(F21, abs=TOL)
     assert 1.0 - r1 / r2 * (1.0 - f_b) - f_s == pytest.approx(F22, abs=TOL)
+
+
+@pytest.mark.parametrize("r1,r2,length", [(1.0, 2.0, 0.2), (1.0, 2.0, 1.0), (1.0, 3.0, 5.0)])
+def test_wall_rays_reproduce_the_concentric_cylinders_directly(r1, r2, length):
+    F21, F22 = _concentric(r1, r2, length)
+    out = annulus_wall_view_factors(r1, r2, length, "outer")
+    assert out["inner"] == pytest.approx(F21, abs=TOL)
+    assert out["outer"] == pytest.approx(F22, abs=TOL)
+    inner = annulus_wall_view_factors(r1, r2, length, "inner")
+    assert inner["inner"] == 0.0
+    # reciprocity A₁F₁₂ = A₂F₂₁ between the two independent ray sets
+    assert r1 * inner["outer"] == pytest.approx(r2 * out["inner"], abs=TOL * r2)
+
+
+def test_end_and_wall_routes_agree():
+    # the two routes of shield_end_view_factors where both are well conditioned
+    r1, r2, length = 1.0, 2.0, 3.0
+    v = annulus_end_view_factors(r1, r2, length)
+    Ae = math.pi * (r2**2 - r1**2)
+    f_b = 2 * Ae * v["inner"] / (2 * math.pi * r1 * length)
+    assert f_b == pytest.approx(annulus_wall_view_factors(r1, r2, length, "inner")["ends"], abs=TOL)
 
 
 def test_a_long_cavity_hardly_sees_its_ends():

@@ -60,7 +60,8 @@ from jitterlab.thermal.config import SurfaceConfig, ThermalConfig
 from jitterlab.thermal.materials import (constant_material, ss304, ss304_conductivity, ss304_specific_heat,
                                          tabulate)
 from jitterlab.thermal.network import ThermalNetwork, build_network
-from jitterlab.thermal.viewfactors import annulus_end_view_factors, arc_view_factors, gray_exchange
+from jitterlab.thermal.viewfactors import (annulus_end_view_factors, annulus_wall_view_factors, arc_view_factors,
+                                          gray_exchange)
 
 __all__ = ["BoomModel", "BoomLoads", "build_boom", "visible_fraction", "arc_cosine_integral",
            "thin_tube", "shield_end_view_factors", "CASES"]
@@ -499,7 +500,8 @@ def shield_end_view_factors(shield, r_boom: float, boom_length: float) -> dict:
         f_boom = 2 A_e F_e→1 / A_1,   f_shield = 2 A_e F_e→2 / A_2
 
     (A_e = π(R_s² − R_b²) one end, A_1, A_2 the walls of the cavity, both ends open), times
-    ``end_open_fraction``.
+    ``end_open_fraction``. For a short cavity (2 A_e ≥ A_1) the walls' views of the ends are
+    traced from the walls instead (`annulus_wall_view_factors`).
 
     Parameters
     ----------
@@ -530,11 +532,18 @@ def shield_end_view_factors(shield, r_boom: float, boom_length: float) -> dict:
     Rs = 0.5 * shield.diameter
     n_open = 2 if shield.ends == "both" else 1
     l_cav = boom_length * (2 // n_open)
-    v = annulus_end_view_factors(r_boom, Rs, l_cav)
     Ae = math.pi * (Rs * Rs - r_boom * r_boom)
     frac = shield.end_open_fraction
-    return {"f_boom": frac * 2.0 * Ae * v["inner"] / (2.0 * math.pi * r_boom * l_cav),
-            "f_shield": frac * 2.0 * Ae * v["outer"] / (2.0 * math.pi * Rs * l_cav),
+    if 2.0 * Ae < 2.0 * math.pi * r_boom * l_cav:
+        # a long cavity: rays from the ends (reciprocity keeps the small f well resolved)
+        v = annulus_end_view_factors(r_boom, Rs, l_cav)
+        f_b = 2.0 * Ae * v["inner"] / (2.0 * math.pi * r_boom * l_cav)
+        f_s = 2.0 * Ae * v["outer"] / (2.0 * math.pi * Rs * l_cav)
+    else:
+        # a short one: rays from the walls
+        f_b = annulus_wall_view_factors(r_boom, Rs, l_cav, "inner")["ends"]
+        f_s = annulus_wall_view_factors(r_boom, Rs, l_cav, "outer")["ends"]
+    return {"f_boom": frac * f_b, "f_shield": frac * f_s,
             "area_per_length": frac * n_open * Ae / boom_length, "ends": shield.ends}
 
 

@@ -13,6 +13,7 @@ arc_view_factors(arcs, r_inner)       crossed-strings matrix for arcs on two con
 gray_exchange(F, area, emittance)     radiative conductors GR_ij = ε_i A_i 𝔅_ij (Gebhart)
 annulus_end_view_factors(r1, r2, l)   3-D: from one end of a coaxial annular cavity to its walls
                                       and other end (quasi-Monte Carlo ray trace)
+annulus_wall_view_factors(r1, r2, l, wall)   3-D: from one wall of that cavity to the walls and ends
 
 Conventions
 -----------
@@ -30,12 +31,14 @@ References
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from jitterlab.errors import InputError
 
 __all__ = ["tube_arc_view_factor", "geodesic_length", "arc_view_factors", "gray_exchange",
-           "annulus_end_view_factors"]
+           "annulus_end_view_factors", "annulus_wall_view_factors"]
 
 
 def tube_arc_view_factor(delta, w):
@@ -228,8 +231,9 @@ def annulus_end_view_factors(r_inner: float, r_outer: float, length: float, n_ra
     face of a cylinder of radius `r_outer` (the shield), from z = 0 to z = `length`. Diffuse
     rays leave the annular end z = 0 (uniform over its area, cosine-distributed about +z) and
     the first surface each one meets is counted: the outer face of the inner cylinder, the
-    inner face of the outer cylinder, or the far end z = `length`. The points are a scrambled
-    Sobol' sequence with a fixed seed (deterministic; error ~5e-4 absolute for 2¹⁸ rays).
+    inner face of the outer cylinder, or the far end z = `length`. The rays are the points of a
+    low-discrepancy sequence (Roberts' R₃: deterministic, error ~1e-4 absolute for 2¹⁸ rays);
+    results are cached per geometry.
 
     Parameters
     ----------
@@ -247,6 +251,7 @@ def annulus_end_view_factors(r_inner: float, r_outer: float, length: float, n_ra
     References
     ----------
     Modest, *Radiative Heat Transfer*, 3rd ed., §4.2 (view factors) and §8 (Monte Carlo).
+    Roberts, "The unreasonable effectiveness of quasirandom sequences" (2018), the R_d sequence.
     The disc-to-disc closed form (r_inner = 0) and the finite concentric cylinders of Howell's
     catalogue (C-91) check it in the tests.
 
@@ -257,8 +262,6 @@ def annulus_end_view_factors(r_inner: float, r_outer: float, length: float, n_ra
     >>> round(annulus_end_view_factors(0.0, 1.0, 1.0)["end"], 2)
     0.38
     """
-    from scipy.stats import qmc
-
     r1, r2, ln = float(r_inner), float(r_outer), float(length)
     if not (0.0 <= r1 < r2) or not ln > 0:
         raise InputError(f"annulus view factors: expected 0 <= r_inner < r_outer and length > 0, got "
@@ -266,24 +269,105 @@ def annulus_end_view_factors(r_inner: float, r_outer: float, length: float, n_ra
     m = int(np.ceil(np.log2(max(int(n_rays), 16))))
     if m > 22:
         raise InputError(f"annulus view factors: n_rays {n_rays} above 2**22")
-    u = qmc.Sobol(d=3, scramble=True, seed=12345).random_base2(m)
-    r = np.sqrt(r1 * r1 + u[:, 0] * (r2 * r2 - r1 * r1))
-    st = np.sqrt(u[:, 1])
-    psi = 2.0 * np.pi * u[:, 2]
-    dx, dy, dz = st * np.cos(psi), st * np.sin(psi), np.sqrt(1.0 - u[:, 1])
+    return dict(_annulus_end_counts(r1, r2, ln, m))
+
+
+def _r3_points(n: int) -> np.ndarray:
+    """The first n points of Roberts' R₃ low-discrepancy sequence in [0, 1)³:
+    frac(½ + k (1/g, 1/g², 1/g³)), g the real root of x⁴ = x + 1."""
+    g = 1.2207440846057596
+    alpha = np.array([1.0 / g, 1.0 / g**2, 1.0 / g**3])
+    k = np.arange(1, n + 1, dtype=float)[:, None]
+    return np.mod(0.5 + k * alpha[None, :], 1.0)
+
+
+def _first_hits(px, z0, d, r1, r2, ln):
+    """Index of the first surface (0 inner cylinder, 1 outer cylinder, 2 an end plane) met by
+    rays from (px, 0, z0) along d = (dx, dy, dz), inside the annulus r1 ≤ r ≤ r2, 0 ≤ z ≤ ln."""
+    dx, dy, dz = d
     a = dx * dx + dy * dy
-    b = 2.0 * r * dx
+    b = 2.0 * px * dx
     with np.errstate(divide="ignore", invalid="ignore"):
-        # outer cylinder, seen from inside: the positive root
-        t_out = np.where(a > 0, (-b + np.sqrt(np.maximum(b * b - 4.0 * a * (r * r - r2 * r2), 0.0))) / (2.0 * a),
+        # outer cylinder, seen from inside: the far (positive) root
+        t_out = np.where(a > 0, (-b + np.sqrt(np.maximum(b * b - 4.0 * a * (px * px - r2 * r2), 0.0))) / (2.0 * a),
                          np.inf)
         if r1 > 0:
-            disc = b * b - 4.0 * a * (r * r - r1 * r1)
+            disc = b * b - 4.0 * a * (px * px - r1 * r1)
             t_in = np.where((a > 0) & (disc > 0) & (b < 0), (-b - np.sqrt(np.maximum(disc, 0.0))) / (2.0 * a),
                             np.inf)
         else:
-            t_in = np.full_like(r, np.inf)
-        t_end = np.where(dz > 0, ln / dz, np.inf)
-    first = np.argmin(np.stack([t_in, t_out, t_end]), axis=0)
-    counts = np.bincount(first, minlength=3) / first.size
-    return {"inner": float(counts[0]), "outer": float(counts[1]), "end": float(counts[2])}
+            t_in = np.full_like(px, np.inf)
+        t_end = np.where(dz > 0, (ln - z0) / dz, np.where(dz < 0, -z0 / dz, np.inf))
+    return np.argmin(np.stack([t_in, t_out, t_end]), axis=0)
+
+
+def _cosine_directions(u1, u2, normal_x: float):
+    """Cosine-distributed unit vectors about ±x (normal_x = ±1), as (dx, dy, dz)."""
+    st = np.sqrt(u1)
+    psi = 2.0 * np.pi * u2
+    return normal_x * np.sqrt(1.0 - u1), st * np.cos(psi), st * np.sin(psi)
+
+
+@functools.lru_cache(maxsize=64)
+def _annulus_end_counts(r1: float, r2: float, ln: float, m: int):
+    u = _r3_points(2**m)
+    r = np.sqrt(r1 * r1 + u[:, 0] * (r2 * r2 - r1 * r1))
+    st = np.sqrt(u[:, 1])
+    psi = 2.0 * np.pi * u[:, 2]
+    d = (st * np.cos(psi), st * np.sin(psi), np.sqrt(1.0 - u[:, 1]))
+    counts = np.bincount(_first_hits(r, np.zeros_like(r), d, r1, r2, ln), minlength=3) / r.size
+    return (("inner", float(counts[0])), ("outer", float(counts[1])), ("end", float(counts[2])))
+
+
+@functools.lru_cache(maxsize=64)
+def _annulus_wall_counts(r1: float, r2: float, ln: float, wall: str, m: int):
+    u = _r3_points(2**m)
+    z0 = u[:, 0] * ln
+    if wall == "inner":
+        px, d = np.full_like(z0, r1), _cosine_directions(u[:, 1], u[:, 2], 1.0)
+    else:
+        px, d = np.full_like(z0, r2), _cosine_directions(u[:, 1], u[:, 2], -1.0)
+    counts = np.bincount(_first_hits(px, z0, d, r1, r2, ln), minlength=3) / z0.size
+    return (("inner", float(counts[0])), ("outer", float(counts[1])), ("ends", float(counts[2])))
+
+
+def annulus_wall_view_factors(r_inner: float, r_outer: float, length: float, wall: str = "inner",
+                              n_rays: int = 2**18):
+    """View factors from one wall of a coaxial annular cavity, open at both ends, to the walls
+    and the two ends (averaged over the wall).
+
+    Diffuse rays leave the outer face of the inner cylinder (``wall="inner"``, radius
+    `r_inner` > 0) or the inner face of the outer cylinder (``wall="outer"``), uniformly along
+    0 ≤ z ≤ `length`, and the first surface met is counted (as `annulus_end_view_factors`).
+    Better conditioned than the end route for short cavities, where few end rays reach a wall.
+
+    Parameters
+    ----------
+    r_inner, r_outer : float [m]
+    length : float [m]
+    wall : {"inner", "outer"}
+    n_rays : int
+
+    Returns
+    -------
+    dict
+        ``inner``, ``outer``, ``ends`` (they sum to 1; ``inner`` is 0 from the inner wall).
+
+    Examples
+    --------
+    Finite concentric cylinders (Howell C-91): from the outer face of radius 2 to the inner
+    cylinder of radius 1, both 5 long: F = 0.429.
+
+    >>> round(annulus_wall_view_factors(1.0, 2.0, 5.0, "outer")["inner"], 3)
+    0.429
+    """
+    r1, r2, ln = float(r_inner), float(r_outer), float(length)
+    if not (0.0 < r1 < r2) or not ln > 0:
+        raise InputError(f"annulus view factors: expected 0 < r_inner < r_outer and length > 0, got "
+                         f"{r1:g}, {r2:g}, {ln:g}")
+    if wall not in ("inner", "outer"):
+        raise InputError(f"annulus view factors: wall: expected 'inner' or 'outer', got {wall!r}")
+    m = int(np.ceil(np.log2(max(int(n_rays), 16))))
+    if m > 22:
+        raise InputError(f"annulus view factors: n_rays {n_rays} above 2**22")
+    return dict(_annulus_wall_counts(r1, r2, ln, wall, m))
