@@ -201,10 +201,12 @@ def test_reference_checks_missing_numbers_are_not_passes():
 
 
 def test_reference_checks_hst_1993_limits():
+    # the 1993 limits are one check of three parts (tests/test_checks_metrics.py), the third
+    # against the run with the sensor noise off: without that run (a stored summary) no verdict passes
     ok = _rows({"pointing": {"fraction_within_requirement": 0.96, "worst_window_rms_arcsec": 0.011}}, "hst-1993")
-    assert {r.status for r in ok.values()} == {"pass"}
-    bad = _rows({"pointing": {"fraction_within_requirement": 0.94, "worst_window_rms_arcsec": 0.0121}}, "hst-1993")
-    assert {r.status for r in bad.values()} == {"fail"}
+    assert set(ok) == {"hst1993_requirement", "hst1993_unattenuated_vs_1990_attenuated"}
+    assert all(r.ours == "n/a" and r.status in ("fail", "expected-fail") for r in ok.values())
+    assert "0.012 arcsec" in ok["hst1993_requirement"].paper
 
 
 def test_a_scenario_without_references_has_no_verdicts():

@@ -20,6 +20,8 @@ diagnose_run    diagnosis of the run's own simulated telemetry (simulate -> diag
 analyze_run     forensics of that telemetry and the structure modes it recovers
 body_rates      the run's body-rate history (closed loop, else open loop)
 dominant_frequencies   largest spectral line per axis of those rates
+jitter_profile  the windowed LOS rms over the orbit with the terminator times (summary key)
+attitude_bands  third-octave band rms of the closed-loop attitude (summary key)
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 
 __all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "LazyStage", "StageUnavailable", "diagnose_run", "analyze_run", "rerun",
-           "body_rates", "dominant_frequencies", "transition_peaks",
+           "body_rates", "dominant_frequencies", "transition_peaks", "jitter_profile", "attitude_bands",
 ]
 
 STAGES = ("orbit", "thermal", "loads", "structure", "control", "pointing")
@@ -210,7 +212,8 @@ class ChainResult:
         ``structure``; the control block's copy of the attitude rms/peak left to
         ``pointing``); the pointing stage's ``dominant_frequencies_hz`` lifted to the top
         level, else `dominant_frequencies`;
-        ``transition_peak_arcsec`` (`transition_peaks`);
+        ``transition_peak_arcsec`` (`transition_peaks`); ``jitter_profile`` (`jitter_profile`);
+        ``attitude_band_rms_arcsec`` (`attitude_bands`);
         ``stages_missing`` and ``stages_missing_reasons``.
         """
         from jitterlab.provenance import jitterlab_version, scenario_hash
@@ -241,6 +244,12 @@ class ChainResult:
         tp = transition_peaks(self)
         if tp is not None:
             out["transition_peak_arcsec"] = tp
+        prof = jitter_profile(self)
+        if prof is not None:
+            out["jitter_profile"] = prof
+        bands = attitude_bands(self)
+        if bands is not None:
+            out["attitude_band_rms_arcsec"] = bands
         out["stages_missing"] = list(self.missing)
         out["stages_missing_reasons"] = dict(self.why_missing)
         return out
@@ -465,6 +474,72 @@ def transition_peaks(result: ChainResult) -> dict | None:
     for a in ("V1", "V2", "V3"):
         x = np.asarray(ds[f"attitude_{a}"].values, float)[m]
         out[a] = float(np.max(np.abs(x - x.mean())) / ARCSEC)
+    return out
+
+
+def jitter_profile(result: ChainResult) -> dict | None:
+    """The windowed LOS rms over the run, at window centres half a window apart, with the
+    orbit's terminator times: what the paper's day/night pattern and terminator checks read.
+
+    Sequencing only: `jitterlab.pointing.window_profile` of the pointing stage's
+    ``los_window_rms``. Keys: ``window_s``, ``requirement_arcsec``, ``t_s`` and
+    ``los_rms_arcsec`` (lists), ``period_s``, ``sunset_s`` and ``sunrise_s`` (the centre-line
+    shadow entry and exit, times from orbital noon as the control history's; None without an
+    eclipse), ``transition_s`` (the control stage's ``transition_duration``). None without a
+    pointing history.
+    """
+    from jitterlab.constants import ARCSEC
+    from jitterlab.pointing import window_profile
+
+    ds = getattr(result.pointing, "dataset", None)
+    summ = getattr(result.pointing, "summary", None) or {}
+    if not isinstance(ds, xr.Dataset) or "los_window_rms" not in ds or "window_s" not in summ:
+        return None
+    t = np.asarray(ds["time"].values, dtype=float)
+    w = float(summ["window_s"])
+    tc, v = window_profile(t, np.asarray(ds["los_window_rms"].values, dtype=float), w)
+    out: dict = {"window_s": w, "requirement_arcsec": summ.get("requirement_arcsec"),
+                 "t_s": [float(x) for x in tc], "los_rms_arcsec": [float(x) / ARCSEC for x in v],
+                 "period_s": None, "sunset_s": None, "sunrise_s": None, "transition_s": None}
+    geom = getattr(result.orbit, "geometry", None)
+    if geom is not None:
+        e = geom.eclipse
+        out["period_s"] = float(e.period)
+        if e.shadow > 0:
+            out["sunset_s"] = float(0.5 * (e.period - e.shadow))
+            out["sunrise_s"] = float(0.5 * (e.period + e.shadow))
+    ctrl = getattr(result.scenario, "control", None)
+    if ctrl is not None:
+        out["transition_s"] = float(ctrl.transition_duration)
+    return out
+
+
+def attitude_bands(result: ChainResult) -> dict | None:
+    """Third-octave band rms [arcsec] of the closed-loop attitude about V1, V2, V3 (0.02 Hz up to
+    5 Hz or the Nyquist frequency): how much of the pointing error each frequency band carries.
+
+    Sequencing only: `jitterlab.pointing.band_rms` of the control stage's ``attitude_V*``.
+    Keys: ``f_lo_hz``, ``f_hi_hz``, ``f_centre_hz`` and ``V1``, ``V2``, ``V3`` (lists). None
+    without a uniformly sampled closed-loop attitude history.
+    """
+    from jitterlab.constants import ARCSEC
+    from jitterlab.pointing import band_rms
+
+    ds = getattr(result.control, "dataset", None)
+    if not isinstance(ds, xr.Dataset) or "time" not in ds.coords or not all(
+            f"attitude_{a}" in ds for a in ("V1", "V2", "V3")):
+        return None
+    t = np.asarray(ds["time"].values, dtype=float)
+    dt = np.diff(t)
+    if t.size < 64 or np.ptp(dt) > 1e-6 * np.median(dt) or t[-1] - t[0] < 100.0:
+        return None
+    out: dict = {}
+    for a in ("V1", "V2", "V3"):
+        b = band_rms(t, np.asarray(ds[f"attitude_{a}"].values, dtype=float), fraction=3, f_min=0.02, f_max=5.0)
+        out.setdefault("f_lo_hz", b["f_lo_hz"])
+        out.setdefault("f_hi_hz", b["f_hi_hz"])
+        out.setdefault("f_centre_hz", b["f_centre_hz"])
+        out[a] = [x / ARCSEC for x in b["rms"]]
     return out
 
 

@@ -27,6 +27,9 @@ los_window_rms     windowed LOS rms from the V2 and V3 attitude
 jitter_metrics     all metrics -> `JitterMetrics` (``.summary`` has the ``run --json`` keys)
 JitterMetrics      frozen result
 run_stage          the chain's pointing stage
+window_profile     the windowed LOS rms at window centres a stride apart (a compact history)
+band_rms           rms of a uniformly sampled signal in fractional-octave frequency bands
+orbit_segments     which windows of an orbit are transition, early day, late day, night
 
 References
 ----------
@@ -59,6 +62,9 @@ __all__ = [
     "run_stage",
     "AXES",
     "PHASES",
+    "window_profile",
+    "band_rms",
+    "orbit_segments",
 ]
 
 AXES = ("V1", "V2", "V3")
@@ -370,3 +376,182 @@ def run_stage(scenario, upstream: dict) -> PointingStage:
                                                                     "long_name": "centred windowed LOS rms"})},
                      coords={"time": ("time", t, {"units": "s"})})
     return PointingStage(metrics=m, summary=m.summary, dataset=out)
+
+
+def window_profile(t, los_window_rms, window: float, stride: float | None = None,
+                   max_points: int = 2000) -> tuple[np.ndarray, np.ndarray]:
+    """The windowed LOS rms at full-window centres `stride` apart: a compact jitter history.
+
+    Parameters
+    ----------
+    t : ndarray (n,) [s]
+        Strictly increasing sample times.
+    los_window_rms : ndarray (n,)
+        Centred windowed LOS rms at every sample (`los_window_rms`), any unit.
+    window : float [s]
+        The window it was computed over; only centres whose window lies inside the record count.
+    stride : float [s], optional
+        Spacing of the kept centres; default half a window (consecutive windows overlap by half,
+        so every instant lies in two kept windows). Raised when needed to keep at most
+        `max_points` centres.
+    max_points : int
+        Bound on the length of the profile.
+
+    Returns
+    -------
+    t_c, value : ndarray
+        Kept centre times [s] and the windowed rms there (the sample nearest each centre).
+
+    Examples
+    --------
+    >>> t = np.arange(0.0, 600.0, 0.5)
+    >>> tc, v = window_profile(t, np.ones_like(t), 60.0)
+    >>> float(tc[0]), float(tc[1] - tc[0]), len(tc)
+    (30.0, 30.0, 18)
+    """
+    t = _check_time(t)
+    v = np.asarray(los_window_rms, dtype=float)
+    if v.shape != t.shape:
+        raise InputError(f"los_window_rms: expected the shape of t {t.shape}, got {v.shape}")
+    if not (np.isfinite(window) and window > 0):
+        raise InputError(f"window: expected a positive window length in s, got {window!r}")
+    if not (isinstance(max_points, int) and max_points >= 1):
+        raise InputError(f"max_points: expected a positive integer, got {max_points!r}")
+    full = _full_window_mask(t, window)
+    if not np.any(full):
+        return np.array([0.5 * (t[0] + t[-1])]), np.array([float(np.max(v))])
+    a, b = float(t[full][0]), float(t[full][-1])
+    step = 0.5 * window if stride is None else float(stride)
+    if not (np.isfinite(step) and step > 0):
+        raise InputError(f"stride: expected a positive time step in s, got {stride!r}")
+    step = max(step, (b - a) / max(max_points - 1, 1))
+    centres = a + step * np.arange(int(np.floor((b - a) / step + 1e-9)) + 1)
+    idx = np.clip(np.searchsorted(t, centres), 0, t.size - 1)
+    prev = np.clip(idx - 1, 0, t.size - 1)
+    idx = np.where(np.abs(t[prev] - centres) < np.abs(t[idx] - centres), prev, idx)
+    return t[idx], v[idx]
+
+
+def band_rms(t, x, fraction: int = 3, f_min: float = 0.02, f_max: float | None = None) -> dict:
+    """Rms of a uniformly sampled signal in the base-10 fractional-octave bands (Parseval).
+
+    The record's mean is removed and its discrete Fourier transform split into the bands
+    ``[10**((k - 1/2)/(10 c)), 10**((k + 1/2)/(10 c))]`` Hz with ``c = fraction / 3`` (one third
+    of an octave for ``fraction = 3``: the bands of IEC 61260 with centres 10**(k/10) Hz); the
+    squares of the band rms sum to the variance of the record (up to the part outside the bands).
+
+    Parameters
+    ----------
+    t : ndarray (n,) [s]
+        Uniformly spaced times (relative spread of the spacing below 1e-6).
+    x : ndarray (n,)
+        Signal (any unit; the result has the same unit).
+    fraction : int
+        Bands per octave: 1, 3 (default) or 6.
+    f_min, f_max : float [Hz]
+        The bands whose centres lie in ``[f_min, f_max]`` (default up to the Nyquist frequency).
+
+    Returns
+    -------
+    dict
+        ``f_lo_hz``, ``f_hi_hz``, ``f_centre_hz`` (lists) and ``rms`` (list, unit of `x`).
+
+    Examples
+    --------
+    A sinusoid of amplitude 1 at 0.6 Hz puts its rms 1/sqrt(2) into the band centred 0.631 Hz:
+
+    >>> t = np.arange(0.0, 1000.0, 0.05)
+    >>> b = band_rms(t, np.sin(2 * np.pi * 0.6 * t))
+    >>> k = int(np.argmax(b["rms"])); round(b["f_centre_hz"][k], 3), round(b["rms"][k], 4)
+    (0.631, 0.7071)
+    """
+    t = _check_time(t)
+    x = np.asarray(x, dtype=float)
+    if x.shape != t.shape:
+        raise InputError(f"x: expected the shape of t {t.shape}, got {x.shape}")
+    if not np.all(np.isfinite(x)):
+        raise InputError(f"x: expected finite values, found NaN/inf at index {int(np.argmax(~np.isfinite(x)))}")
+    if fraction not in (1, 3, 6):
+        raise InputError(f"fraction: expected 1, 3 or 6 bands per octave, got {fraction!r}")
+    if t.size < 4:
+        raise InputError("t: expected at least 4 samples for a spectrum")
+    dt = np.diff(t)
+    if np.ptp(dt) > 1e-6 * np.median(dt):
+        raise InputError("t: expected uniformly spaced samples for the band rms")
+    fs = 1.0 / float(np.median(dt))
+    f_top = 0.5 * fs if f_max is None else min(float(f_max), 0.5 * fs)
+    if not (np.isfinite(f_min) and 0 < f_min < f_top):
+        raise InputError(f"f_min: expected a frequency in (0, {f_top:g}) Hz, got {f_min!r}")
+    n = t.size
+    X = np.fft.rfft(x - np.mean(x))
+    # one-sided power: |X_k|^2 / n^2, doubled except at DC and (even n) at Nyquist
+    p = (np.abs(X) ** 2) / n**2
+    p[1:] *= 2.0
+    if n % 2 == 0:
+        p[-1] *= 0.5
+    f = np.fft.rfftfreq(n, 1.0 / fs)
+    c = fraction / 3.0
+    k0, k1 = int(np.ceil(10 * c * np.log10(f_min) - 1e-9)), int(np.floor(10 * c * np.log10(f_top) + 1e-9))
+    lo, hi, mid, rms = [], [], [], []
+    for k in range(k0, k1 + 1):
+        a, b = 10 ** ((k - 0.5) / (10 * c)), 10 ** ((k + 0.5) / (10 * c))
+        m = (f >= a) & (f < b)
+        lo.append(float(a))
+        hi.append(float(b))
+        mid.append(float(10 ** (k / (10 * c))))
+        rms.append(float(np.sqrt(np.sum(p[m]))))
+    return {"f_lo_hz": lo, "f_hi_hz": hi, "f_centre_hz": mid, "rms": rms}
+
+
+def orbit_segments(t, *, period: float, sunset: float, sunrise: float, transition: float,
+                   window: float, quiet_before_sunset: float = 480.0) -> dict[str, np.ndarray]:
+    """Which window centres of an orbit lie in each part of the paper's day/night pattern.
+
+    Times are taken modulo the orbit `period`, so the record may start anywhere. A centred
+    window of length `window` at t sees ``[t - window/2, t + window/2]``; the parts are:
+
+    - ``transition``: centres from half a window before a terminator (sunset or sunrise) to
+      `transition` after it (the window overlaps the transition event);
+    - ``early_day``: after the sunrise transition (the window clear of it) up to mid-day;
+    - ``late_day``: the last `quiet_before_sunset` before sunset, the window ending before it;
+    - ``night``: after the sunset transition (clear of it) until the window reaches sunrise.
+
+    Parameters
+    ----------
+    t : ndarray (n,) [s]
+    period, sunset, sunrise, transition, window, quiet_before_sunset : float [s]
+        `sunset` and `sunrise` are the terminator times (any orbit, taken modulo `period`).
+
+    Returns
+    -------
+    dict
+        Part name -> boolean mask (n,); ``day`` and ``night_all`` give the plain day and night.
+
+    Examples
+    --------
+    >>> t = np.arange(0.0, 5800.0, 30.0)
+    >>> s = orbit_segments(t, period=5800.0, sunset=3000.0, sunrise=5100.0, transition=300.0, window=60.0)
+    >>> float(t[s["transition"]][0]), float(t[s["late_day"]][0]), float(t[s["night"]][0])
+    (2970.0, 2520.0, 3360.0)
+    """
+    t = np.asarray(t, dtype=float)
+    for name, v in (("period", period), ("transition", transition), ("window", window),
+                    ("quiet_before_sunset", quiet_before_sunset)):
+        if not (np.isfinite(v) and v > 0):
+            raise InputError(f"{name}: expected a positive duration in s, got {v!r}")
+    P = float(period)
+    night_len = float(np.mod(sunrise - sunset, P))
+    day_len = P - night_len
+    h = 0.5 * window
+    since_set = np.mod(t - sunset, P)      # 0 at sunset, night while < night_len
+    since_rise = np.mod(t - sunrise, P)    # 0 at sunrise, day while < day_len
+    to_set = np.mod(sunset - t, P)
+    to_rise = np.mod(sunrise - t, P)
+    transition_mask = (since_set <= transition) | (to_set <= h) | (since_rise <= transition) | (to_rise <= h)
+    night_all = since_set < night_len
+    day = ~night_all
+    early = day & (since_rise > transition + h) & (since_rise <= 0.5 * day_len) & ~transition_mask
+    late = day & (to_set >= h) & (to_set <= quiet_before_sunset) & ~transition_mask
+    night = night_all & (since_set > transition + h) & (to_rise >= h) & ~transition_mask
+    return {"transition": transition_mask, "early_day": early, "late_day": late, "night": night,
+            "day": day, "night_all": night_all}

@@ -2,8 +2,10 @@
 
 The paper's transition model had the array plane in V2-V3 with the tip forces along V1
 ("because of the orientation of the solar-array tip forces along V1"), so these checks put the
-Sun along +V1 (``attitude.sun_angle_from_v1 = 0``): the arrays track it into the V2-V3 plane. The numbers quoted in comments were
-measured with the hst-1990 scenario (EST parameters: see the scenario file).
+Sun along +V1 (``attitude.sun_angle_from_v1 = 0``): the arrays track it into the V2-V3 plane,
+as the hst-1990 check ``open_loop_v1_ratio`` does. Bands are the paper's statements (or the
+scenario's declared checks); where the model does not meet them today the test is a strict
+expected failure with its reason. The parameters are the hst-1990 scenario's (EST: see the file).
 """
 
 import numpy as np
@@ -24,12 +26,15 @@ def paper():
     return sc, run_stage(sc, {})
 
 
+@pytest.mark.xfail(strict=True, reason="as the hst-1990 check dominant_frequency_v2: the FE boom has the EI of "
+                   "the BI-STEM sleeves, which puts the first out-of-plane modes near 0.13 Hz")
 def test_dominant_frequency_near_0p1_hz_in_v2(paper):
     # paper: "the 0.1-Hz frequency" (Fig. 22) and 0.1 Hz dominant in V2 in telemetry (Fig. 10);
-    # measured 0.112 Hz: the -V2 wing's first out-of-plane mode of the structure stage
+    # the band of the scenario's check dominant_frequency_v2 (0.08-0.12 Hz)
     _, r = paper
     f = r.summary["transition"]["dominant_frequency_hz"]["V2"]
-    assert 0.09 < f < 0.13
+    lo, hi = _declared("dominant_frequency_v2").band
+    assert lo <= f <= hi
 
 
 def test_beat_period_is_one_over_the_frequency_split(paper):
@@ -43,22 +48,52 @@ def test_beat_period_is_one_over_the_frequency_split(paper):
     assert abs(f1 - f2) / min(f1, f2) == pytest.approx(0.10, abs=0.03)
 
 
-def test_v1_far_below_v2_and_v3_for_out_of_plane_tip_forces(paper):
-    # paper: V1 "approximately two orders of magnitude smaller" than V2/V3. Measured here: V1 is
-    # 15x below V2 and 27x below V3 (1.2-1.4 orders); V1 is driven only through the inertia
-    # products and the wings' asymmetry, not by the tip forces directly.
+def _v1_ratio(r):
+    """The check ``open_loop_v1_ratio`` of hst-1990 on this loads result (the same metric)."""
+    from jitterlab.checks import METRICS
+
+    return METRICS["open_loop_v1_ratio"]({}, [{"loads": r.summary}])
+
+
+def _declared(check_id):
+    refs = load_scenario("hst-1990").references
+    return next(c for c in refs.checks if c.id == check_id)
+
+
+def test_the_v1_check_runs_in_this_geometry():
+    # the scenario's check evaluates the loads stage with the overrides of this module's fixture
+    run = _declared("open_loop_v1_ratio").runs[0]
+    assert run.overrides() == {"attitude.sun_angle_from_v1": "0 deg", "loads.warmup_orbits": 0}
+    assert run.until == "loads" and not run.scenario
+
+
+def test_v1_at_least_a_decade_below_v2_and_v3_for_tip_forces_along_v1(paper):
+    # physics: a tip force along V1 has no moment about V1, so V1 is driven only through the
+    # couplings (inertia products, the mounts' V1 offset, the wings' asymmetry): at least a
+    # decade below max(V2, V3), where the scenario's orbital attitude (tip forces along V3) is
+    # V1-dominated
     _, r = paper
-    p = r.summary["transition"]["peak_rate_arcsec_s"]
-    assert p["V2"] > 10 * p["V1"] and p["V3"] > 10 * p["V1"]
+    assert _v1_ratio(r) < 0.1
 
 
+@pytest.mark.xfail(strict=True, reason="the paper's 'approximately two orders of magnitude' (10^-2.5..10^-1.5): "
+                   "the model's V1 is only 1-1.5 orders below (open_loop_v1_ratio in docs/paper-checks.md)")
+def test_v1_two_orders_below_v2_and_v3_as_the_paper(paper):
+    # paper: the V1 response "approximately two orders of magnitude smaller than about V2 or V3"
+    _, r = paper
+    lo, hi = _declared("open_loop_v1_ratio").band
+    assert lo <= _v1_ratio(r) <= hi
+
+
+@pytest.mark.xfail(strict=True, reason="open loop with the EST array parameters, the 10-in. tip forces give "
+                   "several times the telemetry rates (more than the half decade of 'consistent')")
 def test_ten_inch_tip_deflection_gives_rates_of_the_telemetry_order(paper):
-    # paper: a 10-in. tip deflection gives torques consistent with telemetry; telemetry showed
-    # 0.1-0.2 arcsec attitude amplitudes at ≈0.1 Hz, i.e. rates of 0.06-0.13 arcsec/s. Scale the
-    # quarter-sine tip forces so that the seams-away booms deflect 10 in. (0.49 N per boom).
-    # Measured peak rates: V2 0.69, V3 1.30 arcsec/s, open loop: 5-20x the telemetry rates, so
-    # "the right order of magnitude" only loosely (the closed loop and the unknown real array
-    # parameters lie between); the bounds below are a factor 30 either way
+    # paper: "torques consistent with telemetry data could be induced on the vehicle by
+    # application of a 10-in. tip deflection"; the dynamic analysis (Fig. 22, open loop) was
+    # "compared with telemetry data", which showed 0.1-0.2 arcsec at ≈0.1 Hz, i.e. rates of
+    # 0.06-0.13 arcsec/s. Scale the quarter-sine tip forces so that the seams-away booms deflect
+    # 10 in. (0.49 N per boom). "Consistent" read as the same order of magnitude: within half a
+    # decade (10^0.5) of the telemetry range, 0.019-0.41 arcsec/s.
     sc, r = paper
     from jitterlab.loads.transition import merge_columns
     from jitterlab.structure import coupled_modal_model
@@ -71,7 +106,7 @@ def test_ten_inch_tip_deflection_gives_rates_of_the_telemetry_order(paper):
     F = F * (F10 / np.max(np.abs(F)))
     tr = transition_response(model, t, names, F)
     peak = max(tr.peak_rate_arcsec_s["V2"], tr.peak_rate_arcsec_s["V3"])
-    assert 0.06 / 3 < peak < 0.13 * 30
+    assert 0.06 / 10**0.5 < peak < 0.13 * 10**0.5
 
 
 def test_thermal_tip_deflection_is_of_the_order_of_ten_inches(paper):

@@ -140,7 +140,9 @@ def register(app: typer.Typer) -> None:
             sc = load_scenario(scenario, {**overrides, "control.sensors.seed": seed})
         used_seed = seed if seed is not None else (sc.control.sensors.seed if sc.control is not None else 0)
         others = [] if no_report or not compare else _other_controllers(sc)
-        n_steps = len(STAGES) + (0 if no_report else 3) + len(others) + 1
+        check_runs = {(r.scenario, r.set, r.until) for c in (sc.references.checks if sc.references else ())
+                      for r in c.runs}
+        n_steps = len(STAGES) + (0 if no_report else 3) + len(others) + len(check_runs) + 1
         cache = None
         if not no_cache:
             from jitterlab.cache import StageCache
@@ -169,9 +171,11 @@ def register(app: typer.Typer) -> None:
                     for name, r in comparisons.items()}
                 extra["controllers_compared"][result.scenario.control.active] = {
                     **{k: result.pointing.summary.get(k) for k in _CMP_KEYS}, "flown": True}
-            from jitterlab.checks import evaluate_checks
+            from jitterlab.checks import chain_runner, evaluate_checks
 
-            extra["checks"] = evaluate_checks(result.summary() | extra, sc.references)
+            runner = chain_runner(result, known=comparisons.values(), cache=cache,
+                                  on_run=lambda label: steps.start(f"check run: {label}"))
+            extra["checks"] = evaluate_checks(result.summary() | extra, sc.references, runner=runner)
             written = write_outputs(result, out, report=not no_report, extra=extra,
                                     diagnosis_html=_diagnosis_html(diag), comparisons=comparisons, steps=steps)
             steps.done()
