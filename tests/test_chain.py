@@ -262,3 +262,35 @@ def test_transition_peaks_use_only_the_transition_samples(hst):
     assert tp["V1"] == 0.0 and tp["V3"] == pytest.approx(0.01 * tp["V2"])
     no_phase = ChainResult(scenario=hst, control=_R({}, ds.drop_vars("phase"))).summary()
     assert "transition_peak_arcsec" not in no_phase
+
+
+def test_jitter_profile_and_attitude_bands_in_the_summary(hst):
+    """The summary's ``jitter_profile`` (what the day/night checks read) samples the pointing
+    stage's windowed LOS rms every half window with the orbit's terminators, and
+    ``attitude_band_rms_arcsec`` puts a 0.6 Hz line of the attitude into its third-octave band."""
+    from jitterlab.constants import ARCSEC
+    from jitterlab.pointing import run_stage as pointing_stage
+
+    orbit = chain._run_orbit(hst, {})
+    t = np.arange(0.0, 1200.0, 0.05)
+    v3 = 0.01 * ARCSEC * np.sin(2 * np.pi * 0.6 * t)
+    ds = xr.Dataset({"attitude_V1": ("time", 0 * t), "attitude_V2": ("time", 0 * t), "attitude_V3": ("time", v3)},
+                    coords={"time": t})
+    ctrl = _R({}, ds)
+    pt = pointing_stage(hst, {"control": ctrl})
+    s = ChainResult(scenario=hst, orbit=orbit, control=ctrl, pointing=pt).summary()
+    prof = s["jitter_profile"]
+    assert prof["window_s"] == 60.0 and np.allclose(np.diff(prof["t_s"]), 30.0)
+    assert prof["t_s"][0] == 30.0 and prof["t_s"][-1] <= t[-1] - 30.0
+    # a steady 0.01 arcsec sinusoid: every full window has rms 0.01/sqrt(2)
+    assert np.allclose(prof["los_rms_arcsec"], 0.01 / np.sqrt(2), rtol=2e-3)
+    e = orbit.geometry.eclipse
+    assert prof["sunset_s"] == pytest.approx((e.penumbra_start + e.umbra_start) / 2, abs=1.0)
+    assert prof["sunrise_s"] == pytest.approx((e.umbra_end + e.penumbra_end) / 2, abs=1.0)
+    assert prof["transition_s"] == hst.control.transition_duration and prof["period_s"] == e.period
+    b = s["attitude_band_rms_arcsec"]
+    k = int(np.argmax(b["V3"]))
+    assert b["f_lo_hz"][k] < 0.6 < b["f_hi_hz"][k] and b["V3"][k] == pytest.approx(0.01 / np.sqrt(2), rel=1e-3)
+    assert max(b["V1"]) == 0.0 and max(b["V2"]) == 0.0
+    # without a pointing stage there is no profile
+    assert "jitter_profile" not in ChainResult(scenario=hst, orbit=orbit, control=ctrl).summary()

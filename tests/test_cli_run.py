@@ -126,6 +126,9 @@ def test_full_builtin_scenario_runs_and_meets_its_checks(tmp_path, capsys, name,
         assert c["basis"] in ("predicted", "fitted")
         want = "pass" if declared[c["id"]].expected == "pass" else "expected-fail"
         assert c["verdict"] == want, c
+        assert c["value"] is not None, c  # every check has its number (no metric left unproduced)
+        if declared[c["id"]].holds:       # a check of several parts says which hold
+            assert c["parts"] and all(c["parts"].values()) == (c["verdict"] == "pass"), c
     # the generated checks tables of docs/paper-checks.md and the README are this run's numbers
     # (3 significant digits: what they print is 4; the runs reproduce to ~1e-9)
     from pathlib import Path

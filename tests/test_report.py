@@ -332,3 +332,19 @@ def test_checks_list_is_rendered_with_band_and_basis():
     assert "class='fail'>fail<" in page and "class='xfail'>expected-fail<" in page
     assert "Foster, Tinker" not in page          # the list replaces the paper table
     assert "declares no reference" in render_html({"scenario": "x", "checks": []})
+
+
+def test_a_check_of_several_parts_shows_its_criterion_and_numbers():
+    from jitterlab.checks import CRITERIA
+    from jitterlab.report.paper import checks_markdown, parse_checks_markdown
+
+    text = "peak window rms: transition 0.116, early day 0.199, night 0.116, last 8 min 0.0554 arcsec; not: x"
+    doc = {"scenario": "hst-1990", "checks": [
+        {"id": "day_night_pattern", "claim": "transitions largest", "value": text,
+         "band": CRITERIA["day_night_pattern"], "basis": "predicted", "verdict": "expected-fail",
+         "parts": {"x": False}}]}
+    page = render_html(doc)
+    assert "early day 0.199" in page and "night &lt; early day" in page and "class='xfail'" in page
+    md = checks_markdown([doc])
+    assert parse_checks_markdown(md)[("hst-1990", "day_night_pattern")] == (text, "expected-fail")
+    assert f"| {CRITERIA['day_night_pattern']} |" in md
