@@ -14,7 +14,10 @@ ControllerConfig      one named controller: PID per axis + roll-off + augmentati
 TransferFunctionConfig   one axis's K(s) or K(z) coefficients (``kind = "lti"``)
 FilterConfig          one gain-augmentation (disturbance-rejection) filter
 SensorConfig          gyro and FGS noise and quantisation
-ActuatorConfig        reaction-wheel torque limit, bandwidth, quantisation, friction
+ActuatorConfig        reaction-wheel assembly: geometry (per-axis, HST skewed four-wheel, custom),
+                      per-wheel torque limit, bandwidth, quantisation, friction
+WheelConfig           one wheel of a custom wheel set (spin axis, torque limit)
+hst_wheel_axes        spin axes of the HST-style skewed four-wheel pyramid (EST)
 ReferencePlantConfig  rigid telescope + a few flexible modes, used only when the structure stage
                       is not available (``ReferenceModeConfig`` per mode)
 GyroConfig            one gyro input axis
@@ -31,7 +34,10 @@ Examples
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
+
+import numpy as np
 
 from jitterlab.config import param
 from jitterlab.errors import InputError
@@ -46,6 +52,9 @@ __all__ = [
     "ReferenceModeConfig",
     "GyroConfig",
     "TransferFunctionConfig",
+    "WheelConfig",
+    "hst_wheel_axes",
+    "MAX_WHEELS",
     "AXES",
 ]
 
@@ -190,23 +199,120 @@ class SensorConfig:
     seed: int = param(0, ge=0, doc="random seed of the sensor noise")
 
 
+#: At most this many reaction wheels in a user-given wheel set (checked when the scenario is read).
+MAX_WHEELS = 16
+
+#: Elevation of each HST spin axis from the V2-V3 plane [deg] (EST, see `hst_wheel_axes`).
+HST_SKEW_ANGLE_DEG = 20.0
+
+
+def hst_wheel_axes(skew_angle_deg: float = HST_SKEW_ANGLE_DEG):
+    """Spin axes of an HST-style skewed four-wheel assembly (4, 3), unit vectors in V1-V2-V3.
+
+    EST: HST flies four reaction wheel assemblies (PUB, hst-parameters.md §2.4) whose
+    orientation was not found; the sheet's estimate is a skewed pyramid with each wheel
+    ≈20-30° from a body plane. Here the pyramid is about V1 (the telescope's axis): each spin
+    axis is `skew_angle_deg` out of the V2-V3 plane, the four at azimuths 45°, 135°, 225°,
+    315° from V2 (any three span the body; any one may fail). Reasoning for the 20° default:
+    with equal wheels the all-wheel torque capacity is 4 τ sin β about V1 and 2√2 τ cos β about
+    V2 and V3; equal angular acceleration on HST's inertia (J_V1 ≈ 3.6e4, J_V2,V3 ≈ 8.7-9.4e4
+    kg·m²) asks for tan β ≈ 0.28 (β ≈ 16°), and 20° is the low end of the sheet's range,
+    the nearest to that rule.
+    """
+    b = math.radians(skew_angle_deg)
+    return tuple((math.sin(b), math.cos(b) * math.cos(math.radians(a)), math.cos(b) * math.sin(math.radians(a)))
+                 for a in (45.0, 135.0, 225.0, 315.0))
+
+
+@dataclasses.dataclass(frozen=True)
+class WheelConfig:
+    """One reaction wheel of a user-given wheel set (``wheel_set = "custom"``)."""
+
+    spin_axis: tuple[float, ...] = param(doc="spin axis in V1, V2, V3: a unit vector (length 1 within 1e-3)")
+    torque_limit: float | None = param(None, unit="N*m", gt=0.0,
+                                       doc="this wheel's torque limit [N·m] (unset: the set's torque_limit)")
+    name: str = param("", doc="wheel name (default W1, W2, ...)")
+
+    def __post_init__(self):
+        if len(self.spin_axis) != 3 or not all(math.isfinite(x) for x in self.spin_axis):
+            raise InputError("spin_axis: expected three finite components")
+        norm = math.sqrt(sum(x * x for x in self.spin_axis))
+        if abs(norm - 1.0) > 1e-3:
+            raise InputError(f"spin_axis: expected a unit vector (length 1 within 1e-3), got length {norm:.6g}")
+
+
 @dataclasses.dataclass(frozen=True)
 class ActuatorConfig:
-    """Reaction-wheel actuator model per body axis (EST: hst-parameters.md §2.4)."""
+    """Reaction-wheel assembly: geometry, per-wheel torque limit, quantisation, friction (EST, §2.4).
 
-    torque_limit: float = param(0.8, unit="N*m", gt=0.0, doc="torque saturation per axis [N·m]",
+    ``wheel_set`` gives the spin axes: ``"per-axis"`` one wheel on each body axis (V1, V2, V3),
+    ``"hst-skewed"`` HST's four-wheel pyramid (`hst_wheel_axes`, EST) and ``"custom"`` the
+    ``wheels`` list (N ≤ `MAX_WHEELS` unit vectors spanning the body, rank 3). The body torque
+    command is shared among the wheels by the pseudo-inverse (minimum-norm wheel torques); when
+    any wheel would exceed its limit the whole wheel command is scaled down so the body torque
+    keeps its direction (see `jitterlab.control.simulate`).
+    """
+
+    torque_limit: float = param(0.8, unit="N*m", gt=0.0, doc="torque saturation of each wheel [N·m]",
                                 estimate=True, source="EST: hst-parameters.md §2.4 (≈0.8 N·m per wheel)")
+    wheel_set: str = param("per-axis", choices=("per-axis", "hst-skewed", "custom"),
+                           doc="wheel geometry: one wheel per body axis, HST's skewed four-wheel pyramid, "
+                               "or the `wheels` list")
+    skew_angle_deg: float = param(HST_SKEW_ANGLE_DEG, unit="deg", gt=0.0, lt=90.0,
+                                  doc="wheel_set 'hst-skewed': elevation of each spin axis from the V2-V3 "
+                                      "plane [deg]", estimate=True,
+                                  source="EST: hst-parameters.md §2.4 (skewed pyramid, 20-30 deg); low end, "
+                                         "nearest the equal-acceleration rule (16 deg)")
+    wheels: tuple[WheelConfig, ...] = param((), doc="wheel_set 'custom': the wheels (spin axis, optional "
+                                            "torque limit), at most MAX_WHEELS")
     bandwidth_hz: float = param(0.0, unit="Hz", ge=0.0, doc="wheel torque-loop bandwidth [Hz] "
                                 "(0: ideal wheel)", estimate=True,
                                 source="EST: not found; ideal by default")
-    torque_lsb: float = param(0.0, unit="N*m", ge=0.0, doc="torque command quantisation [N·m] (0: none)",
+    torque_lsb: float = param(0.0, unit="N*m", ge=0.0, doc="wheel torque command quantisation [N·m] (0: none)",
                               estimate=True, source="EST: not found")
     friction_torque: float = param(0.0, unit="N*m", ge=0.0, doc="wheel bearing Coulomb friction [N·m]",
                                    estimate=True, source="EST: not found; off by default")
-    wheel_inertia: float = param(0.8, unit="kg*m**2", gt=0.0, doc="wheel inertia [kg·m²]",
+    wheel_inertia: float = param(0.8, unit="kg*m**2", gt=0.0, doc="wheel inertia about its spin axis [kg·m²]",
                                  estimate=True, source="EST: hst-parameters.md §2.4 (≈0.8 kg·m²)")
-    wheel_bias_speed: float = param(0.0, unit="rad/s", doc="initial wheel speed [rad/s]",
+    wheel_bias_speed: float = param(0.0, unit="rad/s", doc="initial speed of every wheel [rad/s]",
                                     estimate=True, source="EST: a zero-crossing wheel, worst case for friction")
+
+    def __post_init__(self):
+        if self.wheel_set == "custom":
+            if not self.wheels:
+                raise InputError("wheels: wheel_set 'custom' needs at least three wheels")
+            if len(self.wheels) > MAX_WHEELS:
+                raise InputError(f"wheels: at most {MAX_WHEELS} wheels, got {len(self.wheels)}")
+            A = np.array([w.spin_axis for w in self.wheels], dtype=float)
+            sv = np.linalg.svd(A, compute_uv=False)
+            if A.shape[0] < 3 or sv[2] < 1e-3 * sv[0]:
+                raise InputError("wheels: the spin axes must span the three body axes (rank 3, "
+                                 "smallest/largest singular value >= 1e-3)")
+        elif self.wheels:
+            raise InputError(f"wheels: only with wheel_set = 'custom' (got wheel_set {self.wheel_set!r})")
+
+    def spin_axes(self):
+        """Wheel spin axes (N, 3) [unit vectors in V1-V2-V3], one row per wheel."""
+        if self.wheel_set == "per-axis":
+            return np.eye(3)
+        if self.wheel_set == "hst-skewed":
+            return np.array(hst_wheel_axes(self.skew_angle_deg))
+        A = np.array([w.spin_axis for w in self.wheels], dtype=float)
+        return A / np.linalg.norm(A, axis=1, keepdims=True)
+
+    def wheel_torque_limits(self):
+        """Per-wheel torque limits (N,) [N·m]."""
+        if self.wheel_set == "custom":
+            return np.array([self.torque_limit if w.torque_limit is None else w.torque_limit for w in self.wheels])
+        return np.full(self.spin_axes().shape[0], float(self.torque_limit))
+
+    def wheel_names(self) -> tuple[str, ...]:
+        """W1..WN (V1..V3 for 'per-axis'; custom names where given)."""
+        if self.wheel_set == "per-axis":
+            return AXES
+        if self.wheel_set == "custom":
+            return tuple(w.name or f"W{i + 1}" for i, w in enumerate(self.wheels))
+        return tuple(f"W{i + 1}" for i in range(4))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -280,7 +386,9 @@ class ControlConfig:
                                        doc="closed-loop simulation length [s] "
                                        "(0: the loads' span, else one orbit, else 600 s); at most one day, "
                                        "and at most MAX_SIMULATION_STEPS control samples")
-    nonlinear: bool = param(False, doc="simulate with the nonlinear elements (step-by-step path)")
+    nonlinear: bool = param(False, doc="always fly the step-by-step nonlinear path; false: the nonlinear path "
+                            "only when a nonlinear element is on or the linear run's wheel torques come within "
+                            "5 % of a wheel's limit (jitterlab.control.simulate, nonlinear='auto')")
     initial_state: str = param("equilibrium", choices=("equilibrium", "rest"),
                                doc="closed-loop simulation start: 'equilibrium' = the loop's fixed point "
                                    "under the first sample's loads (no start-up transient), 'rest' = from zero")

@@ -4,7 +4,7 @@ Signature for the chain (and users)::
 
     simulate_closed_loop(plant, controller, t, loads=None, torque_disturbance=None,
                          sensors=None, actuators=None, nonlinear=False, seed=None,
-                         initial="rest") -> xarray.Dataset
+                         initial="rest", n_sub=1) -> xarray.Dataset
 
 ``plant`` is a `jitterlab.control.plant.Plant` (discretised here at the controller's rate) or a
 `DiscretePlant`; ``t`` [s] is uniformly spaced at the controller's period; ``loads`` is an
@@ -12,7 +12,9 @@ Signature for the chain (and users)::
 ZOH discretisation then applies); ``torque_disturbance`` (N, 3) [N·m] acts on the body. The
 Dataset has ``time`` [s] and, per axis V1..V3, ``attitude_V*`` [rad], ``rate_V*`` [rad/s] and
 ``torque_V*`` [N·m] (actuator torque on the body), plus ``gyro_*`` [rad/s] for the plant's
-gyros and, on the nonlinear path, ``wheel_speed_V*`` [rad/s].
+gyros and, on the nonlinear path, ``wheel_speed`` [rad/s] and ``wheel_torque`` [N·m] on
+(``time``, ``wheel``) and ``wheel_command_scale``. Its attrs say which path ran and why
+(``closed_loop_path``, ``closed_loop_path_reason``, ``peak_wheel_torque_fraction``).
 
 Linear path (``nonlinear=False``): the exact ZOH plant is diagonal in its modes (2×2 blocks),
 the loads' and torque disturbance's generalised forces are formed by one matrix product per
@@ -22,10 +24,16 @@ state-space step. Sensor noise enters as white attitude and
 rate noise; the nonlinear elements are not applied.
 
 Nonlinear path (``nonlinear=True``): a compiled (numba) step-by-step loop over the same
-discrete plant (2×2 blocks per mode) and controller, with sensor quantisation, torque-command
-quantisation, torque saturation and Coulomb friction of the reaction wheels (a wheel per axis,
-regularised sign, speed integrated at the control rate). With those elements off the two paths
-agree to rounding.
+discrete plant (2×2 blocks per mode) and controller, with sensor quantisation and the reaction
+wheel assembly of `ActuatorConfig` (a wheel per axis, HST's skewed four wheels, or the user's
+set): the body torque command is split among the wheels by the pseudo-inverse of the spin-axis
+matrix (minimum-norm wheel torques), the whole wheel command scaled down when any wheel would
+exceed its own limit (the body torque keeps its direction), each wheel's command quantised, and
+each wheel's speed and bearing Coulomb friction (regularised sign) integrated at the control
+rate. Wheel gyroscopic torque (h × ω) is neglected: at the loop's ≤1e-5 rad/s body rates it is
+below 1e-3 N·m even at 260 N·m·s. With the nonlinear elements off and the limits out of reach the
+two paths agree to rounding. ``nonlinear="auto"`` (the chain's choice) runs the linear path
+and keeps it only if its wheel torques stay within `LINEAR_TORQUE_MARGIN` of the limits.
 
 Initial state (``initial``): ``"rest"`` starts plant and controller at zero, so loads already
 present at t[0] (the static thermal bending of an orbit record) act as a step and ring the
@@ -36,6 +44,10 @@ x0 = (I − A)⁻¹ B u0 (`equilibrium_state`), on both paths.
 Offers
 ------
 simulate_closed_loop    the function above
+linear_response, nonlinear_response   the two paths' kernels (modal states in, histories out)
+WheelHistory            per-wheel speed, torque and saturation scale of a nonlinear run
+wheel_torques, peak_wheel_torque_fraction   minimum-norm wheel split of a body-torque history
+nonlinear_elements, friction_body_torque, LINEAR_TORQUE_MARGIN   the "auto" path's rule
 sensor_noise            white attitude/rate noise histories from a SensorConfig
 InitialState, equilibrium_state   the loop's fixed point under the first sample's loads
 LimitCycle, detect_limit_cycle   sustained oscillation: amplitude, period, growth ratio
@@ -64,7 +76,9 @@ from jitterlab.control.sensors import sensor_noise
 from jitterlab.errors import InputError
 
 __all__ = ["simulate_closed_loop", "sensor_noise", "LimitCycle", "detect_limit_cycle",
-           "linear_response", "nonlinear_response", "InitialState", "equilibrium_state"]
+           "linear_response", "nonlinear_response", "InitialState", "equilibrium_state", "WheelHistory",
+           "wheel_torques", "peak_wheel_torque_fraction", "nonlinear_elements", "friction_body_torque",
+           "LINEAR_TORQUE_MARGIN"]
 
 
 def _check_inputs(dplant, t, loads, torque_disturbance, dt):
@@ -237,12 +251,16 @@ def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads
 
 @numba.njit(cache=True, nogil=True)
 def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th, n_om,
-               lsb_th, lsb_om, lsb_tau, tau_max, fric, fric_eps, Iw, wheel0, dt,
-               q0, v0, xc0):  # pragma: no cover - compiled
+               lsb_th, lsb_om, lsb_tau, Aw, Pw, wlim, fric, fric_eps, Iw, wheel0, dt,
+               q0, v0, xc0, n_sub):  # pragma: no cover - compiled
+    # Aw (3, nw): wheel spin axes as columns; Pw (nw, 3) its pseudo-inverse; wlim (nw,) limits.
+    # Ad, gam: the plant's exact ZOH over one sub-step dt / n_sub; the body torque and the loads
+    # are held over the control period, so n_sub sub-steps equal one control-period step.
     N = loads.shape[0]
     n = Ad.shape[0]
     k = loads.shape[1]
     nc = Ac.shape[1]
+    nw = Aw.shape[1]
     q = q0.copy()
     v = v0.copy()
     xc = xc0.copy()
@@ -250,13 +268,17 @@ def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th
     xc2 = np.zeros(nc)
     sats = np.zeros(3, dtype=np.int64)
     cmd = np.zeros(3)
+    w = np.zeros(nw)
     W = wheel0.copy()
     th = np.zeros((N, 3))
     om = np.zeros((N, 3))
     tau = np.zeros((N, 3))
-    ws = np.zeros((N, 3))
+    ws = np.zeros((N, nw))
+    wt = np.zeros((N, nw))
+    scale = np.ones(N)
     y = np.zeros(6)
     tb = np.zeros(3)
+    g = np.zeros(n)
     for s in range(N):
         for a in range(3):
             acc_t = 0.0
@@ -274,22 +296,38 @@ def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th
                 mo = lsb_om * np.round(mo / lsb_om)
             y[a] = mt
             y[3 + a] = mo
+        # controller output (strictly proper: from the state): the body torque command
         for a in range(3):
-            # controller output (strictly proper: from the state), then the actuator
             c = 0.0
             for b in range(nb):
                 for j in range(nc):
                     c += Cc[b, a, j] * xc[b, j]
-            if lsb_tau > 0.0:
-                c = lsb_tau * np.round(c / lsb_tau)
-            sats[a] = 0
-            if c > tau_max:
-                c = tau_max
-                sats[a] = 1
-            elif c < -tau_max:
-                c = -tau_max
-                sats[a] = -1
             cmd[a] = c
+        # minimum-norm wheel torques; if any wheel exceeds its limit, scale the whole command
+        # (the body torque keeps its direction), then quantise each wheel's command
+        sc = 1.0
+        for i in range(nw):
+            wi = Pw[i, 0] * cmd[0] + Pw[i, 1] * cmd[1] + Pw[i, 2] * cmd[2]
+            w[i] = wi
+            if abs(wi) * sc > wlim[i]:
+                sc = wlim[i] / abs(wi)
+        for i in range(nw):
+            wi = w[i] * sc
+            if lsb_tau > 0.0:
+                wi = lsb_tau * np.round(wi / lsb_tau)
+                if wi > wlim[i]:
+                    wi = wlim[i]
+                elif wi < -wlim[i]:
+                    wi = -wlim[i]
+            w[i] = wi
+        scale[s] = sc
+        for a in range(3):
+            sats[a] = 0
+            if sc < 1.0:  # every axis' torque is cut back: flag the direction it was cut in
+                if cmd[a] > 0.0:
+                    sats[a] = 1
+                elif cmd[a] < 0.0:
+                    sats[a] = -1
         for b in range(nb):
             for j in range(nc):
                 acc = 0.0
@@ -311,43 +349,118 @@ def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th
                     xc2[i0] = xc[b, i0]
             for j in range(nc):
                 xc[b, j] = xc2[j]
-        for a in range(3):
-            c = cmd[a]
+        tb[0] = 0.0
+        tb[1] = 0.0
+        tb[2] = 0.0
+        for i in range(nw):
             f = 0.0
             if fric > 0.0:
-                f = fric * np.tanh(W[a] / fric_eps)
-            # motor torque on the wheel is -c; bearing friction -f on the wheel, +f on the body
-            W[a] += dt * (-c - f) / Iw
-            tb[a] = c + f
-            tau[s, a] = tb[a]
-            ws[s, a] = W[a]
-        for i in range(n):
-            g = 0.0
+                f = fric * np.tanh(W[i] / fric_eps)
+            # motor torque on the wheel is -w; bearing friction -f on the wheel, +f on the body
+            W[i] += dt * (-w[i] - f) / Iw
+            wt[s, i] = w[i]
+            ws[s, i] = W[i]
             for a in range(3):
-                g += phi_rot[a, i] * (tb[a] + dtau[s, a])
+                tb[a] += Aw[a, i] * (w[i] + f)
+        for a in range(3):
+            tau[s, a] = tb[a]
+        for i in range(n):
+            gi = 0.0
+            for a in range(3):
+                gi += phi_rot[a, i] * (tb[a] + dtau[s, a])
             for l in range(k):
-                g += phi_loads[l, i] * loads[s, l]
-            q_new = Ad[i, 0, 0] * q[i] + Ad[i, 0, 1] * v[i] + gam[i, 0] * g
-            v_new = Ad[i, 1, 0] * q[i] + Ad[i, 1, 1] * v[i] + gam[i, 1] * g
-            q[i] = q_new
-            v[i] = v_new
-    return th, om, tau, ws
+                gi += phi_loads[l, i] * loads[s, l]
+            g[i] = gi
+        for _ in range(n_sub):
+            for i in range(n):
+                q_new = Ad[i, 0, 0] * q[i] + Ad[i, 0, 1] * v[i] + gam[i, 0] * g[i]
+                v_new = Ad[i, 1, 0] * q[i] + Ad[i, 1, 1] * v[i] + gam[i, 1] * g[i]
+                q[i] = q_new
+                v[i] = v_new
+    return th, om, tau, ws, wt, scale
+
+
+@dataclasses.dataclass(frozen=True)
+class WheelHistory:
+    """Per-wheel histories of the nonlinear path.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Wheel names (V1..V3 for a wheel per axis, else W1..WN).
+    spin_axes : ndarray (nw, 3)
+    torque_limits : ndarray (nw,) [N·m]
+    speed : ndarray (N, nw) [rad/s]
+        Wheel speed after each control period.
+    torque : ndarray (N, nw) [N·m]
+        Motor torque command of each wheel after saturation (its reaction acts on the body).
+    scale : ndarray (N,)
+        Saturation scale of the whole wheel command (1: no wheel at its limit).
+    """
+
+    names: tuple
+    spin_axes: np.ndarray
+    torque_limits: np.ndarray
+    speed: np.ndarray
+    torque: np.ndarray
+    scale: np.ndarray
+
+    @property
+    def peak_torque_fraction(self) -> float:
+        """Largest |wheel torque| / its limit over the run (1.0: a wheel reached its limit)."""
+        return float(np.max(np.abs(self.torque) / self.torque_limits)) if self.torque.size else 0.0
+
+    @property
+    def saturated_fraction(self) -> float:
+        """Fraction of control periods in which the wheel command was scaled down."""
+        return float(np.mean(self.scale < 1.0)) if self.scale.size else 0.0
+
+
+def wheel_torques(actuators: ActuatorConfig, body_torque) -> np.ndarray:
+    """Minimum-norm wheel torques (N, nw) [N·m] that give `body_torque` (N, 3) [N·m]: w = A⁺τ.
+
+    A (3 × nw) holds the spin axes as columns; A⁺ = Aᵀ(AAᵀ)⁻¹ is its pseudo-inverse, so A·w = τ
+    exactly and |w| is the smallest of all wheel torques that do so. Used to judge a linear
+    run against the per-wheel limits (`peak_wheel_torque_fraction`).
+    """
+    A = actuators.spin_axes().T
+    return np.asarray(body_torque, dtype=float) @ np.linalg.pinv(A).T
+
+
+def peak_wheel_torque_fraction(actuators: ActuatorConfig, body_torque) -> float:
+    """max over time and wheels of |wheel torque| / the wheel's limit, for the minimum-norm split."""
+    w = wheel_torques(actuators, body_torque)
+    return float(np.max(np.abs(w) / actuators.wheel_torque_limits())) if w.size else 0.0
 
 
 def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, loads, dtau, n_theta, n_omega,
                        actuators: ActuatorConfig | None = None, sensors: SensorConfig | None = None,
-                       anti_windup: bool = True, x0=None):
+                       anti_windup: bool = True, x0=None, n_sub: int = 1, wheels: bool = False):
     """Step-by-step closed loop with the nonlinear elements (see the module docstring).
 
     `x0` (an `InitialState`, None: at rest) is the initial plant and controller state.
 
-    With `anti_windup`, the PID integrator is held while the torque is saturated and its next
-    step would push it further into the limit (conditional integration; Åström & Hägglund,
-    *Advanced PID Control*, 2006, §3.5).
+    The body torque command is shared among the wheels of ``actuators`` by the pseudo-inverse of
+    their spin-axis matrix (minimum-norm wheel torques); when any wheel would exceed its own
+    limit, the whole wheel command is scaled by the largest factor that keeps every wheel
+    within its limit, so the body torque keeps the commanded direction (clipping the wheels one
+    by one would rotate it and couple the axes' loops). Each wheel's command is then quantised
+    (``torque_lsb``), and its speed and bearing Coulomb friction are integrated at the control
+    rate.
+
+    With `anti_windup`, a per-axis PID integrator is held while the wheel command is scaled
+    down and its next step would push its axis' torque further into the limit (conditional
+    integration; Åström & Hägglund, *Advanced PID Control*, 2006, §3.5). Controllers without an
+    identified integrator state (``kind = "lti"``, MIMO) run unmodified through saturation:
+    the body torque keeps its direction, and the saturation shows in the returned scale.
+
+    `n_sub` sub-steps the plant within each control period (the torque and loads held), at
+    dt / n_sub; with the plant's exact discretisation it equals one period's step to rounding.
 
     Returns
     -------
-    theta, omega, tau, wheel_speed : ndarray (N, 3)
+    theta, omega, tau, wheel_speed : ndarray (N, 3), (N, 3), (N, 3), (N, nw)
+        and, with `wheels`, a fifth item: the `WheelHistory`.
     """
     Ac, Bc, Cc, integ = (np.ascontiguousarray(x) for x in controller.blocks())
     if not anti_windup:
@@ -360,16 +473,36 @@ def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, lo
         q0, v0, xc0 = np.zeros(n), np.zeros(n), np.zeros(Ac.shape[:2])
     else:
         q0, v0, xc0 = x0.q, x0.v, x0.xc
-    return _nl_kernel(np.ascontiguousarray(dplant.Ad), np.ascontiguousarray(dplant.gamma),
-                      np.ascontiguousarray(dplant.plant.phi_rot), np.ascontiguousarray(dplant.plant.phi_loads),
-                      Ac, Bc, Cc, integ,
-                      np.ascontiguousarray(loads), np.ascontiguousarray(dtau),
-                      np.ascontiguousarray(n_theta), np.ascontiguousarray(n_omega),
-                      float(sen.fgs_lsb), float(sen.gyro_lsb), float(act.torque_lsb), float(act.torque_limit),
-                      float(act.friction_torque), fric_eps, float(act.wheel_inertia),
-                      np.full(3, float(act.wheel_bias_speed)), float(dplant.dt),
-                      np.ascontiguousarray(q0, dtype=float), np.ascontiguousarray(v0, dtype=float),
-                      np.ascontiguousarray(xc0, dtype=float))
+    n_sub = int(n_sub)
+    if n_sub < 1:
+        raise InputError(f"n_sub: expected a positive number of sub-steps, got {n_sub}")
+    sub = dplant if n_sub == 1 else discretize_plant(dplant.plant, dplant.dt / n_sub)
+    S = act.spin_axes()
+    Aw = np.ascontiguousarray(S.T)
+    Pw = np.ascontiguousarray(np.linalg.pinv(Aw))
+    wlim = np.ascontiguousarray(act.wheel_torque_limits(), dtype=float)
+    th, om, tau, ws, wt, sc = _nl_kernel(
+        np.ascontiguousarray(sub.Ad), np.ascontiguousarray(sub.gamma),
+        np.ascontiguousarray(dplant.plant.phi_rot), np.ascontiguousarray(dplant.plant.phi_loads),
+        Ac, Bc, Cc, integ,
+        np.ascontiguousarray(loads, dtype=float), np.ascontiguousarray(dtau, dtype=float),
+        np.ascontiguousarray(n_theta), np.ascontiguousarray(n_omega),
+        float(sen.fgs_lsb), float(sen.gyro_lsb), float(act.torque_lsb), Aw, Pw, wlim,
+        float(act.friction_torque), fric_eps, float(act.wheel_inertia),
+        np.full(S.shape[0], float(act.wheel_bias_speed)), float(dplant.dt),
+        np.ascontiguousarray(q0, dtype=float), np.ascontiguousarray(v0, dtype=float),
+        np.ascontiguousarray(xc0, dtype=float), n_sub)
+    if wheels:
+        return th, om, tau, ws, WheelHistory(act.wheel_names(), S, wlim, ws, wt, sc)
+    return th, om, tau, ws
+
+
+def friction_body_torque(actuators: ActuatorConfig, wheel_speed=None) -> np.ndarray:
+    """Body torque (3,) [N·m] of the wheels' regularised Coulomb friction at `wheel_speed`
+    (default: every wheel at ``wheel_bias_speed``), as the nonlinear kernel applies it."""
+    S = actuators.spin_axes()
+    W = np.full(S.shape[0], actuators.wheel_bias_speed) if wheel_speed is None else np.asarray(wheel_speed)
+    return S.T @ (actuators.friction_torque * np.tanh(W / 1e-3))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -446,10 +579,27 @@ def equilibrium_state(dplant: DiscretePlant, controller: DiscreteController, loa
     return InitialState(q=x[:n].copy(), v=x[n:2 * n].copy(), xc=xc)
 
 
+#: The "auto" path keeps the linear run only when its peak minimum-norm wheel torque stays at or
+#: below this fraction of every wheel's limit. Below 1 no wheel saturates and, with no other
+#: nonlinear element on, the nonlinear path gives the same history to rounding; the 5 % margin
+#: sends a run that grazes a limit to the path that enforces it, at the cost of one more run.
+LINEAR_TORQUE_MARGIN = 0.95
+
+
+def nonlinear_elements(actuators: ActuatorConfig | None, sensors: SensorConfig | None) -> list[str]:
+    """The nonlinear elements switched on (names of the keys), beyond the wheels' torque limits."""
+    out = []
+    if actuators is not None:
+        out += [k for k in ("friction_torque", "torque_lsb") if getattr(actuators, k) > 0]
+    if sensors is not None:
+        out += [k for k in ("fgs_lsb", "gyro_lsb") if getattr(sensors, k) > 0]
+    return out
+
+
 def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, torque_disturbance=None,
                          sensors: SensorConfig | None = None, actuators: ActuatorConfig | None = None,
-                         nonlinear: bool = False, seed: int | None = None,
-                         initial: str = "rest") -> xr.Dataset:
+                         nonlinear: bool | str = False, seed: int | None = None,
+                         initial: str = "rest", n_sub: int = 1) -> xr.Dataset:
     """Simulate the closed pointing loop at the control rate (see the module docstring).
 
     Parameters
@@ -464,8 +614,15 @@ def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, t
         Noise (both paths) and quantisation (nonlinear path); None: ideal sensors.
     actuators : ActuatorConfig, optional
         Saturation, quantisation, friction (nonlinear path only); None: ideal.
-    nonlinear : bool
-        Step-by-step path with the nonlinear elements.
+    nonlinear : bool or "auto"
+        True: the step-by-step path with the nonlinear elements. False: the linear path.
+        ``"auto"`` (the chain's choice): the nonlinear path whenever the actuators or sensors
+        have a nonlinear element switched on (friction, quantisation); otherwise the linear
+        path first, kept only if its minimum-norm wheel torques stay below
+        `LINEAR_TORQUE_MARGIN` of every wheel's limit (then no wheel saturates and the two
+        paths agree to rounding), else the run is repeated on the nonlinear path. The Dataset's
+        attrs ``closed_loop_path``, ``closed_loop_path_reason`` and
+        ``peak_wheel_torque_fraction`` say which and why.
     seed : int, optional
         Noise seed (default ``sensors.seed``).
     initial : {"rest", "equilibrium"}
@@ -475,6 +632,8 @@ def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, t
         on the nonlinear path the wheel friction at the initial wheel speed is included in the
         torque), so a constant load gives a flat response from t[0] and a slowly varying one
         starts on its quasi-static response. The chain uses ``"equilibrium"``.
+    n_sub : int
+        Nonlinear path: plant sub-steps per control period (see `nonlinear_response`).
 
     Returns
     -------
@@ -508,6 +667,8 @@ def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, t
     else:
         raise InputError(f"plant: expected a Plant or DiscretePlant, got {type(plant).__name__}")
     t, loads, dtau = _check_inputs(dplant, t, loads, torque_disturbance, dt)
+    if nonlinear not in (True, False, "auto"):
+        raise InputError(f"nonlinear: expected true, false or 'auto', got {nonlinear!r}")
     n = t.size
     if sensors is not None:
         n_th, n_om = sensor_noise(sensors, n, dt, seed)
@@ -517,32 +678,70 @@ def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, t
         raise InputError(f"initial: expected 'rest' or 'equilibrium', got {initial!r}")
     cl = closed_loop(dplant, controller)  # refuses an unstable design
     G = dplant.plant.gyro_axes
-    x0 = None
-    if initial == "equilibrium":
+    act = actuators if actuators is not None else ActuatorConfig(torque_limit=np.inf)
+    elements = nonlinear_elements(act, sensors)
+
+    def x0_for(nl):
+        if initial != "equilibrium":
+            return None
         d0 = dtau[0].copy()
-        if nonlinear and actuators is not None and actuators.friction_torque > 0:
+        if nl and act.friction_torque > 0:
             # same regularised friction as the kernel, at the initial wheel speed, on the body
-            d0 += actuators.friction_torque * np.tanh(actuators.wheel_bias_speed / 1e-3)
-        x0 = equilibrium_state(dplant, controller, loads[0], d0, cl=cl)
-    if nonlinear:
-        th, om, tau, ws = nonlinear_response(dplant, controller, loads, dtau, n_th, n_om, actuators, sensors,
-                                             x0=x0)
-        path = "nonlinear (step-by-step)"
+            d0 += friction_body_torque(act)
+        return equilibrium_state(dplant, controller, loads[0], d0, cl=cl)
+
+    peak_lin = None
+    if nonlinear is True:
+        use_nl, reason = True, "nonlinear path requested"
+    elif nonlinear is False:
+        use_nl, reason = False, "linear path requested (actuator limits not enforced)"
+    elif elements:
+        use_nl, reason = True, f"nonlinear elements switched on ({', '.join(elements)})"
     else:
-        th, om, tau = linear_response(dplant, controller, loads, dtau, n_th, n_om, x0=x0)
-        ws = None
+        use_nl = False
+    if not use_nl:
+        th, om, tau = linear_response(dplant, controller, loads, dtau, n_th, n_om, x0=x0_for(False))
+        peak_lin = peak_wheel_torque_fraction(act, tau) if np.all(np.isfinite(act.wheel_torque_limits())) else 0.0
+        if nonlinear == "auto":
+            if peak_lin > LINEAR_TORQUE_MARGIN:
+                use_nl = True
+                reason = (f"the linear run's peak wheel torque is {peak_lin:.3g} of the limit "
+                          f"(> {LINEAR_TORQUE_MARGIN:g}): flown again with the actuator limits")
+            else:
+                reason = (f"the linear run's peak wheel torque is {peak_lin:.3g} of the limit "
+                          f"(<= {LINEAR_TORQUE_MARGIN:g}): no wheel saturates, the paths agree")
+    wh = None
+    if use_nl:
+        th, om, tau, ws, wh = nonlinear_response(dplant, controller, loads, dtau, n_th, n_om, act, sensors,
+                                                 x0=x0_for(True), n_sub=n_sub, wheels=True)
+        path = "nonlinear (step-by-step)"
+        peak = wh.peak_torque_fraction
+    else:
         path = "linear (modal recursion)"
+        peak = peak_lin
     data = {}
     for i, a in enumerate(AXES):
         data[f"attitude_{a}"] = ("time", th[:, i], {"units": "rad", "long_name": f"attitude about {a}"})
         data[f"rate_{a}"] = ("time", om[:, i], {"units": "rad/s", "long_name": f"body rate about {a}"})
         data[f"torque_{a}"] = ("time", tau[:, i], {"units": "N m", "long_name": f"actuator torque about {a}"})
-        if ws is not None:
-            data[f"wheel_speed_{a}"] = ("time", ws[:, i], {"units": "rad/s", "long_name": f"wheel speed, {a} wheel"})
+    coords = {"time": ("time", t, {"units": "s"})}
+    if wh is not None:
+        data["wheel_speed"] = (("time", "wheel"), wh.speed, {"units": "rad/s", "long_name": "wheel speed"})
+        data["wheel_torque"] = (("time", "wheel"), wh.torque,
+                                {"units": "N m", "long_name": "wheel motor torque (after saturation)"})
+        data["wheel_command_scale"] = ("time", wh.scale, {"long_name": "saturation scale of the wheel command"})
+        coords["wheel"] = ("wheel", list(wh.names), {"long_name": "reaction wheel"})
     for j in range(G.shape[0]):
         data[f"gyro_{j + 1}"] = ("time", om @ G[j], {"units": "rad/s", "long_name": f"gyro {j + 1} rate"})
-    return xr.Dataset(data, coords={"time": ("time", t, {"units": "s"})},
+    return xr.Dataset(data, coords=coords,
                       attrs={"controller": controller.name, "path": path, "dt_s": dt,
+                             "closed_loop_path": "nonlinear" if use_nl else "linear",
+                             "closed_loop_path_reason": reason,
+                             "peak_wheel_torque_fraction": float(peak) if peak is not None else float("nan"),
+                             "linear_peak_wheel_torque_fraction":
+                                 float(peak_lin) if peak_lin is not None else float("nan"),
+                             "saturated_fraction": wh.saturated_fraction if wh is not None else 0.0,
+                             "wheel_set": act.wheel_set, "n_wheels": int(act.spin_axes().shape[0]),
                              "closed_loop_spectral_radius": cl.spectral_radius, "initial_state": initial})
 
 

@@ -250,6 +250,19 @@ def _phases(t, orbit_stage, transition):
     return lab.astype(str)
 
 
+def _nan_none(x):
+    return None if x is None or not np.isfinite(x) else float(x)
+
+
+def _anti_windup(k) -> str:
+    """What the nonlinear path does against integrator windup for controller `k`."""
+    integ = k.blocks()[3]
+    if np.any(integ >= 0):
+        return "conditional integration of the per-axis PID integrators while the wheel command is scaled down"
+    return ("none: no integrator state identified (LTI/MIMO controller); it runs unmodified through "
+            "saturation, the body torque keeping its direction")
+
+
 def run_stage(scenario, upstream: dict) -> ControlResult:
     """Chain stage: analyse every controller and simulate the active one (see module docstring)."""
     cfg: ControlConfig = scenario.require("control")
@@ -277,17 +290,27 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
             loads = np.column_stack([np.interp(t, th, F[:, j], left=0.0, right=F[-1, j])
                                      for j in range(F.shape[1])]) if F.shape[1] else None
         sim = simulate_closed_loop(dplant, k, t, loads=loads, sensors=cfg.sensors, actuators=cfg.actuators,
-                                   nonlinear=cfg.nonlinear, initial=cfg.initial_state)
+                                   nonlinear=True if cfg.nonlinear else "auto", initial=cfg.initial_state)
+        nl = sim.attrs["closed_loop_path"] == "nonlinear"
         ph = _phases(t, orbit, cfg.transition_duration)
         if ph is not None:
             sim["phase"] = ("time", ph, {"long_name": "orbital phase (transition, day, night)"})
         att = {a: sim[f"attitude_{a}"].values for a in AXES}
         # limit cycles exist only in the nonlinear loop (a stable linear loop only shows the
         # forced response); under steady forcing a sustained forced oscillation also counts
-        lcs = {a: detect_limit_cycle(t, att[a]) for a in AXES} if cfg.nonlinear else None
+        lcs = {a: detect_limit_cycle(t, att[a]) for a in AXES} if nl else None
         summary["simulation"] = {
             "controller": cfg.active,
             "path": sim.attrs["path"],
+            "closed_loop_path": sim.attrs["closed_loop_path"],
+            "closed_loop_path_reason": sim.attrs["closed_loop_path_reason"],
+            "peak_wheel_torque_fraction": sim.attrs["peak_wheel_torque_fraction"],
+            "linear_peak_wheel_torque_fraction": _nan_none(sim.attrs["linear_peak_wheel_torque_fraction"]),
+            "saturated_fraction": sim.attrs["saturated_fraction"],
+            "wheel_set": sim.attrs["wheel_set"],
+            "n_wheels": sim.attrs["n_wheels"],
+            "anti_windup": _anti_windup(k) if nl else None,
+            "peak_wheel_speed_rad_s": float(np.abs(sim["wheel_speed"].values).max()) if nl else None,
             "initial_state": cfg.initial_state,
             "duration_s": float(t[-1] - t[0]),
             "steps": int(n),
