@@ -284,21 +284,24 @@ def test_compensators_meet_the_issue_targets_on_the_coupled_structure():
 
 
 @pytest.mark.slow
-def test_phase3_attenuates_the_second_out_of_plane_pair_more_than_phase1():
-    """phase3's wider 0.11 Hz filter (ζ 0.3) and narrower 0.62 Hz filter (ζ 0.06) lower |S| at the
-    0.226/0.236 Hz out-of-plane pair that the drum slips ring, instead of raising it above phase1's."""
+def test_phase3_is_phase1_plus_the_in_plane_filter_with_the_margins_its_comment_states():
+    """phase3's out-of-plane filter is phase1's (ζ 0.2, not widened toward a paper number); the
+    margins and |S| reductions the scenario comment states are those of the coupled structure."""
     from jitterlab.config import load_scenario
     from jitterlab.control import control_summary
 
-    res = control_summary(load_scenario("hst-1990"))
-    f = res.analyses["phase3"].response.f_hz
-    i = np.argmin(np.abs(f - 0.236))
-    s3 = 20 * np.log10(np.abs(res.analyses["phase3"].response.sensitivity[i]))
-    s1 = 20 * np.log10(np.abs(res.analyses["phase1"].response.sensitivity[i]))
-    # measured: phase3 −11.7 dB, phase1 −9.3 dB on V2 (the former ζ 0.2 / 0.12 pair: −6.5 dB)
-    assert np.all(s3 <= s1 - 1.5), (s3, s1)
-    c = res.summary["controllers"]["phase3"]
-    assert c["gain_margin_db"] >= 6.0 and c["phase_margin_deg"] >= 30.0
+    sc = load_scenario("hst-1990")
+    ctl = sc.control.controllers
+    assert ctl["phase3"].filters[0] == ctl["phase1"].filters[0]
+    res = control_summary(sc)
+    c = res.summary["controllers"]
+    fd = res.summary["disturbance_frequencies_hz"]
+    i01, i06 = fd.index(0.1), fd.index(0.6)
+    # the comment's numbers, to their last stated digit
+    assert c["phase3"]["gain_margin_db"] == pytest.approx(11.3, abs=0.05)
+    assert c["phase3"]["phase_margin_deg"] == pytest.approx(31.9, abs=0.05)
+    assert c["baseline"]["sensitivity_db"][i01] - c["phase3"]["sensitivity_db"][i01] == pytest.approx(20.8, abs=0.05)
+    assert c["baseline"]["sensitivity_db"][i06] - c["phase3"]["sensitivity_db"][i06] == pytest.approx(14.0, abs=0.05)
 
 
 def test_margins_from_a_precomputed_loop_equal_those_that_evaluate_it(ref_dplant):
