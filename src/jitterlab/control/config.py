@@ -264,7 +264,7 @@ class ActuatorConfig:
                                   source="EST: hst-parameters.md §2.4 (skewed pyramid, 20-30 deg); low end, "
                                          "nearest the equal-acceleration rule (16 deg)")
     wheels: tuple[WheelConfig, ...] = param((), doc="wheel_set 'custom': the wheels (spin axis, optional "
-                                            "torque limit), at most MAX_WHEELS")
+                                            "torque limit), at most 16 (MAX_WHEELS)")
     bandwidth_hz: float = param(0.0, unit="Hz", ge=0.0, doc="wheel torque-loop bandwidth [Hz] "
                                 "(0: ideal wheel)", estimate=True,
                                 source="EST: not found; ideal by default")

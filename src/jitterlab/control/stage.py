@@ -20,6 +20,7 @@ Offers
 ControlResult   frozen result: ``summary`` (the ``jitterlab control --json`` document),
                 ``dataset``, plant, controllers, analyses
 run_stage       the chain entry point
+simulation_inputs   the closed loop's time grid and loads from the upstream stages
 control_summary analysis only (no simulation), for the CLI
 """
 
@@ -43,7 +44,7 @@ from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 from jitterlab.modal import ModalModel
 
-__all__ = ["ControlResult", "run_stage", "control_summary", "modal_model_for"]
+__all__ = ["ControlResult", "run_stage", "control_summary", "modal_model_for", "simulation_inputs"]
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
@@ -250,6 +251,42 @@ def _phases(t, orbit_stage, transition):
     return lab.astype(str)
 
 
+def simulation_inputs(cfg: ControlConfig, dt: float, plant, upstream: dict):
+    """The closed-loop simulation's time grid and loads from the upstream stages.
+
+    Returns
+    -------
+    t : ndarray (N,) [s]
+        At the control period `dt`: ``cfg.simulation_duration`` from the loads' start, else the
+        loads' span, else one orbit, else 600 s.
+    loads : ndarray (N, k) or None
+        The loads stage's history on the plant's load DOFs, linearly interpolated to `t`.
+    hist : tuple or None
+        ``(t, F, unmatched)`` as the loads stage gave it.
+    unmatched : list of str
+        Load DOFs of the loads stage the plant does not know.
+    """
+    hist = _loads_history(upstream.get("loads"), plant)
+    orbit = upstream.get("orbit")
+    if cfg.simulation_duration > 0:
+        t0, dur = (float(hist[0][0]) if hist is not None else 0.0), cfg.simulation_duration
+    elif hist is not None:
+        t0, dur = float(hist[0][0]), float(hist[0][-1] - hist[0][0])
+    elif getattr(orbit, "geometry", None) is not None:
+        t0, dur = 0.0, float(orbit.geometry.period)
+    else:
+        t0, dur = 0.0, 600.0
+    n = int(np.floor(dur / dt + 1e-9)) + 1
+    t = t0 + np.arange(n) * dt
+    loads = None
+    unmatched: list = []
+    if hist is not None:
+        th, F, unmatched = hist
+        loads = np.column_stack([np.interp(t, th, F[:, j], left=0.0, right=F[-1, j])
+                                 for j in range(F.shape[1])]) if F.shape[1] else None
+    return t, loads, hist, unmatched
+
+
 def _nan_none(x):
     return None if x is None or not np.isfinite(x) else float(x)
 
@@ -270,25 +307,9 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
     plant, dplant, ctrls, analyses, summary, ds = _analyse(cfg, model, source, _base_dir(scenario))
     if cfg.simulate:
         k = ctrls[cfg.active]
-        dt = k.dt
-        hist = _loads_history(upstream.get("loads"), plant)
+        t, loads, hist, unmatched = simulation_inputs(cfg, k.dt, plant, upstream)
         orbit = upstream.get("orbit")
-        if cfg.simulation_duration > 0:
-            t0, dur = (float(hist[0][0]) if hist is not None else 0.0), cfg.simulation_duration
-        elif hist is not None:
-            t0, dur = float(hist[0][0]), float(hist[0][-1] - hist[0][0])
-        elif getattr(orbit, "geometry", None) is not None:
-            t0, dur = 0.0, float(orbit.geometry.period)
-        else:
-            t0, dur = 0.0, 600.0
-        n = int(np.floor(dur / dt + 1e-9)) + 1
-        t = t0 + np.arange(n) * dt
-        loads = None
-        unmatched: list = []
-        if hist is not None:
-            th, F, unmatched = hist
-            loads = np.column_stack([np.interp(t, th, F[:, j], left=0.0, right=F[-1, j])
-                                     for j in range(F.shape[1])]) if F.shape[1] else None
+        n = t.size
         sim = simulate_closed_loop(dplant, k, t, loads=loads, sensors=cfg.sensors, actuators=cfg.actuators,
                                    nonlinear=True if cfg.nonlinear else "auto", initial=cfg.initial_state)
         nl = sim.attrs["closed_loop_path"] == "nonlinear"
