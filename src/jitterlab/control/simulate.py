@@ -250,6 +250,108 @@ def linear_response(dplant: DiscretePlant, controller: DiscreteController, loads
 
 
 @numba.njit(cache=True, nogil=True)
+def measure(phi_rot, q, v, n_th_s, n_om_s, lsb_th, lsb_om, th_s, om_s, y):  # pragma: no cover - compiled
+    """Attitude and rate (true, into `th_s`, `om_s`) and the sensors' reading `y` (6,)."""
+    n = q.shape[0]
+    for a in range(3):
+        acc_t = 0.0
+        acc_o = 0.0
+        for i in range(n):
+            acc_t += phi_rot[a, i] * q[i]
+            acc_o += phi_rot[a, i] * v[i]
+        th_s[a] = acc_t
+        om_s[a] = acc_o
+        mt = acc_t + n_th_s[a]
+        mo = acc_o + n_om_s[a]
+        if lsb_th > 0.0:  # same mid-tread rule as sensors.quantize
+            mt = lsb_th * np.round(mt / lsb_th)
+        if lsb_om > 0.0:
+            mo = lsb_om * np.round(mo / lsb_om)
+        y[a] = mt
+        y[3 + a] = mo
+
+
+@numba.njit(cache=True, nogil=True)
+def control_step(Ac, Bc, Cc, integ, xc, xc2, y, cmd, sats, Pw, wlim, lsb_tau, w):  # pragma: no cover - compiled
+    """One control period: the body torque command from the controller state, its wheel torques
+    `w` (minimum-norm, scaled as a whole at a wheel's limit, quantised), the controller update
+    with conditional integration; returns the saturation scale."""
+    nb = Ac.shape[0]
+    nc = Ac.shape[1]
+    nw = Pw.shape[0]
+    # controller output (strictly proper: from the state): the body torque command
+    for a in range(3):
+        c = 0.0
+        for b in range(nb):
+            for j in range(nc):
+                c += Cc[b, a, j] * xc[b, j]
+        cmd[a] = c
+    # minimum-norm wheel torques; if any wheel exceeds its limit, scale the whole command
+    # (the body torque keeps its direction), then quantise each wheel's command
+    sc = 1.0
+    for i in range(nw):
+        wi = Pw[i, 0] * cmd[0] + Pw[i, 1] * cmd[1] + Pw[i, 2] * cmd[2]
+        w[i] = wi
+        if abs(wi) * sc > wlim[i]:
+            sc = wlim[i] / abs(wi)
+    for i in range(nw):
+        wi = w[i] * sc
+        if lsb_tau > 0.0:
+            wi = lsb_tau * np.round(wi / lsb_tau)
+            if wi > wlim[i]:
+                wi = wlim[i]
+            elif wi < -wlim[i]:
+                wi = -wlim[i]
+        w[i] = wi
+    for a in range(3):
+        sats[a] = 0
+        if sc < 1.0:  # every axis' torque is cut back: flag the direction it was cut in
+            if cmd[a] > 0.0:
+                sats[a] = 1
+            elif cmd[a] < 0.0:
+                sats[a] = -1
+    for b in range(nb):
+        for j in range(nc):
+            acc = 0.0
+            for cc in range(6):
+                acc += Bc[b, j, cc] * y[cc]
+            for l in range(nc):
+                acc += Ac[b, j, l] * xc[b, l]
+            xc2[j] = acc
+        i0 = integ[b]
+        # a block with an integrator is a per-axis PID block: block b drives axis b
+        if i0 >= 0 and sats[b] != 0:
+            # anti-windup by conditional integration: hold the integrator when its step
+            # would drive the torque further into the limit. The integrator state
+            # accumulates B[0,0]·θ and the law is τ = −J K_i ∫θ, so its torque moves with
+            # −sign(B[0,0]) times its step.
+            step = xc2[i0] - xc[b, i0]
+            push = step * (-1.0 if Bc[b, i0, b] > 0 else 1.0)
+            if push * sats[b] > 0:
+                xc2[i0] = xc[b, i0]
+        for j in range(nc):
+            xc[b, j] = xc2[j]
+    return sc
+
+
+@numba.njit(cache=True, nogil=True)
+def wheel_step(Aw, w, W, fric, fric_eps, Iw, dt, tb):  # pragma: no cover - compiled
+    """Wheel speeds `W` over one period under motor torques `w` and bearing friction; the body
+    torque `tb` (3,) of motors and friction."""
+    tb[0] = 0.0
+    tb[1] = 0.0
+    tb[2] = 0.0
+    for i in range(w.shape[0]):
+        f = 0.0
+        if fric > 0.0:
+            f = fric * np.tanh(W[i] / fric_eps)
+        # motor torque on the wheel is -w; bearing friction -f on the wheel, +f on the body
+        W[i] += dt * (-w[i] - f) / Iw
+        for a in range(3):
+            tb[a] += Aw[a, i] * (w[i] + f)
+
+
+@numba.njit(cache=True, nogil=True)
 def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th, n_om,
                lsb_th, lsb_om, lsb_tau, Aw, Pw, wlim, fric, fric_eps, Iw, wheel0, dt,
                q0, v0, xc0, n_sub):  # pragma: no cover - compiled
@@ -264,7 +366,6 @@ def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th
     q = q0.copy()
     v = v0.copy()
     xc = xc0.copy()
-    nb = Ac.shape[0]
     xc2 = np.zeros(nc)
     sats = np.zeros(3, dtype=np.int64)
     cmd = np.zeros(3)
@@ -280,88 +381,12 @@ def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th
     tb = np.zeros(3)
     g = np.zeros(n)
     for s in range(N):
-        for a in range(3):
-            acc_t = 0.0
-            acc_o = 0.0
-            for i in range(n):
-                acc_t += phi_rot[a, i] * q[i]
-                acc_o += phi_rot[a, i] * v[i]
-            th[s, a] = acc_t
-            om[s, a] = acc_o
-            mt = acc_t + n_th[s, a]
-            mo = acc_o + n_om[s, a]
-            if lsb_th > 0.0:  # same mid-tread rule as sensors.quantize
-                mt = lsb_th * np.round(mt / lsb_th)
-            if lsb_om > 0.0:
-                mo = lsb_om * np.round(mo / lsb_om)
-            y[a] = mt
-            y[3 + a] = mo
-        # controller output (strictly proper: from the state): the body torque command
-        for a in range(3):
-            c = 0.0
-            for b in range(nb):
-                for j in range(nc):
-                    c += Cc[b, a, j] * xc[b, j]
-            cmd[a] = c
-        # minimum-norm wheel torques; if any wheel exceeds its limit, scale the whole command
-        # (the body torque keeps its direction), then quantise each wheel's command
-        sc = 1.0
+        measure(phi_rot, q, v, n_th[s], n_om[s], lsb_th, lsb_om, th[s], om[s], y)
+        scale[s] = control_step(Ac, Bc, Cc, integ, xc, xc2, y, cmd, sats, Pw, wlim, lsb_tau, w)
+        wheel_step(Aw, w, W, fric, fric_eps, Iw, dt, tb)
         for i in range(nw):
-            wi = Pw[i, 0] * cmd[0] + Pw[i, 1] * cmd[1] + Pw[i, 2] * cmd[2]
-            w[i] = wi
-            if abs(wi) * sc > wlim[i]:
-                sc = wlim[i] / abs(wi)
-        for i in range(nw):
-            wi = w[i] * sc
-            if lsb_tau > 0.0:
-                wi = lsb_tau * np.round(wi / lsb_tau)
-                if wi > wlim[i]:
-                    wi = wlim[i]
-                elif wi < -wlim[i]:
-                    wi = -wlim[i]
-            w[i] = wi
-        scale[s] = sc
-        for a in range(3):
-            sats[a] = 0
-            if sc < 1.0:  # every axis' torque is cut back: flag the direction it was cut in
-                if cmd[a] > 0.0:
-                    sats[a] = 1
-                elif cmd[a] < 0.0:
-                    sats[a] = -1
-        for b in range(nb):
-            for j in range(nc):
-                acc = 0.0
-                for cc in range(6):
-                    acc += Bc[b, j, cc] * y[cc]
-                for l in range(nc):
-                    acc += Ac[b, j, l] * xc[b, l]
-                xc2[j] = acc
-            i0 = integ[b]
-            # a block with an integrator is a per-axis PID block: block b drives axis b
-            if i0 >= 0 and sats[b] != 0:
-                # anti-windup by conditional integration: hold the integrator when its step
-                # would drive the torque further into the limit. The integrator state
-                # accumulates B[0,0]·θ and the law is τ = −J K_i ∫θ, so its torque moves with
-                # −sign(B[0,0]) times its step.
-                step = xc2[i0] - xc[b, i0]
-                push = step * (-1.0 if Bc[b, i0, b] > 0 else 1.0)
-                if push * sats[b] > 0:
-                    xc2[i0] = xc[b, i0]
-            for j in range(nc):
-                xc[b, j] = xc2[j]
-        tb[0] = 0.0
-        tb[1] = 0.0
-        tb[2] = 0.0
-        for i in range(nw):
-            f = 0.0
-            if fric > 0.0:
-                f = fric * np.tanh(W[i] / fric_eps)
-            # motor torque on the wheel is -w; bearing friction -f on the wheel, +f on the body
-            W[i] += dt * (-w[i] - f) / Iw
             wt[s, i] = w[i]
             ws[s, i] = W[i]
-            for a in range(3):
-                tb[a] += Aw[a, i] * (w[i] + f)
         for a in range(3):
             tau[s, a] = tb[a]
         for i in range(n):
