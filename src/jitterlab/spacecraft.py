@@ -214,11 +214,6 @@ class DrumConfig:
     inertia: float = param(0.5, unit="kg*m**2", gt=0.0, estimate=True,
                            doc="drum + rolled-up remainder of the blankets about its axis",
                            source="EST: 0.2 m drum of a few kg plus the stowed blanket roll")
-    blanket_stiffness: float = param(2000.0, unit="N/m", gt=0.0, estimate=True,
-                                     doc="axial stiffness of one blanket load path drum -> spreader bar, the "
-                                     "compensator tension springs in series with the blanket",
-                                     source="EST: the blanket alone is ≈2e4 N/m (Kapton E·t·w/L); the soft "
-                                     "linear springs of the compensation mechanism (paper Fig. 5) dominate")
     static_torque: float = param(0.20, unit="N*m", ge=0.0, estimate=True, doc="bearing breakaway friction torque",
                                  source="EST: a few percent of the negator-spring torque")
     kinetic_torque: float = param(0.12, unit="N*m", ge=0.0, estimate=True, doc="bearing kinetic friction torque",

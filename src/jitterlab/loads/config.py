@@ -124,6 +124,10 @@ class LoadsConfig(LoadsSettings):
                                   "boom_offset, the same geometric offset the FE model has)",
                                   source="EST: the drum radius")
     # ---- blankets (drive of the drum)
+    blanket_axial_stiffness: float = param(1.25e5, unit="N/m", gt=0.0, estimate=True,
+                                           doc="membrane E·t of the blanket (the wing's blanket axial_stiffness)",
+                                           source="EST: Kapton 2.5 GPa x 50 um")
+    blanket_strips: int = param(4, ge=1, le=64, doc="strips of the FE blanket across its width")
     blanket_expansion: float = param(6e-6, unit="1/K", ge=0.0, estimate=True,
                                      doc="effective thermal expansion of the blanket along its length",
                                      source="EST: silicon cells and cover glass (2.6-3e-6) on Kapton (20e-6)")
@@ -193,6 +197,7 @@ def loads_problem(scenario, wing: str) -> LoadsConfig:
         boom_modulus=mat.youngs_modulus, boom_expansion=mat.expansion, boom_length=app.boom.length,
         section_radius=0.5 * app.boom.diameter, section_wall=wall, seams_away_blanket=seams_away,
         bowed_boom=bowed, bow_tip_deflection=app.bow_tip_deflection, tension_offset=app.boom_offset,
+        blanket_axial_stiffness=app.blanket.axial_stiffness, blanket_strips=app.blanket.n_strips,
         blanket_expansion=app.blanket.expansion, blanket_absorptance=app.blanket.absorptance,
         blanket_emittance=app.blanket.emittance,
         blanket_heat_capacity=app.blanket.areal_mass * app.blanket.specific_heat,

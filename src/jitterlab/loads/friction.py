@@ -31,6 +31,9 @@ simulate_stick_slip(...)   run one 1-DOF stick-slip simulation (Karnopp or LuGre
 stribeck_curve(v, p)       steady-state friction force F_ss(v)
 belt_stick_slip_analytic(m, k, v_belt, F_s, F_c)   period and amplitude of the classic
                            undamped Coulomb stick-slip of a mass on a belt
+merge_events(events, gap)  join slips separated by a short stick
+karnopp_friction, lugre_friction   the compiled friction laws (numba), shared with
+                           `jitterlab.loads.coupled`
 
 References
 ----------
@@ -60,6 +63,8 @@ __all__ = [
     "stribeck_curve",
     "belt_stick_slip_analytic",
     "merge_events",
+    "karnopp_friction",
+    "lugre_friction",
     "MODELS",
 ]
 
@@ -223,6 +228,62 @@ def _g(vr, Fs, Fc, vs, delta):
 
 
 @numba.njit(cache=True)
+def karnopp_friction(stick, fa, vr, Fs, Fc, vs, delta, s2):
+    """Karnopp friction on the body (compiled; shared by every stick-slip kernel).
+
+    Parameters
+    ----------
+    stick : bool
+        Whether the body sticks to the surface at the start of the step.
+    fa : float [N]
+        Applied force on the body (everything but friction).
+    vr : float [m/s]
+        Relative velocity body − surface.
+    Fs, Fc, vs, delta, s2 : float
+        `FrictionParams` static, kinetic, stribeck_velocity, stribeck_exponent, viscous.
+
+    Returns
+    -------
+    Ff : float [N]
+        Friction on the body: −fa while sticking, ±Fs at breakaway, −F_ss(v_r) while slipping.
+    stick : bool
+        Whether it still sticks.
+    """
+    if stick:
+        if abs(fa) <= Fs:
+            return -fa, True
+        return (-Fs if fa > 0.0 else Fs), False
+    return -(_g(vr, Fs, Fc, vs, delta) * (1.0 if vr > 0.0 else -1.0) + s2 * vr), False
+
+
+@numba.njit(cache=True)
+def lugre_friction(z, vr, dt, Fs, Fc, vs, delta, s0, s1, s2):
+    """LuGre friction on the body with the implicit bristle update over one step (compiled; shared).
+
+    Parameters
+    ----------
+    z : float [m]
+        Bristle deflection at the start of the step.
+    vr : float [m/s]
+        Relative velocity body − surface.
+    dt : float [s]
+    Fs, Fc, vs, delta, s0, s1, s2 : float
+        Static, kinetic, Stribeck velocity and exponent, σ₀, σ₁, σ₂.
+
+    Returns
+    -------
+    Ff : float [N]
+        −(σ₀ z⁺ + σ₁ ż + σ₂ v_r).
+    z_new : float [m]
+        z⁺ = (z + dt v_r) / (1 + dt σ₀ |v_r| / g(v_r)) (unconditionally stable).
+    """
+    gv = _g(vr, Fs, Fc, vs, delta)
+    zn = (z + dt * vr) / (1.0 + dt * s0 * abs(vr) / gv)
+    zdot = (zn - z) / dt
+    return -(s0 * zn + s1 * zdot + s2 * vr), zn
+
+
+@numba.njit(cache=True)
 def _kernel(model, t_drive, x_drive, v_surf, m, k, c, Fs, Fc, vs, delta, s2, s0, s1, band,
             t0, dt, n_steps, out_every, x0, v0):
     n_out = n_steps // out_every + 1
@@ -265,21 +326,9 @@ def _kernel(model, t_drive, x_drive, v_surf, m, k, c, Fs, Fc, vs, delta, s2, s0,
         fa = k * (xd - x) + c * (vd - v)
         vr = v - vsf
         if model == 0:
-            if stick:
-                if abs(fa) <= Fs:
-                    Ff = -fa
-                else:
-                    stick = False
-                    Ff = -Fs if fa > 0.0 else Fs
-            else:
-                Ff = -(_g(vr, Fs, Fc, vs, delta) * (1.0 if vr > 0.0 else -1.0) + s2 * vr)
+            Ff, stick = karnopp_friction(stick, fa, vr, Fs, Fc, vs, delta, s2)
         else:
-            gv = _g(vr, Fs, Fc, vs, delta)
-            # implicit bristle update: z+ = (z + dt vr) / (1 + dt σ0 |vr| / g)
-            zn = (z + dt * vr) / (1.0 + dt * s0 * abs(vr) / gv)
-            zdot = (zn - z) / dt
-            Ff = -(s0 * zn + s1 * zdot + s2 * vr)
-            z = zn
+            Ff, z = lugre_friction(z, vr, dt, Fs, Fc, vs, delta, s0, s1, s2)
         if i % out_every == 0:
             t_out[io] = t
             x_out[io] = x

@@ -46,7 +46,7 @@ import numpy as np
 from jitterlab.constants import STEFAN_BOLTZMANN
 from jitterlab.errors import InputError
 from jitterlab.loads.config import BOOMS, LoadsConfig, boom_names
-from jitterlab.loads.friction import FrictionParams, simulate_stick_slip
+
 from jitterlab.loads.thermoelastic import (
     cosine_section,
     equivalent_tip_force,
@@ -357,6 +357,10 @@ class MechanismsResult:
     booms: tuple
     dissipated: dict
     thermal_source: str
+    orbit_rate: np.ndarray | None = None
+    energy: dict = dataclasses.field(default_factory=dict)
+    missing_dofs: tuple = ()
+    coupled_from_s: float | None = None
 
     @property
     def max_tip_deflection(self) -> float:
@@ -395,17 +399,160 @@ class _LoadBook:
         return names, (np.column_stack([self.cols[n] for n in names]) if names else np.zeros((self.nt, 0)))
 
 
-def _events(res, name, unit, t_lo, t_hi, P):
+def thermal_tip_loads(thermals, cfgs, t):
+    """Quasi-static thermal equivalent tip forces 3 EI δ / L³ of every boom (body frame, the FE
+    beam's EI) at times `t`: the loads the thermal bending puts on the structure.
+
+    Parameters
+    ----------
+    thermals : Mapping[str, BoomThermal]
+    cfgs : Mapping[str, LoadsConfig]
+    t : array_like (nt,) [s]
+
+    Returns
+    -------
+    names : tuple of str
+        ``W/B/boom-*-tip:V*``.
+    loads : ndarray (nt, k) [N]
+    tip_deflection : ndarray (n_booms, nt, 2) [m]
+    """
+    t = np.asarray(t, dtype=float)
+    book = _LoadBook(len(t))
+    defls = []
+    for w, cfg in cfgs.items():
+        thermal = thermals[w]
+        L = cfg.boom_length
+        idx = {b: i for i, b in enumerate(thermal.booms)}
+        kap_o, _ = thermal.at(t)
+        defl = tip_deflection(kap_o, L)                      # (nb, nt, 2)
+        defls.append(defl)
+        F_s = equivalent_tip_force(section_EI(cfg, thermal.EI), defl, L)      # (nb, nt, 2)
+        _, _, n = wing_frame(cfg)
+        for bl in cfg.blankets:
+            p_hat = np.cross(n, blanket_direction(cfg, bl))
+            for bm in BOOMS:
+                i = idx[f"{w}/{bl}/{bm}"]
+                pt = f"{w}/{bl}/boom-{bm}-tip"
+                book.add(pt, n, F_s[i, :, 0])
+                book.add(pt, p_hat, F_s[i, :, 1])
+    names, loads = book.finish()
+    return names, loads, np.concatenate(defls)
+
+
+def mechanism_drives(geom, thermals, cfgs, step: float = 0.5):
+    """The mechanisms' thermal drives and the prescribed thermal tip forces on a uniform grid
+    from the start of the warm-up orbits to the end of the reported orbit.
+
+    Per wing W and blanket B: ``W/B/u`` = mean growth of B's two booms − growth of the blanket
+    (what the drum must pay out to keep the tension) and ``W/B/xd`` = (ΔL_inboard −
+    ΔL_outboard)/2 (the booms' length mismatch the compensator takes up) [m], both relative to
+    their mean over the reported orbit (the FE model is the mean state). A boom's length change
+    is its axial thermal strain less the chord shortening of its (bow + thermal) curvature.
+
+    Parameters
+    ----------
+    geom : jitterlab.orbit.OrbitGeometry
+    thermals, cfgs : Mapping[str, BoomThermal], Mapping[str, LoadsConfig]
+    step : float [s]
+        Grid step (0.5 s is far finer than the thermal time constants, tens of s).
+
+    Returns
+    -------
+    t : ndarray (nd,) [s]
+    drives : dict
+        Name -> (nd,) [m].
+    prescribed : (names, loads (nd, k))
+        `thermal_tip_loads` on the grid.
+    """
+    P = geom.period
+    cfg0 = next(iter(cfgs.values()))
+    t0 = -cfg0.warmup_orbits * P
+    td = t0 + np.arange(int(math.ceil((P - t0) / step)) + 2) * step
+    orbit = (td >= 0.0) & (td < P)
+    tb = np.arange(0.0, P, 1.0)
+    drives = {}
+    for w, cfg in cfgs.items():
+        thermal = thermals[w]
+        L = cfg.boom_length
+        kap, eps = thermal.at(td)
+        # blanket temperature (lumped plate facing the Sun); the blanket spans the boom
+        Tbl = lumped_temperature(tb, geom.visible_fraction(tb), cfg.blanket_absorptance * geom.solar_constant,
+                                 cfg.blanket_emittance, cfg.blanket_heat_capacity, period=P)
+        Tbl_d = np.interp(np.mod(td, P), np.concatenate([tb, [P]]), np.concatenate([Tbl, Tbl[:1]]))
+        dL_blanket = cfg.blanket_expansion * L * (Tbl_d - Tbl.mean())
+        idx = {b: i for i, b in enumerate(thermal.booms)}
+        bow = 2.0 * cfg.bow_tip_deflection / L**2
+        dL = {}
+        for b in thermal.booms:
+            k_tot = kap[idx[b], :, 0] + (bow if b == cfg.bowed_boom else 0.0)
+            short = chord_shortening(np.hypot(k_tot, kap[idx[b], :, 1]), L)
+            dL[b] = eps[idx[b]] * L - (short - short.mean())
+        for bl in cfg.blankets:
+            u = 0.5 * (dL[f"{w}/{bl}/inboard"] + dL[f"{w}/{bl}/outboard"]) - dL_blanket
+            xd = 0.5 * (dL[f"{w}/{bl}/inboard"] - dL[f"{w}/{bl}/outboard"])
+            drives[f"{w}/{bl}/u"] = u - u[orbit].mean()
+            drives[f"{w}/{bl}/xd"] = xd - xd[orbit].mean()
+    names, loads, _ = thermal_tip_loads(thermals, cfgs, td)
+    return td, drives, (names, loads)
+
+
+def _static_start(a, s, model):
+    """Put the flexible modes in static equilibrium with the mechanisms stuck where they are
+    (their relative coordinates kept) and the prescribed loads at the state's time."""
+    from jitterlab.loads.coupled import _drive, refresh_mounts
+
+    x_rel = s.x - s.r
+    t = float(s.t[0])
+    i, w = _drive(a, t)
+    flex = ~np.asarray(model.rigid_mask())
+    K = np.diag(np.asarray(a.omega) ** 2)
+    f = a.G[i] * (1 - w) + a.G[i + 1] * w
+    for p in range(len(a.pk)):
+        c = int(a.pu[p])
+        u = (a.U[i, c] * (1 - w) + a.U[i + 1, c] * w) if c >= 0 else 0.0
+        Sp = a.S[p]
+        f = f - a.pk[p] * (u - a.pg[p] * x_rel[a.pm[p]]) * Sp
+        K = K + (a.pk[p] - a.kfe[p]) * np.outer(Sp, Sp)
+    q = np.zeros(len(a.omega))
+    if np.any(flex):
+        q[flex] = np.linalg.solve(K[np.ix_(flex, flex)], f[flex])
+    s.q[:] = q
+    s.qd[:] = 0.0
+    refresh_mounts(a, s)
+    s.x[:] = x_rel + s.r
+    s.v[:] = 0.0
+    s.rd_prev[:] = 0.0
+
+
+def _events(state, layout, t_lo, t_hi):
+    from jitterlab.loads.friction import merge_events
+
+    ev = state.events[:min(int(state.n_events[0]), state.events.shape[0])]
     out = []
-    for row in res.events:
-        if t_lo <= row[0] < t_hi:
-            out.append({"mechanism": name, "t_s": float(row[0] - t_lo), "duration_s": float(row[1] - row[0]),
-                        "size": float(row[2]), "size_unit": unit, "load_step": float(row[4])})
+    for m, name in enumerate(layout.mechanisms):
+        rows = merge_events(ev[ev[:, 0] == m][:, 1:], float(layout.merge_gap[m]))
+        for row in rows:
+            if t_lo <= row[0] < t_hi:
+                out.append({"mechanism": name, "t_s": float(row[0] - t_lo), "duration_s": float(row[1] - row[0]),
+                            "size": float(row[2]), "size_unit": layout.units[m], "load_step": float(row[4])})
     return out
 
 
-def simulate_mechanisms(geom, thermals, cfgs) -> MechanismsResult:
-    """Simulate drum and spreader-bar stick-slip of every wing over one orbit (after warm-up).
+def _copy_mechanisms(src, dst):
+    for f in ("x", "v", "z", "stick", "slipping", "slip", "dissipated"):
+        getattr(dst, f)[...] = getattr(src, f)
+    dst.t[0] = src.t[0]
+
+
+def simulate_mechanisms(geom, thermals, cfgs, model=None) -> MechanismsResult:
+    """Simulate the drums and spreader bars of every wing over one orbit (after warm-up), coupled
+    with the flexible structure (`jitterlab.loads.coupled`).
+
+    The warm-up runs the mechanisms on a rigid structure (the one-way mechanisms: fast) until a
+    coupled pre-roll of five decay times of the least-damped flexible mode (at most the warm-up);
+    the structure starts that pre-roll in static equilibrium. The reported orbit is coupled
+    throughout, at the ``[loads] friction_step``; the histories are means over each
+    ``output_step`` centred on its time.
 
     Parameters
     ----------
@@ -415,122 +562,94 @@ def simulate_mechanisms(geom, thermals, cfgs) -> MechanismsResult:
         Per wing: its booms' curvature and axial strain over the orbit.
     cfgs : Mapping[str, LoadsConfig]
         Per wing: its loads problem (`jitterlab.loads.config.loads_problem`).
+    model : jitterlab.modal.ModalModel, optional
+        The coupled structure; None: a rigid structure (no orbit response).
 
     Returns
     -------
     MechanismsResult
     """
+    from jitterlab.loads.coupled import advance, build_coupled, run_bins, wing_mechanisms
+
     P = geom.period
     cfg0 = next(iter(cfgs.values()))
-    nw = cfg0.warmup_orbits
-    t0 = -nw * P
-    # drive grid: 0.5 s is far finer than the thermal time constants (tens of s)
-    td = np.arange(t0, P + 0.25, 0.5)
-    tb = np.arange(0.0, P, 1.0)
-    t_out = np.arange(0.0, P, cfg0.output_step)
-    book = _LoadBook(len(t_out))
-    events: list = []
-    hist: dict = {}
-    dissipated: dict = {}
-    defls = []
-    for w, cfg in cfgs.items():
-        thermal = thermals[w]
-        L = cfg.boom_length
-        offset = cfg.tension_offset
-        kap, eps = thermal.at(td)
-        # blanket temperature (lumped plate facing the Sun)
-        Tbl = lumped_temperature(tb, geom.visible_fraction(tb), cfg.blanket_absorptance * geom.solar_constant,
-                                 cfg.blanket_emittance, cfg.blanket_heat_capacity, period=P)
-        Tbl_d = np.interp(np.mod(td, P), np.concatenate([tb, [P]]), np.concatenate([Tbl, Tbl[:1]]))
-        dL_blanket = cfg.blanket_expansion * cfg.boom_length * (Tbl_d - Tbl.mean())  # the blanket spans the boom
-        idx = {b: i for i, b in enumerate(thermal.booms)}
-        bow = 2.0 * cfg.bow_tip_deflection / L**2
-        # boom length change: axial strain minus the chord shortening of its (bow + thermal) curvature
-        dL = {}
-        for b in thermal.booms:
-            k_tot = kap[idx[b], :, 0] + (bow if b == cfg.bowed_boom else 0.0)
-            short = chord_shortening(np.hypot(k_tot, kap[idx[b], :, 1]), L)
-            dL[b] = eps[idx[b]] * L - (short - short.mean())
-        comp = cfg.compensator
-        drum = cfg.drum
+    dt = cfg0.friction_step
+    n_sub = max(1, int(round(cfg0.output_step / dt)))
+    step_out = n_sub * dt
+    n_bins = int(math.ceil(P / step_out - 1e-9))
+    t_out = np.arange(n_bins) * step_out
+    td, drives, prescribed = mechanism_drives(geom, thermals, cfgs)
+    mechs, paths = [], []
+    for cfg in cfgs.values():
+        m, p = wing_mechanisms(cfg)
+        mechs += m
+        paths += p
+    kw = dict(prescribed=prescribed, friction_model=cfg0.friction_model)
+    t_bins = -(n_sub // 2) * dt
+    a0, s0, lay = build_coupled(mechs, paths, None, dt, td, drives, **kw)
+    nm, npth = len(lay.mechanisms), len(lay.paths)
 
-        def run(name, drive, mass, k, fr: FrictionParams, zeta, cfg=cfg):
-            res = simulate_stick_slip(td, drive, mass=mass, stiffness=k, friction=fr,
-                                      damping=2 * zeta * math.sqrt(k * mass), model=cfg.friction_model,
-                                      dt=cfg.friction_step, t_start=t0, t_end=P, output_step=cfg.output_step,
-                                      x0=float(drive[0]))
-            keep = res.time >= -1e-9
-            x = np.interp(t_out, res.time[keep], res.x[keep])
-            force = np.interp(t_out, res.time[keep], res.spring[keep])
-            fric = np.interp(t_out, res.time[keep], res.friction[keep])
-            dissipated[name] = float(res.dissipated)
-            return res, x, force, fric
+    def steps(t_from, t_to):
+        return max(0, int(round((t_to - t_from) / dt)))
 
-        # thermal equivalent tip forces (quasi-static), body frame, with the FE beam's EI
-        kap_o, _ = thermal.at(t_out)
-        defl = tip_deflection(kap_o, L)                      # (nb, nt, 2)
-        defls.append(defl)
-        F_s = equivalent_tip_force(section_EI(cfg, thermal.EI), defl, L)      # (nb, nt, 2)
-        ell, width, n = wing_frame(cfg)
-        u = {}
-        for bl in cfg.blankets:
-            a = blanket_direction(cfg, bl)
-            p_hat = np.cross(n, a)
-            for bm in BOOMS:
-                i = idx[f"{w}/{bl}/{bm}"]
-                pt = f"{w}/{bl}/boom-{bm}-tip"
-                book.add(pt, n, F_s[i, :, 0])
-                book.add(pt, p_hat, F_s[i, :, 1])
-            u[bl] = 0.5 * (dL[f"{w}/{bl}/inboard"] + dL[f"{w}/{bl}/outboard"]) - dL_blanket
-        nb = len(cfg.blankets)
-        # ---- drum
-        r = drum.radius
-        k_path = comp.bedspring_stiffness if comp.kind == "bedsprings" else drum.blanket_stiffness
-        theta_d = sum(u[bl] for bl in cfg.blankets) / (nb * r)
-        if drum.brake:
-            tension = {bl: k_path * np.interp(t_out, td, u[bl]) for bl in cfg.blankets}
-            hist[f"{w}/drum"] = {"x": np.zeros_like(t_out), "drive": np.interp(t_out, td, theta_d),
-                                 "force": np.zeros_like(t_out)}
-        else:
-            fr = FrictionParams(static=drum.static_torque, kinetic=drum.kinetic_torque,
-                                stribeck_velocity=drum.stribeck_velocity, stribeck_exponent=1.0)
-            res, theta, torque, fric = run(f"{w}/drum", theta_d, drum.inertia, nb * r * r * k_path, fr,
-                                           drum.damping_ratio)
-            events += _events(res, f"{w}/drum", "rad", 0.0, P, P)
-            tension = {bl: k_path * (np.interp(t_out, td, u[bl]) - r * theta) for bl in cfg.blankets}
-            hist[f"{w}/drum"] = {"x": theta, "drive": np.interp(t_out, td, theta_d), "force": torque}
-            # the bearing friction reacts on the spar, about the drum axis (the wing's drive axis,
-            # outward), so two opposite wings' drums turn in mirror image
-            book.add_moment(f"{w}/drum", width, -fric)
-        for bl in cfg.blankets:
-            a = blanket_direction(cfg, bl)
-            dT = tension[bl] - tension[bl].mean()
-            # tension change: pulls both tips toward the drum and the drum toward the blanket
-            sgn_n = 1.0 if boom_case(f"{w}/{bl}/inboard", cfg) == "seams_toward" else -1.0
-            for bm in BOOMS:
-                pt = f"{w}/{bl}/boom-{bm}-tip"
-                book.add(pt, -a, 0.5 * dT)
-                # offset of boom and blanket base: one blanket pulled toward the Sun, one away (paper)
-                book.add(pt, sgn_n * n, 0.5 * dT * offset / L)
-            # (the pull on the drum is reacted by the stiff spar; the structure has no drum force DOF)
-            # ---- compensator
-            x_d = 0.5 * (dL[f"{w}/{bl}/inboard"] - dL[f"{w}/{bl}/outboard"])
-            name = f"{w}/{bl}/compensator"
-            if comp.kind == "bedsprings":
-                force = comp.bedspring_stiffness * np.interp(t_out, td, x_d - x_d.mean())
-                hist[name] = {"x": np.zeros_like(t_out), "drive": np.interp(t_out, td, x_d), "force": force}
-            else:
-                fr = FrictionParams(static=comp.static_force, kinetic=comp.kinetic_force,
-                                    stribeck_velocity=comp.stribeck_velocity, stribeck_exponent=1.0)
-                res, x, force, _ = run(name, x_d, comp.slider_mass, comp.spring_stiffness, fr, comp.damping_ratio)
-                events += _events(res, name, "m", 0.0, P, P)
-                force = force - force.mean()
-                hist[name] = {"x": x, "drive": np.interp(t_out, td, x_d), "force": force}
-            book.add(f"{w}/{bl}/boom-inboard-tip", a, force)
-            book.add(f"{w}/{bl}/boom-outboard-tip", -a, force)
+    def scratch():
+        return np.zeros(npth), np.zeros(nm), np.zeros(nm), np.zeros(nm)
+
+    t_c = 0.0
+    if model is not None:
+        flex = ~np.asarray(model.rigid_mask())
+        decay = (np.asarray(model.damping_ratio) * np.asarray(model.omega))[flex]
+        t_c = cfg0.warmup_orbits * P
+        if decay.size and np.all(decay > 0):
+            t_c = min(t_c, 5.0 / float(decay.min()))
+    t_switch = t_bins - steps(-t_c, t_bins) * dt if model is not None else t_bins
+    advance(a0, s0, steps(float(td[0]), t_switch), np.zeros(0), *scratch())
+    if model is not None:
+        a, s, lay = build_coupled(mechs, paths, model, dt, td, drives, **kw)
+        _copy_mechanisms(s0, s)
+        _static_start(a, s, model)
+        advance(a, s, steps(float(s.t[0]), t_bins), np.zeros(len(a.omega)), *scratch())
+        s.energy[:] = 0.0
+        cg = np.ascontiguousarray(np.asarray(model.phi_cg, dtype=float)[3:6])
+    else:
+        a, s = a0, s0
+        cg = np.zeros((3, 0))
+    s.dissipated[:] = 0.0
+    out_path = np.zeros((n_bins, npth))
+    out_mount = np.zeros((n_bins, nm))
+    out_x = np.zeros((n_bins, nm))
+    out_force = np.zeros((n_bins, nm))
+    out_rate = np.zeros((n_bins, 3))
+    run_bins(a, s, n_bins, n_sub, cg, out_path, out_mount, out_x, out_force, out_rate)
+    book = _LoadBook(n_bins)
+    mech_loads = lay.loads(out_path, out_mount)
+    for j, name in enumerate(lay.load_dofs):
+        if np.any(mech_loads[:, j] != 0.0):
+            book.add_dof(name, mech_loads[:, j])
+    th_names, th_loads, defl = thermal_tip_loads(thermals, cfgs, t_out)
+    for j, name in enumerate(th_names):
+        book.add_dof(name, th_loads[:, j])
     names, loads = book.finish()
+    events = _events(s, lay, 0.0, P)
     events.sort(key=lambda e: e["t_s"])
+    hist = {}
+    for m, name in enumerate(lay.mechanisms):
+        if name.endswith("/drum"):
+            w = name[:-len("/drum")]
+            cfg = cfgs[w]
+            drive = sum(np.interp(t_out, td, drives[f"{w}/{bl}/u"]) for bl in cfg.blankets) / (
+                len(cfg.blankets) * cfg.drum.radius)
+        else:
+            drive = np.interp(t_out, td, drives[name[:-len("/compensator")] + "/xd"])
+        hist[name] = {"x": out_x[:, m], "drive": drive, "force": out_force[:, m]}
+    dissipated = {name: float(s.dissipated[m]) for m, name in enumerate(lay.mechanisms)
+                  if a.count[m] != 0}
+    from jitterlab.loads.coupled import ENERGY_TERMS
+
     allb = tuple(b for w in cfgs for b in thermals[w].booms)
     return MechanismsResult(time=t_out, load_dofs=names, loads=loads, slip_events=events, mechanism_histories=hist,
-                            tip_deflection=np.concatenate(defls), booms=allb, dissipated=dissipated,
-                            thermal_source=next(iter(thermals.values())).source)
+                            tip_deflection=defl, booms=allb, dissipated=dissipated,
+                            thermal_source=next(iter(thermals.values())).source,
+                            orbit_rate=out_rate if model is not None else None,
+                            energy=dict(zip(ENERGY_TERMS, map(float, s.energy))),
+                            missing_dofs=lay.missing_dofs, coupled_from_s=-t_c if model is not None else None)

@@ -16,7 +16,8 @@ free-free problem and packs the result into a `jitterlab.modal.ModalModel` with:
   ``W/B/boom-inboard-tip:V1|V2|V3``, ``W/B/boom-outboard-tip:V1|V2|V3`` (BI-STEM boom tips),
   ``W/B/spreader-bar-mid:V1|V2|V3`` (spreader-bar centre: compensator stick-slip forces act
   here, in-plane along the blanket length axis), for W in {+V2, -V2}, B in {fwd, aft}; and
-  ``W/drum:rot_V2`` (moment about the drum axis, drum stick-slip torque).
+  ``W/drum:V1|V2|V3`` and ``W/drum:rot_V1|rot_V2|rot_V3`` (the drum centre on its spar: the
+  blanket tension's reaction at the axle, the bearing friction torque about the drum axis).
 
 Offers
 ------
@@ -50,13 +51,13 @@ def load_dof_names(side: str, blanket: str | None = None) -> list[str]:
 
     Examples
     --------
-    >>> load_dof_names("+V2")
-    ['+V2/drum:rot_V2']
+    >>> load_dof_names("+V2")[-3:]
+    ['+V2/drum:rot_V1', '+V2/drum:rot_V2', '+V2/drum:rot_V3']
     >>> load_dof_names("-V2", "aft")[:2]
     ['-V2/aft/boom-inboard-tip:V1', '-V2/aft/boom-inboard-tip:V2']
     """
     if blanket is None:
-        return [f"{side}/drum:rot_V2"]
+        return [f"{side}/drum:{a}" for a in _AXES] + [f"{side}/drum:rot_{a}" for a in _AXES]
     return [f"{side}/{blanket}/{p}:{a}" for p in _POINT_KINDS for a in _AXES]
 
 
@@ -270,11 +271,11 @@ def build_coupled_system(scenario, settings=None) -> CoupledArraySystem:
             if p.endswith("/attach"):
                 continue
             if p.endswith("/drum"):
-                # the drum's moment about its axis (the drive axis w): body-axis components
-                for c, (comp, ax) in enumerate(zip(("rx", "ry", "rz"), _AXES)):
-                    if abs(w.width_axis[c]) > 1e-12:
-                        rows.append(_point_rows(w, cb, p, (comp,)) @ T2)
-                        names.append(f"{p}:rot_{ax}")
+                # the drum centre on its spar: forces (blanket tension reacted at the axle) and
+                # moments (bearing friction about the drive axis; the spar's in-plane rotation
+                # carries the blankets' root stations), all in body axes
+                rows.append(_point_rows(w, cb, p, ("ux", "uy", "uz", "rx", "ry", "rz")) @ T2)
+                names += [f"{p}:{a}" for a in _AXES] + [f"{p}:rot_{a}" for a in _AXES]
                 continue
             rows.append(_point_rows(w, cb, p, ("ux", "uy", "uz")) @ T2)
             names += [f"{p}:{a}" for a in _AXES]
