@@ -1,0 +1,257 @@
+"""The closed pointing loop flying the array mechanisms themselves (drums, spreader bars).
+
+Instead of a precomputed open-loop load history, the structure's modes and the mechanism DOFs of
+`jitterlab.loads.coupled` are integrated together inside the control loop: per control period
+the sensors read the attitude, the controller and the wheel assembly give the body torque
+(`jitterlab.control.simulate.control_step`, `wheel_step`: minimum-norm split, whole-command
+scaling at a wheel's limit, anti-windup, wheel friction), and that torque is held while
+`jitterlab.loads.coupled.advance` sub-steps modes + mechanisms at the mechanism step
+dt_c / n_sub (n_sub = ⌈dt_c / ``[loads] friction_step``⌉, so the step is never coarser than the
+loads stage's). The mechanisms thus see the pointing loop's motion of their mounts and the loop
+sees their slips as they happen. The thermal tip forces stay a prescribed load history
+(``CoupledArrays.G``): they are quasi-static.
+
+Attitude and torque use the full modal model (all modes, in the model's order): θ = Φ_rot q
+with Φ_rot the c.g. rotation rows, the body torque entering as Φ_rotᵀ τ.
+
+Start (the loads stage's own procedure, `jitterlab.loads.mechanisms.simulate_mechanisms`): the
+mechanisms run on a rigid structure from the start of the warm-up orbits; the coupled closed
+loop then starts with the flexible modes in static equilibrium (``_static_start``), the rigid
+modes and the controller at rest, a pre-roll of five decay times of the least-damped flexible
+mode (at most the warm-up) before the reported orbit, so the closed loop has settled by t = 0.
+
+Offers
+------
+MechanismLoop           histories of one closed-loop run with the mechanisms in it
+fly_mechanisms          scenario + modal model + controller -> MechanismLoop over the orbit
+closed_loop_mechanisms  the compiled driver for an already built coupled system (tests, users)
+mechanism_step          the mechanism sub-step for a control period dt_c and a largest step
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numba
+import numpy as np
+
+from jitterlab.control.config import ActuatorConfig, SensorConfig
+from jitterlab.control.controllers import DiscreteController
+from jitterlab.control.simulate import WheelHistory, control_step, measure, wheel_step
+from jitterlab.errors import InputError
+from jitterlab.loads.coupled import advance
+
+__all__ = ["MechanismLoop", "fly_mechanisms", "closed_loop_mechanisms", "mechanism_step"]
+
+_FRIC_EPS = 1e-3  # rad/s, as the nonlinear path
+
+
+@numba.njit(cache=True, nogil=True)
+def _cl_kernel(a, s, n_sub, phi_rot, Ac, Bc, Cc, integ, dtau, n_th, n_om, lsb_th, lsb_om, lsb_tau,
+               Aw, Pw, wlim, fric, Iw, W, dt, xc, th, om, tau, ws, wt, scale, out_path,
+               out_mount):  # pragma: no cover - compiled
+    N = dtau.shape[0]
+    n = s.q.shape[0]
+    nc = Ac.shape[1]
+    nw = Aw.shape[1]
+    xc2 = np.zeros(nc)
+    sats = np.zeros(3, dtype=np.int64)
+    cmd = np.zeros(3)
+    w = np.zeros(nw)
+    y = np.zeros(6)
+    tb = np.zeros(3)
+    f_hold = np.zeros(n)
+    acc_x = np.zeros(a.mass.shape[0])
+    acc_f = np.zeros(a.mass.shape[0])
+    inv = 1.0 / n_sub
+    for k in range(N):
+        measure(phi_rot, s.q, s.qd, n_th[k], n_om[k], lsb_th, lsb_om, th[k], om[k], y)
+        scale[k] = control_step(Ac, Bc, Cc, integ, xc, xc2, y, cmd, sats, Pw, wlim, lsb_tau, w)
+        wheel_step(Aw, w, W, fric, _FRIC_EPS, Iw, dt, tb)
+        for i in range(nw):
+            wt[k, i] = w[i]
+            ws[k, i] = W[i]
+        for c in range(3):
+            tau[k, c] = tb[c]
+        for j in range(n):
+            f_hold[j] = phi_rot[0, j] * (tb[0] + dtau[k, 0]) + phi_rot[1, j] * (tb[1] + dtau[k, 1]) \
+                + phi_rot[2, j] * (tb[2] + dtau[k, 2])
+        advance(a, s, n_sub, f_hold, out_path[k], out_mount[k], acc_x, acc_f)
+        for p in range(out_path.shape[1]):
+            out_path[k, p] *= inv
+        for m in range(out_mount.shape[1]):
+            out_mount[k, m] *= inv
+
+
+def mechanism_step(dt_control: float, max_step: float) -> tuple[int, float]:
+    """(n_sub, step): the fewest equal sub-steps of the control period not longer than `max_step`.
+
+    Examples
+    --------
+    >>> mechanism_step(0.025, 2e-3)
+    (13, 0.0019230769230769232)
+    >>> mechanism_step(0.025, 1e-3)
+    (25, 0.001)
+    """
+    n_sub = max(1, int(math.ceil(dt_control / max_step - 1e-9)))
+    return n_sub, dt_control / n_sub
+
+
+@dataclasses.dataclass(frozen=True)
+class MechanismLoop:
+    """One closed-loop run with the mechanisms in the loop.
+
+    Attributes
+    ----------
+    t : ndarray (N,) [s]
+        Control-period start times (the pre-roll included; see ``report``).
+    theta, omega, tau : ndarray (N, 3)
+        Attitude [rad], body rate [rad/s], body torque of the wheels [N·m] at each period start
+        (torque: held over the period).
+    wheels : WheelHistory
+    loads : ndarray (N, k) [N or N·m]
+        The mechanisms' period-mean loads on ``load_dofs`` (what they did to the structure).
+    load_dofs : tuple of str
+    report : ndarray (N,) of bool
+        The reported orbit (t ≥ the loads stage's start).
+    n_sub, mechanism_step_s : int, float
+    slip_events : int
+        Slips of the counted mechanisms over the whole run.
+    """
+
+    t: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    tau: np.ndarray
+    wheels: WheelHistory
+    loads: np.ndarray
+    load_dofs: tuple
+    report: np.ndarray
+    n_sub: int
+    mechanism_step_s: float
+    slip_events: int
+
+
+def closed_loop_mechanisms(arrays, state, layout, phi_rot, controller: DiscreteController, n_steps: int,
+                           actuators: ActuatorConfig | None = None, sensors: SensorConfig | None = None,
+                           noise=None, torque_disturbance=None, anti_windup: bool = True, xc0=None):
+    """Fly `n_steps` control periods of an already built coupled system (`build_coupled`).
+
+    The control period must be a whole number of the system's steps: n_sub = dt_c / arrays.dt.
+    `state` is advanced in place. `phi_rot` (3, n) maps the system's modal coordinates to the
+    body attitude. `noise` = (n_theta, n_omega), each (n_steps, 3) (None: noise-free).
+
+    Returns
+    -------
+    theta, omega, tau : ndarray (n_steps, 3)
+    wheels : WheelHistory
+    loads : ndarray (n_steps, k)
+        Period-mean mechanism loads on ``layout.load_dofs``.
+    """
+    dt = controller.dt
+    n_sub = int(round(dt / arrays.dt))
+    if n_sub < 1 or abs(n_sub * arrays.dt - dt) > 1e-9 * dt:
+        raise InputError(f"mechanism step {arrays.dt:g} s: expected a whole fraction of the control period {dt:g} s")
+    n_steps = int(n_steps)
+    n = state.q.shape[0]
+    phi_rot = np.ascontiguousarray(phi_rot, dtype=float)
+    if phi_rot.shape != (3, n):
+        raise InputError(f"phi_rot: expected shape (3, {n}), got {phi_rot.shape}")
+    act = actuators if actuators is not None else ActuatorConfig(torque_limit=np.inf)
+    sen = sensors if sensors is not None else SensorConfig(gyro_arw=0.0, fgs_noise=0.0)
+    Ac, Bc, Cc, integ = (np.ascontiguousarray(x) for x in controller.blocks())
+    if not anti_windup:
+        integ = np.full_like(integ, -1)
+    xc = np.zeros(Ac.shape[:2]) if xc0 is None else np.array(xc0, dtype=float)
+    n_th, n_om = (np.zeros((n_steps, 3)), np.zeros((n_steps, 3))) if noise is None else noise
+    dtau = np.zeros((n_steps, 3)) if torque_disturbance is None else np.asarray(torque_disturbance, dtype=float)
+    S = act.spin_axes()
+    Aw = np.ascontiguousarray(S.T)
+    Pw = np.ascontiguousarray(np.linalg.pinv(Aw))
+    wlim = np.ascontiguousarray(act.wheel_torque_limits(), dtype=float)
+    W = np.full(S.shape[0], float(act.wheel_bias_speed))
+    th, om, tau = np.zeros((n_steps, 3)), np.zeros((n_steps, 3)), np.zeros((n_steps, 3))
+    nw = S.shape[0]
+    ws, wt, sc = np.zeros((n_steps, nw)), np.zeros((n_steps, nw)), np.ones(n_steps)
+    out_path = np.zeros((n_steps, len(layout.paths)))
+    out_mount = np.zeros((n_steps, len(layout.mechanisms)))
+    _cl_kernel(arrays, state, n_sub, phi_rot, Ac, Bc, Cc, integ, np.ascontiguousarray(dtau),
+               np.ascontiguousarray(n_th, dtype=float), np.ascontiguousarray(n_om, dtype=float),
+               float(sen.fgs_lsb), float(sen.gyro_lsb), float(act.torque_lsb), Aw, Pw, wlim,
+               float(act.friction_torque), float(act.wheel_inertia), W, float(dt), xc,
+               th, om, tau, ws, wt, sc, out_path, out_mount)
+    wh = WheelHistory(act.wheel_names(), S, wlim, ws, wt, sc)
+    return th, om, tau, wh, layout.loads(out_path, out_mount)
+
+
+def fly_mechanisms(scenario, model, controller: DiscreteController, t_report, upstream=None,
+                   actuators: ActuatorConfig | None = None, sensors: SensorConfig | None = None,
+                   seed: int | None = None) -> MechanismLoop:
+    """The closed loop with the scenario's array mechanisms in it, over the reported grid `t_report`.
+
+    Parameters
+    ----------
+    scenario : jitterlab.config.Scenario
+        With a spacecraft whose wings have mechanisms (and a ``[loads]`` table).
+    model : jitterlab.modal.ModalModel
+        The coupled structure (the control plant's model).
+    controller : DiscreteController
+    t_report : array_like (N,) [s]
+        The reported grid at the control period (`jitterlab.control.stage.simulation_inputs`).
+    upstream : dict, optional
+        ``orbit`` and ``thermal`` results already computed.
+    actuators, sensors : optional
+    seed : int, optional
+        Sensor-noise seed (default ``sensors.seed``).
+
+    Returns
+    -------
+    MechanismLoop
+    """
+    from jitterlab.control.sensors import sensor_noise
+    from jitterlab.loads.coupled import coupled_from_scenario
+    from jitterlab.loads.config import loads_problem
+    from jitterlab.loads.mechanisms import _copy_mechanisms, _static_start
+    from jitterlab.spacecraft import wings
+
+    t_report = np.asarray(t_report, dtype=float)
+    dt = controller.dt
+    cfg0 = loads_problem(scenario, next(iter(wings(scenario.require("spacecraft")))))
+    n_sub, h = mechanism_step(dt, cfg0.friction_step)
+    a0, s0, _ = coupled_from_scenario(scenario, None, upstream, dt=h)
+    a, s, lay = coupled_from_scenario(scenario, model, upstream, dt=h)
+    # coupled pre-roll: five decay times of the least-damped flexible mode, at most the warm-up
+    from jitterlab.orbit import scenario_orbit_geometry
+
+    geom = getattr((upstream or {}).get("orbit"), "geometry", None) or scenario_orbit_geometry(scenario)
+    P = float(geom.period)
+    flex = ~np.asarray(model.rigid_mask())
+    decay = (np.asarray(model.damping_ratio) * np.asarray(model.omega))[flex]
+    t_c = cfg0.warmup_orbits * P
+    if decay.size and np.all(decay > 0):
+        t_c = min(t_c, 5.0 / float(decay.min()))
+    n_pre = int(math.ceil(t_c / dt - 1e-9))
+    t_start = float(t_report[0]) - n_pre * dt
+    if t_start < a.td0 - 1e-9:
+        raise InputError("mechanism loop: the reported grid starts before the mechanisms' drives")
+    # mechanisms alone (rigid structure) up to the pre-roll, then coupled from static equilibrium
+    n_rigid = max(0, int(round((t_start - float(s0.t[0])) / h)))
+    z1, z2 = np.zeros(len(lay.paths)), np.zeros(len(lay.mechanisms))
+    advance(a0, s0, n_rigid, np.zeros(0), z1, z2, z2.copy(), z2.copy())
+    _copy_mechanisms(s0, s)
+    _static_start(a, s, model)
+    s.t[0] = t_start
+    n_steps = n_pre + t_report.size
+    if sensors is not None:
+        noise = sensor_noise(sensors, n_steps, dt, seed)
+    else:
+        noise = None
+    phi_rot = np.asarray(model.phi_cg, dtype=float)[3:6]
+    th, om, tau, wh, loads = closed_loop_mechanisms(a, s, lay, phi_rot, controller, n_steps, actuators, sensors,
+                                                    noise=noise)
+    t = t_start + np.arange(n_steps) * dt
+    report = np.zeros(n_steps, dtype=bool)
+    report[n_pre:] = True
+    return MechanismLoop(t=t, theta=th, omega=om, tau=tau, wheels=wh, loads=loads, load_dofs=tuple(lay.load_dofs),
+                         report=report, n_sub=n_sub, mechanism_step_s=h, slip_events=int(s.n_events[0]))
