@@ -389,6 +389,9 @@ class ControlConfig:
     nonlinear: bool = param(False, doc="always fly the step-by-step nonlinear path; false: the nonlinear path "
                             "only when a nonlinear element is on or the linear run's wheel torques come within "
                             "5 % of a wheel's limit (jitterlab.control.simulate, nonlinear='auto')")
+    mechanisms_in_loop: bool = param(False, doc="fly the array mechanisms (drums, spreader bars) inside the closed "
+                                     "loop (jitterlab.control.mechanism_loop) instead of the loads stage's "
+                                     "open-loop load history; needs a structure model and wings with mechanisms")
     initial_state: str = param("equilibrium", choices=("equilibrium", "rest"),
                                doc="closed-loop simulation start: 'equilibrium' = the loop's fixed point "
                                    "under the first sample's loads (no start-up transient), 'rest' = from zero")

@@ -78,7 +78,8 @@ from jitterlab.errors import InputError
 __all__ = ["simulate_closed_loop", "sensor_noise", "LimitCycle", "detect_limit_cycle",
            "linear_response", "nonlinear_response", "InitialState", "equilibrium_state", "WheelHistory",
            "wheel_torques", "peak_wheel_torque_fraction", "nonlinear_elements", "friction_body_torque",
-           "LINEAR_TORQUE_MARGIN"]
+           "LINEAR_TORQUE_MARGIN", "history_dataset", "measure", "control_step",
+           "wheel_step"]
 
 
 def _check_inputs(dplant, t, loads, torque_disturbance, dt):
@@ -744,6 +745,19 @@ def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, t
     else:
         path = "linear (modal recursion)"
         peak = peak_lin
+    attrs = {"controller": controller.name, "path": path, "dt_s": dt,
+             "closed_loop_path": "nonlinear" if use_nl else "linear",
+             "closed_loop_path_reason": reason,
+             "peak_wheel_torque_fraction": float(peak) if peak is not None else float("nan"),
+             "linear_peak_wheel_torque_fraction": float(peak_lin) if peak_lin is not None else float("nan"),
+             "saturated_fraction": wh.saturated_fraction if wh is not None else 0.0,
+             "wheel_set": act.wheel_set, "n_wheels": int(act.spin_axes().shape[0]),
+             "closed_loop_spectral_radius": cl.spectral_radius, "initial_state": initial}
+    return history_dataset(t, th, om, tau, wh, G, attrs)
+
+
+def history_dataset(t, th, om, tau, wh, G, attrs) -> xr.Dataset:
+    """The closed-loop history as the Dataset `simulate_closed_loop` returns (see the module doc)."""
     data = {}
     for i, a in enumerate(AXES):
         data[f"attitude_{a}"] = ("time", th[:, i], {"units": "rad", "long_name": f"attitude about {a}"})
@@ -758,16 +772,7 @@ def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, t
         coords["wheel"] = ("wheel", list(wh.names), {"long_name": "reaction wheel"})
     for j in range(G.shape[0]):
         data[f"gyro_{j + 1}"] = ("time", om @ G[j], {"units": "rad/s", "long_name": f"gyro {j + 1} rate"})
-    return xr.Dataset(data, coords=coords,
-                      attrs={"controller": controller.name, "path": path, "dt_s": dt,
-                             "closed_loop_path": "nonlinear" if use_nl else "linear",
-                             "closed_loop_path_reason": reason,
-                             "peak_wheel_torque_fraction": float(peak) if peak is not None else float("nan"),
-                             "linear_peak_wheel_torque_fraction":
-                                 float(peak_lin) if peak_lin is not None else float("nan"),
-                             "saturated_fraction": wh.saturated_fraction if wh is not None else 0.0,
-                             "wheel_set": act.wheel_set, "n_wheels": int(act.spin_axes().shape[0]),
-                             "closed_loop_spectral_radius": cl.spectral_radius, "initial_state": initial})
+    return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -287,6 +287,38 @@ def simulation_inputs(cfg: ControlConfig, dt: float, plant, upstream: dict):
     return t, loads, hist, unmatched
 
 
+def _has_mechanisms(scenario) -> bool:
+    sc = getattr(scenario, "spacecraft", None)
+    if sc is None or getattr(scenario, "loads", None) is None:
+        return False
+    from jitterlab.spacecraft import wings
+
+    return bool(wings(sc))
+
+
+def _fly_mechanisms(scenario, model, plant, k, t, upstream, cfg: ControlConfig):
+    """The closed loop with the mechanisms in it, as the Dataset of `simulate_closed_loop`."""
+    from jitterlab.control.mechanism_loop import fly_mechanisms
+    from jitterlab.control.simulate import WheelHistory, history_dataset
+
+    r = fly_mechanisms(scenario, model, k, t, upstream, cfg.actuators, cfg.sensors)
+    m = r.report
+    w = r.wheels
+    wh = WheelHistory(w.names, w.spin_axes, w.torque_limits, w.speed[m], w.torque[m], w.scale[m])
+    attrs = {"controller": k.name, "dt_s": k.dt,
+             "path": f"nonlinear with the mechanisms (sub-stepped at {r.mechanism_step_s:.4g} s)",
+             "closed_loop_path": "nonlinear+mechanisms",
+             "closed_loop_path_reason": "the array mechanisms (drums, spreader bars) fly inside the loop: their "
+                                        "stick-slip is nonlinear, so the step-by-step path with the wheels' limits",
+             "peak_wheel_torque_fraction": wh.peak_torque_fraction,
+             "linear_peak_wheel_torque_fraction": float("nan"),
+             "saturated_fraction": wh.saturated_fraction,
+             "wheel_set": cfg.actuators.wheel_set, "n_wheels": int(w.spin_axes.shape[0]),
+             "initial_state": f"pre-roll of {float(t[0] - r.t[0]):.0f} s from static equilibrium"}
+    sim = history_dataset(np.asarray(t, float), r.theta[m], r.omega[m], r.tau[m], wh, plant.gyro_axes, attrs)
+    return sim, r
+
+
 def _nan_none(x):
     return None if x is None or not np.isfinite(x) else float(x)
 
@@ -310,9 +342,13 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
         t, loads, hist, unmatched = simulation_inputs(cfg, k.dt, plant, upstream)
         orbit = upstream.get("orbit")
         n = t.size
-        sim = simulate_closed_loop(dplant, k, t, loads=loads, sensors=cfg.sensors, actuators=cfg.actuators,
-                                   nonlinear=True if cfg.nonlinear else "auto", initial=cfg.initial_state)
-        nl = sim.attrs["closed_loop_path"] == "nonlinear"
+        mech = None
+        if cfg.mechanisms_in_loop and source == "structure" and _has_mechanisms(scenario):
+            sim, mech = _fly_mechanisms(scenario, model, plant, k, t, upstream, cfg)
+        else:
+            sim = simulate_closed_loop(dplant, k, t, loads=loads, sensors=cfg.sensors, actuators=cfg.actuators,
+                                       nonlinear=True if cfg.nonlinear else "auto", initial=cfg.initial_state)
+        nl = sim.attrs["closed_loop_path"] != "linear"
         ph = _phases(t, orbit, cfg.transition_duration)
         if ph is not None:
             sim["phase"] = ("time", ph, {"long_name": "orbital phase (transition, day, night)"})
@@ -332,10 +368,14 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
             "n_wheels": sim.attrs["n_wheels"],
             "anti_windup": _anti_windup(k) if nl else None,
             "peak_wheel_speed_rad_s": float(np.abs(sim["wheel_speed"].values).max()) if nl else None,
-            "initial_state": cfg.initial_state,
+            "initial_state": sim.attrs["initial_state"],
             "duration_s": float(t[-1] - t[0]),
             "steps": int(n),
-            "loads": "loads stage" if hist is not None else "none (sensor noise only)",
+            "loads": ("array mechanisms in the loop + thermal tip forces" if mech is not None else
+                      "loads stage" if hist is not None else "none (sensor noise only)"),
+            "mechanisms": None if mech is None else {
+                "step_s": mech.mechanism_step_s, "sub_steps": mech.n_sub,
+                "pre_roll_s": float(t[0] - mech.t[0]), "slip_events": mech.slip_events},
             "unmatched_load_dofs": unmatched,
             "peak_attitude_arcsec": {a: float(np.max(np.abs(att[a] - att[a].mean())) / ARCSEC) for a in AXES},
             "rms_attitude_arcsec": {a: float(np.std(att[a]) / ARCSEC) for a in AXES},
