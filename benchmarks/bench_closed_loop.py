@@ -7,12 +7,18 @@ the scenario, the active controller), built once; then, in the same run and proc
 - ``linear``    `linear_response` (the modal recursion; no actuator limits),
 - ``nonlinear`` `nonlinear_response` with the scenario's wheel set and limits,
 - ``nonlinear, limits far``  the same with every wheel limit at 1e6 N·m: it must agree with the
-  linear path to rounding (its deviation is printed relative to the peak attitude).
+  linear path to rounding (its deviation is printed relative to the peak attitude),
+- ``mechanisms in the loop`` (``--mechanisms``) `jitterlab.control.mechanism_loop.fly_mechanisms`:
+  the drums and spreader bars integrated with the modes inside the loop at the mechanism step
+  (pre-roll included), the thermal tip forces as the prescribed history. Different physics from
+  the others (the mechanisms feel the loop), so its rms attitude is printed beside the linear
+  path's rather than an agreement.
 
 Medians of ``--repeat`` timings each (after one warm-up call that compiles the kernels); BLAS
 threads as set by the environment (print below); the machine load is printed.
 
 Run:  OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_closed_loop.py [--scenario hst-1990-phase3] [--repeat 3]
+      [--mechanisms]
 """
 
 from __future__ import annotations
@@ -34,8 +40,8 @@ from jitterlab.control.simulate import equilibrium_state, linear_response, nonli
 from jitterlab.control.stage import modal_model_for, simulation_inputs
 
 
-def _median_time(fn, repeat):
-    fn()  # warm-up (numba compile / cache load)
+def _median_time(fn, repeat, warm=None):
+    (warm or fn)()  # warm-up (numba compile / cache load)
     ts = []
     out = None
     for _ in range(repeat):
@@ -49,6 +55,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--scenario", default="hst-1990-phase3")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--mechanisms", action="store_true", help="also the closed loop with the mechanisms in it")
     args = ap.parse_args(argv)
     sc = load_scenario(args.scenario)
     up = run_chain(sc, until="structure")
@@ -75,9 +82,15 @@ def main(argv=None):
         "nonlinear (wheel limits)": lambda: nonlinear_response(dp, k, loads, z, z, z, act, x0=x0, wheels=True),
         "nonlinear, limits far": lambda: nonlinear_response(dp, k, loads, z, z, z, far, x0=x0),
     }
+    warm = {}
+    if args.mechanisms:
+        from jitterlab.control.mechanism_loop import fly_mechanisms
+
+        cases["mechanisms in the loop"] = lambda: fly_mechanisms(sc, model, k, t, upstream, act)
+        warm["mechanisms in the loop"] = lambda: fly_mechanisms(sc, model, k, t[:40], upstream, act)
     res = {}
     for name, fn in cases.items():
-        med, ts, out = _median_time(fn, args.repeat)
+        med, ts, out = _median_time(fn, args.repeat, warm.get(name))
         res[name] = (med, out)
         print(f"{name:28s} median {med:7.3f} s  ({', '.join(f'{x:.3f}' for x in ts)})")
     th_l = res["linear"][1][0]
@@ -88,6 +101,14 @@ def main(argv=None):
     print(f"nonlinear (limits far) vs linear: max |Δθ| / peak |θ| = {np.abs(th_f - th_l).max() / peak:.2e}")
     print(f"nonlinear (wheel limits) vs linear: max |Δθ| = {np.abs(th_n - th_l).max() / ARCSEC:.3e} arcsec "
           f"(peak wheel torque {wh.peak_torque_fraction:.3f} of the limit, saturated {wh.saturated_fraction:.4f})")
+    if args.mechanisms:
+        r = res["mechanisms in the loop"][1]
+        th_m = r.theta[r.report]
+        print(f"mechanisms in the loop: {r.t.size} periods ({r.report.sum()} reported, pre-roll "
+              f"{t[0] - r.t[0]:.0f} s), {r.n_sub} sub-steps of {r.mechanism_step_s * 1e3:.3f} ms, "
+              f"{r.slip_events} slips; rms attitude [arcsec] "
+              f"{np.round(th_m.std(axis=0) / ARCSEC, 5).tolist()} vs linear with the loads stage's history "
+              f"{np.round(th_l.std(axis=0) / ARCSEC, 5).tolist()}")
     base = res["linear"][0]
     for name, (med, _) in res.items():
         print(f"ratio {name} / linear: {med / base:.2f}")

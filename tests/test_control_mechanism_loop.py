@@ -115,3 +115,23 @@ def test_mechanism_step_divides_the_control_period():
         n, h = mechanism_step(dt, hmax)
         assert h <= hmax * (1 + 1e-12) and n * h == pytest.approx(dt, rel=1e-15)
         assert n == 1 or dt / (n - 1) > hmax
+
+
+@pytest.mark.slow
+def test_the_chain_flies_the_mechanisms_in_the_loop_and_says_so():
+    from jitterlab.chain import run_chain
+
+    sc = load_scenario("hst-1990-phase3", {"control.simulation_duration": 120.0})
+    assert sc.control.mechanisms_in_loop
+    r = run_chain(sc, until="control")
+    sim = r.control.summary["simulation"]
+    assert sim["closed_loop_path"] == "nonlinear+mechanisms" and "mechanisms" in sim["closed_loop_path_reason"]
+    assert 0.0 < sim["peak_wheel_torque_fraction"] <= 1.0 + 1e-12
+    assert sim["mechanisms"]["sub_steps"] * sim["mechanisms"]["step_s"] == pytest.approx(0.025, rel=1e-12)
+    assert sim["mechanisms"]["pre_roll_s"] > 0
+    ds = r.control.dataset
+    assert ds.sizes["time"] == sim["steps"] and ds.sizes["wheel"] == 4
+    body = np.column_stack([ds[f"torque_{a}"].values for a in ("V1", "V2", "V3")])
+    from jitterlab.control.simulate import wheel_torques
+
+    np.testing.assert_allclose(ds.wheel_torque.values, wheel_torques(sc.control.actuators, body), atol=1e-12)

@@ -15,6 +15,15 @@ its ``dataset`` named exactly like the load DOFs [N or N·m]. They are linearly 
 the control rate; DOFs the loads do not give are zero, load DOFs unknown to the plant are
 listed in ``summary["simulation"]["unmatched_load_dofs"]``.
 
+Which closed loop flies (``summary["simulation"]["closed_loop_path"]``, with
+``closed_loop_path_reason`` and ``peak_wheel_torque_fraction``): with ``[control]
+mechanisms_in_loop`` and a structure model of wings with mechanisms, ``"nonlinear+mechanisms"``
+(`jitterlab.control.mechanism_loop`: the drums and spreader bars integrated inside the loop, the
+thermal tip forces as the prescribed history); otherwise `simulate_closed_loop` with
+``nonlinear="auto"``: ``"linear"`` when the linear run's minimum-norm wheel torques stay within
+95 % of every wheel's limit and no nonlinear element is on (the two paths then agree to
+rounding), else ``"nonlinear"`` (``[control] nonlinear = true`` always takes it).
+
 Offers
 ------
 ControlResult   frozen result: ``summary`` (the ``jitterlab control --json`` document),
