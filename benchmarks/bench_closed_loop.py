@@ -14,7 +14,7 @@ the scenario, the active controller), built once; then, in the same run and proc
   the others (the mechanisms feel the loop), so its rms attitude is printed beside the linear
   path's rather than an agreement.
 
-Medians of ``--repeat`` timings each (after one warm-up call that compiles the kernels); BLAS
+Medians of ``--repeat`` wall and CPU timings each (after one warm-up call that compiles the kernels); BLAS
 threads as set by the environment (print below); the machine load is printed.
 
 Run:  OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_closed_loop.py [--scenario hst-1990-phase3] [--repeat 3]
@@ -42,13 +42,14 @@ from jitterlab.control.stage import modal_model_for, simulation_inputs
 
 def _median_time(fn, repeat, warm=None):
     (warm or fn)()  # warm-up (numba compile / cache load)
-    ts = []
+    ts, cs = [], []
     out = None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
         ts.append(time.perf_counter() - t0)
-    return statistics.median(ts), ts, out
+        cs.append(time.process_time() - c0)
+    return (statistics.median(ts), statistics.median(cs)), ts, out
 
 
 def main(argv=None):
@@ -92,7 +93,7 @@ def main(argv=None):
     for name, fn in cases.items():
         med, ts, out = _median_time(fn, args.repeat, warm.get(name))
         res[name] = (med, out)
-        print(f"{name:28s} median {med:7.3f} s  ({', '.join(f'{x:.3f}' for x in ts)})")
+        print(f"{name:28s} median wall {med[0]:7.3f} s, cpu {med[1]:7.3f} s  (wall {', '.join(f'{x:.3f}' for x in ts)})")
     th_l = res["linear"][1][0]
     th_f = res["nonlinear, limits far"][1][0]
     th_n = res["nonlinear (wheel limits)"][1][0]
@@ -111,7 +112,7 @@ def main(argv=None):
               f"{np.round(th_l.std(axis=0) / ARCSEC, 5).tolist()}")
     base = res["linear"][0]
     for name, (med, _) in res.items():
-        print(f"ratio {name} / linear: {med / base:.2f}")
+        print(f"ratio {name} / linear: wall {med[0] / base[0]:.2f}, cpu {med[1] / base[1]:.2f}")
 
 
 if __name__ == "__main__":

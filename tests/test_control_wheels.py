@@ -281,3 +281,43 @@ def test_a_bad_wheel_set_on_the_command_line_exits_2(capsys):
     rc = main(["control", "hst-1990", "--json", "--set", "control.actuators.wheel_set=custom"])
     out, err = capsys.readouterr()
     assert rc == 2 and "wheels" in err and "Traceback" not in err and out == ""
+
+
+def _as_mimo(k):
+    """The per-axis controller `k` as one MIMO block (no PID integrator index)."""
+    import control as ct
+    import scipy.linalg
+
+    from jitterlab.control.controllers import DiscreteController
+
+    A, B, C, _ = k.blocks()
+    sys = ct.ss(scipy.linalg.block_diag(*A), np.vstack(list(B)), np.hstack(list(C)), np.zeros((3, 6)), k.dt)
+    return DiscreteController(name="mimo", config=None, dt=k.dt, sys=sys, gains=np.full((3, 3), np.nan),
+                              filter_phases_deg=(), axis_shaping=(), integrator_states=(-1,))
+
+
+def test_a_mimo_controller_gets_anti_windup_on_its_integrating_modes():
+    """The PID as one MIMO block (no integrator index): its three integrators are found as the
+    eigenvalue-1 modes and held like the PID's, so it recovers from the same saturating pulse as
+    the per-axis PID with conditional integration, and winds up without."""
+    from jitterlab.control.simulate import integrator_modes
+
+    p = build_plant(reference_modal_model(ReferencePlantConfig(inertia=(1e4, 0, 0, 0, 1e4, 0, 0, 0, 1e4))))
+    k = design_controller(ControllerConfig(), "pid", p.inertia, DT)
+    km = _as_mimo(k)
+    Ac, Bc, Cc, integ = km.blocks()
+    assert integ.tolist() == [-1] and integrator_modes(Ac, Cc, integ)[3].tolist() == [3]
+    assert integrator_modes(*k.blocks()[0::2], k.blocks()[3])[3].tolist() == [0, 0, 0]   # PID: its own rule
+    dp = discretize_plant(p, DT)
+    n = int(200 / DT)
+    t = np.arange(n) * DT
+    d = np.zeros((n, 3))
+    d[(t > 10) & (t < 15), 0] = 1.0
+    act = ActuatorConfig(torque_limit=0.5)
+    z = np.zeros((n, 3))
+    th_pid, *_ = nonlinear_response(dp, k, np.zeros((n, 0)), d, z, z, act)
+    th_aw, *_ = nonlinear_response(dp, km, np.zeros((n, 0)), d, z, z, act)
+    th_wu, *_ = nonlinear_response(dp, km, np.zeros((n, 0)), d, z, z, act, anti_windup=False)
+    assert abs(th_aw[-1, 0]) < 1e-3 * np.abs(th_aw[:, 0]).max()
+    np.testing.assert_allclose(th_aw[:, 0].max(), th_pid[:, 0].max(), rtol=0.05)
+    assert np.abs(th_wu[t > 100, 0]).max() > 10 * np.abs(th_aw[:, 0]).max()

@@ -38,7 +38,7 @@ import numpy as np
 
 from jitterlab.control.config import ActuatorConfig, SensorConfig
 from jitterlab.control.controllers import DiscreteController
-from jitterlab.control.simulate import WheelHistory, control_step, measure, wheel_step
+from jitterlab.control.simulate import WheelHistory, control_step, integrator_modes, measure, wheel_step
 from jitterlab.errors import InputError
 from jitterlab.loads.coupled import advance
 
@@ -48,7 +48,7 @@ _FRIC_EPS = 1e-3  # rad/s, as the nonlinear path
 
 
 @numba.njit(cache=True, nogil=True)
-def _cl_kernel(a, s, n_sub, phi_rot, Ac, Bc, Cc, integ, dtau, n_th, n_om, lsb_th, lsb_om, lsb_tau,
+def _cl_kernel(a, s, n_sub, phi_rot, Ac, Bc, Cc, integ, im_w, im_v, im_cv, im_n, dtau, n_th, n_om, lsb_th, lsb_om, lsb_tau,
                Aw, Pw, wlim, fric, Iw, W, dt, xc, th, om, tau, ws, wt, scale, out_path,
                out_mount):  # pragma: no cover - compiled
     N = dtau.shape[0]
@@ -67,7 +67,8 @@ def _cl_kernel(a, s, n_sub, phi_rot, Ac, Bc, Cc, integ, dtau, n_th, n_om, lsb_th
     inv = 1.0 / n_sub
     for k in range(N):
         measure(phi_rot, s.q, s.qd, n_th[k], n_om[k], lsb_th, lsb_om, th[k], om[k], y)
-        scale[k] = control_step(Ac, Bc, Cc, integ, xc, xc2, y, cmd, sats, Pw, wlim, lsb_tau, w)
+        scale[k] = control_step(Ac, Bc, Cc, integ, im_w, im_v, im_cv, im_n, xc, xc2, y, cmd, sats, Pw, wlim,
+                                lsb_tau, w)
         wheel_step(Aw, w, W, fric, _FRIC_EPS, Iw, dt, tb)
         for i in range(nw):
             wt[k, i] = w[i]
@@ -161,8 +162,10 @@ def closed_loop_mechanisms(arrays, state, layout, phi_rot, controller: DiscreteC
     act = actuators if actuators is not None else ActuatorConfig(torque_limit=np.inf)
     sen = sensors if sensors is not None else SensorConfig(gyro_arw=0.0, fgs_noise=0.0)
     Ac, Bc, Cc, integ = (np.ascontiguousarray(x) for x in controller.blocks())
+    modes = integrator_modes(Ac, Cc, integ)
     if not anti_windup:
         integ = np.full_like(integ, -1)
+        modes = (*modes[:3], np.zeros_like(modes[3]))
     xc = np.zeros(Ac.shape[:2]) if xc0 is None else np.array(xc0, dtype=float)
     n_th, n_om = (np.zeros((n_steps, 3)), np.zeros((n_steps, 3))) if noise is None else noise
     dtau = np.zeros((n_steps, 3)) if torque_disturbance is None else np.asarray(torque_disturbance, dtype=float)
@@ -176,7 +179,8 @@ def closed_loop_mechanisms(arrays, state, layout, phi_rot, controller: DiscreteC
     ws, wt, sc = np.zeros((n_steps, nw)), np.zeros((n_steps, nw)), np.ones(n_steps)
     out_path = np.zeros((n_steps, len(layout.paths)))
     out_mount = np.zeros((n_steps, len(layout.mechanisms)))
-    _cl_kernel(arrays, state, n_sub, phi_rot, Ac, Bc, Cc, integ, np.ascontiguousarray(dtau),
+    _cl_kernel(arrays, state, n_sub, phi_rot, Ac, Bc, Cc, integ, *modes,
+               np.ascontiguousarray(dtau),
                np.ascontiguousarray(n_th, dtype=float), np.ascontiguousarray(n_om, dtype=float),
                float(sen.fgs_lsb), float(sen.gyro_lsb), float(act.torque_lsb), Aw, Pw, wlim,
                float(act.friction_torque), float(act.wheel_inertia), W, float(dt), xc,

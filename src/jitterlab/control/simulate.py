@@ -78,7 +78,7 @@ from jitterlab.errors import InputError
 __all__ = ["simulate_closed_loop", "sensor_noise", "LimitCycle", "detect_limit_cycle",
            "linear_response", "nonlinear_response", "InitialState", "equilibrium_state", "WheelHistory",
            "wheel_torques", "peak_wheel_torque_fraction", "nonlinear_elements", "friction_body_torque",
-           "LINEAR_TORQUE_MARGIN", "history_dataset", "measure", "control_step",
+           "LINEAR_TORQUE_MARGIN", "history_dataset", "integrator_modes", "measure", "control_step",
            "wheel_step"]
 
 
@@ -273,10 +273,11 @@ def measure(phi_rot, q, v, n_th_s, n_om_s, lsb_th, lsb_om, th_s, om_s, y):  # pr
 
 
 @numba.njit(cache=True, nogil=True)
-def control_step(Ac, Bc, Cc, integ, xc, xc2, y, cmd, sats, Pw, wlim, lsb_tau, w):  # pragma: no cover - compiled
+def control_step(Ac, Bc, Cc, integ, im_w, im_v, im_cv, im_n, xc, xc2, y, cmd, sats, Pw, wlim, lsb_tau,
+                 w):  # pragma: no cover - compiled
     """One control period: the body torque command from the controller state, its wheel torques
     `w` (minimum-norm, scaled as a whole at a wheel's limit, quantised), the controller update
-    with conditional integration; returns the saturation scale."""
+    with conditional integration (`integrator_modes`); returns the saturation scale."""
     nb = Ac.shape[0]
     nc = Ac.shape[1]
     nw = Pw.shape[0]
@@ -330,6 +331,19 @@ def control_step(Ac, Bc, Cc, integ, xc, xc2, y, cmd, sats, Pw, wlim, lsb_tau, w)
             push = step * (-1.0 if Bc[b, i0, b] > 0 else 1.0)
             if push * sats[b] > 0:
                 xc2[i0] = xc[b, i0]
+        elif i0 < 0 and sc < 1.0:
+            # any other block: hold each of its integrating modes (eigenvalue 1) whose step
+            # would push the torque command further out while the wheels limit it
+            for r in range(im_n[b]):
+                dxi = 0.0
+                for j in range(nc):
+                    dxi += im_w[b, r, j] * (xc2[j] - xc[b, j])
+                push = 0.0
+                for a in range(3):
+                    push += im_cv[b, a, r] * dxi * cmd[a]
+                if push > 0.0:
+                    for j in range(nc):
+                        xc2[j] -= im_v[b, j, r] * dxi
         for j in range(nc):
             xc[b, j] = xc2[j]
     return sc
@@ -353,7 +367,7 @@ def wheel_step(Aw, w, W, fric, fric_eps, Iw, dt, tb):  # pragma: no cover - comp
 
 
 @numba.njit(cache=True, nogil=True)
-def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th, n_om,
+def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, im_w, im_v, im_cv, im_n, loads, dtau, n_th, n_om,
                lsb_th, lsb_om, lsb_tau, Aw, Pw, wlim, fric, fric_eps, Iw, wheel0, dt,
                q0, v0, xc0, n_sub):  # pragma: no cover - compiled
     # Aw (3, nw): wheel spin axes as columns; Pw (nw, 3) its pseudo-inverse; wlim (nw,) limits.
@@ -383,7 +397,8 @@ def _nl_kernel(Ad, gam, phi_rot, phi_loads, Ac, Bc, Cc, integ, loads, dtau, n_th
     g = np.zeros(n)
     for s in range(N):
         measure(phi_rot, q, v, n_th[s], n_om[s], lsb_th, lsb_om, th[s], om[s], y)
-        scale[s] = control_step(Ac, Bc, Cc, integ, xc, xc2, y, cmd, sats, Pw, wlim, lsb_tau, w)
+        scale[s] = control_step(Ac, Bc, Cc, integ, im_w, im_v, im_cv, im_n, xc, xc2, y, cmd, sats, Pw, wlim,
+                                lsb_tau, w)
         wheel_step(Aw, w, W, fric, fric_eps, Iw, dt, tb)
         for i in range(nw):
             wt[s, i] = w[i]
@@ -459,6 +474,49 @@ def peak_wheel_torque_fraction(actuators: ActuatorConfig, body_torque) -> float:
     return float(np.max(np.abs(w) / actuators.wheel_torque_limits())) if w.size else 0.0
 
 
+def integrator_modes(Ac, Cc, integ, tol: float = 1e-9):
+    """The integrating modes (eigenvalue 1) of the controller blocks without a PID integrator.
+
+    For block b with ``integ[b] < 0`` the right and left null spaces of A_b − I give the modes
+    ξ = W x (W V = I) that a constant measurement integrates; their torque per unit is C_b V.
+    While the wheels limit the command, the nonlinear kernels hold a mode whose step would push
+    the command further out (Δτ · τ_cmd > 0): conditional integration of the controller's own
+    integrators, whatever its realisation. A block whose eigenvalue 1 is not semisimple (a
+    double integrator) gets none.
+
+    Returns
+    -------
+    im_w : ndarray (nb, m, m)   left vectors (rows r < im_n[b])
+    im_v : ndarray (nb, m, m)   right vectors (columns r < im_n[b])
+    im_cv : ndarray (nb, 3, m)  torque per unit mode, C_b V
+    im_n : ndarray (nb,) of int
+    """
+    nb, m = Ac.shape[0], Ac.shape[1]
+    im_w, im_v, im_cv = np.zeros((nb, m, m)), np.zeros((nb, m, m)), np.zeros((nb, 3, m))
+    im_n = np.zeros(nb, dtype=np.int64)
+    for b in range(nb):
+        if integ[b] >= 0:
+            continue
+        M = Ac[b] - np.eye(m)
+        u, sv, vt = np.linalg.svd(M)
+        scale = max(1.0, float(sv[0]) if sv.size else 1.0)
+        r = int(np.sum(sv <= tol * scale))
+        if r == 0:
+            continue
+        V = vt[m - r:].T                 # right null space: (A − I) V = 0
+        W = u[:, m - r:].T               # left null space: W (A − I) = 0
+        WV = W @ V
+        if np.linalg.cond(WV) > 1e8:     # eigenvalue 1 not semisimple
+            continue
+        V = V @ np.linalg.inv(WV)
+        im_w[b, :r] = W
+        im_v[b, :, :r] = V
+        im_cv[b, :, :r] = Cc[b] @ V
+        im_n[b] = r
+    return (np.ascontiguousarray(im_w), np.ascontiguousarray(im_v), np.ascontiguousarray(im_cv),
+            np.ascontiguousarray(im_n))
+
+
 def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, loads, dtau, n_theta, n_omega,
                        actuators: ActuatorConfig | None = None, sensors: SensorConfig | None = None,
                        anti_windup: bool = True, x0=None, n_sub: int = 1, wheels: bool = False):
@@ -477,8 +535,9 @@ def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, lo
     With `anti_windup`, a per-axis PID integrator is held while the wheel command is scaled
     down and its next step would push its axis' torque further into the limit (conditional
     integration; Åström & Hägglund, *Advanced PID Control*, 2006, §3.5). Controllers without an
-    identified integrator state (``kind = "lti"``, MIMO) run unmodified through saturation:
-    the body torque keeps its direction, and the saturation shows in the returned scale.
+    identified PID integrator (``kind = "lti"``, MIMO) get the same rule on their integrating
+    modes (eigenvalue 1 of the block, `integrator_modes`): a mode is held while the wheels limit
+    the command and its step would push the command further out.
 
     `n_sub` sub-steps the plant within each control period (the torque and loads held), at
     dt / n_sub; with the plant's exact discretisation it equals one period's step to rounding.
@@ -489,8 +548,10 @@ def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, lo
         and, with `wheels`, a fifth item: the `WheelHistory`.
     """
     Ac, Bc, Cc, integ = (np.ascontiguousarray(x) for x in controller.blocks())
+    modes = integrator_modes(Ac, Cc, integ)
     if not anti_windup:
         integ = np.full_like(integ, -1)
+        modes = (*modes[:3], np.zeros_like(modes[3]))
     act = actuators if actuators is not None else ActuatorConfig(torque_limit=np.inf)
     sen = sensors if sensors is not None else SensorConfig(gyro_arw=0.0, fgs_noise=0.0)
     fric_eps = 1e-3  # rad/s: regularisation of sign(Ω) in the Coulomb friction
@@ -510,7 +571,7 @@ def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, lo
     th, om, tau, ws, wt, sc = _nl_kernel(
         np.ascontiguousarray(sub.Ad), np.ascontiguousarray(sub.gamma),
         np.ascontiguousarray(dplant.plant.phi_rot), np.ascontiguousarray(dplant.plant.phi_loads),
-        Ac, Bc, Cc, integ,
+        Ac, Bc, Cc, integ, *modes,
         np.ascontiguousarray(loads, dtype=float), np.ascontiguousarray(dtau, dtype=float),
         np.ascontiguousarray(n_theta), np.ascontiguousarray(n_omega),
         float(sen.fgs_lsb), float(sen.gyro_lsb), float(act.torque_lsb), Aw, Pw, wlim,

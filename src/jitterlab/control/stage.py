@@ -334,11 +334,16 @@ def _nan_none(x):
 
 def _anti_windup(k) -> str:
     """What the nonlinear path does against integrator windup for controller `k`."""
-    integ = k.blocks()[3]
+    from jitterlab.control.simulate import integrator_modes
+
+    Ac, _, Cc, integ = k.blocks()
     if np.any(integ >= 0):
         return "conditional integration of the per-axis PID integrators while the wheel command is scaled down"
-    return ("none: no integrator state identified (LTI/MIMO controller); it runs unmodified through "
-            "saturation, the body torque keeping its direction")
+    if np.any(integrator_modes(Ac, Cc, integ)[3] > 0):
+        return ("conditional integration of the controller's integrating modes (eigenvalue 1) while the wheel "
+                "command is scaled down")
+    return ("none: the controller has no integrating mode; it runs unmodified through saturation, the body "
+            "torque keeping its direction")
 
 
 def run_stage(scenario, upstream: dict) -> ControlResult:
