@@ -1,38 +1,42 @@
 """Array mechanisms integrated together with the flexible structure (open loop, and one step
 for a closed loop).
 
-The drum of each wing and the spreader bar of each blanket are mechanism DOFs (inertia, dry
-friction, elastic paths) integrated in one compiled loop with the modal coordinates of the
-coupled vehicle (`jitterlab.modal.ModalModel`): the structure sees the mechanism forces at
-every mechanism step, and the mechanisms see the structure's motion.
+The drum of each wing and the two ends of each blanket's spreader bar on their compensator
+rails are mechanism DOFs (inertia, dry friction, elastic paths) integrated in one compiled loop
+with the modal coordinates of the coupled vehicle (`jitterlab.modal.ModalModel`): the
+structure sees the mechanism forces at every mechanism step, and the mechanisms see the
+structure's motion. `wing_mechanisms` describes the HST-type wing (drum, rails, springs,
+blanket strips); `build_coupled` accepts any such description.
 
 Equations
 ---------
 Modes j (all of them, rigid-body modes included): q̈_j + 2ζ_jω_j q̇_j + ω_j² q_j = f_j, advanced
 by the exact zero-order hold over one step dt (`jitterlab.structure.transient.foh_coefficients`
-with the force held: Γ = Γ₀ + Γ₁), so the structure has no step error for a held force.
+with the force held, Γ = Γ₀ + Γ₁): no step error for a force held over the step. The named load
+DOFs the mechanisms use move as y = C q (C: the model's ``phi_loads`` rows).
 
-Mechanism m (coordinate x_m [m or rad], absolute, inertia m_m): its mount (the surface it rubs
-on) moves as r_m = R_m·q. Each elastic path p of mechanism m has the stretch
+Mechanism m (coordinate x_m [m or rad], absolute, inertia m_m) rubs on its mount, which moves
+as r_m = R_m·y (plus, for a rail on a boom tip, the boom's thermal growth). An elastic path p
+has the stretch
 
-    e_p = u_p(t) + S_p·q − g_p (x_m − R_m·q)
+    e_p = u_p(t) + S_p·y − Σ_m g_pm (x_m − R_m·y)
 
-(u_p: prescribed thermal drive, S_p·q: the structural stretch of the path beyond the mount,
-g_p: gear ratio, e.g. the drum radius) and the force F_p = k_p e_p + c_p ė_p. The mechanism
-feels Σ_p g_p F_p + F_f(v_m − ṙ_m − u̇_surface), the friction law of
-`jitterlab.loads.friction` (Karnopp or LuGre, the same compiled functions). The structure feels
-the reactions, as generalised forces:
+(u_p: prescribed thermal drive; S_p·y: the structural stretch of the path; g_pm: gear ratios,
+e.g. the drum radius) and the force F_p = k_p e_p + c_p ė_p. Mechanism m feels
+Σ_p g_pm F_p + F_f(v_m − ṙ_m), the friction law of `jitterlab.loads.friction` (Karnopp or
+LuGre: the same compiled functions). The structure feels the reactions, as loads on the named
+DOFs (then f = Cᵀ loads):
 
-    f = f_ext + G(t) + Σ_p [−F_p (S_p + g_p R_m) + k_fe,p (S_p·q) S_p] − Σ_m F_f,m R_m
+    loads = Σ_p [−F_p (S_p + Σ_m g_pm R_m) + k_fe,p (S_p·y) S_p] − Σ_m F_f,m R_m
 
-where k_fe,p is the part of the path stiffness the FE model already has (the blanket strips
-join the drum to the spreader bar in the FE model: only the mechanism's increment is added, so
-the path is not counted twice) and G(t) is a prescribed generalised force (the thermal
-equivalent tip forces). The system is energy-consistent: the path potential is ½ k_p e_p²
-less ½ k_fe,p (S_p·q)², and a stuck mechanism passes its path force to its mount.
+where k_fe,p is the part of the path's stiffness that the FE model already has (its blanket
+strips join the drum to the spreader bar: only the mechanisms' increment is added, so nothing
+is counted twice). A prescribed generalised force G(t) (the thermal equivalent tip forces)
+and an external held force f_ext are added. The system is energy-consistent: the paths store
+½ k_p e_p² less ½ k_fe,p (S_p·y)², and a stuck mechanism passes its path forces to its mount.
 
-Step (per dt): drive and prescribed force at t; path forces and friction from the state at t;
-the modes by the exact hold; then the mechanism by semi-implicit Euler (v⁺ = v + dt a,
+Step (per dt): drives and prescribed force at t; path forces and friction from the state at t;
+the modes by the exact hold; then the mechanisms by semi-implicit Euler (v⁺ = v + dt a,
 x⁺ = x + dt v⁺). Karnopp sticking: the body follows its mount exactly (v⁺ = ṙ⁺); the friction
 needed is −(applied − m·a_mount) with the mount acceleration of the last step; a zero crossing
 of the relative velocity within a step lands on the mount and the next step decides stick or
@@ -41,40 +45,41 @@ frictionless one (the 1993 bedsprings) has no friction and reports no slips.
 
 Contract of the step function (for a closed loop)
 -------------------------------------------------
-``advance(a, s, n_sub, f_hold, acc_path, acc_mount, acc_x, acc_force)`` (numba ``njit``;
-callable from other njit code and from Python):
+``advance(a, s, n_sub, f_hold, acc_loads, acc_x, acc_force)`` (numba ``njit``; callable from
+other njit code and from Python):
 
-- ``a`` : `CoupledArrays` (namedtuple of arrays, read only) from `build_coupled` /
-  `coupled_from_scenario`; ``a.dt`` is the mechanism step, ``a.Ad``/``a.Bd`` the modes' hold.
+- ``a`` : `CoupledArrays` (namedtuple of arrays and floats, read only) from `build_coupled` or
+  `coupled_from_scenario`; ``a.dt`` is the mechanism step, ``a.Ad`` / ``a.Bd`` the modes'
+  exact hold over it, ``a.C`` the mode shapes at ``layout.load_dofs``.
 - ``s`` : `CoupledState` (namedtuple of arrays, updated in place): ``t[0]`` time [s], ``q``,
-  ``qd`` (n,) modal state, ``x``, ``v`` (n_mech,), bristles ``z``, Karnopp ``stick``, the
-  mounts' cached ``r = R q`` and ``rd = R q̇``, slip bookkeeping and ``events`` (up to its
-  capacity; ``n_events[0]`` counts all; rows: mechanism, t_start, t_end, slip size ∫v_r dt,
-  peak |v_r|, change of the applied force), ``energy`` (see `ENERGY_TERMS`) and ``dissipated``
-  (n_mech,) by each mechanism's friction [J].
-  If the caller changes ``s.q``/``s.qd`` itself, it must call ``refresh_mounts(a, s)`` next.
+  ``qd`` (n,) modal state (same modes and order as the ModalModel), ``y``/``yd`` the cached
+  C q / C q̇, ``x``, ``v`` (n_mech,), bristles ``z``, Karnopp ``stick``, slip bookkeeping and
+  ``events`` (rows: mechanism, t_start, t_end, slip size ∫v_r dt, peak |v_r|, change of the
+  applied force; up to its capacity, ``n_events[0]`` counts all), ``energy`` (see
+  `ENERGY_TERMS`) and ``dissipated`` (n_mech,) by each mechanism's friction [J].
+  A caller that changes ``s.q`` / ``s.qd`` itself must call ``refresh_mounts(a, s)`` next.
 - ``n_sub`` : int, steps of ``a.dt`` to take (e.g. one control period = n_sub·dt).
 - ``f_hold`` : (n,) external generalised force held over the n_sub steps (e.g. the control
   torques Φ_actᵀ u), added to the mechanism reactions and the prescribed G(t).
-- ``acc_path`` (n_path,), ``acc_mount`` (n_mech,), ``acc_x`` (n_mech,), ``acc_force``
-  (n_mech,): accumulators, each step ADDS its coefficient of the path load vectors, of the
-  mount load vectors, the mechanism's relative coordinate x − R q, and its applied force.
-  Divide by n_sub for period means. The physical loads on the named load DOFs
-  (``layout.load_dofs``) are ``acc_path @ layout.path_loads + acc_mount @ layout.mount_loads``.
+- ``acc_loads`` (n_dof,), ``acc_x`` (n_mech,), ``acc_force`` (n_mech,): accumulators, each
+  step ADDS the mechanism loads on the named DOFs ``layout.load_dofs`` [N, N·m], each
+  mechanism's coordinate relative to its mount x − R y, and its applied (path) force. Divide
+  by n_sub for means over the call.
 
 Offers
 ------
 CoupledArrays, CoupledState   the kernel's inputs (namedtuples of arrays)
 ENERGY_TERMS                  names of ``CoupledState.energy``
 MechanismSpec, PathSpec       one mechanism / one elastic path (pure Python description)
-CoupledLayout                 names and load vectors of a built system
+CoupledLayout                 names of a built system
 build_coupled(...)            specs + ModalModel + drives -> (CoupledArrays, CoupledState, CoupledLayout)
-wing_mechanisms(cfg, ...)     the drum and compensator specs of one BI-STEM wing (`LoadsConfig`)
-coupled_from_scenario(...)    a scenario + ModalModel -> the built system over one orbit
-advance(a, s, n_sub, f_hold, acc_path, acc_mount, acc_x, acc_force)   the compiled step
-refresh_mounts(a, s)          recompute the cached mount coordinates after editing q, q̇
+wing_mechanisms(cfg)          the drum and spreader-bar specs of one BI-STEM wing (`LoadsConfig`)
+coupled_from_scenario(...)    a scenario + ModalModel -> the built system over the loads span
+advance(a, s, n_sub, f_hold, acc_loads, acc_x, acc_force)   the compiled step
+refresh_mounts(a, s)          recompute the cached DOF motions after editing q, q̇
 stored_energy(a, s)           modal + kinetic + path (+ bristle) energy of a state
-run_bins(a, s, n_bins, n_sub, ...)   the compiled orbit driver: bin means of loads and rates
+run_bins(a, s, n_bins, n_sub, cg, ...)   the compiled orbit driver: period means of loads and rates
+blanket_path_stiffness(E·t, W, L)        the blanket's axial stiffness drum -> spreader bar
 """
 
 from __future__ import annotations
@@ -104,8 +109,11 @@ __all__ = [
     "stored_energy",
     "run_bins",
     "blanket_path_stiffness",
-    "blanket_tilt_stiffness",
+    "MAX_PATH_MECHANISMS",
 ]
+
+#: Most mechanisms one path joins (a blanket strip: the drum and the two ends of its spreader bar).
+MAX_PATH_MECHANISMS = 3
 
 #: Arrays of a built mechanism + structure system (read-only for the kernel).
 CoupledArrays = collections.namedtuple("CoupledArrays", [
@@ -113,11 +121,18 @@ CoupledArrays = collections.namedtuple("CoupledArrays", [
     "Ad",        # (n, 2, 2) exact modal transition over dt
     "Bd",        # (n, 2) exact modal response to a unit generalised force held over dt
     "omega",     # (n,) [rad/s]
-    "S",         # (n_path, n) structural stretch rows of the paths
+    "C",         # (n_dof, n) mode shapes at the named load DOFs the mechanisms use (layout.load_dofs)
+    "LS",        # (n_path, n_dof) structural stretch of each path on those DOFs
+    "LR",        # (n_mech, n_dof) mount of each mechanism on those DOFs
+    "sp_ptr",    # (n_path + 1,) int64 LS in compressed rows: row p is sp_idx/sp_val[sp_ptr[p]:sp_ptr[p+1]]
+    "sp_idx",    # int64
+    "sp_val",
+    "rm_ptr",    # (n_mech + 1,) int64 LR in compressed rows
+    "rm_idx",    # int64
+    "rm_val",
     "kfe",       # (n_path,) path stiffness already in the FE model
-    "R",         # (n_mech, n) mount rows
-    "pm",        # (n_path,) int64 mechanism of each path
-    "pg",        # (n_path,) gear ratio
+    "pm",        # (n_path, 3) int64 mechanisms of each path (-1: unused)
+    "pg",        # (n_path, 3) their gear ratios
     "pk",        # (n_path,) stiffness
     "pc",        # (n_path,) damping
     "pu",        # (n_path,) int64 drive column of the path (-1: none)
@@ -134,7 +149,7 @@ CoupledArrays = collections.namedtuple("CoupledArrays", [
 
 #: Mutable state of a built system (arrays updated in place by `advance`).
 CoupledState = collections.namedtuple("CoupledState", [
-    "t", "q", "qd", "x", "v", "z", "stick", "r", "rd", "rd_prev",
+    "t", "q", "qd", "y", "yd", "x", "v", "z", "stick", "rd_prev",
     "slipping", "slip", "events", "n_events", "energy", "dissipated",
 ])
 
@@ -145,26 +160,31 @@ ENERGY_TERMS = ("work_drive", "work_external", "friction", "path_damping", "moda
 
 
 @numba.njit(cache=True)
-def _dot(A, i, y):
-    acc = 0.0
-    for j in range(y.shape[0]):
-        acc += A[i, j] * y[j]
-    return acc
+def refresh_mounts(a, s):
+    """Recompute the cached DOF motions ``s.y = C q``, ``s.yd = C q̇`` (compiled)."""
+    n = s.q.shape[0]
+    for c in range(a.C.shape[0]):
+        y = 0.0
+        yd = 0.0
+        for j in range(n):
+            y += a.C[c, j] * s.q[j]
+            yd += a.C[c, j] * s.qd[j]
+        s.y[c] = y
+        s.yd[c] = yd
 
 
 @numba.njit(cache=True)
-def refresh_mounts(a, s):
-    """Recompute the cached mount coordinates ``s.r = R q``, ``s.rd = R q̇`` (compiled)."""
-    for m in range(a.R.shape[0]):
-        s.r[m] = _dot(a.R, m, s.q)
-        s.rd[m] = _dot(a.R, m, s.qd)
+def _spdot(ptr, idx, val, i, y):
+    acc = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        acc += val[k] * y[idx[k]]
+    return acc
 
 
 @numba.njit(cache=True)
 def _drive(a, t):
     nd = a.U.shape[0]
-    h = a.tdh
-    k = (t - a.td0) / h
+    k = (t - a.td0) / a.tdh
     if k <= 0.0:
         return 0, 0.0
     i = int(k)
@@ -174,60 +194,75 @@ def _drive(a, t):
 
 
 @numba.njit(cache=True)
-def advance(a, s, n_sub, f_hold, acc_path, acc_mount, acc_x, acc_force):  # pragma: no cover - compiled
+def advance(a, s, n_sub, f_hold, acc_loads, acc_x, acc_force):  # pragma: no cover - compiled
     """Advance mechanisms and modes by `n_sub` steps of ``a.dt`` (see the module docstring)."""
     n = a.omega.shape[0]
+    n_dof = a.C.shape[0]
     n_path = a.pk.shape[0]
     n_mech = a.mass.shape[0]
+    K = a.pm.shape[1]
     dt = a.dt
     f = np.empty(n)
     fx = np.empty(n)
+    lc = np.empty(n_dof)
     F = np.empty(n_path)
-    sp = np.empty(n_path)
     fa = np.empty(n_mech)
-    bm = np.empty(n_mech)
     Ffm = np.empty(n_mech)
     vsurf = np.empty(n_mech)
-    ud_s = np.empty(n_mech)
+    rm = np.empty(n_mech)
+    rdm = np.empty(n_mech)
     for _ in range(n_sub):
         t = s.t[0]
         i, w = _drive(a, t)
-        # prescribed and external generalised forces (the drive grid's linear interpolation)
         for j in range(n):
             fx[j] = f_hold[j] + a.G[i, j] * (1.0 - w) + a.G[i + 1, j] * w
-            f[j] = fx[j]
+        for c in range(n_dof):
+            lc[c] = 0.0
         for m in range(n_mech):
             fa[m] = 0.0
-            bm[m] = 0.0
+            rm[m] = _spdot(a.rm_ptr, a.rm_idx, a.rm_val, m, s.y)
+            rdm[m] = _spdot(a.rm_ptr, a.rm_idx, a.rm_val, m, s.yd)
         w_drive = 0.0
         d_path = 0.0
+        # elastic paths: e = u + S·y − Σ g (x − R·y)
         for p in range(n_path):
-            m = a.pm[p]
-            c = a.pu[p]
+            cu = a.pu[p]
             u = 0.0
             ud = 0.0
-            if c >= 0:
-                u = a.U[i, c] * (1.0 - w) + a.U[i + 1, c] * w
-                ud = (a.U[i + 1, c] - a.U[i, c]) / a.tdh
-            s_p = _dot(a.S, p, s.q)
-            sd_p = _dot(a.S, p, s.qd)
-            g = a.pg[p]
-            e = u + s_p - g * (s.x[m] - s.r[m])
-            ed = ud + sd_p - g * (s.v[m] - s.rd[m])
-            F[p] = a.pk[p] * e + a.pc[p] * ed
-            sp[p] = s_p
-            fa[m] += g * F[p]
-            bm[m] -= g * F[p]
-            w_drive += F[p] * ud * dt
+            if cu >= 0:
+                u = a.U[i, cu] * (1.0 - w) + a.U[i + 1, cu] * w
+                ud = (a.U[i + 1, cu] - a.U[i, cu]) / a.tdh
+            s_p = _spdot(a.sp_ptr, a.sp_idx, a.sp_val, p, s.y)
+            e = u + s_p
+            ed = ud + _spdot(a.sp_ptr, a.sp_idx, a.sp_val, p, s.yd)
+            for k in range(K):
+                m = a.pm[p, k]
+                if m >= 0:
+                    g = a.pg[p, k]
+                    e -= g * (s.x[m] - rm[m])
+                    ed -= g * (s.v[m] - rdm[m])
+            Fp = a.pk[p] * e + a.pc[p] * ed
+            F[p] = Fp
+            w_drive += Fp * ud * dt
             d_path += a.pc[p] * ed * ed * dt
-            acc_path[p] += -F[p] + a.kfe[p] * s_p
+            # reactions on the structure: −F (S + Σ g R) + k_fe (S·y) S
+            cs = -Fp + a.kfe[p] * s_p
+            for k in range(a.sp_ptr[p], a.sp_ptr[p + 1]):
+                lc[a.sp_idx[k]] += cs * a.sp_val[k]
+            for k in range(K):
+                m = a.pm[p, k]
+                if m >= 0:
+                    g = a.pg[p, k]
+                    fa[m] += g * Fp
+                    for kk in range(a.rm_ptr[m], a.rm_ptr[m + 1]):
+                        lc[a.rm_idx[kk]] -= g * Fp * a.rm_val[kk]
         # friction
         for m in range(n_mech):
             cs = a.su[m]
-            ud_s[m] = 0.0
+            uds = 0.0
             if cs >= 0:
-                ud_s[m] = (a.U[i + 1, cs] - a.U[i, cs]) / a.tdh
-            vsurf[m] = s.rd[m] + ud_s[m]
+                uds = (a.U[i + 1, cs] - a.U[i, cs]) / a.tdh
+            vsurf[m] = rdm[m] + uds
             vr = s.v[m] - vsurf[m]
             Fs = a.fric[m, 0]
             Fc = a.fric[m, 1]
@@ -248,11 +283,11 @@ def advance(a, s, n_sub, f_hold, acc_path, acc_mount, acc_x, acc_force):  # prag
                 Ff = 0.0
                 moving = False
             Ffm[m] = Ff
-            bm[m] -= Ff
-            acc_mount[m] += bm[m]
-            acc_x[m] += s.x[m] - s.r[m]
+            w_drive += Ff * uds * dt      # a rail moved by its boom's growth works through friction
+            for kk in range(a.rm_ptr[m], a.rm_ptr[m + 1]):
+                lc[a.rm_idx[kk]] -= Ff * a.rm_val[kk]
+            acc_x[m] += s.x[m] - rm[m]
             acc_force[m] += fa[m]
-            # slip bookkeeping
             if a.count[m] != 0:
                 if moving and s.slipping[m] == 0:
                     s.slipping[m] = 1
@@ -274,18 +309,18 @@ def advance(a, s, n_sub, f_hold, acc_path, acc_mount, acc_x, acc_force):  # prag
                 if s.slipping[m] != 0:
                     s.slip[m, 1] += vr * dt
                     s.slip[m, 2] = max(s.slip[m, 2], abs(vr))
-        # generalised force of the paths and the mount reactions
-        for p in range(n_path):
-            cp = -F[p] + a.kfe[p] * sp[p]
-            if cp != 0.0:
+        for c in range(n_dof):
+            acc_loads[c] += lc[c]
+        # generalised force: f = f_ext + G + Cᵀ (loads on the named DOFs)
+        for j in range(n):
+            f[j] = fx[j]
+        for c in range(n_dof):
+            l = lc[c]
+            if l != 0.0:
                 for j in range(n):
-                    f[j] += cp * a.S[p, j]
-        for m in range(n_mech):
-            b = bm[m]
-            if b != 0.0:
-                for j in range(n):
-                    f[j] += b * a.R[m, j]
-        # modes: exact hold over dt
+                    f[j] += l * a.C[c, j]
+        # modes: exact hold over dt; f·Δq is the held force's exact work, so the modal damping
+        # follows exactly from the energy change
         e_mod0 = 0.0
         e_mod1 = 0.0
         w_f = 0.0
@@ -306,22 +341,21 @@ def advance(a, s, n_sub, f_hold, acc_path, acc_mount, acc_x, acc_force):  # prag
             w_ext += fx[j] * (y1 - x1)
             s.q[j] = y1
             s.qd[j] = y2
-        # held force: f·Δq is its exact work on the modes, so the modal damping is exact too
         s.energy[1] += w_ext
         s.energy[4] += w_f - (e_mod1 - e_mod0)
-        # mechanisms: semi-implicit Euler, Karnopp stick / landing on the mount
+        # mechanisms: semi-implicit Euler; Karnopp stick / landing on the mount
         t1 = t + dt
         for m in range(n_mech):
             s.rd_prev[m] = vsurf[m]
         refresh_mounts(a, s)
-        i1, w1 = _drive(a, t1)
+        i1, _ = _drive(a, t1)
         d_fric = 0.0
         for m in range(n_mech):
             ud1 = 0.0
             cs = a.su[m]
             if cs >= 0:
                 ud1 = (a.U[i1 + 1, cs] - a.U[i1, cs]) / a.tdh
-            vs1 = s.rd[m] + ud1
+            vs1 = _spdot(a.rm_ptr, a.rm_idx, a.rm_val, m, s.yd) + ud1
             v0 = s.v[m]
             vr0 = v0 - vsurf[m]
             v_new = v0 + dt * (fa[m] + Ffm[m]) / a.mass[m]
@@ -345,20 +379,29 @@ def advance(a, s, n_sub, f_hold, acc_path, acc_mount, acc_x, acc_force):  # prag
         s.t[0] = t1
 
 
+def _path_stretch(a, s, p, y):
+    t = float(s.t[0])
+    i, w = _drive(a, t)
+    c = int(a.pu[p])
+    u = (a.U[i, c] * (1 - w) + a.U[i + 1, c] * w) if c >= 0 else 0.0
+    sp = float(a.LS[p] @ y)
+    e = u + sp
+    for k in range(a.pm.shape[1]):
+        m = int(a.pm[p, k])
+        if m >= 0:
+            e -= a.pg[p, k] * (s.x[m] - float(a.LR[m] @ y))
+    return e, sp
+
+
 def stored_energy(a, s) -> float:
-    """Modal + mechanism kinetic + path potential (less the FE's own share) + LuGre bristle
-    energy of state `s` [J]."""
+    """Modal + mechanism kinetic + path potential (less the FE model's own share) + LuGre
+    bristle energy of state `s` [J]."""
     q, qd = np.asarray(s.q), np.asarray(s.qd)
     E = 0.5 * float(np.sum(qd**2 + (np.asarray(a.omega) * q) ** 2))
     E += 0.5 * float(np.sum(np.asarray(a.mass) * np.asarray(s.v) ** 2))
-    t = float(s.t[0])
-    i, w = _drive(a, t)
+    y = np.asarray(a.C) @ q
     for p in range(len(a.pk)):
-        m = int(a.pm[p])
-        c = int(a.pu[p])
-        u = (a.U[i, c] * (1 - w) + a.U[i + 1, c] * w) if c >= 0 else 0.0
-        sp = float(a.S[p] @ q)
-        e = u + sp - a.pg[p] * (s.x[m] - float(a.R[m] @ q))
+        e, sp = _path_stretch(a, s, p, y)
         E += 0.5 * a.pk[p] * e * e - 0.5 * a.kfe[p] * sp * sp
     lug = np.asarray(a.law) == 1
     E += 0.5 * float(np.sum(np.asarray(a.fric)[lug, 5] * np.asarray(s.z)[lug] ** 2))
@@ -366,7 +409,7 @@ def stored_energy(a, s) -> float:
 
 
 @numba.njit(cache=True)
-def run_bins(a, s, n_bins, n_sub, cg, out_path, out_mount, out_x, out_force, out_rate):  # pragma: no cover
+def run_bins(a, s, n_bins, n_sub, cg, out_loads, out_x, out_force, out_rate):  # pragma: no cover
     """Advance `n_bins` periods of `n_sub` steps with no external force, storing per period the
     means of the accumulators (`advance`) and the mean c.g. rates ``cg @ Δq / (n_sub dt)``
     (exact period means of ``cg @ q̇``) (compiled)."""
@@ -377,11 +420,10 @@ def run_bins(a, s, n_bins, n_sub, cg, out_path, out_mount, out_x, out_force, out
     for k in range(n_bins):
         for j in range(n):
             q0[j] = s.q[j]
-        advance(a, s, n_sub, zero, out_path[k], out_mount[k], out_x[k], out_force[k])
-        for p in range(out_path.shape[1]):
-            out_path[k, p] *= inv
-        for m in range(out_mount.shape[1]):
-            out_mount[k, m] *= inv
+        advance(a, s, n_sub, zero, out_loads[k], out_x[k], out_force[k])
+        for c in range(out_loads.shape[1]):
+            out_loads[k, c] *= inv
+        for m in range(out_x.shape[1]):
             out_x[k, m] *= inv
             out_force[k, m] *= inv
         for r in range(cg.shape[0]):
@@ -423,26 +465,27 @@ class MechanismSpec:
 
 @dataclasses.dataclass(frozen=True)
 class PathSpec:
-    """One elastic path of a mechanism: e = u(t) + S·q − gear (x − R·q), force k e + c ė.
+    """One elastic path: e = u(t) + S·y − Σ_m gear_m (x_m − R_m·y), force k e + c ė.
 
     Attributes
     ----------
-    name, mechanism : str
+    name : str
+    mechanisms : tuple of (str, float)
+        The mechanisms it joins with their gear ratios [m/rad or 1] (at most
+        `MAX_PATH_MECHANISMS`).
     stiffness : float [N/m]
-    gear : float [m/rad or 1]
     damping : float [N·s/m]
     fe_stiffness : float [N/m]
         The part of `stiffness` on `stretch` that the FE model already has.
     stretch : dict
-        Load DOF name -> coefficient of the structural stretch S·q.
+        Load DOF name -> coefficient of the structural stretch S·y.
     drive : str or None
         Prescribed drive u(t) (name in the drive table).
     """
 
     name: str
-    mechanism: str
+    mechanisms: tuple
     stiffness: float
-    gear: float = 1.0
     damping: float = 0.0
     fe_stiffness: float = 0.0
     stretch: dict = dataclasses.field(default_factory=dict)
@@ -451,17 +494,14 @@ class PathSpec:
 
 @dataclasses.dataclass(frozen=True)
 class CoupledLayout:
-    """Names and load vectors of a built system.
+    """Names of a built system.
 
     Attributes
     ----------
     mechanisms, units, paths : tuple of str
     load_dofs : tuple of str
-        Named load DOFs the mechanisms act on (structure-stage names).
-    path_loads : ndarray (n_path, n_load)
-        Loads per unit of a path's accumulator (``acc_path``).
-    mount_loads : ndarray (n_mech, n_load)
-        Loads per unit of a mount accumulator (``acc_mount``).
+        Named load DOFs the mechanisms act on (structure-stage names): the columns of
+        ``acc_loads`` (the mechanism loads on the structure) and the rows of ``CoupledArrays.C``.
     missing_dofs : tuple of str
         Load DOFs the structural model lacks (taken as not moving, their loads not applied).
     merge_gap : ndarray (n_mech,) [s]
@@ -474,15 +514,9 @@ class CoupledLayout:
     units: tuple
     paths: tuple
     load_dofs: tuple
-    path_loads: np.ndarray
-    mount_loads: np.ndarray
     missing_dofs: tuple
     merge_gap: np.ndarray
     drives: tuple
-
-    def loads(self, acc_path, acc_mount) -> np.ndarray:
-        """Loads on `load_dofs` from accumulated coefficients (..., n_path), (..., n_mech)."""
-        return np.asarray(acc_path) @ self.path_loads + np.asarray(acc_mount) @ self.mount_loads
 
 
 def blanket_path_stiffness(axial_stiffness: float, width: float, length: float) -> float:
@@ -495,20 +529,6 @@ def blanket_path_stiffness(axial_stiffness: float, width: float, length: float) 
     52966.1
     """
     return axial_stiffness * width / length
-
-
-def blanket_tilt_stiffness(axial_stiffness: float, width: float, length: float, n_strips: int) -> float:
-    """Stiffness of the blanket against an in-plane tilt of the spreader bar, per unit of the
-    inboard end's displacement x (the outboard end −x): Σ_j k_strip (1 − 2 y_j / W)² with the
-    FE model's strips at y_j = (j + ½) W / n, k_strip = E·t·(W/n)/L [N/m].
-
-    Examples
-    --------
-    >>> round(blanket_tilt_stiffness(1.25e5, 2.5, 5.9, 4), 1)
-    16551.9
-    """
-    y = (np.arange(n_strips) + 0.5) * width / n_strips
-    return float(np.sum(axial_stiffness * width / n_strips / length * (1.0 - 2.0 * y / width) ** 2))
 
 
 def _friction_row(spec: MechanismSpec, model: str, k_mech: float, dt: float):
@@ -563,7 +583,7 @@ def build_coupled(mechanisms, paths, model, dt: float, drive_t, drives: dict, *,
     -------
     arrays : CoupledArrays
     state : CoupledState
-        At `t0`: structure at rest, each mechanism relaxed on its paths, sticking.
+        At `t0`: structure at rest, the mechanisms relaxed on their paths, sticking.
     layout : CoupledLayout
 
     Raises
@@ -581,8 +601,7 @@ def build_coupled(mechanisms, paths, model, dt: float, drive_t, drives: dict, *,
     if not (math.isfinite(dt) and dt > 0):
         raise InputError(f"[loads] friction_step: expected a positive step, got {dt!r}")
     td = np.asarray(drive_t, dtype=float)
-    if td.ndim != 1 or td.size < 2 or not np.allclose(np.diff(td), td[1] - td[0], rtol=1e-9, atol=1e-12) \
-            or td[1] <= td[0]:
+    if td.ndim != 1 or td.size < 2 or td[1] <= td[0] or not np.allclose(np.diff(td), td[1] - td[0], rtol=1e-9):
         raise InputError("mechanism drives: expected a uniform, increasing time grid (>= 2 samples)")
     dnames = tuple(drives)
     U = np.column_stack([np.asarray(drives[d], dtype=float) for d in dnames]) if dnames else np.zeros((td.size, 0))
@@ -594,11 +613,13 @@ def build_coupled(mechanisms, paths, model, dt: float, drive_t, drives: dict, *,
         names += [k for k in sp.mount if k not in names]
     for pa in paths:
         names += [k for k in pa.stretch if k not in names]
-        if pa.mechanism not in mnames:
-            raise InputError(f"path {pa.name}: unknown mechanism {pa.mechanism!r}")
+        if not 1 <= len(pa.mechanisms) <= MAX_PATH_MECHANISMS:
+            raise InputError(f"path {pa.name}: expected 1..{MAX_PATH_MECHANISMS} mechanisms")
+        for mn, _ in pa.mechanisms:
+            if mn not in mnames:
+                raise InputError(f"path {pa.name}: unknown mechanism {mn!r}")
         if pa.drive is not None and pa.drive not in dnames:
             raise InputError(f"path {pa.name}: unknown drive {pa.drive!r}")
-    pre_names, pre_loads = (tuple(prescribed[0]), np.asarray(prescribed[1], dtype=float)) if prescribed else ((), None)
     nl = len(names)
     LS = np.zeros((len(paths), nl))
     LR = np.zeros((len(mechanisms), nl))
@@ -608,50 +629,59 @@ def build_coupled(mechanisms, paths, model, dt: float, drive_t, drives: dict, *,
     for i, pa in enumerate(paths):
         for k, c in pa.stretch.items():
             LS[i, names.index(k)] += c
+    missing: tuple = ()
     if model is not None:
         known = {d: i for i, d in enumerate(model.load_dofs)}
         phi_all = np.asarray(model.phi_loads, dtype=float)
         n = phi_all.shape[1]
-        Phi = np.array([phi_all[known[k]] if k in known else np.zeros(n) for k in names]).reshape(nl, n)
+        C = np.array([phi_all[known[k]] if k in known else np.zeros(n) for k in names]).reshape(nl, n)
         missing = tuple(k for k in names if k not in known)
         omega = np.asarray(model.omega, dtype=float)
         zeta = np.asarray(model.damping_ratio, dtype=float)
         rigid = np.asarray(model.rigid_mask())
     else:
         n = 0
-        Phi = np.zeros((nl, 0))
-        missing = ()
+        C = np.zeros((nl, 0))
         omega = zeta = np.zeros(0)
-        rigid = np.zeros(0, dtype=bool)
-    S = LS @ Phi
-    R = LR @ Phi
-    if pre_loads is not None and n:
+    G = np.zeros((td.size, n))
+    if prescribed is not None and n:
+        pre_names, pre_loads = tuple(prescribed[0]), np.asarray(prescribed[1], dtype=float)
         if pre_loads.shape != (td.size, len(pre_names)):
             raise InputError(f"prescribed loads: expected shape ({td.size}, {len(pre_names)}), got {pre_loads.shape}")
-        known = {d: i for i, d in enumerate(model.load_dofs)}
         use = [i for i, k in enumerate(pre_names) if k in known]
-        G = pre_loads[:, use] @ phi_all[[known[pre_names[i]] for i in use]] if use else np.zeros((td.size, n))
+        if use:
+            G = pre_loads[:, use] @ phi_all[[known[pre_names[i]] for i in use]]
         if self_equilibrated:
             G[:, rigid] = 0.0
         missing = missing + tuple(k for k in pre_names if k not in known and k not in missing)
-    else:
-        G = np.zeros((td.size, n))
     if n:
         Phi_d, G0, G1 = foh_coefficients(omega, zeta, dt)
         Ad, Bd = np.ascontiguousarray(Phi_d), np.ascontiguousarray(G0 + G1)
     else:
         Ad, Bd = np.zeros((0, 2, 2)), np.zeros((0, 2))
-    # mechanism rows
-    pm = np.array([mnames.index(pa.mechanism) for pa in paths], dtype=np.int64)
-    pg = np.array([pa.gear for pa in paths], dtype=float)
+    npth, nm = len(paths), len(mechanisms)
+    pm = np.full((npth, MAX_PATH_MECHANISMS), -1, dtype=np.int64)
+    pg = np.zeros((npth, MAX_PATH_MECHANISMS))
+    for i, pa in enumerate(paths):
+        for k, (mn, g) in enumerate(pa.mechanisms):
+            pm[i, k] = mnames.index(mn)
+            pg[i, k] = g
     pk = np.array([pa.stiffness for pa in paths], dtype=float)
     pc = np.array([pa.damping for pa in paths], dtype=float)
     kfe = np.array([pa.fe_stiffness for pa in paths], dtype=float)
     pu = np.array([dnames.index(pa.drive) if pa.drive is not None else -1 for pa in paths], dtype=np.int64)
     mass = np.array([sp.mass for sp in mechanisms], dtype=float)
+    # the mechanisms' own stiffness matrix (structure held): K x = Σ k u g at rest
+    Kmm = np.zeros((nm, nm))
+    Gp = np.zeros((npth, nm))
+    for i in range(npth):
+        for k in range(MAX_PATH_MECHANISMS):
+            if pm[i, k] >= 0:
+                Gp[i, pm[i, k]] += pg[i, k]
+    Kmm = Gp.T @ (pk[:, None] * Gp)
     law, count, fric, gaps = [], [], [], []
     for i, sp in enumerate(mechanisms):
-        k_m = float(np.sum((pg**2 * pk)[pm == i]))
+        k_m = float(Kmm[i, i])
         if not (sp.mass > 0 and k_m > 0):
             raise InputError(f"mechanism {sp.name}: expected a positive inertia and path stiffness")
         wm = math.sqrt(k_m / sp.mass)
@@ -664,122 +694,129 @@ def build_coupled(mechanisms, paths, model, dt: float, drive_t, drives: dict, *,
         fric.append(row)
         gaps.append(0.05 * 2.0 * math.pi / wm)
     su = np.array([dnames.index(sp.surface_drive) if sp.surface_drive else -1 for sp in mechanisms], dtype=np.int64)
-    arrays = CoupledArrays(dt=float(dt), Ad=Ad, Bd=Bd, omega=np.ascontiguousarray(omega), S=np.ascontiguousarray(S),
-                           kfe=kfe, R=np.ascontiguousarray(R), pm=pm, pg=pg, pk=pk, pc=pc, pu=pu, mass=mass,
-                           fric=np.array(fric, dtype=float).reshape(len(mechanisms), 8),
+    def csr(A):
+        ptr = np.zeros(A.shape[0] + 1, dtype=np.int64)
+        idx, val = [], []
+        for i, row in enumerate(A):
+            nz = np.flatnonzero(row)
+            idx += list(nz)
+            val += list(row[nz])
+            ptr[i + 1] = len(idx)
+        return ptr, np.array(idx, dtype=np.int64), np.array(val, dtype=float)
+
+    sp_ptr, sp_idx, sp_val = csr(LS)
+    rm_ptr, rm_idx, rm_val = csr(LR)
+    arrays = CoupledArrays(dt=float(dt), Ad=Ad, Bd=Bd, omega=np.ascontiguousarray(omega), C=np.ascontiguousarray(C),
+                           LS=np.ascontiguousarray(LS), LR=np.ascontiguousarray(LR), sp_ptr=sp_ptr, sp_idx=sp_idx,
+                           sp_val=sp_val, rm_ptr=rm_ptr, rm_idx=rm_idx, rm_val=rm_val, kfe=kfe, pm=pm, pg=pg, pk=pk,
+                           pc=pc, pu=pu, mass=mass, fric=np.array(fric, dtype=float).reshape(nm, 8),
                            law=np.array(law, dtype=np.int64), count=np.array(count, dtype=np.int64), su=su,
                            td0=float(td[0]), tdh=float(td[1] - td[0]), U=np.ascontiguousarray(U),
                            G=np.ascontiguousarray(G))
     start = float(td[0] if t0 is None else t0)
-    nm = len(mechanisms)
-    # each mechanism relaxed on its paths at the start: Σ g k (u − g x) = 0
     u0 = np.array([np.interp(start, td, U[:, c]) if c >= 0 else 0.0 for c in pu])
-    x0 = np.zeros(nm)
-    for i in range(nm):
-        sel = pm == i
-        x0[i] = float(np.sum(pg[sel] * pk[sel] * u0[sel]) / np.sum(pg[sel] ** 2 * pk[sel]))
-    state = CoupledState(t=np.array([start]), q=np.zeros(n), qd=np.zeros(n), x=x0, v=np.zeros(nm), z=np.zeros(nm),
-                         stick=(np.asarray(law) != 2).astype(np.int64), r=np.zeros(nm), rd=np.zeros(nm),
+    x0 = np.linalg.solve(Kmm, Gp.T @ (pk * u0)) if nm else np.zeros(0)
+    state = CoupledState(t=np.array([start]), q=np.zeros(n), qd=np.zeros(n), y=np.zeros(nl), yd=np.zeros(nl),
+                         x=x0, v=np.zeros(nm), z=np.zeros(nm), stick=(np.asarray(law) != 2).astype(np.int64),
                          rd_prev=np.zeros(nm), slipping=np.zeros(nm, dtype=np.int64), slip=np.zeros((nm, 4)),
                          events=np.zeros((int(event_capacity), 6)), n_events=np.zeros(1, dtype=np.int64),
                          energy=np.zeros(len(ENERGY_TERMS)), dissipated=np.zeros(nm))
     layout = CoupledLayout(mechanisms=tuple(mnames), units=tuple(sp.unit for sp in mechanisms),
-                           paths=tuple(pa.name for pa in paths), load_dofs=tuple(names), path_loads=LS,
-                           mount_loads=LR, missing_dofs=missing, merge_gap=np.array(gaps), drives=dnames)
+                           paths=tuple(pa.name for pa in paths), load_dofs=tuple(names), missing_dofs=missing,
+                           merge_gap=np.array(gaps), drives=dnames)
     return arrays, state, layout
 
 
 def wing_mechanisms(cfg) -> tuple[list, list]:
-    """The drum and compensator mechanisms of one BI-STEM wing (its `LoadsConfig`).
+    """The drum and spreader-bar mechanisms of one BI-STEM wing (its `LoadsConfig`).
 
-    Drum (one per wing): the absolute drum angle θ about the drive axis w [rad], inertia
-    ``drum.inertia``, mount = the spar's rotation about w at the drum (``W/drum:rot_*``), bearing
-    friction ``static_torque``/``kinetic_torque`` (locked with ``brake``). One path per blanket b
-    with gear r (``drum.radius``: a rotation θ − ψ pays out r(θ − ψ) of every blanket), drive
-    u_b = (mean growth of b's two booms) − (growth of the blanket) and structural stretch
-    a_b·(d_spreader-bar-mid − d_drum) (a_b the blanket's roll-out direction). Its stiffness is
-    the blanket's own, E·t·W/L (`blanket_path_stiffness`, exactly the FE strips' total, which the
-    FE model already has: ``fe_stiffness``). With the ``rails`` compensator the spreader bar's
-    rollers do not slide symmetrically, since the free drum lets the tension change by at most
-    τ_s/(n_b r) per blanket (1 N for HST) while the two rails hold 2 F_s (4 N); with
-    ``bedsprings`` the blanket pulls the bar through the bedsprings of its two tips, in series
-    (1/k = 1/k_blanket + 1/(2 k_bedspring); the bar's own mode, ≈20 Hz for HST, is condensed).
-    The dashpot gives ``drum.damping_ratio`` of the drum on its paths.
+    Kinematics (paper, "Description of Original Solar-Array Mechanisms"): the blankets roll off
+    one drum; each blanket's spreader bar hangs on rails at its two boom tips through the
+    compensator's tension springs, which with the drum's negator springs set the tension.
 
-    Compensator (one per blanket): the spreader bar's in-plane tilt on its rails, x [m] = the
-    inboard end's displacement along a_b (the outboard end −x), inertia 2 ``slider_mass``, friction
-    of the two rails 2 ``static_force`` / 2 ``kinetic_force`` (none for ``bedsprings``); mount =
-    the rails at the boom tips, ½ a_b·(d_inboard-tip − d_outboard-tip), which also move with the
-    booms' differential thermal growth x_d = (ΔL_inboard − ΔL_outboard)/2. Two paths: the
-    compensator springs of the two rails (2 ``spring_stiffness``, or 2 ``bedspring_stiffness``)
-    from the rails' anchors (drive x_d) to the bar; and the blanket, which resists the tilt
-    against the drum (`blanket_tilt_stiffness`, in the FE model), stretch = the bar ends relative
-    to the drum's root stations (the spar's in-plane rotation × W/2). The dashpot gives
-    ``compensator.damping_ratio`` on the springs and blanket together.
+    - Drum: the absolute drum angle θ about the drive axis w [rad], inertia ``drum.inertia``;
+      its mount is the spar's rotation ψ about w at the drum (``W/drum:rot_*``); bearing friction
+      ``static_torque`` / ``kinetic_torque`` (locked with ``brake``). A rotation θ − ψ pays out
+      r (θ − ψ) of every blanket (r = ``drum.radius``). A dashpot to the spar gives
+      ``drum.damping_ratio`` on the blankets' stiffness.
+    - Spreader bar ends (two per blanket): the position ξ of the bar end along the blanket's
+      roll-out direction a at each rail [m], inertia ``compensator.slider_mass``, friction of
+      one rail ``static_force`` / ``kinetic_force`` (none for ``bedsprings``); its mount is the
+      rail at its boom tip, which the FE model holds rigidly to the bar's end node
+      (``W/B/spreader-bar-inboard|outboard``, a·d_end) and which also moves with the boom's
+      thermal length change ΔL. The rail's tension spring (``spring_stiffness``, or the
+      ``bedspring_stiffness`` of one tip) pulls the bar end toward the tip: stretch
+      ΔL + a·d_end − ξ.
+    - Blanket: the FE model's strips (``n_strips`` across the width W, each E·t·(W/n)/L,
+      `blanket_path_stiffness`), each joining the drum rim to the (rigid) spreader bar at its
+      station y: stretch ξ(y) − (drum station at y along a) − r (θ − ψ) − ΔL_blanket, with
+      ξ(y) = (1 − y/W) ξ_inboard + (y/W) ξ_outboard. The FE model already has the strips between
+      the drum and the bar it holds rigidly at the tips (``fe_stiffness``): the mechanisms add
+      the payout, the bar's sliding and the thermal growth.
 
     Returns
     -------
     mechanisms : list of MechanismSpec
     paths : list of PathSpec
-        Drive names ``W/B/u`` (blanket path) and ``W/B/xd`` (differential boom growth).
+        Drives ``W/B/boom-inboard``, ``W/B/boom-outboard`` (the booms' length changes ΔL) and
+        ``W/B/blanket`` (−ΔL_blanket, the blanket's thermal shortening) [m].
     """
     from jitterlab.loads.mechanisms import blanket_direction, wing_frame
 
     w = cfg.wing
     drum, comp = cfg.drum, cfg.compensator
-    ell, width, n = wing_frame(cfg)
+    _, width, _ = wing_frame(cfg)
     W, L, r = drum.length, cfg.boom_length, drum.radius
     axes = ("V1", "V2", "V3")
-    k_bl = blanket_path_stiffness(cfg.blanket_axial_stiffness, W, L)
-    k_tilt = blanket_tilt_stiffness(cfg.blanket_axial_stiffness, W, L, cfg.blanket_strips)
+    ns = cfg.blanket_strips
+    k_strip = blanket_path_stiffness(cfg.blanket_axial_stiffness, W, L) / ns
     nb = len(cfg.blankets)
-    if comp.kind == "bedsprings":
-        k_path = 1.0 / (1.0 / k_bl + 1.0 / (2.0 * comp.bedspring_stiffness))
-        k_spring = 2.0 * comp.bedspring_stiffness
-    else:
-        k_path = k_bl
-        k_spring = 2.0 * comp.spring_stiffness
     mechs, paths = [], []
+    dname = f"{w}/drum"
     rot = {f"{w}/drum:rot_{ax}": float(width[c]) for c, ax in enumerate(axes) if abs(width[c]) > 1e-15}
     fr = None if drum.brake else FrictionParams(static=drum.static_torque, kinetic=drum.kinetic_torque,
                                                 stribeck_velocity=drum.stribeck_velocity, stribeck_exponent=1.0)
-    mechs.append(MechanismSpec(name=f"{w}/drum", unit="rad", mass=drum.inertia, mount=rot, friction=fr,
-                               locked=drum.brake))
-    k_theta = nb * r * r * k_path
-    c_drum = 2.0 * drum.damping_ratio * math.sqrt(k_theta * drum.inertia) / (nb * r * r)
-    m_bar = 2.0 * comp.slider_mass
+    mechs.append(MechanismSpec(name=dname, unit="rad", mass=drum.inertia, mount=rot, friction=fr, locked=drum.brake))
+    k_theta = nb * ns * k_strip * r * r
+    paths.append(PathSpec(name=f"{dname}/damper", mechanisms=((dname, 1.0),), stiffness=0.0,
+                          damping=2.0 * drum.damping_ratio * math.sqrt(k_theta * drum.inertia)))
+    bedsprings = comp.kind == "bedsprings"
+    k_rail = comp.bedspring_stiffness if bedsprings else comp.spring_stiffness
+    c_rail = 2.0 * comp.damping_ratio * math.sqrt((k_rail + 0.5 * ns * k_strip) * comp.slider_mass)
     for bl in cfg.blankets:
         a = blanket_direction(cfg, bl)
         q = f"{w}/{bl}"
-        stretch = {}
-        for c, ax in enumerate(axes):
-            if abs(a[c]) > 1e-15:
-                stretch[f"{q}/spreader-bar-mid:{ax}"] = float(a[c])
-                stretch[f"{w}/drum:{ax}"] = -float(a[c])
-        paths.append(PathSpec(name=f"{q}/blanket", mechanism=f"{w}/drum", stiffness=k_path, gear=r, damping=c_drum,
-                              fe_stiffness=k_bl, stretch=stretch, drive=f"{q}/u"))
-        mount = {}
-        for c, ax in enumerate(axes):
-            if abs(a[c]) > 1e-15:
-                mount[f"{q}/boom-inboard-tip:{ax}"] = 0.5 * float(a[c])
-                mount[f"{q}/boom-outboard-tip:{ax}"] = -0.5 * float(a[c])
-        # the drum's root stations: D = ½ a·(θ × (r_in − r_out)) = (W/2) (w × a)·θ with r_in − r_out = −W w
+        ends = {}
+        for edge in ("inboard", "outboard"):
+            name = f"{q}/compensator-{edge}"
+            ends[edge] = name
+            mount = {f"{q}/spreader-bar-{edge}:{ax}": float(a[c]) for c, ax in enumerate(axes)
+                     if abs(a[c]) > 1e-15}
+            frc = None if bedsprings else FrictionParams(static=comp.static_force, kinetic=comp.kinetic_force,
+                                                         stribeck_velocity=comp.stribeck_velocity,
+                                                         stribeck_exponent=1.0)
+            mechs.append(MechanismSpec(name=name, unit="m", mass=comp.slider_mass, mount=mount, friction=frc,
+                                       surface_drive=f"{q}/boom-{edge}"))
+            paths.append(PathSpec(name=f"{name}/spring", mechanisms=((name, 1.0),), stiffness=k_rail,
+                                  damping=c_rail, drive=f"{q}/boom-{edge}"))
         wa = np.cross(width, a)
-        tilt = dict(mount)
-        for c, ax in enumerate(axes):
-            if abs(wa[c]) > 1e-15:
-                tilt[f"{w}/drum:rot_{ax}"] = tilt.get(f"{w}/drum:rot_{ax}", 0.0) + 0.5 * W * float(wa[c])
-        name = f"{q}/compensator"
-        frc = None if comp.kind == "bedsprings" else FrictionParams(
-            static=2.0 * comp.static_force, kinetic=2.0 * comp.kinetic_force,
-            stribeck_velocity=comp.stribeck_velocity, stribeck_exponent=1.0)
-        mechs.append(MechanismSpec(name=name, unit="m", mass=m_bar, mount=mount, friction=frc,
-                                   surface_drive=f"{q}/xd"))
-        c_comp = 2.0 * comp.damping_ratio * math.sqrt((k_spring + k_tilt) * m_bar)
-        paths.append(PathSpec(name=f"{q}/compensator-springs", mechanism=name, stiffness=k_spring, gear=1.0,
-                              damping=c_comp, drive=f"{q}/xd"))
-        paths.append(PathSpec(name=f"{q}/blanket-tilt", mechanism=name, stiffness=k_tilt, gear=-1.0,
-                              fe_stiffness=k_tilt, stretch=tilt))
+        for j in range(ns):
+            lam = (j + 0.5) / ns
+            stretch: dict = {}
+
+            def add(key, val, stretch=stretch):
+                if abs(val) > 1e-15:
+                    stretch[key] = stretch.get(key, 0.0) + val
+
+            for c, ax in enumerate(axes):
+                add(f"{q}/spreader-bar-inboard:{ax}", (1.0 - lam) * float(a[c]))
+                add(f"{q}/spreader-bar-outboard:{ax}", lam * float(a[c]))
+                add(f"{w}/drum:{ax}", -float(a[c]))
+                # the drum station at y = λW turns with the spar about its centre (W/2)
+                add(f"{w}/drum:rot_{ax}", -(lam - 0.5) * W * float(wa[c]))
+            paths.append(PathSpec(name=f"{q}/strip{j}", stiffness=k_strip, fe_stiffness=k_strip, stretch=stretch,
+                                  mechanisms=((ends["inboard"], -(1.0 - lam)), (ends["outboard"], -lam), (dname, r)),
+                                  drive=f"{q}/blanket"))
     return mechs, paths
 
 

@@ -443,11 +443,10 @@ def mechanism_drives(geom, thermals, cfgs, step: float = 0.5):
     """The mechanisms' thermal drives and the prescribed thermal tip forces on a uniform grid
     from the start of the warm-up orbits to the end of the reported orbit.
 
-    Per wing W and blanket B: ``W/B/u`` = mean growth of B's two booms − growth of the blanket
-    (what the drum must pay out to keep the tension) and ``W/B/xd`` = (ΔL_inboard −
-    ΔL_outboard)/2 (the booms' length mismatch the compensator takes up) [m], both relative to
-    their mean over the reported orbit (the FE model is the mean state). A boom's length change
-    is its axial thermal strain less the chord shortening of its (bow + thermal) curvature.
+    Per wing W and blanket B: ``W/B/boom-inboard``, ``W/B/boom-outboard`` = the booms' length
+    changes ΔL (axial thermal strain less the chord shortening of the (bow + thermal)
+    curvature) and ``W/B/blanket`` = −ΔL_blanket (the blanket's thermal shortening) [m], each
+    relative to its mean over the reported orbit (the FE model is the mean state).
 
     Parameters
     ----------
@@ -488,38 +487,43 @@ def mechanism_drives(geom, thermals, cfgs, step: float = 0.5):
             short = chord_shortening(np.hypot(k_tot, kap[idx[b], :, 1]), L)
             dL[b] = eps[idx[b]] * L - (short - short.mean())
         for bl in cfg.blankets:
-            u = 0.5 * (dL[f"{w}/{bl}/inboard"] + dL[f"{w}/{bl}/outboard"]) - dL_blanket
-            xd = 0.5 * (dL[f"{w}/{bl}/inboard"] - dL[f"{w}/{bl}/outboard"])
-            drives[f"{w}/{bl}/u"] = u - u[orbit].mean()
-            drives[f"{w}/{bl}/xd"] = xd - xd[orbit].mean()
+            for bm in BOOMS:
+                x = dL[f"{w}/{bl}/{bm}"]
+                drives[f"{w}/{bl}/boom-{bm}"] = x - x[orbit].mean()
+            drives[f"{w}/{bl}/blanket"] = -(dL_blanket - dL_blanket[orbit].mean())
     names, loads, _ = thermal_tip_loads(thermals, cfgs, td)
     return td, drives, (names, loads)
 
 
 def _static_start(a, s, model):
     """Put the flexible modes in static equilibrium with the mechanisms stuck where they are
-    (their relative coordinates kept) and the prescribed loads at the state's time."""
-    from jitterlab.loads.coupled import _drive, refresh_mounts
+    (their coordinates relative to their mounts kept) and the drives and prescribed loads at
+    the state's time."""
+    from jitterlab.loads.coupled import _drive, _path_stretch, refresh_mounts
 
-    x_rel = s.x - s.r
-    t = float(s.t[0])
-    i, w = _drive(a, t)
-    flex = ~np.asarray(model.rigid_mask())
+    refresh_mounts(a, s)
+    x_rel = s.x - a.LR @ s.y
+    s.q[:] = 0.0
+    s.qd[:] = 0.0
+    refresh_mounts(a, s)
+    s.x[:] = x_rel
+    i, w = _drive(a, float(s.t[0]))
+    C = np.asarray(a.C)
     K = np.diag(np.asarray(a.omega) ** 2)
     f = a.G[i] * (1 - w) + a.G[i + 1] * w
+    zero = np.zeros(C.shape[0])
     for p in range(len(a.pk)):
-        c = int(a.pu[p])
-        u = (a.U[i, c] * (1 - w) + a.U[i + 1, c] * w) if c >= 0 else 0.0
-        Sp = a.S[p]
-        f = f - a.pk[p] * (u - a.pg[p] * x_rel[a.pm[p]]) * Sp
+        e0, _ = _path_stretch(a, s, p, zero)      # stretch with the structure undeformed
+        Sp = C.T @ a.LS[p]
+        f = f - a.pk[p] * e0 * Sp
         K = K + (a.pk[p] - a.kfe[p]) * np.outer(Sp, Sp)
+    flex = ~np.asarray(model.rigid_mask())
     q = np.zeros(len(a.omega))
     if np.any(flex):
         q[flex] = np.linalg.solve(K[np.ix_(flex, flex)], f[flex])
     s.q[:] = q
-    s.qd[:] = 0.0
     refresh_mounts(a, s)
-    s.x[:] = x_rel + s.r
+    s.x[:] = x_rel + a.LR @ s.y
     s.v[:] = 0.0
     s.rd_prev[:] = 0.0
 
@@ -587,13 +591,13 @@ def simulate_mechanisms(geom, thermals, cfgs, model=None) -> MechanismsResult:
     kw = dict(prescribed=prescribed, friction_model=cfg0.friction_model)
     t_bins = -(n_sub // 2) * dt
     a0, s0, lay = build_coupled(mechs, paths, None, dt, td, drives, **kw)
-    nm, npth = len(lay.mechanisms), len(lay.paths)
+    nm = len(lay.mechanisms)
 
     def steps(t_from, t_to):
         return max(0, int(round((t_to - t_from) / dt)))
 
     def scratch():
-        return np.zeros(npth), np.zeros(nm), np.zeros(nm), np.zeros(nm)
+        return np.zeros(len(lay.load_dofs)), np.zeros(nm), np.zeros(nm)
 
     t_c = 0.0
     if model is not None:
@@ -609,20 +613,19 @@ def simulate_mechanisms(geom, thermals, cfgs, model=None) -> MechanismsResult:
         _copy_mechanisms(s0, s)
         _static_start(a, s, model)
         advance(a, s, steps(float(s.t[0]), t_bins), np.zeros(len(a.omega)), *scratch())
-        s.energy[:] = 0.0
         cg = np.ascontiguousarray(np.asarray(model.phi_cg, dtype=float)[3:6])
     else:
         a, s = a0, s0
         cg = np.zeros((3, 0))
     s.dissipated[:] = 0.0
-    out_path = np.zeros((n_bins, npth))
-    out_mount = np.zeros((n_bins, nm))
+    s.energy[:] = 0.0
+    out_loads = np.zeros((n_bins, len(lay.load_dofs)))
     out_x = np.zeros((n_bins, nm))
     out_force = np.zeros((n_bins, nm))
     out_rate = np.zeros((n_bins, 3))
-    run_bins(a, s, n_bins, n_sub, cg, out_path, out_mount, out_x, out_force, out_rate)
+    run_bins(a, s, n_bins, n_sub, cg, out_loads, out_x, out_force, out_rate)
     book = _LoadBook(n_bins)
-    mech_loads = lay.loads(out_path, out_mount)
+    mech_loads = out_loads
     for j, name in enumerate(lay.load_dofs):
         if np.any(mech_loads[:, j] != 0.0):
             book.add_dof(name, mech_loads[:, j])
@@ -635,12 +638,17 @@ def simulate_mechanisms(geom, thermals, cfgs, model=None) -> MechanismsResult:
     hist = {}
     for m, name in enumerate(lay.mechanisms):
         if name.endswith("/drum"):
+            # the payout that would keep every blanket's tension: mean (boom growth − blanket growth) / r
             w = name[:-len("/drum")]
             cfg = cfgs[w]
-            drive = sum(np.interp(t_out, td, drives[f"{w}/{bl}/u"]) for bl in cfg.blankets) / (
+            drive = sum(0.5 * (np.interp(t_out, td, drives[f"{w}/{bl}/boom-inboard"])
+                               + np.interp(t_out, td, drives[f"{w}/{bl}/boom-outboard"]))
+                        + np.interp(t_out, td, drives[f"{w}/{bl}/blanket"]) for bl in cfg.blankets) / (
                 len(cfg.blankets) * cfg.drum.radius)
         else:
-            drive = np.interp(t_out, td, drives[name[:-len("/compensator")] + "/xd"])
+            # a bar end: its rail's thermal motion (the boom's length change)
+            wb, edge = name.rsplit("/compensator-", 1)
+            drive = np.interp(t_out, td, drives[f"{wb}/boom-{edge}"])
         hist[name] = {"x": out_x[:, m], "drive": drive, "force": out_force[:, m]}
     dissipated = {name: float(s.dissipated[m]) for m, name in enumerate(lay.mechanisms)
                   if a.count[m] != 0}

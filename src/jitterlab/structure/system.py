@@ -14,8 +14,9 @@ free-free problem and packs the result into a `jitterlab.modal.ModalModel` with:
   displacements [m] / rotations [rad] there):
 
   ``W/B/boom-inboard-tip:V1|V2|V3``, ``W/B/boom-outboard-tip:V1|V2|V3`` (BI-STEM boom tips),
-  ``W/B/spreader-bar-mid:V1|V2|V3`` (spreader-bar centre: compensator stick-slip forces act
-  here, in-plane along the blanket length axis), for W in {+V2, -V2}, B in {fwd, aft}; and
+  ``W/B/spreader-bar-mid:V1|V2|V3`` (spreader-bar centre),
+  ``W/B/spreader-bar-inboard|outboard:V1|V2|V3`` (the bar's ends on the compensator rails:
+  the rail friction and spring forces act there), for W in {+V2, -V2}, B in {fwd, aft}; and
   ``W/drum:V1|V2|V3`` and ``W/drum:rot_V1|rot_V2|rot_V3`` (the drum centre on its spar: the
   blanket tension's reaction at the axle, the bearing friction torque about the drum axis).
 
@@ -43,7 +44,8 @@ from jitterlab.structure.wing import build_wing
 __all__ = ["CoupledArraySystem", "build_coupled_system", "build_appendages", "load_dof_names", "load_dof_groups"]
 
 _AXES = ("V1", "V2", "V3")
-_POINT_KINDS = ("boom-inboard-tip", "boom-outboard-tip", "spreader-bar-mid")
+_POINT_KINDS = ("boom-inboard-tip", "boom-outboard-tip", "spreader-bar-mid", "spreader-bar-inboard",
+                "spreader-bar-outboard")
 
 
 def load_dof_names(side: str, blanket: str | None = None) -> list[str]:
@@ -279,6 +281,15 @@ def build_coupled_system(scenario, settings=None) -> CoupledArraySystem:
                 continue
             rows.append(_point_rows(w, cb, p, ("ux", "uy", "uz")) @ T2)
             names += [f"{p}:{a}" for a in _AXES]
+            if p.endswith("/spreader-bar-mid"):
+                # the bar's two ends (its nodes at the inboard and outboard boom stations), where
+                # the compensator rails carry it: the spreader-bar mechanisms' mounts
+                base = p[:-len("spreader-bar-mid")]
+                ks = sorted(int(nm[len(base) + len("spreader/"):]) for nm in w.fe.node_names
+                            if nm.startswith(base + "spreader/"))
+                for edge, k in (("inboard", ks[0]), ("outboard", ks[-1])):
+                    rows.append(_point_rows(w, cb, f"{base}spreader/{k}", ("ux", "uy", "uz")) @ T2)
+                    names += [f"{base}spreader-bar-{edge}:{a}" for a in _AXES]
     phi_loads = np.vstack(rows) @ Phi[:, keep] if rows else np.zeros((0, len(keep)))
     labels, shares = _labels({"wings": wings, "system": system}, freqs, Phi, keep)
     zeta = np.zeros(len(keep))
