@@ -11,17 +11,22 @@ thermoelastic   section_properties, thermal_bending, tip_deflection, tip_slope,
 friction        FrictionParams, simulate_stick_slip (Karnopp / LuGre, numba),
                 belt_stick_slip_analytic, stribeck_curve
 mechanisms      BoomThermal, boom_thermal_from_nodes, paper_boom_thermal, lumped_temperature,
-                simulate_mechanisms (both wings over one orbit)
+                thermal_tip_loads, mechanism_drives, simulate_mechanisms (both wings over one orbit)
+coupled         the mechanisms integrated with the modal structure: build_coupled,
+                wing_mechanisms, coupled_from_scenario, advance (the compiled step)
 transition      quarter_sine_loads, thermal_transition_loads, transition_response,
                 dominant_frequency, beat_period, mode_split_beat_period
 config          LoadsConfig (the ``[loads]`` table), DrumConfig, CompensatorConfig
 
 Dataset (``LoadsResult.dataset``)
 ---------------------------------
-- ``force`` (time, load_dof) [N or N·m, see ``load_unit``]: internal loads on the structure
-  stage's named points over one orbit from orbital noon — thermal equivalent tip forces, blanket
-  tension changes, compensator couples and drum friction torques. The control and chain stages
-  feed these into the closed loop (apply with their reactions: zero their rigid-body
+- ``force`` (time, load_dof) [N or N·m, see ``load_unit``]: the open-loop mechanism loads:
+  the loads the mechanisms put on the structure stage's named points in the coupled open-loop
+  run (blanket tension increments at the spreader-bar ends and the drum, rail spring and
+  friction forces, drum bearing torque; means over each ``output_step`` centred on its time),
+  plus the thermal equivalent tip forces, over one orbit from orbital noon. The control and
+  chain stages fly these in their closed loop (the mechanism loads are internal: they carry
+  their reactions; the tip forces' root reactions are not load DOFs: zero their rigid-body
   generalised force).
 - ``tip_deflection`` (boom, time, section_axis) [m]: quasi-static thermal tip deflection.
 - ``curvature`` (boom, time, section_axis) [1/m]: the booms' thermal curvature, the second form
@@ -30,7 +35,8 @@ Dataset (``LoadsResult.dataset``)
 - ``mechanism_x`` (mechanism, time): drum angle [rad] / slider position [m].
 - ``transition_rate`` (transition_time, axis) [rad/s]: c.g. rates after sun entry for the
   quarter-sine tip forces; ``transition_thermal_rate`` for the physics-derived ones.
-- ``orbit_rate`` (time, axis) [rad/s]: open-loop c.g. rates under the orbit loads.
+- ``orbit_rate`` (time, axis) [rad/s]: open-loop c.g. rates of the coupled mechanisms +
+  structure integration (means over each ``output_step``).
 """
 
 from __future__ import annotations
@@ -182,6 +188,20 @@ def _thermal(scenario, upstream, geom, cfgs):
     return out
 
 
+def _orbit_rate_result(t, rate, unmapped=()):
+    """A `TransitionResult` of the coupled run's c.g. rates: peaks and dominant frequencies, no
+    beat period."""
+    from jitterlab.constants import ARCSEC
+    from jitterlab.loads.transition import AXES, TransitionResult, dominant_frequency
+
+    rate = np.asarray(rate, dtype=float)
+    peaks = {ax: float(np.max(np.abs(rate[:, i])) / ARCSEC) for i, ax in enumerate(AXES)}
+    dom = {ax: dominant_frequency(t, rate[:, i]) if np.any(rate[:, i] != 0) else float("nan")
+           for i, ax in enumerate(AXES)}
+    return TransitionResult(time=np.asarray(t, dtype=float), rate=rate, peak_rate_arcsec_s=peaks,
+                            dominant_frequency_hz=dom, beat_period_s=float("nan"), unmapped_load_dofs=tuple(unmapped))
+
+
 def _events_summary(events, limit=200):
     return [{k: (round(v, 9) if isinstance(v, float) else v) for k, v in e.items()} for e in events[:limit]]
 
@@ -242,7 +262,10 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
                          "kind 'bistem_wing'")
     cfgs = {w: loads_problem(scenario, w) for w in names_w}
     thermals = _thermal(scenario, upstream, geom, cfgs)
-    mech = simulate_mechanisms(geom, thermals, cfgs)
+    model = (coupled_model(scenario, upstream)
+             if upstream.get("structure") is not None or scenario.structure is not None else None)
+    # the mechanisms and the structure in one integration (jitterlab.loads.coupled)
+    mech = simulate_mechanisms(geom, thermals, cfgs, model)
     thermal = concat_boom_thermal(thermals.values())
     notes = []
     if thermal.source != "thermal stage":
@@ -271,8 +294,6 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         physical.append(thermal_transition_loads(t_tr, th_w, t_entry - 20.0, cfg))
     names_q, F_q = merge_columns(quarter)
     F0 = float(np.max(np.abs(F_q))) if F_q.size else 0.0
-    model = (coupled_model(scenario, upstream)
-             if upstream.get("structure") is not None or scenario.structure is not None else None)
     tr = trt = orr = None
     mode_split = None
     if model is None:
@@ -281,8 +302,12 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         tr = transition_response(model, t_tr, names_q, F_q)
         names_t, F_t = merge_columns(physical)
         trt = transition_response(model, t_tr, names_t, F_t)
-        # over a whole orbit of slips an envelope period means nothing: no beat estimate there
-        orr = transition_response(model, mech.time, mech.load_dofs, mech.loads - mech.loads[:1], beat_axis=None)
+        # the coupled integration's c.g. rates; over a whole orbit of slips an envelope period
+        # means nothing: no beat estimate there
+        orr = _orbit_rate_result(mech.time, mech.orbit_rate, mech.missing_dofs)
+        if mech.missing_dofs:
+            notes.append("the structural model lacks the mechanism load DOFs "
+                         f"{', '.join(mech.missing_dofs[:4])}: taken as not moving")
         mode_split = mode_split_beat_period(model, "V2")
     cfg_q = dataclasses.replace(next(iter(cfgs.values())), transition_gradient=g_used)
     cfg = next(iter(cfgs.values()))

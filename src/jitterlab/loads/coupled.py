@@ -37,10 +37,12 @@ and an external held force f_ext are added. The system is energy-consistent: the
 
 Step (per dt): drives and prescribed force at t; path forces and friction from the state at t;
 the modes by the exact hold; then the mechanisms by semi-implicit Euler (v⁺ = v + dt a,
-x⁺ = x + dt v⁺). Karnopp sticking: the body follows its mount exactly (v⁺ = ṙ⁺); the friction
-needed is −(applied − m·a_mount) with the mount acceleration of the last step; a zero crossing
-of the relative velocity within a step lands on the mount and the next step decides stick or
-slip. A locked mechanism (the 1993 drum brake) is a Karnopp element that never breaks away; a
+x⁺ = x + dt v⁺). Karnopp sticking: the body follows its mount exactly (x, v with the mount);
+the breakaway test uses the friction that needs, −(applied − m·a_mount) with the mount
+acceleration of the last step; a zero crossing of the relative velocity within a step lands on
+the mount and the next step decides stick or slip. The momentum such a kinematic step gives
+the body, m (v⁺ − v_free), is taken from the mount in the next step, so that momentum is
+conserved (without it a chattering rail pumps the structure by O(dt)). A locked mechanism (the 1993 drum brake) is a Karnopp element that never breaks away; a
 frictionless one (the 1993 bedsprings) has no friction and reports no slips.
 
 Contract of the step function (for a closed loop)
@@ -149,7 +151,7 @@ CoupledArrays = collections.namedtuple("CoupledArrays", [
 
 #: Mutable state of a built system (arrays updated in place by `advance`).
 CoupledState = collections.namedtuple("CoupledState", [
-    "t", "q", "qd", "y", "yd", "x", "v", "z", "stick", "rd_prev",
+    "t", "q", "qd", "y", "yd", "x", "v", "z", "stick", "rd_prev", "dp",
     "slipping", "slip", "events", "n_events", "energy", "dissipated",
 ])
 
@@ -284,8 +286,12 @@ def advance(a, s, n_sub, f_hold, acc_loads, acc_x, acc_force):  # pragma: no cov
                 moving = False
             Ffm[m] = Ff
             w_drive += Ff * uds * dt      # a rail moved by its boom's growth works through friction
+            # the friction's reaction, and the momentum a Karnopp stick or landing gave the body
+            # in the last step (the mount's constraint impulse), back on the mount
+            rf = -Ff + s.dp[m] / dt
+            s.dp[m] = 0.0
             for kk in range(a.rm_ptr[m], a.rm_ptr[m + 1]):
-                lc[a.rm_idx[kk]] -= Ff * a.rm_val[kk]
+                lc[a.rm_idx[kk]] += rf * a.rm_val[kk]
             acc_x[m] += s.x[m] - rm[m]
             acc_force[m] += fa[m]
             if a.count[m] != 0:
@@ -348,26 +354,31 @@ def advance(a, s, n_sub, f_hold, acc_loads, acc_x, acc_force):  # pragma: no cov
         for m in range(n_mech):
             s.rd_prev[m] = vsurf[m]
         refresh_mounts(a, s)
-        i1, _ = _drive(a, t1)
+        i1, w1 = _drive(a, t1)
         d_fric = 0.0
         for m in range(n_mech):
             ud1 = 0.0
+            dus = 0.0
             cs = a.su[m]
             if cs >= 0:
                 ud1 = (a.U[i1 + 1, cs] - a.U[i1, cs]) / a.tdh
+                dus = (a.U[i1, cs] * (1.0 - w1) + a.U[i1 + 1, cs] * w1) - (a.U[i, cs] * (1.0 - w) + a.U[i + 1, cs] * w)
             vs1 = _spdot(a.rm_ptr, a.rm_idx, a.rm_val, m, s.yd) + ud1
             v0 = s.v[m]
             vr0 = v0 - vsurf[m]
-            v_new = v0 + dt * (fa[m] + Ffm[m]) / a.mass[m]
+            v_raw = v0 + dt * (fa[m] + Ffm[m]) / a.mass[m]
+            v_new = v_raw
             x_new = s.x[m] + dt * v_new
             if a.law[m] == 0:
                 if s.stick[m] != 0:
+                    # stuck: it moves exactly with its mount
                     v_new = vs1
-                    x_new = s.x[m] + dt * 0.5 * (vsurf[m] + vs1)
+                    x_new = s.x[m] + (_spdot(a.rm_ptr, a.rm_idx, a.rm_val, m, s.y) - rm[m]) + dus
                 elif vr0 != 0.0 and (v_new - vs1) * vr0 <= 0.0:
                     v_new = vs1
                     x_new = s.x[m] + dt * 0.5 * (v0 + vs1)
                     s.stick[m] = 1
+                s.dp[m] = a.mass[m] * (v_raw - v_new)
             dm = -Ffm[m] * (0.5 * (v0 + v_new) - 0.5 * (vsurf[m] + vs1)) * dt
             s.dissipated[m] += dm
             d_fric += dm
@@ -508,6 +519,9 @@ class CoupledLayout:
         5 % of each mechanism's own period: slips closer than that are one event.
     drives : tuple of str
         Columns of ``CoupledArrays.U``.
+    min_slip : ndarray (n_mech,) [m or rad]
+        Smallest motion that counts as a slip: 0 for Karnopp; for LuGre twice the bristles'
+        elastic range 2 F_s/σ₀ (motion within it is pre-sliding, not sliding).
     """
 
     mechanisms: tuple
@@ -517,6 +531,21 @@ class CoupledLayout:
     missing_dofs: tuple
     merge_gap: np.ndarray
     drives: tuple
+    min_slip: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+
+    def slip_events(self, state) -> dict:
+        """Mechanism name -> its slips (rows t_start, t_end, size, peak |v_r|, load step),
+        merged over `merge_gap` and without pre-sliding (`min_slip`)."""
+        from jitterlab.loads.friction import merge_events
+
+        ev = state.events[:min(int(state.n_events[0]), state.events.shape[0])]
+        out = {}
+        for m, name in enumerate(self.mechanisms):
+            rows = merge_events(ev[ev[:, 0] == m][:, 1:], float(self.merge_gap[m]))
+            if rows.size and self.min_slip.size:
+                rows = rows[np.abs(rows[:, 2]) >= self.min_slip[m]]
+            out[name] = rows.reshape(-1, 5)
+        return out
 
 
 def blanket_path_stiffness(axial_stiffness: float, width: float, length: float) -> float:
@@ -718,12 +747,13 @@ def build_coupled(mechanisms, paths, model, dt: float, drive_t, drives: dict, *,
     x0 = np.linalg.solve(Kmm, Gp.T @ (pk * u0)) if nm else np.zeros(0)
     state = CoupledState(t=np.array([start]), q=np.zeros(n), qd=np.zeros(n), y=np.zeros(nl), yd=np.zeros(nl),
                          x=x0, v=np.zeros(nm), z=np.zeros(nm), stick=(np.asarray(law) != 2).astype(np.int64),
-                         rd_prev=np.zeros(nm), slipping=np.zeros(nm, dtype=np.int64), slip=np.zeros((nm, 4)),
+                         rd_prev=np.zeros(nm), dp=np.zeros(nm), slipping=np.zeros(nm, dtype=np.int64), slip=np.zeros((nm, 4)),
                          events=np.zeros((int(event_capacity), 6)), n_events=np.zeros(1, dtype=np.int64),
                          energy=np.zeros(len(ENERGY_TERMS)), dissipated=np.zeros(nm))
     layout = CoupledLayout(mechanisms=tuple(mnames), units=tuple(sp.unit for sp in mechanisms),
                            paths=tuple(pa.name for pa in paths), load_dofs=tuple(names), missing_dofs=missing,
-                           merge_gap=np.array(gaps), drives=dnames)
+                           merge_gap=np.array(gaps), drives=dnames,
+                           min_slip=np.array([2.0 * r[0] / r[5] if lw == 1 else 0.0 for lw, r in zip(law, fric)]))
     return arrays, state, layout
 
 

@@ -526,15 +526,12 @@ def _static_start(a, s, model):
     s.x[:] = x_rel + a.LR @ s.y
     s.v[:] = 0.0
     s.rd_prev[:] = 0.0
+    s.dp[:] = 0.0
 
 
 def _events(state, layout, t_lo, t_hi):
-    from jitterlab.loads.friction import merge_events
-
-    ev = state.events[:min(int(state.n_events[0]), state.events.shape[0])]
     out = []
-    for m, name in enumerate(layout.mechanisms):
-        rows = merge_events(ev[ev[:, 0] == m][:, 1:], float(layout.merge_gap[m]))
+    for m, (name, rows) in enumerate(layout.slip_events(state).items()):
         for row in rows:
             if t_lo <= row[0] < t_hi:
                 out.append({"mechanism": name, "t_s": float(row[0] - t_lo), "duration_s": float(row[1] - row[0]),
@@ -543,7 +540,7 @@ def _events(state, layout, t_lo, t_hi):
 
 
 def _copy_mechanisms(src, dst):
-    for f in ("x", "v", "z", "stick", "slipping", "slip", "dissipated"):
+    for f in ("x", "v", "z", "stick", "slipping", "slip", "dissipated", "dp"):
         getattr(dst, f)[...] = getattr(src, f)
     dst.t[0] = src.t[0]
 
