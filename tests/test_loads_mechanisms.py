@@ -36,25 +36,33 @@ def sa1():
     return cfgs["+V2"], _simulate(cfgs)
 
 
-def test_sa1_mechanisms_slip_and_only_the_bowed_blanket_compensator_slips(sa1):
+def test_sa1_mechanisms_slip_with_the_stick_slip_sizes_of_their_paths(sa1):
+    from jitterlab.loads.coupled import blanket_path_stiffness
+
     cfg, r = sa1
     mechs = {e["mechanism"] for e in r.slip_events}
     assert {"+V2/drum", "-V2/drum"} <= mechs
-    # the compensators see only the length difference of their two booms: only the blanket with
-    # the bowed boom (paper Fig. 6: -V2 upper inboard) has one
-    assert {m for m in mechs if "compensator" in m} == {"-V2/fwd/compensator"}
-    # Karnopp, Coulomb + steep Stribeck, slow drive: each rail slip is 2(Fs − Fc)/k (the stick-slip
-    # release of the spring), here 0.8 mm; the damping (ζ = 0.05) and the Stribeck tail shorten it
-    # (measured 0.75 mm), hence 10 %
+    # the spreader-bar ends slip on their rails: the blanket tension changes that one drum cannot
+    # share out between two blankets whose booms grow differently, and the length mismatch of a
+    # blanket's two booms (largest on the bowed -V2 upper inboard boom, paper Fig. 6)
     comp = [e for e in r.slip_events if "compensator" in e["mechanism"]]
-    c = cfg.compensator
-    np.testing.assert_allclose(np.abs([e["size"] for e in comp]),
-                               2 * (c.static_force - c.kinetic_force) / c.spring_stiffness, rtol=0.1)
-    # drum slips release 2(Ts − Tc)/k_θ with k_θ = 2 r² k_b
-    d = cfg.drum
+    by = {m: sum(e["mechanism"] == m for e in comp) for m in {e["mechanism"] for e in comp}}
+    assert max(by, key=by.get) == "-V2/fwd/compensator-inboard"
+    # Karnopp, Coulomb + steep Stribeck, slow drive: a slip releases 2(F_s − F_c)/k of the path
+    # that holds the body while the others stick. A rail end: its spring plus the blanket strips
+    # it carries, k = k_spring + Σ_j k_strip (1 − y_j/W)² (inboard; the outboard end the
+    # mirror); the damping (ζ = 0.05) and the Stribeck tail shorten it: the median within 5 %
+    d, c = cfg.drum, cfg.compensator
+    k_bl = blanket_path_stiffness(cfg.blanket_axial_stiffness, d.length, cfg.boom_length)
+    lam = (np.arange(cfg.blanket_strips) + 0.5) / cfg.blanket_strips
+    k_rail = c.spring_stiffness + k_bl / cfg.blanket_strips * np.sum((1 - lam) ** 2)
+    assert np.median(np.abs([e["size"] for e in comp])) == pytest.approx(
+        2 * (c.static_force - c.kinetic_force) / k_rail, rel=0.05)
+    # a drum slip releases 2(T_s − T_c)/k_θ, k_θ = r² × (both blankets' strips, E·t·W/L each):
+    # the median within 5 % (merged slips make the upper tail)
     drum = [abs(e["size"]) for e in r.slip_events if e["mechanism"] == "+V2/drum"]
-    np.testing.assert_allclose(drum, 2 * (d.static_torque - d.kinetic_torque) / (2 * d.radius**2 * d.blanket_stiffness),
-                               rtol=0.1)
+    assert np.median(drum) == pytest.approx(2 * (d.static_torque - d.kinetic_torque) / (2 * d.radius**2 * k_bl),
+                                            rel=0.05)
 
 
 def test_sa1_slips_cluster_after_the_terminators_and_in_daylight(sa1):
@@ -68,7 +76,9 @@ def test_sa1_slips_cluster_after_the_terminators_and_in_daylight(sa1):
     assert np.count_nonzero(after_sunset) > 5 and np.count_nonzero(after_sunrise) > 5
     # the paper: disturbances wane toward the end of the day, quiet 8-10 min before shadow entry;
     # here the temperatures have settled by then, and the slips decay through the day and night
-    before_sunset = np.mod(e.penumbra_start - t, P) < 600.0
+    # (the terminator's own slips start within the last second: the drive is interpolated on a
+    # 0.5-s grid)
+    before_sunset = (np.mod(e.penumbra_start - t, P) < 600.0) & (np.mod(e.penumbra_start - t, P) > 1.0)
     assert np.count_nonzero(before_sunset) == 0
     day = np.mod(t - e.penumbra_end, P) < np.mod(e.penumbra_start - e.penumbra_end, P)
     since_sunrise = np.mod(t[day] - e.penumbra_end, P)
@@ -85,17 +95,22 @@ def test_energy_dissipated_by_friction_is_nonnegative(sa1):
 def test_brake_and_bedsprings_remove_all_slips():
     cfgs = _problems({"spacecraft.templates.hst-array.drum.brake": True,
                       "spacecraft.templates.hst-array.compensator.kind": "bedsprings"})
-    cfg = cfgs["+V2"]
     r = _simulate(cfgs)
     assert r.slip_events == []
     assert r.dissipated == {}
-    # loads stay: the tension still follows the thermal growth, smoothly, through the soft bedsprings
+    # loads stay: the tension still follows the thermal growth, smoothly (the drives' time
+    # constants are tens of seconds: a 0.1-s sample changes a load by well under 1 % of its
+    # range), through the soft bedsprings
     assert np.all(np.isfinite(r.loads))
-    drum_cols = [i for i, n in enumerate(r.load_dofs) if "drum:rot" in n]
-    assert drum_cols == []
-    # the tension change is the bedspring stiffness times the length mismatch (no friction)
-    k = cfg.compensator.bedspring_stiffness
-    assert np.max(np.abs(np.diff(r.loads, axis=0))) < k * 1e-3
+    mech = [i for i, n in enumerate(r.load_dofs) if "spreader-bar-" in n]
+    assert mech
+    span = np.ptp(r.loads[:, mech], axis=0)
+    assert np.all(span > 0)
+    assert np.all(np.max(np.abs(np.diff(r.loads[:, mech], axis=0)), axis=0) < 1e-2 * span)
+    # the bar ends on the bedsprings: a rail end's load is its bedspring's k × (its boom's
+    # growth − the bar end's motion), bounded by k × the boom's growth range plus the bar's
+    k = cfgs["+V2"].compensator.bedspring_stiffness
+    assert np.max(span) < k * 0.05
 
 
 def test_lumped_temperature_time_constant():
@@ -207,33 +222,36 @@ def test_thermal_dataset_missing_case_is_an_input_error():
         boom_thermal_from_dataset(ds, LoadsConfig())
 
 
-def test_a_drum_slip_steps_the_tip_loads_by_the_released_tension(sa1):
-    """The path from a drum slip to the pointing (calibration of issue 9): a slip releases the
-    drum torque step τ = 2 r ΔT, so each blanket's tension changes by ΔT = τ/(2r); each of its
-    two boom tips takes ΔT/2 along the boom and, through the boom-to-blanket offset e, ΔT e/(2L)
-    out of plane (+V3 at array rotation 0). That out-of-plane step drives the 0.11 Hz and
-    0.23 Hz out-of-plane modes: with e = 0 the chain's hst-1990 V2 rms falls from 0.065 to
-    0.002 arcsec."""
+def test_a_drum_slip_steps_the_spreader_bar_loads_by_the_released_tension(sa1):
+    """The path from a drum slip to the pointing: a slip changes the drum's torque by τ (its
+    ``load_step``), so the blankets' tension by τ/r in all; the stuck rails pass that change to
+    the spreader bars' end nodes, along each blanket's roll-out direction a (the FE model's
+    booms, offset from the blanket plane, turn it into the out-of-plane bending the old loads
+    applied as ΔT·e/L at the tips)."""
     cfg, r = sa1
     t = r.time
     dofs = list(r.load_dofs)
-    col_n = r.loads[:, dofs.index("+V2/fwd/boom-outboard-tip:V3")]
-    col_a = r.loads[:, dofs.index("+V2/fwd/boom-outboard-tip:V1")]
+    from jitterlab.loads.mechanisms import blanket_direction
+
+    pull = np.zeros_like(t)
+    for bl in cfg.blankets:
+        a = blanket_direction(cfg, bl)
+        for edge in ("inboard", "outboard"):
+            for c, ax in enumerate(("V1", "V2", "V3")):
+                name = f"+V2/{bl}/spreader-bar-{edge}:{ax}"
+                if name in dofs and abs(a[c]) > 0:
+                    pull += a[c] * r.loads[:, dofs.index(name)]
     slips = [e for e in r.slip_events if e["mechanism"] == "+V2/drum"]
-    # isolated slips (no other slip within 5 s), so the step is one event's
+    # isolated slips (no other slip of any mechanism within 3 s), so the step is one event's
     times = np.array([e["t_s"] for e in r.slip_events])
-    iso = [e for e in slips if np.sum(np.abs(times - e["t_s"]) < 5.0) == 1][:8]
+    iso = [e for e in slips if np.sum(np.abs(times - e["t_s"]) < 3.0) == 1][:8]
     assert len(iso) >= 3
     for e in iso:
-        before = np.interp(e["t_s"] - 0.3, t, col_n), np.interp(e["t_s"] - 0.3, t, col_a)
-        after = (np.interp(e["t_s"] + e["duration_s"] + 0.3, t, col_n),
-                 np.interp(e["t_s"] + e["duration_s"] + 0.3, t, col_a))
-        dT = abs(e["load_step"]) / (2 * cfg.drum.radius)
-        # 10 %: the thermal tip force drifts ≲ 1e-4 N over the 1 s and the drum rings after the
-        # slip (ζ = 0.05 at ≈1.4 Hz), so the post-slip sample is not exactly settled
-        np.testing.assert_allclose(abs(after[0] - before[0]), 0.5 * dT * cfg.tension_offset / cfg.boom_length,
-                                   rtol=0.1)
-        np.testing.assert_allclose(abs(after[1] - before[1]), 0.5 * dT, rtol=0.1)
+        before = np.interp(e["t_s"] - 0.3, t, pull)
+        after = np.interp(e["t_s"] + e["duration_s"] + 0.3, t, pull)
+        # 10 %: the thermal drive moves the tension a little over the 0.6 s, and the drum
+        # rings after the slip (ζ = 0.05 at ≈7 Hz), so the 0.1-s means are not exactly settled
+        np.testing.assert_allclose(abs(after - before), abs(e["load_step"]) / cfg.drum.radius, rtol=0.1)
 
 
 def test_one_boom_offset_serves_structure_and_loads():
