@@ -54,8 +54,8 @@ def test_with_the_controller_gains_at_zero_the_loop_is_the_open_loop_coupled_run
     phi_rot = np.asarray(model.phi_cg)[3:6]
     th, _, tau, _, loads = closed_loop_mechanisms(a, s1, lay, phi_rot, _zero_gain(k), N_STEPS, FAR)
     np.testing.assert_array_equal(tau, 0.0)
-    z = np.zeros(len(lay.paths)), np.zeros(len(lay.mechanisms))
-    advance(a, s2, N_STEPS * n_sub, np.zeros(len(a.omega)), z[0], z[1], z[1].copy(), z[1].copy())
+    z = np.zeros(len(lay.load_dofs)), np.zeros(len(lay.mechanisms))
+    advance(a, s2, N_STEPS * n_sub, np.zeros(len(a.omega)), z[0], z[1], z[1].copy())
     # the same compiled steps with a zero held force: identical states
     np.testing.assert_array_equal(s1.q, s2.q)
     np.testing.assert_array_equal(s1.x, s2.x)

@@ -49,8 +49,8 @@ _FRIC_EPS = 1e-3  # rad/s, as the nonlinear path
 
 @numba.njit(cache=True, nogil=True)
 def _cl_kernel(a, s, n_sub, phi_rot, Ac, Bc, Cc, integ, im_w, im_v, im_cv, im_n, dtau, n_th, n_om, lsb_th, lsb_om, lsb_tau,
-               Aw, Pw, wlim, fric, Iw, W, dt, xc, th, om, tau, ws, wt, scale, out_path,
-               out_mount):  # pragma: no cover - compiled
+               Aw, Pw, wlim, fric, Iw, W, dt, xc, th, om, tau, ws, wt, scale,
+               out_loads):  # pragma: no cover - compiled
     N = dtau.shape[0]
     n = s.q.shape[0]
     nc = Ac.shape[1]
@@ -78,11 +78,9 @@ def _cl_kernel(a, s, n_sub, phi_rot, Ac, Bc, Cc, integ, im_w, im_v, im_cv, im_n,
         for j in range(n):
             f_hold[j] = phi_rot[0, j] * (tb[0] + dtau[k, 0]) + phi_rot[1, j] * (tb[1] + dtau[k, 1]) \
                 + phi_rot[2, j] * (tb[2] + dtau[k, 2])
-        advance(a, s, n_sub, f_hold, out_path[k], out_mount[k], acc_x, acc_f)
-        for p in range(out_path.shape[1]):
-            out_path[k, p] *= inv
-        for m in range(out_mount.shape[1]):
-            out_mount[k, m] *= inv
+        advance(a, s, n_sub, f_hold, out_loads[k], acc_x, acc_f)
+        for p in range(out_loads.shape[1]):
+            out_loads[k, p] *= inv
 
 
 def mechanism_step(dt_control: float, max_step: float) -> tuple[int, float]:
@@ -177,16 +175,15 @@ def closed_loop_mechanisms(arrays, state, layout, phi_rot, controller: DiscreteC
     th, om, tau = np.zeros((n_steps, 3)), np.zeros((n_steps, 3)), np.zeros((n_steps, 3))
     nw = S.shape[0]
     ws, wt, sc = np.zeros((n_steps, nw)), np.zeros((n_steps, nw)), np.ones(n_steps)
-    out_path = np.zeros((n_steps, len(layout.paths)))
-    out_mount = np.zeros((n_steps, len(layout.mechanisms)))
+    out_loads = np.zeros((n_steps, len(layout.load_dofs)))
     _cl_kernel(arrays, state, n_sub, phi_rot, Ac, Bc, Cc, integ, *modes,
                np.ascontiguousarray(dtau),
                np.ascontiguousarray(n_th, dtype=float), np.ascontiguousarray(n_om, dtype=float),
                float(sen.fgs_lsb), float(sen.gyro_lsb), float(act.torque_lsb), Aw, Pw, wlim,
                float(act.friction_torque), float(act.wheel_inertia), W, float(dt), xc,
-               th, om, tau, ws, wt, sc, out_path, out_mount)
+               th, om, tau, ws, wt, sc, out_loads)
     wh = WheelHistory(act.wheel_names(), S, wlim, ws, wt, sc)
-    return th, om, tau, wh, layout.loads(out_path, out_mount)
+    return th, om, tau, wh, out_loads
 
 
 def fly_mechanisms(scenario, model, controller: DiscreteController, t_report, upstream=None,
@@ -241,8 +238,8 @@ def fly_mechanisms(scenario, model, controller: DiscreteController, t_report, up
         raise InputError("mechanism loop: the reported grid starts before the mechanisms' drives")
     # mechanisms alone (rigid structure) up to the pre-roll, then coupled from static equilibrium
     n_rigid = max(0, int(round((t_start - float(s0.t[0])) / h)))
-    z1, z2 = np.zeros(len(lay.paths)), np.zeros(len(lay.mechanisms))
-    advance(a0, s0, n_rigid, np.zeros(0), z1, z2, z2.copy(), z2.copy())
+    z1, z2 = np.zeros(len(lay.load_dofs)), np.zeros(len(lay.mechanisms))
+    advance(a0, s0, n_rigid, np.zeros(0), z1, z2, z2.copy())
     _copy_mechanisms(s0, s)
     _static_start(a, s, model)
     s.t[0] = t_start
