@@ -1,30 +1,29 @@
 """Array mechanisms over an orbit: thermal growth of booms and blankets -> drum and spreader-bar
-stick-slip -> force and torque histories on the array's named load points.
+stick-slip, integrated together with the flexible structure -> loads on the array's named load
+points and the open-loop c.g. rates.
 
-Kinematics (paper, "Description of Original Solar-Array Mechanisms"; one wing):
+Kinematics (paper, "Description of Original Solar-Array Mechanisms"; one wing): the blankets
+roll off one drum on dry-lubricated ball bearings; each blanket's spreader bar hangs on rails at
+its two boom tips through the compensator's tension springs. The drum (one DOF) and the two
+ends of each spreader bar on their rails (two DOFs) are mechanisms with their own inertia and
+dry friction, joined by the blanket (the FE model's strips, E·t·(W/n)/L each) and the rail
+springs, and mounted on the structure: `jitterlab.loads.coupled.wing_mechanisms` has the
+equations, `jitterlab.loads.coupled` integrates them with the modal structure in one compiled
+loop (the structure sees the mechanism forces at every step and the mechanisms see its motion).
+The drives are thermal: the booms' length changes (axial strain less the chord shortening of
+their curvature, the bow of a bowed boom included) and the blanket's expansion
+(`mechanism_drives`). With the 1993 drum brake the drum is locked to its spar; the 1993
+bedsprings are springs without friction.
 
-- The two blankets of a wing roll off one drum (fwd and aft). A drum rotation θ pays out r θ of
-  each. The blanket load path (blanket in series with the compensator springs, stiffness k_b)
-  carries the tension change ΔT_b = k_b (u_b − r θ), u_b = (growth of blanket b's booms) −
-  (growth of blanket b). The drum therefore sees J θ̈ = r Σ_b ΔT_b − friction, a 1-DOF
-  stick-slip oscillator of stiffness 2 r² k_b driven by θ_d = Σ_b u_b / (2 r)
-  (`jitterlab.loads.friction`). With the 1993 drum brake θ ≡ 0: no slips, and ΔT_b follows u_b
-  through the (soft) bedsprings.
-- The spreader bar of blanket b rides on compensator rails at its two boom tips. A length
-  difference between those two booms (thermal strain, and the chord change of a bowed boom whose
-  curvature changes with the gradient) is the drive x_d = (ΔL_inboard − ΔL_outboard)/2 of a
-  slider (mass, tension spring, rail friction). Its spring force pushes the two tips in opposite
-  directions along the booms (an in-plane couple). The 1993 bedsprings have no sliding parts.
-- Thermal bending of each boom (`jitterlab.loads.thermoelastic`) gives its quasi-static
-  equivalent tip force 3 EI δ / L³, and a tension change ΔT_b gives ΔT_b·e/L out of plane at the
-  tips (e the offset of boom and blanket base, paper Fig. 2).
+The thermal bending of each boom (`jitterlab.loads.thermoelastic`) is a prescribed load: its
+quasi-static equivalent tip force 3 EI δ / L³ (`thermal_tip_loads`).
 
-The drum and the compensators are simulated separately (their coupling through the blanket is
-neglected: the drum is ≈100 times softer in its path than a rail slider is stiff).
-
-Loads are named like the structure stage's points, ``"+V2/fwd/boom-inboard-tip:V3"`` (force
-along V3 [N]) and ``"+V2/drum:rot_V2"`` (moment about V2 [N·m]). All of them are internal to the
-vehicle: the consumer applies them with their reactions (see `jitterlab.loads.transition`).
+Loads are named like the structure stage's points, ``"+V2/fwd/spreader-bar-inboard:V1"`` (force
+along V1 [N]) and ``"+V2/drum:rot_V2"`` (moment about V2 [N·m]). All of them are internal to the
+vehicle: the mechanism loads carry their reactions (blanket tension at the spreader-bar ends and
+the drum; rail friction at the bar ends; bearing torque on the spar); the tip forces' root
+reactions are not load DOFs (a consumer zeroes their rigid-body generalised force, see
+`jitterlab.loads.transition`).
 
 Offers
 ------
@@ -32,8 +31,10 @@ BoomThermal                 per-boom curvature and axial strain histories over a
 boom_thermal_from_nodes     node temperatures (thermal stage layout) -> BoomThermal
 paper_boom_thermal          the paper's quarter-sine gradient on a closed tube (no thermal stage)
 lumped_temperature          one-node radiative temperature history under the orbit's sunlight
-MechanismsResult            slip events, histories and loads of all mechanisms over one orbit
-simulate_mechanisms         the orbit simulation for both wings
+thermal_tip_loads           the booms' thermal equivalent tip forces at given times
+mechanism_drives            the mechanisms' thermal drives and the tip forces on a uniform grid
+MechanismsResult            slip events, histories, loads and c.g. rates of all mechanisms over one orbit
+simulate_mechanisms         the orbit simulation for every wing, coupled with a ModalModel (or rigid)
 """
 
 from __future__ import annotations
@@ -333,19 +334,32 @@ class MechanismsResult:
     load_dofs : tuple of str (k,)
         Names of the loaded DOFs (structure-stage point names + ``:V1`` .. ``:rot_V3``).
     loads : ndarray (nt, k) [N or N·m]
-        Total internal loads: thermal equivalent tip forces + tension changes + compensator
-        couples + drum friction torque.
+        Total internal loads: the mechanisms' loads on the structure in the coupled run (0.1-s
+        means) + the thermal equivalent tip forces.
     slip_events : list of dict
-        ``{"mechanism", "t_s", "duration_s", "size", "size_unit", "load_step"}`` sorted by time.
+        ``{"mechanism", "t_s", "duration_s", "size", "size_unit", "load_step"}`` sorted by time
+        (mechanisms ``W/drum`` and ``W/B/compensator-inboard|outboard``, the spreader-bar ends).
     mechanism_histories : dict
-        name -> dict of arrays (``x``: drum angle [rad] or slider position [m], ``drive``,
-        ``force``) on `time`.
+        name -> dict of arrays on `time` (0.1-s means): ``x`` its coordinate relative to its
+        mount (drum angle on the spar [rad], bar end on its rail [m]), ``drive`` (the drum's
+        payout that keeps the tension [rad]; a rail's thermal motion [m]), ``force`` (the
+        path force on it [N·m or N]).
     tip_deflection : ndarray (8, nt, 2) [m]
         Quasi-static thermal tip deflection of each boom (s, p axes).
     booms : tuple of str
     dissipated : dict
         Energy dissipated by friction per mechanism over the orbit [J].
     thermal_source : str
+    orbit_rate : ndarray (nt, 3) or None [rad/s]
+        Open-loop c.g. rates about V1..V3 of the coupled run (0.1-s means); None without a
+        structural model.
+    energy : dict
+        `jitterlab.loads.coupled.ENERGY_TERMS` over the reported orbit [J].
+    missing_dofs : tuple of str
+        Mechanism load DOFs the structural model lacks (taken as not moving).
+    coupled_from_s : float or None
+        Start of the coupled integration (s from orbital noon; before it, the warm-up on a
+        rigid structure).
     """
 
     time: np.ndarray
