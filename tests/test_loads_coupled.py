@@ -328,3 +328,21 @@ def test_bad_step_and_bad_paths_are_input_errors():
         mech = [MechanismSpec(name="m", unit="m", mass=1.0, mount={"A:V1": 1.0}, friction=fr)]
         build_coupled(mech, [PathSpec(name="p", mechanisms=(("m", 1.0),), stiffness=1e4)], None, 1e-3, TD, DRIVES,
                       friction_model="lugre")
+
+
+def test_coupled_from_scenario_gives_a_steppable_system():
+    # the closed loop's entry: a scenario (here without a thermal stage: the paper's gradient)
+    # -> arrays and a state warmed up to orbital noon; one control period of 25 ms = 12.5 steps
+    # of 2 ms is not a whole number, so a caller takes n_sub = 12 or 13 with dt as given
+    from jitterlab.config import scenario_from_raw
+    from jitterlab.loads.coupled import coupled_from_scenario
+
+    sc = load_scenario("hst-1990", {"orbit.beta": 0.0})
+    raw = {k: v for k, v in sc.raw.items() if k not in ("thermal", "structure")}
+    a, s, lay = coupled_from_scenario(scenario_from_raw(raw, "t"), None, t_start=0.0)
+    assert s.t[0] == pytest.approx(0.0, abs=a.dt)
+    assert lay.mechanisms[0] == "+V2/drum" and len(lay.mechanisms) == 10 and a.C.shape == (len(lay.load_dofs), 0)
+    acc = (np.zeros(len(lay.load_dofs)), np.zeros(len(s.x)), np.zeros(len(s.x)))
+    advance(a, s, 13, np.zeros(0), *acc)
+    assert s.t[0] == pytest.approx(13 * a.dt, abs=a.dt)
+    assert np.all(np.isfinite(acc[0])) and np.any(acc[2] != 0)

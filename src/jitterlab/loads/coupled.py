@@ -76,7 +76,7 @@ MechanismSpec, PathSpec       one mechanism / one elastic path (pure Python desc
 CoupledLayout                 names of a built system
 build_coupled(...)            specs + ModalModel + drives -> (CoupledArrays, CoupledState, CoupledLayout)
 wing_mechanisms(cfg)          the drum and spreader-bar specs of one BI-STEM wing (`LoadsConfig`)
-coupled_from_scenario(...)    a scenario + ModalModel -> the built system over the loads span
+coupled_from_scenario(...)    a scenario + ModalModel -> the built system, warmed up to orbital noon
 advance(a, s, n_sub, f_hold, acc_loads, acc_x, acc_force)   the compiled step
 refresh_mounts(a, s)          recompute the cached DOF motions after editing q, q̇
 stored_energy(a, s)           modal + kinetic + path (+ bristle) energy of a state
@@ -850,12 +850,13 @@ def wing_mechanisms(cfg) -> tuple[list, list]:
     return mechs, paths
 
 
-def coupled_from_scenario(scenario, model, upstream=None, *, dt: float | None = None):
+def coupled_from_scenario(scenario, model, upstream=None, *, t_start: float | None = 0.0):
     """A scenario + `ModalModel` -> the built mechanism + structure system over its orbit.
 
     The drives and the prescribed thermal tip forces cover the loads stage's span (warm-up
     orbits before orbital noon, then one orbit), from the thermal stage when the scenario has
-    one (``upstream["thermal"]`` if it ran), else the paper's quarter sine.
+    one (``upstream["thermal"]`` if it ran), else the paper's quarter sine; the mechanism step
+    is ``[loads] friction_step``.
 
     Parameters
     ----------
@@ -863,17 +864,19 @@ def coupled_from_scenario(scenario, model, upstream=None, *, dt: float | None = 
     model : jitterlab.modal.ModalModel or None
     upstream : dict, optional
         Stage results already computed (``orbit``, ``thermal``).
-    dt : float [s], optional
-        Mechanism step (default ``[loads] friction_step``).
+    t_start : float or None [s]
+        Warm the system up to this time from orbital noon
+        (`jitterlab.loads.mechanisms.prepare_coupled`); None: the state at the start of the
+        drive grid, the mechanisms relaxed and the structure at rest.
 
     Returns
     -------
     arrays, state, layout
-        As `build_coupled`; the state at the start of the drive grid.
+        As `build_coupled`.
     """
     from jitterlab.loads import _thermal
     from jitterlab.loads.config import loads_problem
-    from jitterlab.loads.mechanisms import mechanism_drives
+    from jitterlab.loads.mechanisms import mechanism_drives, prepare_coupled
     from jitterlab.orbit import scenario_orbit_geometry
     from jitterlab.spacecraft import wings
 
@@ -881,6 +884,9 @@ def coupled_from_scenario(scenario, model, upstream=None, *, dt: float | None = 
     geom = getattr(upstream.get("orbit"), "geometry", None) or scenario_orbit_geometry(scenario)
     cfgs = {w: loads_problem(scenario, w) for w in wings(scenario.require("spacecraft"))}
     thermals = _thermal(scenario, upstream, geom, cfgs)
+    if t_start is not None:
+        a, s, lay, _, _ = prepare_coupled(geom, thermals, cfgs, model, t_start=t_start)
+        return a, s, lay
     cfg0 = next(iter(cfgs.values()))
     td, drives, prescribed = mechanism_drives(geom, thermals, cfgs)
     mechs, paths = [], []
@@ -888,5 +894,5 @@ def coupled_from_scenario(scenario, model, upstream=None, *, dt: float | None = 
         m, p = wing_mechanisms(cfg)
         mechs += m
         paths += p
-    return build_coupled(mechs, paths, model, cfg0.friction_step if dt is None else dt, td, drives,
-                         prescribed=prescribed, friction_model=cfg0.friction_model)
+    return build_coupled(mechs, paths, model, cfg0.friction_step, td, drives, prescribed=prescribed,
+                         friction_model=cfg0.friction_model)

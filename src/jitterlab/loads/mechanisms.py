@@ -33,6 +33,7 @@ paper_boom_thermal          the paper's quarter-sine gradient on a closed tube (
 lumped_temperature          one-node radiative temperature history under the orbit's sunlight
 thermal_tip_loads           the booms' thermal equivalent tip forces at given times
 mechanism_drives            the mechanisms' thermal drives and the tip forces on a uniform grid
+prepare_coupled             the coupled system warmed up to a given time (for a closed loop)
 MechanismsResult            slip events, histories, loads and c.g. rates of all mechanisms over one orbit
 simulate_mechanisms         the orbit simulation for every wing, coupled with a ModalModel (or rigid)
 """
@@ -559,6 +560,69 @@ def _copy_mechanisms(src, dst):
     dst.t[0] = src.t[0]
 
 
+def prepare_coupled(geom, thermals, cfgs, model=None, t_start: float = 0.0):
+    """The coupled mechanisms + structure system warmed up to `t_start` (s from orbital noon).
+
+    The warm-up orbits (``[loads] warmup_orbits``) run the mechanisms on a rigid structure (the
+    one-way mechanisms: fast) until a coupled pre-roll of five decay times of the least-damped
+    flexible mode (at most the warm-up), which starts with the structure in static equilibrium.
+
+    Parameters
+    ----------
+    geom, thermals, cfgs
+        As `simulate_mechanisms`.
+    model : jitterlab.modal.ModalModel, optional
+        None: the mechanisms on a rigid structure.
+    t_start : float [s]
+        Time of the returned state (≤ the end of the drive grid).
+
+    Returns
+    -------
+    arrays, state, layout
+        As `jitterlab.loads.coupled.build_coupled`, the state at `t_start`.
+    t_coupled : float [s]
+        Length of the coupled pre-roll before `t_start` (0 without a model).
+    (t, drives) : the drive grid and drives (`mechanism_drives`).
+    """
+    from jitterlab.loads.coupled import advance, build_coupled, wing_mechanisms
+
+    P = geom.period
+    cfg0 = next(iter(cfgs.values()))
+    dt = cfg0.friction_step
+    td, drives, prescribed = mechanism_drives(geom, thermals, cfgs)
+    mechs, paths = [], []
+    for cfg in cfgs.values():
+        m, p = wing_mechanisms(cfg)
+        mechs += m
+        paths += p
+    kw = dict(prescribed=prescribed, friction_model=cfg0.friction_model)
+    a0, s0, lay = build_coupled(mechs, paths, None, dt, td, drives, **kw)
+    nm = len(lay.mechanisms)
+
+    def steps(t_from, t_to):
+        return max(0, int(round((t_to - t_from) / dt)))
+
+    def scratch():
+        return np.zeros(len(lay.load_dofs)), np.zeros(nm), np.zeros(nm)
+
+    t_c = 0.0
+    if model is not None:
+        flex = ~np.asarray(model.rigid_mask())
+        decay = (np.asarray(model.damping_ratio) * np.asarray(model.omega))[flex]
+        t_c = min(cfg0.warmup_orbits * P, float(t_start - td[0]))
+        if decay.size and np.all(decay > 0):
+            t_c = min(t_c, 5.0 / float(decay.min()))
+    t_switch = t_start - steps(t_start - t_c, t_start) * dt if model is not None else t_start
+    advance(a0, s0, steps(float(td[0]), t_switch), np.zeros(0), *scratch())
+    if model is None:
+        return a0, s0, lay, 0.0, (td, drives)
+    a, s, lay = build_coupled(mechs, paths, model, dt, td, drives, **kw)
+    _copy_mechanisms(s0, s)
+    _static_start(a, s, model)
+    advance(a, s, steps(float(s.t[0]), t_start), np.zeros(len(a.omega)), *scratch())
+    return a, s, lay, t_c, (td, drives)
+
+
 def simulate_mechanisms(geom, thermals, cfgs, model=None) -> MechanismsResult:
     """Simulate the drums and spreader bars of every wing over one orbit (after warm-up), coupled
     with the flexible structure (`jitterlab.loads.coupled`).
@@ -584,7 +648,7 @@ def simulate_mechanisms(geom, thermals, cfgs, model=None) -> MechanismsResult:
     -------
     MechanismsResult
     """
-    from jitterlab.loads.coupled import advance, build_coupled, run_bins, wing_mechanisms
+    from jitterlab.loads.coupled import ENERGY_TERMS, run_bins
 
     P = geom.period
     cfg0 = next(iter(cfgs.values()))
@@ -593,41 +657,9 @@ def simulate_mechanisms(geom, thermals, cfgs, model=None) -> MechanismsResult:
     step_out = n_sub * dt
     n_bins = int(math.ceil(P / step_out - 1e-9))
     t_out = np.arange(n_bins) * step_out
-    td, drives, prescribed = mechanism_drives(geom, thermals, cfgs)
-    mechs, paths = [], []
-    for cfg in cfgs.values():
-        m, p = wing_mechanisms(cfg)
-        mechs += m
-        paths += p
-    kw = dict(prescribed=prescribed, friction_model=cfg0.friction_model)
-    t_bins = -(n_sub // 2) * dt
-    a0, s0, lay = build_coupled(mechs, paths, None, dt, td, drives, **kw)
+    a, s, lay, t_c, (td, drives) = prepare_coupled(geom, thermals, cfgs, model, t_start=-(n_sub // 2) * dt)
     nm = len(lay.mechanisms)
-
-    def steps(t_from, t_to):
-        return max(0, int(round((t_to - t_from) / dt)))
-
-    def scratch():
-        return np.zeros(len(lay.load_dofs)), np.zeros(nm), np.zeros(nm)
-
-    t_c = 0.0
-    if model is not None:
-        flex = ~np.asarray(model.rigid_mask())
-        decay = (np.asarray(model.damping_ratio) * np.asarray(model.omega))[flex]
-        t_c = cfg0.warmup_orbits * P
-        if decay.size and np.all(decay > 0):
-            t_c = min(t_c, 5.0 / float(decay.min()))
-    t_switch = t_bins - steps(-t_c, t_bins) * dt if model is not None else t_bins
-    advance(a0, s0, steps(float(td[0]), t_switch), np.zeros(0), *scratch())
-    if model is not None:
-        a, s, lay = build_coupled(mechs, paths, model, dt, td, drives, **kw)
-        _copy_mechanisms(s0, s)
-        _static_start(a, s, model)
-        advance(a, s, steps(float(s.t[0]), t_bins), np.zeros(len(a.omega)), *scratch())
-        cg = np.ascontiguousarray(np.asarray(model.phi_cg, dtype=float)[3:6])
-    else:
-        a, s = a0, s0
-        cg = np.zeros((3, 0))
+    cg = np.ascontiguousarray(np.asarray(model.phi_cg, dtype=float)[3:6]) if model is not None else np.zeros((3, 0))
     s.dissipated[:] = 0.0
     s.energy[:] = 0.0
     out_loads = np.zeros((n_bins, len(lay.load_dofs)))
@@ -663,8 +695,6 @@ def simulate_mechanisms(geom, thermals, cfgs, model=None) -> MechanismsResult:
         hist[name] = {"x": out_x[:, m], "drive": drive, "force": out_force[:, m]}
     dissipated = {name: float(s.dissipated[m]) for m, name in enumerate(lay.mechanisms)
                   if a.count[m] != 0}
-    from jitterlab.loads.coupled import ENERGY_TERMS
-
     allb = tuple(b for w in cfgs for b in thermals[w].booms)
     return MechanismsResult(time=t_out, load_dofs=names, loads=loads, slip_events=events, mechanism_histories=hist,
                             tip_deflection=defl, booms=allb, dissipated=dissipated,
