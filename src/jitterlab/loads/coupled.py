@@ -62,7 +62,13 @@ other njit code and from Python):
   A caller that changes ``s.q`` / ``s.qd`` itself must call ``refresh_mounts(a, s)`` next.
 - ``n_sub`` : int, steps of ``a.dt`` to take (e.g. one control period = n_sub·dt).
 - ``f_hold`` : (n,) external generalised force held over the n_sub steps (e.g. the control
-  torques Φ_actᵀ u), added to the mechanism reactions and the prescribed G(t).
+  torques Φ_actᵀ u), added to the mechanism reactions and the prescribed G(t). From
+  `coupled_from_scenario`, G(t) already holds the thermal equivalent tip forces (rigid-body
+  share zeroed): a closed loop stepping with `advance` must not also apply the loads stage's
+  ``force`` history, which is the same open-loop mechanism loads plus those tip forces.
+  The time ``s.t[0]`` runs on the drive grid (``a.td0`` … warm-up orbits before orbital noon,
+  then one orbit; past its end the drives hold their last value): a caller that flies several
+  orbits maps its time into that span itself.
 - ``acc_loads`` (n_dof,), ``acc_x`` (n_mech,), ``acc_force`` (n_mech,): accumulators, each
   step ADDS the mechanism loads on the named DOFs ``layout.load_dofs`` [N, N·m], each
   mechanism's coordinate relative to its mount x − R y, and its applied (path) force. Divide
