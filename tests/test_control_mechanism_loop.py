@@ -9,9 +9,9 @@ import pytest
 
 from jitterlab.config import load_scenario
 from jitterlab.control import ActuatorConfig, build_plant, design_controllers, discretize_plant
-from jitterlab.control.mechanism_loop import closed_loop_mechanisms, mechanism_step
+from jitterlab.control.mechanism_loop import closed_loop_mechanisms, loop_system, mechanism_step
 from jitterlab.control.simulate import nonlinear_response
-from jitterlab.loads.coupled import advance, build_coupled, coupled_from_scenario
+from jitterlab.loads.coupled import advance, build_coupled
 
 N_STEPS = 800          # 20 s of control periods
 FAR = ActuatorConfig(wheel_set="hst-skewed", torque_limit=1e6)
@@ -25,9 +25,9 @@ def hst():
     model = coupled_modal_model(sc)
     plant = build_plant(model)
     k = design_controllers(sc.control, plant.inertia)["phase3"]
-    n_sub, h = mechanism_step(k.dt, 2e-3)
-    built = coupled_from_scenario(sc, model, dt=h)
-    return sc, model, plant, k, n_sub, h, built
+    a, s, lay, n_sub, h, _ = loop_system(sc, model, k.dt)
+    assert n_sub * h == pytest.approx(k.dt, rel=1e-15) and h <= 2e-3
+    return sc, model, plant, k, n_sub, h, (a, s, lay)
 
 
 def _fresh(built):

@@ -25,6 +25,7 @@ Offers
 MechanismLoop           histories of one closed-loop run with the mechanisms in it
 fly_mechanisms          scenario + modal model + controller -> MechanismLoop over the orbit
 closed_loop_mechanisms  the compiled driver for an already built coupled system (tests, users)
+loop_system             the scenario's mechanisms + structure at a whole fraction of the control period
 mechanism_step          the mechanism sub-step for a control period dt_c and a largest step
 """
 
@@ -42,7 +43,7 @@ from jitterlab.control.simulate import WheelHistory, control_step, integrator_mo
 from jitterlab.errors import InputError
 from jitterlab.loads.coupled import advance
 
-__all__ = ["MechanismLoop", "fly_mechanisms", "closed_loop_mechanisms", "mechanism_step"]
+__all__ = ["MechanismLoop", "fly_mechanisms", "closed_loop_mechanisms", "mechanism_step", "loop_system"]
 
 _FRIC_EPS = 1e-3  # rad/s, as the nonlinear path
 
@@ -186,6 +187,42 @@ def closed_loop_mechanisms(arrays, state, layout, phi_rot, controller: DiscreteC
     return th, om, tau, wh, out_loads
 
 
+def loop_system(scenario, model, dt_control: float, upstream=None):
+    """The scenario's mechanisms + structure built at a whole fraction of the control period.
+
+    Returns
+    -------
+    arrays, state, layout
+        `jitterlab.loads.coupled.build_coupled` at the mechanism step (state at the start of
+        the drive grid: mechanisms relaxed, structure at rest).
+    n_sub, step : int, float [s]
+        `mechanism_step` of the control period and ``[loads] friction_step``.
+    (geom, thermals, cfgs) : the orbit geometry, per-wing boom thermal histories and loads problems.
+    """
+    from jitterlab.loads import _thermal
+    from jitterlab.loads.config import loads_problem
+    from jitterlab.loads.coupled import build_coupled, wing_mechanisms
+    from jitterlab.loads.mechanisms import mechanism_drives
+    from jitterlab.orbit import scenario_orbit_geometry
+    from jitterlab.spacecraft import wings
+
+    upstream = upstream or {}
+    geom = getattr(upstream.get("orbit"), "geometry", None) or scenario_orbit_geometry(scenario)
+    cfgs = {w: loads_problem(scenario, w) for w in wings(scenario.require("spacecraft"))}
+    thermals = _thermal(scenario, upstream, geom, cfgs)
+    cfg0 = next(iter(cfgs.values()))
+    n_sub, h = mechanism_step(dt_control, cfg0.friction_step)
+    td, drives, prescribed = mechanism_drives(geom, thermals, cfgs)
+    mechs, paths = [], []
+    for cfg in cfgs.values():
+        m, p = wing_mechanisms(cfg)
+        mechs += m
+        paths += p
+    a, s, lay = build_coupled(mechs, paths, model, h, td, drives, prescribed=prescribed,
+                              friction_model=cfg0.friction_model)
+    return a, s, lay, n_sub, h, (geom, thermals, cfgs)
+
+
 def fly_mechanisms(scenario, model, controller: DiscreteController, t_report, upstream=None,
                    actuators: ActuatorConfig | None = None, sensors: SensorConfig | None = None,
                    seed: int | None = None) -> MechanismLoop:
@@ -211,21 +248,13 @@ def fly_mechanisms(scenario, model, controller: DiscreteController, t_report, up
     MechanismLoop
     """
     from jitterlab.control.sensors import sensor_noise
-    from jitterlab.loads.coupled import coupled_from_scenario
-    from jitterlab.loads.config import loads_problem
-    from jitterlab.loads.mechanisms import _copy_mechanisms, _static_start
-    from jitterlab.spacecraft import wings
+    from jitterlab.loads.mechanisms import _copy_mechanisms, _static_start, prepare_coupled
 
     t_report = np.asarray(t_report, dtype=float)
     dt = controller.dt
-    cfg0 = loads_problem(scenario, next(iter(wings(scenario.require("spacecraft")))))
-    n_sub, h = mechanism_step(dt, cfg0.friction_step)
-    a0, s0, _ = coupled_from_scenario(scenario, None, upstream, dt=h)
-    a, s, lay = coupled_from_scenario(scenario, model, upstream, dt=h)
+    a, s, lay, n_sub, h, (geom, thermals, cfgs) = loop_system(scenario, model, dt, upstream)
+    cfg0 = next(iter(cfgs.values()))
     # coupled pre-roll: five decay times of the least-damped flexible mode, at most the warm-up
-    from jitterlab.orbit import scenario_orbit_geometry
-
-    geom = getattr((upstream or {}).get("orbit"), "geometry", None) or scenario_orbit_geometry(scenario)
     P = float(geom.period)
     flex = ~np.asarray(model.rigid_mask())
     decay = (np.asarray(model.damping_ratio) * np.asarray(model.omega))[flex]
@@ -237,12 +266,10 @@ def fly_mechanisms(scenario, model, controller: DiscreteController, t_report, up
     if t_start < a.td0 - 1e-9:
         raise InputError("mechanism loop: the reported grid starts before the mechanisms' drives")
     # mechanisms alone (rigid structure) up to the pre-roll, then coupled from static equilibrium
-    n_rigid = max(0, int(round((t_start - float(s0.t[0])) / h)))
-    z1, z2 = np.zeros(len(lay.load_dofs)), np.zeros(len(lay.mechanisms))
-    advance(a0, s0, n_rigid, np.zeros(0), z1, z2, z2.copy())
+    _, s0, _, _, _ = prepare_coupled(geom, thermals, cfgs, None, t_start=t_start)
     _copy_mechanisms(s0, s)
-    _static_start(a, s, model)
     s.t[0] = t_start
+    _static_start(a, s, model)
     n_steps = n_pre + t_report.size
     if sensors is not None:
         noise = sensor_noise(sensors, n_steps, dt, seed)
