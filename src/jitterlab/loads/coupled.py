@@ -67,7 +67,8 @@ other njit code and from Python):
   share zeroed): a closed loop stepping with `advance` must not also apply the loads stage's
   ``force`` history, which is the same open-loop mechanism loads plus those tip forces.
   The time ``s.t[0]`` runs on the drive grid (``a.td0`` … warm-up orbits before orbital noon,
-  then one orbit; past its end the drives hold their last value): a caller that flies several
+  then one orbit; past its end the drive positions hold their last value while their rates keep
+  the last segment's, so a caller stays within it): a caller that flies several
   orbits maps its time into that span itself.
 - ``acc_loads`` (n_dof,), ``acc_x`` (n_mech,), ``acc_force`` (n_mech,): accumulators, each
   step ADDS the mechanism loads on the named DOFs ``layout.load_dofs`` [N, N·m], each

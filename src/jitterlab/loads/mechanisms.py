@@ -510,12 +510,16 @@ def mechanism_drives(geom, thermals, cfgs, step: float = 0.5):
     return td, drives, (names, loads)
 
 
-def _static_start(a, s, model):
-    """Put the flexible modes in static equilibrium with the mechanisms stuck where they are
-    (their coordinates relative to their mounts kept) and the drives and prescribed loads at
-    the state's time."""
+def _static_start(a, s, model, free: bool = False):
+    """Put the flexible modes in static equilibrium with the drives and prescribed loads at the
+    state's time: with the mechanisms stuck where they are (their coordinates relative to their
+    mounts kept, as a warm-up left them), or, with `free`, with the mechanisms too in
+    equilibrium on their paths (no friction needed: a start without a warm-up)."""
     from jitterlab.loads.coupled import _drive, _path_stretch, refresh_mounts
 
+    if free:
+        _free_static_start(a, s, model)
+        return
     refresh_mounts(a, s)
     x_rel = s.x - a.LR @ s.y
     s.q[:] = 0.0
@@ -539,6 +543,44 @@ def _static_start(a, s, model):
     s.q[:] = q
     refresh_mounts(a, s)
     s.x[:] = x_rel + a.LR @ s.y
+    s.v[:] = 0.0
+    s.rd_prev[:] = 0.0
+    s.dp[:] = 0.0
+
+
+def _free_static_start(a, s, model):
+    """Static equilibrium of the flexible modes and the mechanisms together (rigid modes at 0):
+    K z = f with the paths' stiffness (½ Σ k e² less the FE's share) and the prescribed loads."""
+    from jitterlab.loads.coupled import _drive, refresh_mounts
+
+    n, nm = len(a.omega), len(a.mass)
+    C = np.asarray(a.C)
+    i, w = _drive(a, float(s.t[0]))
+    K = np.zeros((n + nm, n + nm))
+    K[:n, :n] = np.diag(np.asarray(a.omega) ** 2)
+    f = np.zeros(n + nm)
+    f[:n] = a.G[i] * (1 - w) + a.G[i + 1] * w
+    for p in range(len(a.pk)):
+        c = int(a.pu[p])
+        u = (a.U[i, c] * (1 - w) + a.U[i + 1, c] * w) if c >= 0 else 0.0
+        Sp = C.T @ a.LS[p]
+        row = np.zeros(n + nm)
+        row[:n] = Sp
+        for k in range(a.pm.shape[1]):
+            m = int(a.pm[p, k])
+            if m >= 0:
+                row[:n] += a.pg[p, k] * (C.T @ a.LR[m])
+                row[n + m] -= a.pg[p, k]
+        K[:n, :n] -= a.kfe[p] * np.outer(Sp, Sp)
+        K += a.pk[p] * np.outer(row, row)
+        f -= a.pk[p] * u * row
+    keep = np.concatenate([~np.asarray(model.rigid_mask()), np.ones(nm, dtype=bool)])
+    z = np.zeros(n + nm)
+    z[keep] = np.linalg.solve(K[np.ix_(keep, keep)], f[keep])
+    s.q[:] = z[:n]
+    s.qd[:] = 0.0
+    refresh_mounts(a, s)
+    s.x[:] = z[n:]
     s.v[:] = 0.0
     s.rd_prev[:] = 0.0
     s.dp[:] = 0.0
@@ -618,7 +660,9 @@ def prepare_coupled(geom, thermals, cfgs, model=None, t_start: float = 0.0):
         return a0, s0, lay, 0.0, (td, drives)
     a, s, lay = build_coupled(mechs, paths, model, dt, td, drives, **kw)
     _copy_mechanisms(s0, s)
-    _static_start(a, s, model)
+    # after a warm-up the mechanisms keep the offsets their friction left; without one, they
+    # start in equilibrium with the structure
+    _static_start(a, s, model, free=float(s.t[0]) <= float(td[0]) + 1e-9)
     advance(a, s, steps(float(s.t[0]), t_start), np.zeros(len(a.omega)), *scratch())
     return a, s, lay, t_c, (td, drives)
 
