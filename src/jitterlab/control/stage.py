@@ -15,11 +15,21 @@ its ``dataset`` named exactly like the load DOFs [N or N·m]. They are linearly 
 the control rate; DOFs the loads do not give are zero, load DOFs unknown to the plant are
 listed in ``summary["simulation"]["unmatched_load_dofs"]``.
 
+Which closed loop flies (``summary["simulation"]["closed_loop_path"]``, with
+``closed_loop_path_reason`` and ``peak_wheel_torque_fraction``): with ``[control]
+mechanisms_in_loop`` and a structure model of wings with mechanisms, ``"nonlinear+mechanisms"``
+(`jitterlab.control.mechanism_loop`: the drums and spreader bars integrated inside the loop, the
+thermal tip forces as the prescribed history); otherwise `simulate_closed_loop` with
+``nonlinear="auto"``: ``"linear"`` when the linear run's minimum-norm wheel torques stay within
+95 % of every wheel's limit and no nonlinear element is on (the two paths then agree to
+rounding), else ``"nonlinear"`` (``[control] nonlinear = true`` always takes it).
+
 Offers
 ------
 ControlResult   frozen result: ``summary`` (the ``jitterlab control --json`` document),
                 ``dataset``, plant, controllers, analyses
 run_stage       the chain entry point
+simulation_inputs   the closed loop's time grid and loads from the upstream stages
 control_summary analysis only (no simulation), for the CLI
 """
 
@@ -43,7 +53,7 @@ from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 from jitterlab.modal import ModalModel
 
-__all__ = ["ControlResult", "run_stage", "control_summary", "modal_model_for"]
+__all__ = ["ControlResult", "run_stage", "control_summary", "modal_model_for", "simulation_inputs"]
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
@@ -250,6 +260,92 @@ def _phases(t, orbit_stage, transition):
     return lab.astype(str)
 
 
+def simulation_inputs(cfg: ControlConfig, dt: float, plant, upstream: dict):
+    """The closed-loop simulation's time grid and loads from the upstream stages.
+
+    Returns
+    -------
+    t : ndarray (N,) [s]
+        At the control period `dt`: ``cfg.simulation_duration`` from the loads' start, else the
+        loads' span, else one orbit, else 600 s.
+    loads : ndarray (N, k) or None
+        The loads stage's history on the plant's load DOFs, linearly interpolated to `t`.
+    hist : tuple or None
+        ``(t, F, unmatched)`` as the loads stage gave it.
+    unmatched : list of str
+        Load DOFs of the loads stage the plant does not know.
+    """
+    hist = _loads_history(upstream.get("loads"), plant)
+    orbit = upstream.get("orbit")
+    if cfg.simulation_duration > 0:
+        t0, dur = (float(hist[0][0]) if hist is not None else 0.0), cfg.simulation_duration
+    elif hist is not None:
+        t0, dur = float(hist[0][0]), float(hist[0][-1] - hist[0][0])
+    elif getattr(orbit, "geometry", None) is not None:
+        t0, dur = 0.0, float(orbit.geometry.period)
+    else:
+        t0, dur = 0.0, 600.0
+    n = int(np.floor(dur / dt + 1e-9)) + 1
+    t = t0 + np.arange(n) * dt
+    loads = None
+    unmatched: list = []
+    if hist is not None:
+        th, F, unmatched = hist
+        loads = np.column_stack([np.interp(t, th, F[:, j], left=0.0, right=F[-1, j])
+                                 for j in range(F.shape[1])]) if F.shape[1] else None
+    return t, loads, hist, unmatched
+
+
+def _has_mechanisms(scenario) -> bool:
+    sc = getattr(scenario, "spacecraft", None)
+    if sc is None or getattr(scenario, "loads", None) is None:
+        return False
+    from jitterlab.spacecraft import wings
+
+    return bool(wings(sc))
+
+
+def _fly_mechanisms(scenario, model, plant, k, t, upstream, cfg: ControlConfig):
+    """The closed loop with the mechanisms in it, as the Dataset of `simulate_closed_loop`."""
+    from jitterlab.control.mechanism_loop import fly_mechanisms
+    from jitterlab.control.simulate import WheelHistory, history_dataset
+
+    r = fly_mechanisms(scenario, model, k, t, upstream, cfg.actuators, cfg.sensors)
+    m = r.report
+    w = r.wheels
+    wh = WheelHistory(w.names, w.spin_axes, w.torque_limits, w.speed[m], w.torque[m], w.scale[m])
+    attrs = {"controller": k.name, "dt_s": k.dt,
+             "path": f"nonlinear with the mechanisms (sub-stepped at {r.mechanism_step_s:.4g} s)",
+             "closed_loop_path": "nonlinear+mechanisms",
+             "closed_loop_path_reason": "the array mechanisms (drums, spreader bars) fly inside the loop: their "
+                                        "stick-slip is nonlinear, so the step-by-step path with the wheels' limits",
+             "peak_wheel_torque_fraction": wh.peak_torque_fraction,
+             "linear_peak_wheel_torque_fraction": float("nan"),
+             "saturated_fraction": wh.saturated_fraction,
+             "wheel_set": cfg.actuators.wheel_set, "n_wheels": int(w.spin_axes.shape[0]),
+             "initial_state": f"pre-roll of {float(t[0] - r.t[0]):.0f} s from static equilibrium"}
+    sim = history_dataset(np.asarray(t, float), r.theta[m], r.omega[m], r.tau[m], wh, plant.gyro_axes, attrs)
+    return sim, r
+
+
+def _nan_none(x):
+    return None if x is None or not np.isfinite(x) else float(x)
+
+
+def _anti_windup(k) -> str:
+    """What the nonlinear path does against integrator windup for controller `k`."""
+    from jitterlab.control.simulate import integrator_modes
+
+    Ac, _, Cc, integ = k.blocks()
+    if np.any(integ >= 0):
+        return "conditional integration of the per-axis PID integrators while the wheel command is scaled down"
+    if np.any(integrator_modes(Ac, Cc, integ)[3] > 0):
+        return ("conditional integration of the controller's integrating modes (eigenvalue 1) while the wheel "
+                "command is scaled down")
+    return ("none: the controller has no integrating mode; it runs unmodified through saturation, the body "
+            "torque keeping its direction")
+
+
 def run_stage(scenario, upstream: dict) -> ControlResult:
     """Chain stage: analyse every controller and simulate the active one (see module docstring)."""
     cfg: ControlConfig = scenario.require("control")
@@ -257,41 +353,43 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
     plant, dplant, ctrls, analyses, summary, ds = _analyse(cfg, model, source, _base_dir(scenario))
     if cfg.simulate:
         k = ctrls[cfg.active]
-        dt = k.dt
-        hist = _loads_history(upstream.get("loads"), plant)
+        t, loads, hist, unmatched = simulation_inputs(cfg, k.dt, plant, upstream)
         orbit = upstream.get("orbit")
-        if cfg.simulation_duration > 0:
-            t0, dur = (float(hist[0][0]) if hist is not None else 0.0), cfg.simulation_duration
-        elif hist is not None:
-            t0, dur = float(hist[0][0]), float(hist[0][-1] - hist[0][0])
-        elif getattr(orbit, "geometry", None) is not None:
-            t0, dur = 0.0, float(orbit.geometry.period)
+        n = t.size
+        mech = None
+        if cfg.mechanisms_in_loop and source == "structure" and _has_mechanisms(scenario):
+            sim, mech = _fly_mechanisms(scenario, model, plant, k, t, upstream, cfg)
         else:
-            t0, dur = 0.0, 600.0
-        n = int(np.floor(dur / dt + 1e-9)) + 1
-        t = t0 + np.arange(n) * dt
-        loads = None
-        unmatched: list = []
-        if hist is not None:
-            th, F, unmatched = hist
-            loads = np.column_stack([np.interp(t, th, F[:, j], left=0.0, right=F[-1, j])
-                                     for j in range(F.shape[1])]) if F.shape[1] else None
-        sim = simulate_closed_loop(dplant, k, t, loads=loads, sensors=cfg.sensors, actuators=cfg.actuators,
-                                   nonlinear=cfg.nonlinear, initial=cfg.initial_state)
+            sim = simulate_closed_loop(dplant, k, t, loads=loads, sensors=cfg.sensors, actuators=cfg.actuators,
+                                       nonlinear=True if cfg.nonlinear else "auto", initial=cfg.initial_state)
+        nl = sim.attrs["closed_loop_path"] != "linear"
         ph = _phases(t, orbit, cfg.transition_duration)
         if ph is not None:
             sim["phase"] = ("time", ph, {"long_name": "orbital phase (transition, day, night)"})
         att = {a: sim[f"attitude_{a}"].values for a in AXES}
         # limit cycles exist only in the nonlinear loop (a stable linear loop only shows the
         # forced response); under steady forcing a sustained forced oscillation also counts
-        lcs = {a: detect_limit_cycle(t, att[a]) for a in AXES} if cfg.nonlinear else None
+        lcs = {a: detect_limit_cycle(t, att[a]) for a in AXES} if nl else None
         summary["simulation"] = {
             "controller": cfg.active,
             "path": sim.attrs["path"],
-            "initial_state": cfg.initial_state,
+            "closed_loop_path": sim.attrs["closed_loop_path"],
+            "closed_loop_path_reason": sim.attrs["closed_loop_path_reason"],
+            "peak_wheel_torque_fraction": sim.attrs["peak_wheel_torque_fraction"],
+            "linear_peak_wheel_torque_fraction": _nan_none(sim.attrs["linear_peak_wheel_torque_fraction"]),
+            "saturated_fraction": sim.attrs["saturated_fraction"],
+            "wheel_set": sim.attrs["wheel_set"],
+            "n_wheels": sim.attrs["n_wheels"],
+            "anti_windup": _anti_windup(k) if nl else None,
+            "peak_wheel_speed_rad_s": float(np.abs(sim["wheel_speed"].values).max()) if nl else None,
+            "initial_state": sim.attrs["initial_state"],
             "duration_s": float(t[-1] - t[0]),
             "steps": int(n),
-            "loads": "loads stage" if hist is not None else "none (sensor noise only)",
+            "loads": ("array mechanisms in the loop + thermal tip forces" if mech is not None else
+                      "loads stage" if hist is not None else "none (sensor noise only)"),
+            "mechanisms": None if mech is None else {
+                "step_s": mech.mechanism_step_s, "sub_steps": mech.n_sub,
+                "pre_roll_s": float(t[0] - mech.t[0]), "slip_events": mech.slip_events},
             "unmatched_load_dofs": unmatched,
             "peak_attitude_arcsec": {a: float(np.max(np.abs(att[a] - att[a].mean())) / ARCSEC) for a in AXES},
             "rms_attitude_arcsec": {a: float(np.std(att[a]) / ARCSEC) for a in AXES},

@@ -1,31 +1,31 @@
 """Array mechanisms over an orbit: thermal growth of booms and blankets -> drum and spreader-bar
-stick-slip -> force and torque histories on the array's named load points.
+stick-slip, integrated together with the flexible structure -> loads on the array's named load
+points and the open-loop c.g. rates.
 
-Kinematics (paper, "Description of Original Solar-Array Mechanisms"; one wing):
+Kinematics (paper, "Description of Original Solar-Array Mechanisms"; one wing): the blankets
+roll off one drum on dry-lubricated ball bearings; each blanket's spreader bar hangs on rails at
+its two boom tips through the compensator's tension springs. The drum (one DOF) and the two
+ends of each spreader bar on their rails (two DOFs) are mechanisms with their own inertia and
+dry friction, joined by the blanket (the FE model's strips, E·t·(W/n)/L each) and the rail
+springs, and mounted on the structure: `jitterlab.loads.coupled.wing_mechanisms` has the
+equations, `jitterlab.loads.coupled` integrates them with the modal structure in one compiled
+loop (the structure sees the mechanism forces at every step and the mechanisms see its motion).
+The drives are thermal: the booms' length changes (axial strain less the chord shortening of
+their curvature, the bow of a bowed boom included) and the blanket's expansion
+(`mechanism_drives`). With the 1993 drum brake the drum is locked to its spar; the 1993
+bedsprings are springs without friction.
 
-- The two blankets of a wing roll off one drum (fwd and aft). A drum rotation θ pays out r θ of
-  each. The blanket load path (blanket in series with the compensator springs, stiffness k_b)
-  carries the tension change ΔT_b = k_b (u_b − r θ), u_b = (growth of blanket b's booms) −
-  (growth of blanket b). The drum therefore sees J θ̈ = r Σ_b ΔT_b − friction, a 1-DOF
-  stick-slip oscillator of stiffness 2 r² k_b driven by θ_d = Σ_b u_b / (2 r)
-  (`jitterlab.loads.friction`). With the 1993 drum brake θ ≡ 0: no slips, and ΔT_b follows u_b
-  through the (soft) bedsprings.
-- The spreader bar of blanket b rides on compensator rails at its two boom tips. A length
-  difference between those two booms (thermal strain, and the chord change of a bowed boom whose
-  curvature changes with the gradient) is the drive x_d = (ΔL_inboard − ΔL_outboard)/2 of a
-  slider (mass, tension spring, rail friction). Its spring force pushes the two tips in opposite
-  directions along the booms (an in-plane couple). The 1993 bedsprings have no sliding parts.
-- Thermal bending of each boom (`jitterlab.loads.thermoelastic`) gives the quasi-static
-  consistent loads of its curvature, end moments ±EI κ at its tip and root
-  (`thermal_load_columns`), and a tension change ΔT_b gives ΔT_b·e/L out of plane at the
-  tips (e the offset of boom and blanket base, paper Fig. 2).
+The thermal bending of each boom (`jitterlab.loads.thermoelastic`) is a prescribed load: the
+quasi-static consistent loads of its curvature, end moments ±EI κ at its tip and root
+(`thermal_loads`, from `thermal_load_columns`; reacted on the drum/spar, so self-equilibrated).
+The paper's equivalent tip force 3 EI δ / L³ is kept only for its quarter-sine comparison case
+(`jitterlab.loads.transition.quarter_sine_loads`).
 
-The drum and the compensators are simulated separately (their coupling through the blanket is
-neglected: the drum is ≈100 times softer in its path than a rail slider is stiff).
-
-Loads are named like the structure stage's points, ``"+V2/fwd/boom-inboard-tip:V3"`` (force
-along V3 [N]) and ``"+V2/drum:rot_V2"`` (moment about V2 [N·m]). All of them are internal to the
-vehicle: the consumer applies them with their reactions (see `jitterlab.loads.transition`).
+Loads are named like the structure stage's points, ``"+V2/fwd/spreader-bar-inboard:V1"`` (force
+along V1 [N]) and ``"+V2/drum:rot_V2"`` (moment about V2 [N·m]). All of them are internal to the
+vehicle: the mechanism loads carry their reactions (blanket tension at the spreader-bar ends and
+the drum; rail friction at the bar ends; bearing torque on the spar; the booms' end moments at
+tip and root).
 
 Offers
 ------
@@ -33,8 +33,11 @@ BoomThermal                 per-boom curvature and axial strain histories over a
 boom_thermal_from_nodes     node temperatures (thermal stage layout) -> BoomThermal
 paper_boom_thermal          the paper's quarter-sine gradient on a closed tube (no thermal stage)
 lumped_temperature          one-node radiative temperature history under the orbit's sunlight
-MechanismsResult            slip events, histories and loads of all mechanisms over one orbit
-simulate_mechanisms         the orbit simulation for both wings
+thermal_loads               the booms' thermal end moments (consistent loads) at given times
+mechanism_drives            the mechanisms' thermal drives and the thermal end moments on a uniform grid
+prepare_coupled             the coupled system warmed up to a given time (for a closed loop)
+MechanismsResult            slip events, histories, loads and c.g. rates of all mechanisms over one orbit
+simulate_mechanisms         the orbit simulation for every wing, coupled with a ModalModel (or rigid)
 """
 
 from __future__ import annotations
@@ -47,7 +50,7 @@ import numpy as np
 from jitterlab.constants import STEFAN_BOLTZMANN
 from jitterlab.errors import InputError
 from jitterlab.loads.config import BOOMS, LoadsConfig, boom_names
-from jitterlab.loads.friction import FrictionParams, simulate_stick_slip
+
 from jitterlab.loads.thermoelastic import (
     cosine_section,
     thermal_bending,
@@ -334,19 +337,32 @@ class MechanismsResult:
     load_dofs : tuple of str (k,)
         Names of the loaded DOFs (structure-stage point names + ``:V1`` .. ``:rot_V3``).
     loads : ndarray (nt, k) [N or N·m]
-        Total internal loads: the booms' thermal end moments (consistent curvature loads) +
-        tension changes + compensator couples + drum friction torque.
+        Total internal loads: the mechanisms' loads on the structure in the coupled run (0.1-s
+        means) + the booms' thermal end moments.
     slip_events : list of dict
-        ``{"mechanism", "t_s", "duration_s", "size", "size_unit", "load_step"}`` sorted by time.
+        ``{"mechanism", "t_s", "duration_s", "size", "size_unit", "load_step"}`` sorted by time
+        (mechanisms ``W/drum`` and ``W/B/compensator-inboard|outboard``, the spreader-bar ends).
     mechanism_histories : dict
-        name -> dict of arrays (``x``: drum angle [rad] or slider position [m], ``drive``,
-        ``force``) on `time`.
+        name -> dict of arrays on `time` (0.1-s means): ``x`` its coordinate relative to its
+        mount (drum angle on the spar [rad], bar end on its rail [m]), ``drive`` (the drum's
+        payout that keeps the tension [rad]; a rail's thermal motion [m]), ``force`` (the
+        path force on it [N·m or N]).
     tip_deflection : ndarray (8, nt, 2) [m]
         Quasi-static thermal tip deflection of each boom (s, p axes).
     booms : tuple of str
     dissipated : dict
         Energy dissipated by friction per mechanism over the orbit [J].
     thermal_source : str
+    orbit_rate : ndarray (nt, 3) or None [rad/s]
+        Open-loop c.g. rates about V1..V3 of the coupled run (0.1-s means); None without a
+        structural model.
+    energy : dict
+        `jitterlab.loads.coupled.ENERGY_TERMS` over the reported orbit [J].
+    missing_dofs : tuple of str
+        Mechanism load DOFs the structural model lacks (taken as not moving).
+    coupled_from_s : float or None
+        Start of the coupled integration (s from orbital noon; before it, the warm-up on a
+        rigid structure).
     """
 
     time: np.ndarray
@@ -358,6 +374,10 @@ class MechanismsResult:
     booms: tuple
     dissipated: dict
     thermal_source: str
+    orbit_rate: np.ndarray | None = None
+    energy: dict = dataclasses.field(default_factory=dict)
+    missing_dofs: tuple = ()
+    coupled_from_s: float | None = None
 
     @property
     def max_tip_deflection(self) -> float:
@@ -396,17 +416,260 @@ class _LoadBook:
         return names, (np.column_stack([self.cols[n] for n in names]) if names else np.zeros((self.nt, 0)))
 
 
-def _events(res, name, unit, t_lo, t_hi, P):
+def thermal_loads(thermals, cfgs, t):
+    """Quasi-static consistent loads of every boom's thermal curvature (end moments ±EI κ at its
+    tip and root, body frame, the FE beam's EI; `thermal_load_columns`) at times `t`: the loads
+    the thermal bending puts on the structure.
+
+    Parameters
+    ----------
+    thermals : Mapping[str, BoomThermal]
+    cfgs : Mapping[str, LoadsConfig]
+    t : array_like (nt,) [s]
+
+    Returns
+    -------
+    names : tuple of str
+        ``W/B/boom-*-tip:rot_V*`` and ``W/B/boom-*-root:rot_V*``.
+    loads : ndarray (nt, k) [N·m]
+    tip_deflection : ndarray (n_booms, nt, 2) [m]
+        The booms' quasi-static thermal tip deflection (s, p axes).
+    """
+    t = np.asarray(t, dtype=float)
+    book = _LoadBook(len(t))
+    defls = []
+    for w, cfg in cfgs.items():
+        thermal = thermals[w]
+        defls.append(tip_deflection(thermal.at(t)[0], cfg.boom_length))   # (nb, nt, 2)
+        th_names, th_loads = thermal_load_columns(thermal, cfg, t)
+        for name, col in zip(th_names, th_loads.T):
+            book.add_dof(name, col)
+    names, loads = book.finish()
+    return names, loads, np.concatenate(defls)
+
+
+def mechanism_drives(geom, thermals, cfgs, step: float = 0.5):
+    """The mechanisms' thermal drives and the prescribed thermal end moments on a uniform grid
+    from the start of the warm-up orbits to the end of the reported orbit.
+
+    Per wing W and blanket B: ``W/B/boom-inboard``, ``W/B/boom-outboard`` = the booms' length
+    changes ΔL (axial thermal strain less the chord shortening of the (bow + thermal)
+    curvature) and ``W/B/blanket`` = −ΔL_blanket (the blanket's thermal shortening) [m], each
+    relative to its mean over the reported orbit (the FE model is the mean state).
+
+    Parameters
+    ----------
+    geom : jitterlab.orbit.OrbitGeometry
+    thermals, cfgs : Mapping[str, BoomThermal], Mapping[str, LoadsConfig]
+    step : float [s]
+        Grid step (0.5 s is far finer than the thermal time constants, tens of s).
+
+    Returns
+    -------
+    t : ndarray (nd,) [s]
+    drives : dict
+        Name -> (nd,) [m].
+    prescribed : (names, loads (nd, k))
+        `thermal_loads` on the grid.
+    """
+    P = geom.period
+    cfg0 = next(iter(cfgs.values()))
+    t0 = -cfg0.warmup_orbits * P
+    td = t0 + np.arange(int(math.ceil((P - t0) / step)) + 2) * step
+    orbit = (td >= 0.0) & (td < P)
+    tb = np.arange(0.0, P, 1.0)
+    drives = {}
+    for w, cfg in cfgs.items():
+        thermal = thermals[w]
+        L = cfg.boom_length
+        kap, eps = thermal.at(td)
+        # blanket temperature (lumped plate facing the Sun); the blanket spans the boom
+        Tbl = lumped_temperature(tb, geom.visible_fraction(tb), cfg.blanket_absorptance * geom.solar_constant,
+                                 cfg.blanket_emittance, cfg.blanket_heat_capacity, period=P)
+        Tbl_d = np.interp(np.mod(td, P), np.concatenate([tb, [P]]), np.concatenate([Tbl, Tbl[:1]]))
+        dL_blanket = cfg.blanket_expansion * L * (Tbl_d - Tbl.mean())
+        idx = {b: i for i, b in enumerate(thermal.booms)}
+        bow = 2.0 * cfg.bow_tip_deflection / L**2
+        dL = {}
+        for b in thermal.booms:
+            k_tot = kap[idx[b], :, 0] + (bow if b == cfg.bowed_boom else 0.0)
+            short = chord_shortening(np.hypot(k_tot, kap[idx[b], :, 1]), L)
+            dL[b] = eps[idx[b]] * L - (short - short.mean())
+        for bl in cfg.blankets:
+            for bm in BOOMS:
+                x = dL[f"{w}/{bl}/{bm}"]
+                drives[f"{w}/{bl}/boom-{bm}"] = x - x[orbit].mean()
+            drives[f"{w}/{bl}/blanket"] = -(dL_blanket - dL_blanket[orbit].mean())
+    names, loads, _ = thermal_loads(thermals, cfgs, td)
+    return td, drives, (names, loads)
+
+
+def _static_start(a, s, model, free: bool = False):
+    """Put the flexible modes in static equilibrium with the drives and prescribed loads at the
+    state's time: with the mechanisms stuck where they are (their coordinates relative to their
+    mounts kept, as a warm-up left them), or, with `free`, with the mechanisms too in
+    equilibrium on their paths (no friction needed: a start without a warm-up)."""
+    from jitterlab.loads.coupled import _drive, _path_stretch, refresh_mounts
+
+    if free:
+        _free_static_start(a, s, model)
+        return
+    refresh_mounts(a, s)
+    x_rel = s.x - a.LR @ s.y
+    s.q[:] = 0.0
+    s.qd[:] = 0.0
+    refresh_mounts(a, s)
+    s.x[:] = x_rel
+    i, w = _drive(a, float(s.t[0]))
+    C = np.asarray(a.C)
+    K = np.diag(np.asarray(a.omega) ** 2)
+    f = a.G[i] * (1 - w) + a.G[i + 1] * w
+    zero = np.zeros(C.shape[0])
+    for p in range(len(a.pk)):
+        e0, _ = _path_stretch(a, s, p, zero)      # stretch with the structure undeformed
+        Sp = C.T @ a.LS[p]
+        f = f - a.pk[p] * e0 * Sp
+        K = K + (a.pk[p] - a.kfe[p]) * np.outer(Sp, Sp)
+    flex = ~np.asarray(model.rigid_mask())
+    q = np.zeros(len(a.omega))
+    if np.any(flex):
+        q[flex] = np.linalg.solve(K[np.ix_(flex, flex)], f[flex])
+    s.q[:] = q
+    refresh_mounts(a, s)
+    s.x[:] = x_rel + a.LR @ s.y
+    s.v[:] = 0.0
+    s.rd_prev[:] = 0.0
+    s.dp[:] = 0.0
+
+
+def _free_static_start(a, s, model):
+    """Static equilibrium of the flexible modes and the mechanisms together (rigid modes at 0):
+    K z = f with the paths' stiffness (½ Σ k e² less the FE's share) and the prescribed loads."""
+    from jitterlab.loads.coupled import _drive, refresh_mounts
+
+    n, nm = len(a.omega), len(a.mass)
+    C = np.asarray(a.C)
+    i, w = _drive(a, float(s.t[0]))
+    K = np.zeros((n + nm, n + nm))
+    K[:n, :n] = np.diag(np.asarray(a.omega) ** 2)
+    f = np.zeros(n + nm)
+    f[:n] = a.G[i] * (1 - w) + a.G[i + 1] * w
+    for p in range(len(a.pk)):
+        c = int(a.pu[p])
+        u = (a.U[i, c] * (1 - w) + a.U[i + 1, c] * w) if c >= 0 else 0.0
+        Sp = C.T @ a.LS[p]
+        row = np.zeros(n + nm)
+        row[:n] = Sp
+        for k in range(a.pm.shape[1]):
+            m = int(a.pm[p, k])
+            if m >= 0:
+                row[:n] += a.pg[p, k] * (C.T @ a.LR[m])
+                row[n + m] -= a.pg[p, k]
+        K[:n, :n] -= a.kfe[p] * np.outer(Sp, Sp)
+        K += a.pk[p] * np.outer(row, row)
+        f -= a.pk[p] * u * row
+    keep = np.concatenate([~np.asarray(model.rigid_mask()), np.ones(nm, dtype=bool)])
+    z = np.zeros(n + nm)
+    z[keep] = np.linalg.solve(K[np.ix_(keep, keep)], f[keep])
+    s.q[:] = z[:n]
+    s.qd[:] = 0.0
+    refresh_mounts(a, s)
+    s.x[:] = z[n:]
+    s.v[:] = 0.0
+    s.rd_prev[:] = 0.0
+    s.dp[:] = 0.0
+
+
+def _events(state, layout, t_lo, t_hi):
     out = []
-    for row in res.events:
-        if t_lo <= row[0] < t_hi:
-            out.append({"mechanism": name, "t_s": float(row[0] - t_lo), "duration_s": float(row[1] - row[0]),
-                        "size": float(row[2]), "size_unit": unit, "load_step": float(row[4])})
+    for m, (name, rows) in enumerate(layout.slip_events(state).items()):
+        for row in rows:
+            if t_lo <= row[0] < t_hi:
+                out.append({"mechanism": name, "t_s": float(row[0] - t_lo), "duration_s": float(row[1] - row[0]),
+                            "size": float(row[2]), "size_unit": layout.units[m], "load_step": float(row[4])})
     return out
 
 
-def simulate_mechanisms(geom, thermals, cfgs) -> MechanismsResult:
-    """Simulate drum and spreader-bar stick-slip of every wing over one orbit (after warm-up).
+def _copy_mechanisms(src, dst):
+    for f in ("x", "v", "z", "stick", "slipping", "slip", "dissipated", "dp"):
+        getattr(dst, f)[...] = getattr(src, f)
+    dst.t[0] = src.t[0]
+
+
+def prepare_coupled(geom, thermals, cfgs, model=None, t_start: float = 0.0):
+    """The coupled mechanisms + structure system warmed up to `t_start` (s from orbital noon).
+
+    The warm-up orbits (``[loads] warmup_orbits``) run the mechanisms on a rigid structure (the
+    one-way mechanisms: fast) until a coupled pre-roll of five decay times of the least-damped
+    flexible mode (at most the warm-up), which starts with the structure in static equilibrium.
+
+    Parameters
+    ----------
+    geom, thermals, cfgs
+        As `simulate_mechanisms`.
+    model : jitterlab.modal.ModalModel, optional
+        None: the mechanisms on a rigid structure.
+    t_start : float [s]
+        Time of the returned state (≤ the end of the drive grid).
+
+    Returns
+    -------
+    arrays, state, layout
+        As `jitterlab.loads.coupled.build_coupled`, the state at `t_start`.
+    t_coupled : float [s]
+        Length of the coupled pre-roll before `t_start` (0 without a model).
+    (t, drives) : the drive grid and drives (`mechanism_drives`).
+    """
+    from jitterlab.loads.coupled import advance, build_coupled, wing_mechanisms
+
+    P = geom.period
+    cfg0 = next(iter(cfgs.values()))
+    dt = cfg0.friction_step
+    td, drives, prescribed = mechanism_drives(geom, thermals, cfgs)
+    mechs, paths = [], []
+    for cfg in cfgs.values():
+        m, p = wing_mechanisms(cfg)
+        mechs += m
+        paths += p
+    kw = dict(prescribed=prescribed, friction_model=cfg0.friction_model)
+    a0, s0, lay = build_coupled(mechs, paths, None, dt, td, drives, **kw)
+    nm = len(lay.mechanisms)
+
+    def steps(t_from, t_to):
+        return max(0, int(round((t_to - t_from) / dt)))
+
+    def scratch():
+        return np.zeros(len(lay.load_dofs)), np.zeros(nm), np.zeros(nm)
+
+    t_c = 0.0
+    if model is not None:
+        flex = ~np.asarray(model.rigid_mask())
+        decay = (np.asarray(model.damping_ratio) * np.asarray(model.omega))[flex]
+        t_c = min(cfg0.warmup_orbits * P, float(t_start - td[0]))
+        if decay.size and np.all(decay > 0):
+            t_c = min(t_c, 5.0 / float(decay.min()))
+    t_switch = t_start - steps(t_start - t_c, t_start) * dt if model is not None else t_start
+    advance(a0, s0, steps(float(td[0]), t_switch), np.zeros(0), *scratch())
+    if model is None:
+        return a0, s0, lay, 0.0, (td, drives)
+    a, s, lay = build_coupled(mechs, paths, model, dt, td, drives, **kw)
+    _copy_mechanisms(s0, s)
+    # after a warm-up the mechanisms keep the offsets their friction left; without one, they
+    # start in equilibrium with the structure
+    _static_start(a, s, model, free=float(s.t[0]) <= float(td[0]) + 1e-9)
+    advance(a, s, steps(float(s.t[0]), t_start), np.zeros(len(a.omega)), *scratch())
+    return a, s, lay, t_c, (td, drives)
+
+
+def simulate_mechanisms(geom, thermals, cfgs, model=None) -> MechanismsResult:
+    """Simulate the drums and spreader bars of every wing over one orbit (after warm-up), coupled
+    with the flexible structure (`jitterlab.loads.coupled`).
+
+    The warm-up runs the mechanisms on a rigid structure (the one-way mechanisms: fast) until a
+    coupled pre-roll of five decay times of the least-damped flexible mode (at most the warm-up);
+    the structure starts that pre-roll in static equilibrium. The reported orbit is coupled
+    throughout, at the ``[loads] friction_step``; the histories are means over each
+    ``output_step`` centred on its time.
 
     Parameters
     ----------
@@ -416,115 +679,64 @@ def simulate_mechanisms(geom, thermals, cfgs) -> MechanismsResult:
         Per wing: its booms' curvature and axial strain over the orbit.
     cfgs : Mapping[str, LoadsConfig]
         Per wing: its loads problem (`jitterlab.loads.config.loads_problem`).
+    model : jitterlab.modal.ModalModel, optional
+        The coupled structure; None: a rigid structure (no orbit response).
 
     Returns
     -------
     MechanismsResult
     """
+    from jitterlab.loads.coupled import ENERGY_TERMS, run_bins
+
     P = geom.period
     cfg0 = next(iter(cfgs.values()))
-    nw = cfg0.warmup_orbits
-    t0 = -nw * P
-    # drive grid: 0.5 s is far finer than the thermal time constants (tens of s)
-    td = np.arange(t0, P + 0.25, 0.5)
-    tb = np.arange(0.0, P, 1.0)
-    t_out = np.arange(0.0, P, cfg0.output_step)
-    book = _LoadBook(len(t_out))
-    events: list = []
-    hist: dict = {}
-    dissipated: dict = {}
-    defls = []
-    for w, cfg in cfgs.items():
-        thermal = thermals[w]
-        L = cfg.boom_length
-        offset = cfg.tension_offset
-        kap, eps = thermal.at(td)
-        # blanket temperature (lumped plate facing the Sun)
-        Tbl = lumped_temperature(tb, geom.visible_fraction(tb), cfg.blanket_absorptance * geom.solar_constant,
-                                 cfg.blanket_emittance, cfg.blanket_heat_capacity, period=P)
-        Tbl_d = np.interp(np.mod(td, P), np.concatenate([tb, [P]]), np.concatenate([Tbl, Tbl[:1]]))
-        dL_blanket = cfg.blanket_expansion * cfg.boom_length * (Tbl_d - Tbl.mean())  # the blanket spans the boom
-        idx = {b: i for i, b in enumerate(thermal.booms)}
-        bow = 2.0 * cfg.bow_tip_deflection / L**2
-        # boom length change: axial strain minus the chord shortening of its (bow + thermal) curvature
-        dL = {}
-        for b in thermal.booms:
-            k_tot = kap[idx[b], :, 0] + (bow if b == cfg.bowed_boom else 0.0)
-            short = chord_shortening(np.hypot(k_tot, kap[idx[b], :, 1]), L)
-            dL[b] = eps[idx[b]] * L - (short - short.mean())
-        comp = cfg.compensator
-        drum = cfg.drum
-
-        def run(name, drive, mass, k, fr: FrictionParams, zeta, cfg=cfg):
-            res = simulate_stick_slip(td, drive, mass=mass, stiffness=k, friction=fr,
-                                      damping=2 * zeta * math.sqrt(k * mass), model=cfg.friction_model,
-                                      dt=cfg.friction_step, t_start=t0, t_end=P, output_step=cfg.output_step,
-                                      x0=float(drive[0]))
-            keep = res.time >= -1e-9
-            x = np.interp(t_out, res.time[keep], res.x[keep])
-            force = np.interp(t_out, res.time[keep], res.spring[keep])
-            fric = np.interp(t_out, res.time[keep], res.friction[keep])
-            dissipated[name] = float(res.dissipated)
-            return res, x, force, fric
-
-        # thermal bending of the booms (quasi-static): the consistent loads of their curvature
-        th_names, th_loads = thermal_load_columns(thermal, cfg, t_out)
-        for name, col in zip(th_names, th_loads.T):
-            book.add_dof(name, col)
-        defls.append(tip_deflection(thermal.at(t_out)[0], L))   # (nb, nt, 2)
-        ell, width, n = wing_frame(cfg)
-        u = {}
-        for bl in cfg.blankets:
-            u[bl] = 0.5 * (dL[f"{w}/{bl}/inboard"] + dL[f"{w}/{bl}/outboard"]) - dL_blanket
-        nb = len(cfg.blankets)
-        # ---- drum
-        r = drum.radius
-        k_path = comp.bedspring_stiffness if comp.kind == "bedsprings" else drum.blanket_stiffness
-        theta_d = sum(u[bl] for bl in cfg.blankets) / (nb * r)
-        if drum.brake:
-            tension = {bl: k_path * np.interp(t_out, td, u[bl]) for bl in cfg.blankets}
-            hist[f"{w}/drum"] = {"x": np.zeros_like(t_out), "drive": np.interp(t_out, td, theta_d),
-                                 "force": np.zeros_like(t_out)}
-        else:
-            fr = FrictionParams(static=drum.static_torque, kinetic=drum.kinetic_torque,
-                                stribeck_velocity=drum.stribeck_velocity, stribeck_exponent=1.0)
-            res, theta, torque, fric = run(f"{w}/drum", theta_d, drum.inertia, nb * r * r * k_path, fr,
-                                           drum.damping_ratio)
-            events += _events(res, f"{w}/drum", "rad", 0.0, P, P)
-            tension = {bl: k_path * (np.interp(t_out, td, u[bl]) - r * theta) for bl in cfg.blankets}
-            hist[f"{w}/drum"] = {"x": theta, "drive": np.interp(t_out, td, theta_d), "force": torque}
-            # the bearing friction reacts on the spar, about the drum axis (the wing's drive axis,
-            # outward), so two opposite wings' drums turn in mirror image
-            book.add_moment(f"{w}/drum", width, -fric)
-        for bl in cfg.blankets:
-            a = blanket_direction(cfg, bl)
-            dT = tension[bl] - tension[bl].mean()
-            # tension change: pulls both tips toward the drum and the drum toward the blanket
-            sgn_n = 1.0 if boom_case(f"{w}/{bl}/inboard", cfg) == "seams_toward" else -1.0
-            for bm in BOOMS:
-                pt = f"{w}/{bl}/boom-{bm}-tip"
-                book.add(pt, -a, 0.5 * dT)
-                # offset of boom and blanket base: one blanket pulled toward the Sun, one away (paper)
-                book.add(pt, sgn_n * n, 0.5 * dT * offset / L)
-            # (the pull on the drum is reacted by the stiff spar; the structure has no drum force DOF)
-            # ---- compensator
-            x_d = 0.5 * (dL[f"{w}/{bl}/inboard"] - dL[f"{w}/{bl}/outboard"])
-            name = f"{w}/{bl}/compensator"
-            if comp.kind == "bedsprings":
-                force = comp.bedspring_stiffness * np.interp(t_out, td, x_d - x_d.mean())
-                hist[name] = {"x": np.zeros_like(t_out), "drive": np.interp(t_out, td, x_d), "force": force}
-            else:
-                fr = FrictionParams(static=comp.static_force, kinetic=comp.kinetic_force,
-                                    stribeck_velocity=comp.stribeck_velocity, stribeck_exponent=1.0)
-                res, x, force, _ = run(name, x_d, comp.slider_mass, comp.spring_stiffness, fr, comp.damping_ratio)
-                events += _events(res, name, "m", 0.0, P, P)
-                force = force - force.mean()
-                hist[name] = {"x": x, "drive": np.interp(t_out, td, x_d), "force": force}
-            book.add(f"{w}/{bl}/boom-inboard-tip", a, force)
-            book.add(f"{w}/{bl}/boom-outboard-tip", -a, force)
+    dt = cfg0.friction_step
+    n_sub = max(1, int(round(cfg0.output_step / dt)))
+    step_out = n_sub * dt
+    n_bins = int(math.ceil(P / step_out - 1e-9))
+    t_out = np.arange(n_bins) * step_out
+    a, s, lay, t_c, (td, drives) = prepare_coupled(geom, thermals, cfgs, model, t_start=-(n_sub // 2) * dt)
+    nm = len(lay.mechanisms)
+    cg = np.ascontiguousarray(np.asarray(model.phi_cg, dtype=float)[3:6]) if model is not None else np.zeros((3, 0))
+    s.dissipated[:] = 0.0
+    s.energy[:] = 0.0
+    out_loads = np.zeros((n_bins, len(lay.load_dofs)))
+    out_x = np.zeros((n_bins, nm))
+    out_force = np.zeros((n_bins, nm))
+    out_rate = np.zeros((n_bins, 3))
+    run_bins(a, s, n_bins, n_sub, cg, out_loads, out_x, out_force, out_rate)
+    book = _LoadBook(n_bins)
+    mech_loads = out_loads
+    for j, name in enumerate(lay.load_dofs):
+        if np.any(mech_loads[:, j] != 0.0):
+            book.add_dof(name, mech_loads[:, j])
+    th_names, th_loads, defl = thermal_loads(thermals, cfgs, t_out)
+    for j, name in enumerate(th_names):
+        book.add_dof(name, th_loads[:, j])
     names, loads = book.finish()
+    events = _events(s, lay, 0.0, P)
     events.sort(key=lambda e: e["t_s"])
+    hist = {}
+    for m, name in enumerate(lay.mechanisms):
+        if name.endswith("/drum"):
+            # the payout that would keep every blanket's tension: mean (boom growth − blanket growth) / r
+            w = name[:-len("/drum")]
+            cfg = cfgs[w]
+            drive = sum(0.5 * (np.interp(t_out, td, drives[f"{w}/{bl}/boom-inboard"])
+                               + np.interp(t_out, td, drives[f"{w}/{bl}/boom-outboard"]))
+                        + np.interp(t_out, td, drives[f"{w}/{bl}/blanket"]) for bl in cfg.blankets) / (
+                len(cfg.blankets) * cfg.drum.radius)
+        else:
+            # a bar end: its rail's thermal motion (the boom's length change)
+            wb, edge = name.rsplit("/compensator-", 1)
+            drive = np.interp(t_out, td, drives[f"{wb}/boom-{edge}"])
+        hist[name] = {"x": out_x[:, m], "drive": drive, "force": out_force[:, m]}
+    dissipated = {name: float(s.dissipated[m]) for m, name in enumerate(lay.mechanisms)
+                  if a.count[m] != 0}
     allb = tuple(b for w in cfgs for b in thermals[w].booms)
     return MechanismsResult(time=t_out, load_dofs=names, loads=loads, slip_events=events, mechanism_histories=hist,
-                            tip_deflection=np.concatenate(defls), booms=allb, dissipated=dissipated,
-                            thermal_source=next(iter(thermals.values())).source)
+                            tip_deflection=defl, booms=allb, dissipated=dissipated,
+                            thermal_source=next(iter(thermals.values())).source,
+                            orbit_rate=out_rate if model is not None else None,
+                            energy=dict(zip(ENERGY_TERMS, map(float, s.energy))),
+                            missing_dofs=lay.missing_dofs, coupled_from_s=-t_c if model is not None else None)

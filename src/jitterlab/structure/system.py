@@ -14,12 +14,15 @@ free-free problem and packs the result into a `jitterlab.modal.ModalModel` with:
   displacements [m] / rotations [rad] there):
 
   ``W/B/boom-inboard-tip:V1|V2|V3``, ``W/B/boom-outboard-tip:V1|V2|V3`` (BI-STEM boom tips),
-  ``W/B/spreader-bar-mid:V1|V2|V3`` (spreader-bar centre: compensator stick-slip forces act
-  here, in-plane along the blanket length axis), for W in {+V2, -V2}, B in {fwd, aft};
+  ``W/B/spreader-bar-mid:V1|V2|V3`` (spreader-bar centre),
+  ``W/B/spreader-bar-inboard|outboard:V1|V2|V3`` (the bar's ends on the compensator rails:
+  the rail friction and spring forces act there),
   ``W/B/boom-inboard-tip:rot_V1|rot_V2|rot_V3``, ``W/B/boom-outboard-tip:rot_V*`` and
   ``W/B/boom-inboard-root:rot_V*``, ``W/B/boom-outboard-root:rot_V*`` (moments [N·m] at the
   booms' two ends: the consistent loads of their thermal curvature, the root ones reacted on
-  the drum/spar); and ``W/drum:rot_V2`` (moment about the drum axis, drum stick-slip torque).
+  the drum/spar), for W in {+V2, -V2}, B in {fwd, aft}; and
+  ``W/drum:V1|V2|V3`` and ``W/drum:rot_V1|rot_V2|rot_V3`` (the drum centre on its spar: the
+  blanket tension's reaction at the axle, the bearing friction torque about the drum axis).
 
 Offers
 ------
@@ -45,7 +48,8 @@ from jitterlab.structure.wing import build_wing
 __all__ = ["CoupledArraySystem", "build_coupled_system", "build_appendages", "load_dof_names", "load_dof_groups"]
 
 _AXES = ("V1", "V2", "V3")
-_POINT_KINDS = ("boom-inboard-tip", "boom-outboard-tip", "spreader-bar-mid")
+_POINT_KINDS = ("boom-inboard-tip", "boom-outboard-tip", "spreader-bar-mid", "spreader-bar-inboard",
+                "spreader-bar-outboard")
 
 
 def load_dof_names(side: str, blanket: str | None = None) -> list[str]:
@@ -53,13 +57,13 @@ def load_dof_names(side: str, blanket: str | None = None) -> list[str]:
 
     Examples
     --------
-    >>> load_dof_names("+V2")
-    ['+V2/drum:rot_V2']
+    >>> load_dof_names("+V2")[-3:]
+    ['+V2/drum:rot_V1', '+V2/drum:rot_V2', '+V2/drum:rot_V3']
     >>> load_dof_names("-V2", "aft")[:2]
     ['-V2/aft/boom-inboard-tip:V1', '-V2/aft/boom-inboard-tip:V2']
     """
     if blanket is None:
-        return [f"{side}/drum:rot_V2"]
+        return [f"{side}/drum:{a}" for a in _AXES] + [f"{side}/drum:rot_{a}" for a in _AXES]
     forces = [f"{side}/{blanket}/{p}:{a}" for p in _POINT_KINDS for a in _AXES]
     moments = [f"{side}/{blanket}/boom-{e}-{end}:rot_{a}" for e in ("inboard", "outboard")
                for end in ("root", "tip") for a in _AXES]
@@ -276,11 +280,11 @@ def build_coupled_system(scenario, settings=None) -> CoupledArraySystem:
             if p.endswith("/attach"):
                 continue
             if p.endswith("/drum"):
-                # the drum's moment about its axis (the drive axis w): body-axis components
-                for c, (comp, ax) in enumerate(zip(("rx", "ry", "rz"), _AXES)):
-                    if abs(w.width_axis[c]) > 1e-12:
-                        rows.append(_point_rows(w, cb, p, (comp,)) @ T2)
-                        names.append(f"{p}:rot_{ax}")
+                # the drum centre on its spar: forces (blanket tension reacted at the axle) and
+                # moments (bearing friction about the drive axis; the spar's in-plane rotation
+                # carries the blankets' root stations), all in body axes
+                rows.append(_point_rows(w, cb, p, ("ux", "uy", "uz", "rx", "ry", "rz")) @ T2)
+                names += [f"{p}:{a}" for a in _AXES] + [f"{p}:rot_{a}" for a in _AXES]
                 continue
             if not p.endswith("-root"):
                 rows.append(_point_rows(w, cb, p, ("ux", "uy", "uz")) @ T2)
@@ -289,6 +293,15 @@ def build_coupled_system(scenario, settings=None) -> CoupledArraySystem:
                 # boom end moments (the consistent loads of the booms' thermal curvature)
                 rows.append(_point_rows(w, cb, p, ("rx", "ry", "rz")) @ T2)
                 names += [f"{p}:rot_{a}" for a in _AXES]
+            if p.endswith("/spreader-bar-mid"):
+                # the bar's two ends (its nodes at the inboard and outboard boom stations), where
+                # the compensator rails carry it: the spreader-bar mechanisms' mounts
+                base = p[:-len("spreader-bar-mid")]
+                ks = sorted(int(nm[len(base) + len("spreader/"):]) for nm in w.fe.node_names
+                            if nm.startswith(base + "spreader/"))
+                for edge, k in (("inboard", ks[0]), ("outboard", ks[-1])):
+                    rows.append(_point_rows(w, cb, f"{base}spreader/{k}", ("ux", "uy", "uz")) @ T2)
+                    names += [f"{base}spreader-bar-{edge}:{a}" for a in _AXES]
     phi_loads = np.vstack(rows) @ Phi[:, keep] if rows else np.zeros((0, len(keep)))
     labels, shares = _labels({"wings": wings, "system": system}, freqs, Phi, keep)
     zeta = np.zeros(len(keep))
