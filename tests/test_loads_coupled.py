@@ -346,3 +346,20 @@ def test_coupled_from_scenario_gives_a_steppable_system():
     advance(a, s, 13, np.zeros(0), *acc)
     assert s.t[0] == pytest.approx(13 * a.dt, abs=a.dt)
     assert np.all(np.isfinite(acc[0])) and np.any(acc[2] != 0)
+
+
+def test_a_start_without_warm_up_is_in_equilibrium(hst):
+    # the mechanisms and the structure put in static equilibrium together: nothing breaks away
+    # in the first step and the structure barely moves (the drives change by ≈1e-8 m per step;
+    # measured |q̇| 7e-9 against ≈1e-3 of a slip's ring)
+    sc, cfgs, (td, drives, prescribed), m = hst
+    mechs, paths = [], []
+    for c in cfgs.values():
+        mm, pp = wing_mechanisms(c)
+        mechs += mm
+        paths += pp
+    a, s, lay = build_coupled(mechs, paths, m, 2e-3, td, drives, prescribed=prescribed, t0=float(td[0]))
+    _static_start(a, s, m, free=True)
+    _run(a, s, 1)
+    assert np.all(s.stick == 1)
+    assert np.max(np.abs(s.qd)) < 1e-7
