@@ -9,7 +9,9 @@ Calibration            its result; ``.document()`` is the ``calibrate --json`` d
 ChainModel             parameter values -> reported numbers, running only the stages needed (`model`)
 load_parameters, load_observations, parse_summary_path, resolve_summary   (`spec`)
 calibrated_toml, summary_html, write_outputs                              (`report`)
-pulse_test_record, observations_from_telemetry, STRUCTURE_PARAMETERS      (`telemetry`)
+pulse_test_record, observations_from_telemetry, loop_state, STRUCTURE_PARAMETERS   (`telemetry`)
+closed_loop_poles, loop_poles, closed_loop_system                         (`closed_loop`)
+phase_levels, levels_from_telemetry, model_phase_levels, chain_record, RecordSpec   (`phases`)
 """
 
 from __future__ import annotations
@@ -22,14 +24,19 @@ from jitterlab.calibration.report import calibrated_toml, summary_html, write_ou
 from jitterlab.calibration.spec import (Observation, Parameter, load_observations, load_parameters,
                                         overrides_for, parse_scenario_key, parse_summary_path, resolve_summary,
                                         scenario_value, stages_for)
-from jitterlab.calibration.telemetry import STRUCTURE_PARAMETERS, observations_from_telemetry, pulse_test_record
+from jitterlab.calibration.closed_loop import closed_loop_poles, closed_loop_system, loop_poles
+from jitterlab.calibration.phases import (RecordSpec, chain_record, levels_from_telemetry, model_phase_levels,
+                                          phase_levels)
+from jitterlab.calibration.telemetry import (STRUCTURE_PARAMETERS, loop_state, observations_from_telemetry,
+                                             pulse_test_record)
 from jitterlab.errors import InputError
 
 __all__ = ["run_calibration", "calibrate", "Calibration", "ChainModel", "evaluate_many", "dask_client",
            "load_parameters", "load_observations", "parse_summary_path", "resolve_summary", "parse_scenario_key",
            "scenario_value", "overrides_for", "stages_for", "Observation", "Parameter", "calibrated_toml",
            "summary_html", "write_outputs", "pulse_test_record", "observations_from_telemetry",
-           "STRUCTURE_PARAMETERS", "scenario_ref"]
+           "STRUCTURE_PARAMETERS", "scenario_ref", "loop_state", "closed_loop_poles", "closed_loop_system",
+           "loop_poles", "RecordSpec", "chain_record", "levels_from_telemetry", "model_phase_levels", "phase_levels"]
 
 
 def scenario_ref(name_or_path) -> str:
@@ -39,7 +46,7 @@ def scenario_ref(name_or_path) -> str:
 
 
 def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int = 0, absolute_sigma: bool = True,
-                    seed: int = 0, on_eval=None):
+                    seed: int = 0, on_eval=None, loop: str | None = None):
     """The ``calibrate`` command without its I/O.
 
     Parameters
@@ -51,19 +58,27 @@ def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int
     fit : path or mapping, optional
         ``[[parameter]]`` file; default with telemetry: `STRUCTURE_PARAMETERS`. Without telemetry
         it is required.
+    loop : {"auto", "open", "closed"}, optional
+        What a pulse-test record's identified modes are compared with (`telemetry`): the
+        structure's modes, the closed loop's poles, or decided from the record; default the
+        observation file's ``[telemetry] loop`` (itself default "auto").
 
     Returns
     -------
     cal : Calibration
     sc : Scenario
     extras : dict
-        ``stages`` (run per evaluation), ``identified_modes`` (telemetry), ``scenario``.
+        ``stages`` (run per evaluation), ``identified_modes`` and ``loop`` (pulse-test
+        telemetry), ``phase_levels`` (a flight record's levels, windows and phase basis),
+        ``scenario``.
     """
     from jitterlab.config import load_scenario
 
     ref = scenario_ref(scenario)
     sc = load_scenario(ref)
     obsset = load_observations(observe)
+    if loop is not None and loop not in ("auto", "open", "closed"):
+        raise InputError(f"--loop: expected auto, open or closed, got {loop!r}")
     if fit is None:
         if obsset.telemetry is None:
             raise InputError("--fit: a parameter file is required when --observe gives no telemetry "
@@ -77,11 +92,19 @@ def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int
 
         start = load_scenario(ref, overrides=overrides_for(sc, [p.key for p in params], [p.start for p in params]))
         tel_obs, identified = observations_from_telemetry(obsset.telemetry, coupled_modal_model(start),
-                                                          axes=obsset.axes)
+                                                          axes=obsset.axes, loop=loop or obsset.loop, scenario=start)
         obs += tel_obs
         extras["identified_modes"] = identified
         extras["telemetry"] = str(obsset.telemetry)
-    model = ChainModel(ref, tuple(p.key.text for p in params), tuple(o.key for o in obs))
+        extras["loop"] = identified[0].get("loop") if identified else None
+    record = None
+    if obsset.phase_levels is not None and "file" in obsset.phase_levels:
+        start = load_scenario(ref, overrides=overrides_for(sc, [p.key for p in params], [p.start for p in params]))
+        lv_obs, record, info = levels_from_telemetry(obsset.phase_levels, start)
+        have = {o.key for o in obs}
+        obs += [o for o in lv_obs if o.key not in have]   # an explicit [[observation]] takes precedence
+        extras["phase_levels"] = info
+    model = ChainModel(ref, tuple(p.key.text for p in params), tuple(o.key for o in obs), record=record)
     extras["stages"] = list(model.stages)
     cal = calibrate(params, obs, model, client=client, mcmc_steps=mcmc_steps, absolute_sigma=absolute_sigma,
                     seed=seed, on_eval=on_eval)

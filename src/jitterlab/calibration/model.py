@@ -1,8 +1,15 @@
 """The model a calibration or a sensitivity study evaluates: parameter values -> reported numbers.
 
-`ChainModel` is plain data (a scenario reference, the parameter keys, the summary paths), so it
-travels to Dask workers as it is; each evaluation loads the scenario with the parameter values as
-overrides and runs only the stages the paths need (`jitterlab.calibration.spec.stages_for`).
+`ChainModel` is plain data (a scenario reference, the parameter keys, the summary paths and,
+for per-phase levels, the record they are sampled at), so it travels to Dask workers as it is;
+each evaluation loads the scenario with the parameter values as overrides and runs only the
+stages the paths need (`jitterlab.calibration.spec.stages_for`).
+
+Two summary entries are computed here from the stage results, only when a path needs them:
+``closed_loop_modes`` (the closed loop's structural poles,
+`jitterlab.calibration.closed_loop.closed_loop_poles`, from the structure stage's modal model and
+the scenario's active controller) and ``phase_levels`` (the per-orbit-phase levels of the
+control stage's simulated record, `jitterlab.calibration.phases.model_phase_levels`).
 
 Offers
 ------
@@ -41,6 +48,8 @@ class ChainModel:
     ref : str                built-in scenario name or TOML path
     keys : tuple of str      scenario keys (`spec.parse_scenario_key` syntax), SI values
     paths : tuple of str     summary paths (`spec.parse_summary_path` syntax)
+    record : jitterlab.calibration.phases.RecordSpec or None
+        The record ``phase_levels`` paths are computed at (None: the model's own record).
 
     Examples
     --------
@@ -54,6 +63,13 @@ class ChainModel:
     ref: str
     keys: tuple
     paths: tuple
+    record: object = None
+
+    def __post_init__(self):
+        from jitterlab.calibration.phases import RecordSpec
+
+        if self.record is not None and not isinstance(self.record, RecordSpec):
+            raise InputError(f"ChainModel.record: expected a RecordSpec, got {type(self.record).__name__}")
 
     @functools.cached_property
     def _parsed(self):
@@ -74,12 +90,25 @@ class ChainModel:
         from jitterlab.chain import RUNNERS, run_chain
         from jitterlab.config import load_scenario
 
-        keys, _, stages = self._parsed
+        keys, paths, stages = self._parsed
         base = _base_scenario(self.ref)
         over = overrides_for(base, keys, values)
         sc = load_scenario(self.ref, overrides=over)
         runners = {s: RUNNERS[s] for s in stages if s in RUNNERS}
-        return run_chain(sc, runners=runners).summary()
+        res = run_chain(sc, runners=runners)
+        summ = res.summary()
+        heads = {p.steps[0] for q in paths for p in ((q,) + ((q.denominator,) if q.denominator else ()))}
+        if "closed_loop_modes" in heads:
+            from jitterlab.calibration.closed_loop import closed_loop_poles
+            from jitterlab.control.stage import modal_model_for
+
+            model, _ = modal_model_for(sc, {"structure": res.structure})
+            summ["closed_loop_modes"] = closed_loop_poles(sc, model)
+        if "phase_levels" in heads:
+            from jitterlab.calibration.phases import model_phase_levels
+
+            summ["phase_levels"] = model_phase_levels(res, sc, self.record)
+        return summ
 
     def __call__(self, values: Sequence[float]) -> np.ndarray:
         """The reported numbers at `values` (SI, one per key) -> ndarray (len(paths),)."""

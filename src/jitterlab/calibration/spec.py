@@ -55,9 +55,24 @@ Observation file
     sigma = 0.001                                           # one-standard-deviation uncertainty, > 0
     source = "paper Fig. 22"                                # optional: where the number comes from
 
-    [telemetry]                    # optional: observations identified from a telemetry record
+    [telemetry]                    # optional: observations identified from a pulse-test record
     file = "decay.parquet"         # relative to this file
     axes = ["V1", "V2", "V3"]      # rate channels the identification needs (default: all three)
+    loop = "auto"                  # "open" (free drift), "closed" (controller active) or "auto"
+
+    [phase_levels]                 # optional: per-orbit-phase disturbance levels of a flight record
+    file = "flight.parquet"        # t, v1..v3 [rad/s], optional sun (`jitterlab.calibration.phases`)
+    phases = ["sun_entry", "early_day", "late_day", "sun_exit", "night"]   # default: all five
+    quantities = ["los_rms_arcsec", "rate_rms.V2"]                         # default: all
+    transition_s = 300.0           # default: the scenario's control.transition_duration
+    t_offset_s = 0.0               # orbit time (s after orbital noon) of record time 0
+    sigma_rel_rms = 0.05           # relative uncertainties (ESTIMATES, `phases`)
+    sigma_rel_peak = 0.10
+
+Explicit ``[[observation]]`` entries may address per-phase levels too
+(``phase_levels.sun_entry.los_rms_arcsec``); with a ``[phase_levels]`` file they are computed
+over that record's samples and windows, without one over the model's own simulated record.
+Closed-loop poles are addressed as ``closed_loop_modes["label"].frequency_hz``.
 
 Offers
 ------
@@ -98,7 +113,9 @@ TELEMETRY_SUFFIXES = (".csv", ".parquet", ".pq", ".h5", ".hdf5", ".nc")
 
 #: Top-level summary keys that are not a stage name -> the stage that reports them.
 SUMMARY_STAGE = {"modes": "structure", "transition_peak_arcsec": "control",
-                 "dominant_frequencies_hz": "control"}
+                 "dominant_frequencies_hz": "control",
+                 # computed by the calibration's model from the stage results (`ChainModel`)
+                 "closed_loop_modes": "structure", "phase_levels": "control"}
 
 # a segment may start with a sign: appendage names such as "+V2" and "-V2"
 _KEY_RE = re.compile(r"^[A-Za-z_+\-][A-Za-z0-9_\-+]*(\.[A-Za-z_+\-][A-Za-z0-9_\-+]*)*(\[\d+\])?$")
@@ -590,12 +607,17 @@ class ObservationSet:
     telemetry : Path or None
     axes : tuple of str      rate channels the telemetry identification needs
     source : str
+    loop : str               "auto", "open" or "closed": what the pulse-test record is compared with
+    phase_levels : dict or None
+        The ``[phase_levels]`` table (``file`` resolved to a Path), validated.
     """
 
     observations: tuple
     telemetry: Path | None = None
     axes: tuple = ("V1", "V2", "V3")
     source: str = ""
+    loop: str = "auto"
+    phase_levels: dict | None = None
 
 
 _OBS_KEYS = {"key", "value", "sigma", "source"}
@@ -629,10 +651,10 @@ def load_observations(source, what: str = "--observe") -> ObservationSet:
             return ObservationSet(observations=(), telemetry=p, source=str(p))
         data, base = read_toml(p, what)
         where = f"{what}: {p}"
-    extra = [k for k in data if k not in ("observation", "telemetry")]
+    extra = [k for k in data if k not in ("observation", "telemetry", "phase_levels")]
     if extra:
-        raise InputError(f"{where}: unknown table or key {extra[0]!r}; expected [[observation]] entries and an "
-                         "optional [telemetry] table")
+        raise InputError(f"{where}: unknown table or key {extra[0]!r}; expected [[observation]] entries and "
+                         "optional [telemetry] and [phase_levels] tables")
     entries = data.get("observation", [])
     if not isinstance(entries, list):
         raise InputError(f"{where}: observation: expected [[observation]] entries")
@@ -658,14 +680,17 @@ def load_observations(source, what: str = "--observe") -> ObservationSet:
         if not isinstance(src, str):
             raise InputError(f"{w} source: expected a string")
         obs.append(Observation(path=path, value=_number(e["value"], f"{w} value"), sigma=sigma, source=src))
-    tel, axes = None, ("V1", "V2", "V3")
+    tel, axes, loop = None, ("V1", "V2", "V3"), "auto"
     if "telemetry" in data:
         t = data["telemetry"]
         if not isinstance(t, Mapping) or "file" not in t:
             raise InputError(f"{where}: [telemetry]: expected a table with 'file'")
-        bad = [k for k in t if k not in ("file", "axes")]
+        bad = [k for k in t if k not in ("file", "axes", "loop")]
         if bad:
-            raise InputError(f"{where}: [telemetry]: unknown key {bad[0]!r}; allowed: axes, file")
+            raise InputError(f"{where}: [telemetry]: unknown key {bad[0]!r}; allowed: axes, file, loop")
+        loop = t.get("loop", "auto")
+        if loop not in ("auto", "open", "closed"):
+            raise InputError(f"{where}: [telemetry] loop: expected 'auto', 'open' or 'closed', got {loop!r}")
         if not isinstance(t["file"], str):
             raise InputError(f"{where}: [telemetry] file: expected a path")
         tel = Path(t["file"])
@@ -677,6 +702,13 @@ def load_observations(source, what: str = "--observe") -> ObservationSet:
         if not isinstance(ax, list) or not ax or any(a not in ("V1", "V2", "V3") for a in ax):
             raise InputError(f"{where}: [telemetry] axes: expected a list of 'V1', 'V2', 'V3', got {ax!r}")
         axes = tuple(ax)
-    if not obs and tel is None:
-        raise InputError(f"{where}: no [[observation]] entries and no [telemetry] file: nothing to fit to")
-    return ObservationSet(observations=tuple(obs), telemetry=tel, axes=axes, source=str(source))
+    levels = None
+    if "phase_levels" in data:
+        from jitterlab.calibration.phases import validate_table
+
+        levels = validate_table(data["phase_levels"], base, f"{where}: [phase_levels]")
+    if not obs and tel is None and (levels is None or "file" not in levels):
+        raise InputError(f"{where}: no [[observation]] entries, no [telemetry] file and no [phase_levels] file: "
+                         "nothing to fit to")
+    return ObservationSet(observations=tuple(obs), telemetry=tel, axes=axes, source=str(source), loop=loop,
+                          phase_levels=levels)

@@ -28,6 +28,10 @@ def register(app: typer.Typer) -> None:
                                  "(0: least squares only; at most 100000)."),
         relative_sigma: bool = typer.Option(False, "--relative-sigma", help="Take the sigmas as relative weights: "
                                             "scale the covariance by the residual variance."),
+        loop: str = typer.Option(None, "--loop", help="Pulse-test telemetry: compare the identified modes with the "
+                                 "structure's modes (open, free drift), the closed loop's poles (closed, controller "
+                                 "active), or decide from the record (auto); default the file's [telemetry] loop, "
+                                 "else auto."),
     ):
         """Fit declared parameters of SCENARIO to observations; write the calibrated scenario."""
         from jitterlab.calibration import dask_client, run_calibration, write_outputs
@@ -37,6 +41,8 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--workers: expected an integer 1..256, got {workers}")
         if not 0 <= mcmc <= 100000:
             raise InputError(f"--mcmc: expected 0..100000 steps, got {mcmc}")
+        if loop is not None and loop not in ("auto", "open", "closed"):
+            raise InputError(f"--loop: expected auto, open or closed, got {loop!r}")
         if out is not None and out.exists() and not out.is_dir():
             raise InputError(f"--out: {out} exists and is not a directory")
         def on_eval(n, what):
@@ -46,7 +52,7 @@ def register(app: typer.Typer) -> None:
 
         with dask_client(workers, scheduler) as client:
             cal, sc, extras = run_calibration(scenario, observe, fit, client=client, mcmc_steps=mcmc,
-                                              absolute_sigma=not relative_sigma, on_eval=on_eval)
+                                              absolute_sigma=not relative_sigma, on_eval=on_eval, loop=loop)
         if out is not None:
             write_outputs(cal, sc, str(scenario), out, extra=extras)
         for w in cal.warnings:
