@@ -313,3 +313,177 @@ def test_structure_evaluations_are_deterministic():
                    ('modes["-V2 wing out-of-plane 1"].frequency_hz', 'modes["+V2 wing in-plane 1"].frequency_hz'))
     a, b = m([0.6]), m([0.6])
     assert np.array_equal(a, b)
+
+
+# ------------------------------------------------------------------ closed-loop poles
+@pytest.mark.slow
+def test_closed_loop_matching_removes_the_controller_bias(tmp_path):
+    """A pulse test flown with the 0.2 Hz baseline controller active, of the structure with the
+    -V2 boom EI 15 % low and both wings' damping 0.6 %: matched to the closed loop's poles the
+    fit recovers the perturbation (within 3 reported standard deviations, 1 % in EI, 10 % in
+    damping); matched to the structure's open-loop modes it is biased by the controller (the
+    loop adds damping and moves the low modes): at least one parameter more than 5 standard
+    deviations off and the damping more than 10 % high."""
+    import pandas as pd
+
+    from jitterlab.calibration import closed_loop_poles, pulse_test_record, run_calibration
+    from jitterlab.calibration.spec import overrides_for
+
+    base = load_scenario("hst-1990")
+    ei0 = base.spacecraft.appendages["-V2"].stiffness_factor
+    truth = {STRUCTURE_KEYS["ei_minus_v2"]: 0.85 * ei0, STRUCTURE_KEYS["damping"]: 0.006,
+             STRUCTURE_KEYS["damping_plus_v2"]: 0.006}
+    pert = load_scenario("hst-1990", overrides=overrides_for(base, [parse_scenario_key(k) for k in truth],
+                                                              list(truth.values())))
+    # the controller moves the first mode measurably: its closed-loop pole against the open-loop one
+    first = {m["label"]: m for m in closed_loop_poles(pert)}["-V2 wing out-of-plane 1"]
+    assert first["damping_ratio"] / first["open_loop_damping_ratio"] - 1 > 0.05        # > the 5 % sigma floor
+    assert abs(first["frequency_hz"] / first["open_loop_frequency_hz"] - 1) > 5 * 5e-4  # > 5 frequency floors
+    rec = pulse_test_record(pert, loop="closed", seed=4)
+    pd.DataFrame(rec).to_parquet(tmp_path / "pulse.parquet")
+    cal, _, extras = run_calibration("hst-1990", tmp_path / "pulse.parquet")      # loop = auto
+    assert extras["loop"] == "closed"
+    assert all(o.key.startswith("closed_loop_modes[") for o in cal.observations)
+    est = dict(zip((p.name for p in cal.parameters), cal.estimate))
+    unc = dict(zip((p.name for p in cal.parameters), cal.uncertainty))
+    for k, v in truth.items():
+        assert abs(est[k] - v) <= 3 * unc[k], (k, est[k], v, unc[k])
+    assert est[STRUCTURE_KEYS["ei_minus_v2"]] == pytest.approx(truth[STRUCTURE_KEYS["ei_minus_v2"]], rel=0.01)
+    assert est[STRUCTURE_KEYS["damping"]] == pytest.approx(0.006, rel=0.10)
+    assert est[STRUCTURE_KEYS["damping_plus_v2"]] == pytest.approx(0.006, rel=0.10)
+
+    biased, _, ex_open = run_calibration("hst-1990", tmp_path / "pulse.parquet", loop="open")
+    assert ex_open["loop"] == "open" and all(o.key.startswith("modes[") for o in biased.observations)
+    est_o = dict(zip((p.name for p in biased.parameters), biased.estimate))
+    unc_o = dict(zip((p.name for p in biased.parameters), biased.uncertainty))
+    truth_all = {p.name: truth.get(p.name, p.nominal) for p in biased.parameters}
+    z_open = max(abs(est_o[k] - v) / unc_o[k] for k, v in truth_all.items())
+    assert z_open > 5.0
+    assert est_o[STRUCTURE_KEYS["damping"]] > 1.10 * 0.006
+    assert biased.chi2_after > 5 * cal.chi2_after
+
+
+def test_loop_state_tells_free_drift_from_closed_loop():
+    """The rigid drift a pulse leaves: I/J in free drift (ratio ~1), returned to zero by the
+    controller's integral action (ratio ~0)."""
+    from jitterlab.calibration import loop_state, pulse_test_record
+    from jitterlab.control.plant import effective_inertia
+    from jitterlab.structure import coupled_modal_model
+
+    sc = load_scenario("hst-1990")
+    J = effective_inertia(coupled_modal_model(sc))
+    for loop, lo, hi in (("open", 0.9, 1.1), ("closed", 0.0, 0.05)):
+        rec = pulse_test_record(sc, loop=loop, axes=("V2",), decay_s=400.0)
+        r = np.vstack([rec[f"v{i}"] for i in (1, 2, 3)])
+        tq = np.vstack([rec[f"torque_v{i}"] for i in (1, 2, 3)])
+        state, ratio = loop_state(rec["t"], r, tq, J, axes=("V2",))
+        assert state == loop and lo <= ratio <= hi, (loop, ratio)
+
+
+def test_closed_loop_poles_without_a_controller_is_an_input_error():
+    from jitterlab.calibration import closed_loop_poles
+    from jitterlab.calibration.closed_loop import closed_loop_system
+
+    sc = load_scenario("hst-1990")
+    lp = closed_loop_poles(sc)
+    assert all(0 < m["frequency_hz"] <= 2.0 and 0 < m["damping_ratio"] < 1 for m in lp)
+    assert len({m["label"] for m in lp}) == len(lp)
+    # the discrete loop's poles, mapped back: |z| = exp(-zeta w T)
+    cl, dp = closed_loop_system(sc)
+    assert cl.spectral_radius < 1
+    import dataclasses
+
+    with pytest.raises(InputError, match="no \\[control\\] table"):
+        closed_loop_system(dataclasses.replace(sc, control=None))
+
+
+# ------------------------------------------------------------------ per-phase levels
+def test_phase_windows_cover_the_orbit_once():
+    """Five phases per orbit, contiguous, no overlap, covering the record; the transitions are
+    the penumbra plus the transition length."""
+    from jitterlab.calibration.phases import PHASES, windows_from_orbit
+    from jitterlab.orbit import scenario_orbit_geometry
+
+    sc = load_scenario("hst-1990")
+    g = scenario_orbit_geometry(sc)
+    t = np.arange(-100.0, 2 * g.period, 1.0)
+    w = windows_from_orbit(t, g, 300.0)
+    assert w[0][1] == t[0] and w[-1][2] == t[-1]
+    for (_, _, b), (_, a, _) in zip(w[:-1], w[1:]):
+        assert a == pytest.approx(b, abs=1e-9)
+    full = [x for x in w if x[1] > t[0] and x[2] < t[-1]]
+    names = [x[0] for x in full]
+    for p in PHASES:
+        assert p in names
+    e = g.eclipse
+    exits = [b - a for p, a, b in full if p == "sun_exit"]
+    assert exits[0] == pytest.approx(e.umbra_start - e.penumbra_start + 300.0, abs=1.0)   # penumbra + T_tr
+
+
+def test_phase_levels_of_a_known_signal():
+    """rms and peak of the rates per phase; the LOS of a 0.1 arcsec circular motion (radius 0.1
+    arcsec at every instant: rms = peak = 0.1 arcsec, through the rate integration)."""
+    from jitterlab.calibration.phases import phase_levels
+    from jitterlab.constants import ARCSEC
+
+    t = np.arange(0.0, 1000.0, 0.1)
+    w = 2 * np.pi * 0.1
+    r = np.zeros((3, t.size))
+    a = 0.1 * ARCSEC
+    r[1] = a * w * np.cos(w * t)           # θ2 = a sin wt
+    r[2] = -a * w * np.sin(w * t)          # θ3 = a cos wt (− a: a constant, removed)
+    r[0] = 1e-7 * (t >= 500)               # a constant V1 rate in the second window only: not jitter
+    lv = phase_levels(t, r, [("night", 0.0, 500.0), ("sun_entry", 500.0, 1000.0)])
+    assert lv["sun_entry"]["rate_rms"]["V1"] == pytest.approx(0.0, abs=1e-20)
+    assert lv["sun_entry"]["rate_rms"]["V2"] == pytest.approx(a * w / np.sqrt(2), rel=1e-3)
+    assert lv["night"]["rate_peak"]["V3"] == pytest.approx(a * w, rel=1e-3)
+    for ph in ("night", "sun_entry"):
+        assert lv[ph]["los_rms_arcsec"] == pytest.approx(0.1, rel=1e-3)
+        # the peak sees the trapezoidal integration's phase error ((ωΔt)²/12 ~ 3e-4) at one sample
+        assert lv[ph]["los_peak_arcsec"] == pytest.approx(0.1, rel=5e-3)
+
+
+def test_phase_levels_missing_channel_exit_2(tmp_path, capsys):
+    import pandas as pd
+
+    t = np.arange(0.0, 6000.0, 1.0)
+    pd.DataFrame({"t": t, "v1": 0 * t, "v2": 0 * t}).to_csv(tmp_path / "flight.csv", index=False)
+    _write(tmp_path / "obs.toml", '[phase_levels]\nfile = "flight.csv"\nquantities = ["rate_rms.V2", "los_rms_arcsec"]\n')
+    _write(tmp_path / "fit.toml", '[[parameter]]\nkey = "spacecraft.appendages.+V2.drum.kinetic_torque"\n'
+           'bounds = ["0.12 N*m", "0.185 N*m"]\n')
+    rc = main(["calibrate", "hst-1990", "--observe", str(tmp_path / "obs.toml"), "--fit", str(tmp_path / "fit.toml"),
+               "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "'v3'" in err and "los_rms_arcsec" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_phase_levels_recover_the_drum_friction(tmp_path):
+    """A flight record (10 Hz gyro rates with the scenario's gyro noise, and the sun channel)
+    simulated by the chain with the drums' kinetic friction torque at 0.16 N m instead of the
+    scenario's 0.18: its per-phase levels, calibrated from the scenario's 0.18, give back 0.16
+    within 2 reported standard deviations and 5 %; a record lacking a channel is refused."""
+    import pandas as pd
+
+    from jitterlab.calibration import chain_record, run_calibration
+    from jitterlab.chain import RUNNERS, run_chain
+
+    k = "spacecraft.appendages.+V2.drum.kinetic_torque"
+    tied = "spacecraft.appendages.-V2.drum.kinetic_torque"
+    truth = 0.16
+    sc = load_scenario("hst-1990", overrides={k: truth, tied: truth})
+    res = run_chain(sc, runners={s: RUNNERS[s] for s in ("orbit", "thermal", "loads", "structure", "control")})
+    pd.DataFrame(chain_record(res, sc, rate_hz=10.0, seed=3)).to_parquet(tmp_path / "flight.parquet")
+    obs = _write(tmp_path / "obs.toml", '[phase_levels]\nfile = "flight.parquet"\n')
+    fit = _write(tmp_path / "fit.toml", f'[[parameter]]\nkey = "{k}"\ntied = ["{tied}"]\n'
+                 'bounds = ["0.12 N*m", "0.185 N*m"]\n')
+    cal, _, extras = run_calibration("hst-1990", obs, fit)
+    assert extras["phase_levels"]["phase_basis"] == "sun channel"
+    assert {o.key.split(".")[1] for o in cal.observations} == {"sun_entry", "early_day", "late_day", "sun_exit",
+                                                               "night"}
+    est, unc = float(cal.estimate[0]), float(cal.uncertainty[0])
+    assert np.isfinite(unc) and unc > 0
+    assert abs(est - truth) <= 2 * unc, (est, unc)
+    assert est == pytest.approx(truth, rel=0.05)
+    assert cal.chi2_before > 10 * max(cal.chi2_after, 1.0)
