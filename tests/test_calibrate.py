@@ -459,25 +459,25 @@ def test_phase_levels_missing_channel_exit_2(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_phase_levels_recover_the_drum_friction(tmp_path):
+def test_phase_levels_recover_the_controller_bandwidth(tmp_path):
     """A flight record (10 Hz gyro rates with the scenario's gyro noise, and the sun channel)
-    simulated by the chain with the drums' kinetic friction torque at 0.16 N m instead of the
-    scenario's 0.18: its per-phase levels, calibrated from the scenario's 0.18, give back 0.16
-    within 2 reported standard deviations and 5 %; a record lacking a channel is refused."""
+    simulated by the chain with the baseline controller's bandwidth at 0.25 Hz instead of the
+    scenario's 0.2 Hz (an estimate, §2.2): its per-phase levels, calibrated from 0.2 Hz, give back
+    0.25 Hz within 2 reported standard deviations and 2 %. (A cheap parameter: only the control
+    stage reruns per evaluation; a friction or damping value works the same way at the cost of
+    the loads stage each time.)"""
     import pandas as pd
 
     from jitterlab.calibration import chain_record, run_calibration
     from jitterlab.chain import RUNNERS, run_chain
 
-    k = "spacecraft.appendages.+V2.drum.kinetic_torque"
-    tied = "spacecraft.appendages.-V2.drum.kinetic_torque"
-    truth = 0.16
-    sc = load_scenario("hst-1990", overrides={k: truth, tied: truth})
+    k = "control.controllers.baseline.bandwidth_hz"
+    truth = 0.25
+    sc = load_scenario("hst-1990", overrides={k: truth})
     res = run_chain(sc, runners={s: RUNNERS[s] for s in ("orbit", "thermal", "loads", "structure", "control")})
     pd.DataFrame(chain_record(res, sc, rate_hz=10.0, seed=3)).to_parquet(tmp_path / "flight.parquet")
     obs = _write(tmp_path / "obs.toml", '[phase_levels]\nfile = "flight.parquet"\n')
-    fit = _write(tmp_path / "fit.toml", f'[[parameter]]\nkey = "{k}"\ntied = ["{tied}"]\n'
-                 'bounds = ["0.12 N*m", "0.185 N*m"]\n')
+    fit = _write(tmp_path / "fit.toml", f'[[parameter]]\nkey = "{k}"\nbounds = [0.15, 0.3]\n')
     cal, _, extras = run_calibration("hst-1990", obs, fit)
     assert extras["phase_levels"]["phase_basis"] == "sun channel"
     assert {o.key.split(".")[1] for o in cal.observations} == {"sun_entry", "early_day", "late_day", "sun_exit",
@@ -485,5 +485,19 @@ def test_phase_levels_recover_the_drum_friction(tmp_path):
     est, unc = float(cal.estimate[0]), float(cal.uncertainty[0])
     assert np.isfinite(unc) and unc > 0
     assert abs(est - truth) <= 2 * unc, (est, unc)
-    assert est == pytest.approx(truth, rel=0.05)
+    assert est == pytest.approx(truth, rel=0.02)
     assert cal.chi2_before > 10 * max(cal.chi2_after, 1.0)
+
+
+def test_reused_stages_give_the_numbers_of_a_fresh_evaluation():
+    """Upstream results are reused only for equal inputs: after evaluating at another value
+    the model gives exactly what a fresh process (nothing to reuse) gives."""
+    from jitterlab.calibration import model as model_mod
+
+    m = ChainModel("hst-1990", ("spacecraft.surfaces.hst_bistem.absorptance",), ("thermal.max_gradient_K",))
+    a = m([0.38])
+    b = m([0.45])            # the thermal stage reruns; the orbit is reused
+    assert model_mod._REUSED["orbit"] and b[0] != a[0]
+    assert np.array_equal(m([0.38]), a)
+    model_mod._REUSED.clear()
+    assert np.array_equal(m([0.45]), b)

@@ -11,9 +11,16 @@ Two summary entries are computed here from the stage results, only when a path n
 the scenario's active controller) and ``phase_levels`` (the per-orbit-phase levels of the
 control stage's simulated record, `jitterlab.calibration.phases.model_phase_levels`).
 
+Reuse between evaluations: the results of the stages in `REUSE_STAGES` are kept in the process
+(the last `REUSE_PER_STAGE` of each) by their content key (`jitterlab.cache.stage_keys`: the
+scenario tables the stage reads and its upstream stages' keys, and the code), so that an
+evaluation that changes only a downstream parameter (a controller's bandwidth) reruns only the
+stages from the first one whose inputs changed; the numbers are the same as without reuse.
+
 Offers
 ------
 ChainModel       scenario + keys + paths -> ``model(values) -> ndarray``
+REUSE_STAGES     the upstream stages whose results are reused between evaluations
 evaluate_many    several parameter vectors, serially or on a Dask client (one task per vector)
 dask_client      context manager: a LocalCluster of N workers, or a client of a running scheduler
 """
@@ -29,7 +36,12 @@ import numpy as np
 
 from jitterlab.errors import ConvergenceError, InputError
 
-__all__ = ["ChainModel", "evaluate_many", "dask_client"]
+__all__ = ["ChainModel", "evaluate_many", "dask_client", "REUSE_STAGES", "REUSE_PER_STAGE"]
+
+#: Stages whose results `ChainModel` reuses between evaluations of equal inputs.
+REUSE_STAGES = ("orbit", "thermal", "loads", "structure")
+REUSE_PER_STAGE = 2
+_REUSED: dict = {}      # stage -> list of (key, result), most recent last
 
 
 @functools.lru_cache(maxsize=8)
@@ -95,7 +107,8 @@ class ChainModel:
         over = overrides_for(base, keys, values)
         sc = load_scenario(self.ref, overrides=over)
         runners = {s: RUNNERS[s] for s in stages if s in RUNNERS}
-        res = run_chain(sc, runners=runners)
+        res = run_chain(sc, runners=runners, reuse=_reusable(sc, stages))
+        _remember(sc, stages, res)
         summ = res.summary()
         heads = {p.steps[0] for q in paths for p in ((q,) + ((q.denominator,) if q.denominator else ()))}
         if "closed_loop_modes" in heads:
@@ -121,6 +134,40 @@ class ChainModel:
             at = ", ".join(f"{k} = {v:.6g}" for k, v in zip(self.keys, values))
             raise type(exc)(f"model evaluation at {at}: {exc}") from None
         return np.array([resolve_summary(summ, p) for p in paths], dtype=float)
+
+
+def _keys(sc, stages):
+    from jitterlab.cache import stage_keys
+
+    try:
+        return stage_keys(sc, present=set(stages))
+    except Exception:  # noqa: BLE001 - an unhashable table: no reuse, never a wrong result
+        return {}
+
+
+def _reusable(sc, stages) -> dict:
+    keys = _keys(sc, stages)
+    out = {}
+    for s in stages:
+        if s not in REUSE_STAGES:
+            continue
+        k = keys.get(s)
+        hit = next((r for kk, r in _REUSED.get(s, ()) if k is not None and kk == k), None)
+        if hit is not None:     # the key holds the upstream stages' keys: a changed input misses
+            out[s] = hit
+    return out
+
+
+def _remember(sc, stages, res) -> None:
+    keys = _keys(sc, stages)
+    for s in stages:
+        k = keys.get(s)
+        r = getattr(res, s, None)
+        if s not in REUSE_STAGES or k is None or r is None:
+            continue
+        lst = [(kk, rr) for kk, rr in _REUSED.get(s, []) if kk != k]
+        lst.append((k, r))
+        _REUSED[s] = lst[-REUSE_PER_STAGE:]
 
 
 def _call(model: Callable, values) -> np.ndarray:
