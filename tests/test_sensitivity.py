@@ -120,3 +120,38 @@ def test_unknown_parameter_key(tmp_path):
     p.write_text(PARAMS.replace("orbit.albedo", "orbit.albedoo"))
     with pytest.raises(InputError, match="orbit.albedoo"):
         make_study("hst-1990", p, ["orbit.eclipse_s"], samples=8)
+
+
+def test_nested_sobol_study_and_convergence_criterion():
+    """The first N/2 (D + 2) cases of a Sobol' study are the study at N/2; on the Ishigami
+    function the criterion holds at N = 4096 and fails at N = 16 (intervals as wide as the
+    indices)."""
+    from jitterlab.sensitivity import convergence, nested_study
+
+    big = _ishigami_study(samples=4096)
+    sub = nested_study(big, 2048)
+    assert np.array_equal(sample_matrix(big)[:sub.n_cases], sample_matrix(sub))
+    x = sample_matrix(big)
+    y = ishigami(x[:, :3])
+    recs = [{"case_id": i, "metric.0": float(v), "error": ""} for i, v in enumerate(y)]
+    conv = convergence(big, recs)
+    assert conv["samples"] == [2048, 4096] and conv["metrics"]["orbit.y"]["converged"], conv["metrics"]["orbit.y"]["why"]
+    small = convergence(big, recs, samples=16)
+    assert not small["metrics"]["orbit.y"]["converged"]
+    with pytest.raises(InputError, match="power of two"):
+        nested_study(big, 3000)
+
+
+def test_doc_sobol_table_is_the_generated_one():
+    """The Sobol' convergence tables in docs/calibration.md are the ones generated from
+    docs/sobol-hst-1990.json (examples/sensitivity/sobol_convergence.py)."""
+    from pathlib import Path
+
+    from jitterlab.sensitivity import convergence_markdown
+
+    root = Path(__file__).resolve().parents[1]
+    conv = json.loads((root / "docs" / "sobol-hst-1990.json").read_text())
+    doc = (root / "docs" / "calibration.md").read_text()
+    start, end = "<!-- sobol-convergence:start -->", "<!-- sobol-convergence:end -->"
+    block = doc[doc.index(start) + len(start):doc.index(end)]
+    assert block.strip() == convergence_markdown(conv).strip()

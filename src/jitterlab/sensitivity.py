@@ -31,6 +31,20 @@ analyse             records -> ranked indices per metric
 tornado_figure, summary_html   outputs
 write_outputs       JSON, HTML and figures beside the store
 ishigami, ishigami_indices   the Ishigami test function and its exact Sobol' indices
+nested_study        the Sobol' study of N' < N base samples whose cases are the first of N's
+convergence         indices at N/2 and N from one store, and the convergence criterion
+convergence_markdown    its tables (the generated block of docs/calibration.md)
+CONVERGENCE_CRITERION   the criterion, in words
+
+Convergence of a Sobol' study
+-----------------------------
+SALib's Sobol' sample of N base points (scrambled, seeded) begins with the sample of N/2 of the
+same seed, and its cases are ordered by base point, so the first N/2 (D + 2) cases of a study
+are the study at N/2 (`nested_study` checks the rows are equal). `convergence` analyses both
+from one store. A study is called converged for a metric when, for every parameter whose
+total index ST at N is at least `TOP_INDEX`, the bootstrap 95 % half-width is below a third
+of ST, every half-width is below `MAX_HALF_WIDTH`, and every ST moved from N/2 to N by less
+than the half-width at N/2 (the estimate at N lies inside the interval of N/2).
 
 References
 ----------
@@ -54,7 +68,9 @@ import numpy as np
 from jitterlab.errors import ConvergenceError, InputError
 
 __all__ = ["SensitivityStudy", "make_study", "sample_matrix", "run_cases", "run_study", "analyse",
-           "tornado_figure", "summary_html", "write_outputs", "ishigami", "ishigami_indices", "ISHIGAMI_INDICES", "METHODS", "MAX_CASES"]
+           "tornado_figure", "summary_html", "write_outputs", "ishigami", "ishigami_indices", "ISHIGAMI_INDICES", "METHODS", "MAX_CASES",
+           "nested_study", "convergence", "CONVERGENCE_CRITERION", "TOP_INDEX", "MAX_HALF_WIDTH",
+           "convergence_markdown"]
 
 METHODS = ("sobol", "morris")
 #: Bound on the number of cases of one study, checked before any work.
@@ -393,3 +409,101 @@ def ishigami(x, a: float = 7.0, b: float = 0.1) -> np.ndarray:
     """
     x = np.atleast_2d(np.asarray(x, float))
     return np.sin(x[:, 0]) + a * np.sin(x[:, 1]) ** 2 + b * x[:, 2] ** 4 * np.sin(x[:, 0])
+
+
+#: Convergence criterion of `convergence` (module docstring).
+TOP_INDEX = 0.1
+MAX_HALF_WIDTH = 0.1
+CONVERGENCE_CRITERION = (f"for every parameter with ST >= {TOP_INDEX}: 95 % half-width < ST/3; every half-width "
+                         f"< {MAX_HALF_WIDTH}; every ST at N inside the 95 % interval at N/2")
+
+
+def nested_study(study: SensitivityStudy, samples: int) -> SensitivityStudy:
+    """The Sobol' study of `samples` (< N, a power of two) base points whose cases are the first
+    ``samples (D + 2)`` cases of `study`.
+
+    Raises
+    ------
+    InputError
+        Not a Sobol' study, `samples` not a smaller power of two, or the sample rows differ.
+    """
+    if study.method != "sobol":
+        raise InputError("convergence: only a Sobol' study has nested samples")
+    if samples < 2 or samples >= study.samples or samples & (samples - 1):
+        raise InputError(f"convergence: expected a power of two below {study.samples}, got {samples}")
+    sub = dataclasses.replace(study, samples=int(samples))
+    if not np.array_equal(sample_matrix(study)[:sub.n_cases], sample_matrix(sub)):
+        raise InputError("convergence: the sample of the smaller study is not the head of the larger one")
+    return sub
+
+
+def convergence(study: SensitivityStudy, records: Sequence[Mapping], samples: int | None = None) -> dict:
+    """Sobol' indices at N/2 and N from the stored cases, and the convergence criterion.
+
+    Parameters
+    ----------
+    study : SensitivityStudy
+    records : sequence of Mapping
+        Stored cases (`run_study`); the first N (D + 2) must be complete.
+    samples : int, optional
+        N (default: the study's); N/2 is the nested half.
+
+    Returns
+    -------
+    dict
+        ``{"criterion", "samples": [N/2, N], "n_cases": [...], "metrics": {path: {"rows": [{key,
+        ST, ST_conf, S1, S1_conf, ST_half, ST_conf_half}], "converged": bool, "why": [..]}}}``.
+    """
+    n = int(samples or study.samples)
+    full = study if n == study.samples else nested_study(study, n)
+    half = nested_study(full, n // 2)
+    by_id = {int(r["case_id"]): r for r in records}
+    res = {}
+    for st in (half, full):
+        recs = [by_id[i] for i in range(st.n_cases) if i in by_id]
+        res[st.samples] = analyse(st, recs)
+    out = {"criterion": CONVERGENCE_CRITERION, "samples": [half.samples, full.samples],
+           "n_cases": [half.n_cases, full.n_cases], "parameters": res[full.samples]["parameters"], "metrics": {}}
+    for metric in study.metrics:
+        big = {r["key"]: r for r in res[full.samples]["metrics"][metric]["ranking"]}
+        small = {r["key"]: r for r in res[half.samples]["metrics"][metric]["ranking"]}
+        rows, why = [], []
+        for key in [r["key"] for r in res[full.samples]["metrics"][metric]["ranking"]]:
+            b, h = big[key], small[key]
+            rows.append({"key": key, "ST": b["ST"], "ST_conf": b["ST_conf"], "S1": b["S1"], "S1_conf": b["S1_conf"],
+                         "ST_half": h["ST"], "ST_conf_half": h["ST_conf"]})
+            if b["ST"] >= TOP_INDEX and not b["ST_conf"] < b["ST"] / 3:
+                why.append(f"{key}: ST {b['ST']:.3f} ± {b['ST_conf']:.3f} (half-width not below ST/3)")
+            if not b["ST_conf"] < MAX_HALF_WIDTH:
+                why.append(f"{key}: half-width {b['ST_conf']:.3f} >= {MAX_HALF_WIDTH}")
+            if not abs(b["ST"] - h["ST"]) <= h["ST_conf"]:
+                why.append(f"{key}: ST moved {h['ST']:.3f} -> {b['ST']:.3f}, more than the N/2 half-width "
+                           f"{h['ST_conf']:.3f}")
+        out["metrics"][metric] = {"rows": rows, "converged": not why, "why": why,
+                                  "mean": res[full.samples]["metrics"][metric]["mean"],
+                                  "variance": res[full.samples]["metrics"][metric]["variance"]}
+    return out
+
+
+def convergence_markdown(conv: Mapping) -> str:
+    """Markdown tables of a `convergence` result: per metric, ST ± half-width and S1 ± half-width
+    at N, ST ± half-width at N/2, ranked by ST at N, and the verdict."""
+    n_half, n_full = conv["samples"]
+    c_half, c_full = conv["n_cases"]
+    lines = []
+    for metric, m in conv["metrics"].items():
+        lines.append(f"`{metric}` (mean {m['mean']:.4g}, variance {m['variance']:.3g}):")
+        lines.append("")
+        lines.append(f"| rank | estimate | ST (N = {n_full}, {c_full} cases) | S1 (N = {n_full}) | "
+                     f"ST (N = {n_half}, {c_half} cases) |")
+        lines.append("|---|---|---|---|---|")
+        for i, r in enumerate(m["rows"], 1):
+            lines.append(f"| {i} | `{r['key']}` | {r['ST']:.3f} ± {r['ST_conf']:.3f} | {r['S1']:.3f} ± "
+                         f"{r['S1_conf']:.3f} | {r['ST_half']:.3f} ± {r['ST_conf_half']:.3f} |")
+        lines.append("")
+        if m["converged"]:
+            lines.append(f"Converged by the criterion ({conv['criterion']}).")
+        else:
+            lines.append(f"Not converged by the criterion ({conv['criterion']}): " + "; ".join(m["why"]) + ".")
+        lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
