@@ -480,6 +480,7 @@ def test_phase_levels_recover_the_controller_bandwidth(tmp_path):
     fit = _write(tmp_path / "fit.toml", f'[[parameter]]\nkey = "{k}"\nbounds = [0.15, 0.3]\n')
     cal, _, extras = run_calibration("hst-1990", obs, fit)
     assert extras["phase_levels"]["phase_basis"] == "sun channel"
+    json.dumps(extras["phase_levels"])        # part of the --json document
     assert {o.key.split(".")[1] for o in cal.observations} == {"sun_entry", "early_day", "late_day", "sun_exit",
                                                                "night"}
     est, unc = float(cal.estimate[0]), float(cal.uncertainty[0])
@@ -501,3 +502,17 @@ def test_reused_stages_give_the_numbers_of_a_fresh_evaluation():
     assert np.array_equal(m([0.38]), a)
     model_mod._REUSED.clear()
     assert np.array_equal(m([0.45]), b)
+
+
+def test_loop_option_bad_value_exit_2(tmp_path, capsys):
+    rc = main(["calibrate", "hst-1990", "--observe", str(tmp_path / "none.parquet"), "--loop", "sideways"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--loop" in err and "sideways" in err and len(err.strip().splitlines()) == 1
+
+
+def test_phase_levels_table_bad_key_exit_2(tmp_path, capsys):
+    _write(tmp_path / "flight.csv", "t,v1,v2,v3\n0,0,0,0\n1,0,0,0\n")
+    _write(tmp_path / "obs.toml", '[phase_levels]\nfile = "flight.csv"\nquantities = ["rate_rms.V4"]\n')
+    rc = main(["calibrate", "hst-1990", "--observe", str(tmp_path / "obs.toml"), "--fit", str(tmp_path / "f.toml")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "quantities" in err and "rate_rms.V4" in err
