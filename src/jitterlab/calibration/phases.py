@@ -115,8 +115,8 @@ def phase_windows(terminators, period_s: float, t_first: float, t_last: float,
     --------
     >>> from jitterlab.telemetry.events import Event
     >>> ev = [Event(1000.0, 1010.0, "sunset"), Event(3000.0, 3010.0, "sunrise")]
-    >>> [(p, a, b) for p, a, b in phase_windows(ev, 6000.0, 0.0, 6000.0, 300.0)][:3]
-    [('early_day', 0.0, 355.0), ('late_day', 355.0, 1000.0), ('sun_exit', 1000.0, 1310.0)]
+    >>> phase_windows(ev, 6000.0, 0.0, 6000.0, 300.0)   # the day's midpoint (-845 s) is before the record
+    [('late_day', 0.0, 1000.0), ('sun_exit', 1000.0, 1310.0), ('night', 1310.0, 3000.0), ('sun_entry', 3000.0, 3310.0), ('early_day', 3310.0, 5155.0), ('late_day', 5155.0, 6000.0)]
     """
     if not (period_s > 0 and math.isfinite(period_s)):
         raise InputError(f"phase windows: expected a positive orbit period, got {period_s!r}")
