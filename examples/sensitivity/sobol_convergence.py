@@ -69,7 +69,7 @@ def main(argv=None) -> int:
     text = convergence_markdown(conv)
     print(text)
     if a.json:
-        a.json.write_text(json.dumps(conv, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+        a.json.write_text(json.dumps(conv, indent=1) + "\n", encoding="utf-8")
     if a.figure:
         figure(conv, a.figure)
     if a.doc:
