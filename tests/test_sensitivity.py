@@ -138,6 +138,7 @@ def test_nested_sobol_study_and_convergence_criterion():
     assert conv["samples"] == [2048, 4096] and conv["metrics"]["orbit.y"]["converged"], conv["metrics"]["orbit.y"]["why"]
     small = convergence(big, recs, samples=16)
     assert not small["metrics"]["orbit.y"]["converged"]
+    assert convergence(big, recs, samples=16) == small      # the bootstrap is seeded: reproducible intervals
     with pytest.raises(InputError, match="power of two"):
         nested_study(big, 3000)
 

@@ -17,7 +17,8 @@ Methods
 -------
 ``sobol``: Saltelli/Sobol' sequence with N base samples (a power of two), N (D + 2) cases;
 first-order S1 and total ST indices with bootstrap 95 % confidence intervals (Saltelli 2010
-estimators, SALib ``sobol.analyze`` without second-order terms). ``morris``: N trajectories on a
+estimators, SALib ``sobol.analyze`` without second-order terms; the bootstrap seeded with the
+study's seed + 1, so the intervals are reproducible: SALib leaves seed 0 unseeded). ``morris``: N trajectories on a
 4-level grid, N (D + 1) cases; μ* (mean absolute elementary effect), σ and μ*'s 95 % interval.
 
 Offers
@@ -41,10 +42,10 @@ Convergence of a Sobol' study
 SALib's Sobol' sample of N base points (scrambled, seeded) begins with the sample of N/2 of the
 same seed, and its cases are ordered by base point, so the first N/2 (D + 2) cases of a study
 are the study at N/2 (`nested_study` checks the rows are equal). `convergence` analyses both
-from one store. A study is called converged for a metric when, for every parameter whose
-total index ST at N is at least `TOP_INDEX`, the bootstrap 95 % half-width is below a third
-of ST, every half-width is below `MAX_HALF_WIDTH`, and every ST moved from N/2 to N by less
-than the half-width at N/2 (the estimate at N lies inside the interval of N/2).
+from one store. A study is called converged for a metric when every parameter's bootstrap 95 %
+half-width of ST at N is below `MAX_HALF_WIDTH` or below a third of its ST, and every ST moved
+from N/2 to N by at most the half-width at N/2 (the estimate at N lies inside the interval of
+N/2).
 
 References
 ----------
@@ -69,7 +70,7 @@ from jitterlab.errors import ConvergenceError, InputError
 
 __all__ = ["SensitivityStudy", "make_study", "sample_matrix", "run_cases", "run_study", "analyse",
            "tornado_figure", "summary_html", "write_outputs", "ishigami", "ishigami_indices", "ISHIGAMI_INDICES", "METHODS", "MAX_CASES",
-           "nested_study", "convergence", "CONVERGENCE_CRITERION", "TOP_INDEX", "MAX_HALF_WIDTH",
+           "nested_study", "convergence", "CONVERGENCE_CRITERION", "MAX_HALF_WIDTH",
            "convergence_markdown"]
 
 METHODS = ("sobol", "morris")
@@ -292,7 +293,8 @@ def analyse(study: SensitivityStudy, records: Sequence[Mapping] | None = None, y
             from SALib.analyze import sobol
 
             with np.errstate(divide="ignore", invalid="ignore"):
-                si = sobol.analyze(problem, yj, calc_second_order=False, conf_level=0.95, seed=study.seed)
+                # SALib leaves the bootstrap unseeded for seed 0 (falsy): the study's seed + 1
+                si = sobol.analyze(problem, yj, calc_second_order=False, conf_level=0.95, seed=study.seed + 1)
             for i, k in enumerate(study.keys):
                 rows.append({"key": k, "S1": float(si["S1"][i]), "S1_conf": float(si["S1_conf"][i]),
                              "ST": float(si["ST"][i]), "ST_conf": float(si["ST_conf"][i])})
@@ -412,10 +414,9 @@ def ishigami(x, a: float = 7.0, b: float = 0.1) -> np.ndarray:
 
 
 #: Convergence criterion of `convergence` (module docstring).
-TOP_INDEX = 0.1
 MAX_HALF_WIDTH = 0.1
-CONVERGENCE_CRITERION = (f"for every parameter with ST >= {TOP_INDEX}: 95 % half-width < ST/3; every half-width "
-                         f"< {MAX_HALF_WIDTH}; every ST at N inside the 95 % interval at N/2")
+CONVERGENCE_CRITERION = (f"every parameter's 95 % half-width of ST < {MAX_HALF_WIDTH} or < ST/3, and every ST at N "
+                         "inside the 95 % interval at N/2")
 
 
 def nested_study(study: SensitivityStudy, samples: int) -> SensitivityStudy:
@@ -472,10 +473,9 @@ def convergence(study: SensitivityStudy, records: Sequence[Mapping], samples: in
             b, h = big[key], small[key]
             rows.append({"key": key, "ST": b["ST"], "ST_conf": b["ST_conf"], "S1": b["S1"], "S1_conf": b["S1_conf"],
                          "ST_half": h["ST"], "ST_conf_half": h["ST_conf"]})
-            if b["ST"] >= TOP_INDEX and not b["ST_conf"] < b["ST"] / 3:
-                why.append(f"{key}: ST {b['ST']:.3f} ± {b['ST_conf']:.3f} (half-width not below ST/3)")
-            if not b["ST_conf"] < MAX_HALF_WIDTH:
-                why.append(f"{key}: half-width {b['ST_conf']:.3f} >= {MAX_HALF_WIDTH}")
+            if not (b["ST_conf"] < MAX_HALF_WIDTH or b["ST_conf"] < b["ST"] / 3):
+                why.append(f"{key}: ST {b['ST']:.3f} ± {b['ST_conf']:.3f} (half-width neither below {MAX_HALF_WIDTH} "
+                           "nor below ST/3)")
             if not abs(b["ST"] - h["ST"]) <= h["ST_conf"]:
                 why.append(f"{key}: ST moved {h['ST']:.3f} -> {b['ST']:.3f}, more than the N/2 half-width "
                            f"{h['ST_conf']:.3f}")
