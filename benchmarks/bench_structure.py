@@ -1,6 +1,8 @@
 """Benchmarks of the structure stage.
 
 Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_structure.py [--big] [--transient-only]``
+or ``... bench_structure.py --cb-compare [--big] [--repeat 3]`` (the block shift-invert Lanczos
+against ARPACK on the same wing model, alternating fresh subprocesses, medians)
 (one BLAS thread keeps the timings stable on a shared, oversubscribed machine).
 
 1. Craig–Bampton of refined HST wing models (~20k and, with --big, ~200k DOF; 50 fixed-interface
@@ -41,17 +43,41 @@ def wing_model(boom_elements, n_strips):
     return w.fe, b
 
 
-def cb_case(boom_elements, n_strips, n_modes=50):
+def cb_case(boom_elements, n_strips, n_modes=50, eigensolver="block", save=None):
     from jitterlab.structure.craig_bampton import craig_bampton
 
     t0 = time.perf_counter()
     fe, b = wing_model(boom_elements, n_strips)
     t1 = time.perf_counter()
-    cb = craig_bampton(fe.K, fe.M, b, n_modes, check=False)
+    cb = craig_bampton(fe.K, fe.M, b, n_modes, check=False, eigensolver=eigensolver)
     t2 = time.perf_counter()
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    if save:
+        np.save(save, cb.fixed_interface_frequencies_hz)
     return {"n_dof": fe.n_dof, "build_s": t1 - t0, "cb_s": t2 - t1, "peak_rss_MiB": rss,
             "f1_hz": float(cb.fixed_interface_frequencies_hz[0]), "ortho": cb.orthogonality_error}
+
+
+def cb_compare(boom_elements, n_strips, repeat):
+    """Block Lanczos against ARPACK on the same model, alternating fresh subprocesses; medians."""
+    import statistics
+    import tempfile
+
+    times = {"block": [], "arpack": []}
+    rss = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeat):
+            for s in ("block", "arpack"):
+                r = _sub("cb_case", boom_elements, n_strips, 50, s, f"{tmp}/{s}.npy")
+                times[s].append(r["cb_s"])
+                rss[s] = r["peak_rss_MiB"]
+                n_dof = r["n_dof"]
+        fb, fa = np.load(f"{tmp}/block.npy"), np.load(f"{tmp}/arpack.npy")
+    mb, ma = statistics.median(times["block"]), statistics.median(times["arpack"])
+    print(f"CB {n_dof} DOF, 50 modes, median of {repeat}: block Lanczos {mb:.1f} s "
+          f"({', '.join(f'{t:.1f}' for t in times['block'])}; peak RSS {rss['block']:.0f} MiB), ARPACK {ma:.1f} s "
+          f"({', '.join(f'{t:.1f}' for t in times['arpack'])}; {rss['arpack']:.0f} MiB), ratio {ma / mb:.2f}x; "
+          f"max rel diff of the 50 fixed-interface frequencies {np.max(np.abs(fb - fa) / fa):.1e}")
 
 
 def sdynpy_case(boom_elements, n_strips, n_modes=50):
@@ -134,6 +160,10 @@ def _sub(fn, *args):
 
 if __name__ == "__main__":
     big = "--big" in sys.argv
+    if "--cb-compare" in sys.argv:
+        rep = int(sys.argv[sys.argv.index("--repeat") + 1]) if "--repeat" in sys.argv else 3
+        cb_compare(*((1000, 30) if big else (200, 12)), rep)
+        sys.exit(0)
     if "--transient-only" in sys.argv:
         r = transient_case()
         print(f"transient {r['n_modes']} modes x {r['n_steps']} steps: jitterlab {r['jitterlab_s']:.3f} s, lsim "

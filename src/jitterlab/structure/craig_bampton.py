@@ -1,4 +1,4 @@
-"""Craig–Bampton reduction (paper Eq. 1) with sparse shift-invert Lanczos; Guyan as N = 0.
+"""Craig–Bampton reduction (paper Eq. 1) with sparse block shift-invert Lanczos; Guyan as N = 0.
 
 The component's DOFs split into boundary b and interior i. The reduction basis is
 
@@ -6,14 +6,16 @@ The component's DOFs split into boundary b and interior i. The reduction basis i
 
 with Ψ the static constraint modes and Φ the N lowest fixed-interface normal modes
 (K_ii Φ = M_ii Φ Ω², ΦᵀM_iiΦ = I). K_ii is factorised once (sparse LU); the same factor gives Ψ
-and drives ARPACK's shift-invert Lanczos at σ = 0, so models of 10⁵–10⁶ DOFs reduce in seconds
-to minutes. The reduced stiffness is block-diagonal, ``K_r = diag(K_bb + K_bi Ψ, Ω²)``.
+and drives a block shift-invert Lanczos at σ = 0 (`block_lanczos_modes`: blocked solves and
+matrix–matrix re-orthogonalisation; ARPACK's ``eigsh`` as the fallback and on request), so
+models of 10⁵–10⁶ DOFs reduce in seconds to a minute. The reduced stiffness is block-diagonal, ``K_r = diag(K_bb + K_bi Ψ, Ω²)``.
 
 Offers
 ------
 CraigBamptonModel     reduced K, M, the basis blocks (`basis`, `reduce` for other matrices such
                       as damping), fixed-interface frequencies, checks
 craig_bampton         reduce sparse or dense K, M for a boundary set and N modes
+block_lanczos_modes   the k lowest modes of K x = λ M x from a factor of K (block shift-invert Lanczos)
 validate_matrices     the input checks (size, symmetry, definiteness, boundary indices)
 free_frequencies_hz   eigen-frequencies of a (small, dense) K, M pair, ascending, ≥ 0
 
@@ -23,6 +25,8 @@ References
   6(7) 1968 1313–1319 (the paper's Ref. 12).
 - R. J. Guyan, "Reduction of stiffness and mass matrices", AIAA J. 3(2) 1965 380.
 - R. B. Lehoucq, D. C. Sorensen, C. Yang, *ARPACK Users' Guide*, SIAM 1998, §3.2 (shift-invert).
+- R. G. Grimes, J. G. Lewis, H. D. Simon, SIAM J. Matrix Anal. Appl. 15(1) 1994 228–272
+  (shifted block Lanczos for structural eigenproblems).
 """
 
 from __future__ import annotations
@@ -36,7 +40,8 @@ import scipy.sparse.linalg as spla
 
 from jitterlab.errors import InputError
 
-__all__ = ["CraigBamptonModel", "craig_bampton", "validate_matrices", "free_frequencies_hz"]
+__all__ = ["CraigBamptonModel", "craig_bampton", "validate_matrices", "free_frequencies_hz",
+           "block_lanczos_modes"]
 
 _DENSE_LIMIT = 600  # interior size below which dense LAPACK eigh is used (exact, robust)
 
@@ -229,8 +234,145 @@ def _factor(Kii):
     return lu
 
 
+def _arpack_modes(Kii, Mii, lu, k):
+    """The k lowest modes by ARPACK's shift-invert Lanczos at σ = 0 (mode 3), ascending."""
+    op = spla.LinearOperator(Kii.shape, matvec=lu.solve, dtype=float)
+    # a fixed start vector: ARPACK's default is random, which makes two identical runs
+    # differ in the last digits (and near-degenerate modes swap places)
+    v0 = np.random.default_rng(0).standard_normal(Kii.shape[0])
+    lam, phi = spla.eigsh(Kii, k=k, M=Mii, sigma=0.0, which="LM", OPinv=op, v0=v0)
+    order = np.argsort(lam)
+    return lam[order], phi[:, order]
+
+
+def _m_orthonormalize(W, MW, M, V, m, local):
+    """M-orthonormalise the block W against the M-orthonormal columns V[:, :m] and in itself.
+
+    First against the last `local` columns (in exact arithmetic the operator couples a block
+    only to its two neighbours, so this removes almost all of W there), then one classical
+    Gram–Schmidt pass against all of V for what rounding left (full re-orthogonalisation),
+    repeated where a column lost more than half of its M-norm in that pass (the
+    Daniel–Gragg–Kaufman–Stewart criterion: "twice is enough"); then the block's own Gram
+    matrix is diagonalised (columns of M-norm below 1e-10 of the largest are dropped as
+    already spanned) and one Cholesky pass restores orthonormality to round-off.
+
+    Returns ``(Wn, H, R)`` with ``W = V[:, :m] H + Wn R``, ``Wnᵀ M Wn = I``, ``V[:, :m]ᵀ M Wn ≈ 0``.
+    """
+    H = np.zeros((m, W.shape[1]))
+    if m:
+        lo = max(0, m - local)
+        VL = V[:, lo:m]
+        h = VL.T @ MW
+        W = W - VL @ h
+        H[lo:m] += h
+        MW = M @ W
+        before = np.einsum("ij,ij->j", W, MW)
+        Vm = V[:, :m]
+        for _ in range(2):
+            h = Vm.T @ MW
+            W = W - Vm @ h
+            H += h
+            MW = M @ W
+            after = np.einsum("ij,ij->j", W, MW)
+            if np.all(after > 0.25 * before):  # squared norms: kept more than half the M-norm
+                break
+            before = after
+    G = W.T @ MW
+    g, U = np.linalg.eigh(0.5 * (G + G.T))
+    keep = g > 1e-20 * max(g[-1], 0.0)
+    g, U = g[keep], U[:, keep]
+    s = np.sqrt(g)
+    W, MW = (W @ U) / s, (MW @ U) / s
+    R = s[:, None] * U.T
+    G = W.T @ MW
+    C = np.linalg.cholesky(0.5 * (G + G.T))
+    W = scipy.linalg.solve_triangular(C, W.T, lower=True).T
+    return W, H, C.T @ R
+
+
+def block_lanczos_modes(Mii, solve, k, *, block: int = 24, tol: float = 1e-12, max_dim: int | None = None,
+                        seed: int = 0):
+    """The k lowest eigenpairs of K x = λ M x by block shift-invert Lanczos at σ = 0.
+
+    The Krylov space of the operator K⁻¹M is built a block of `block` vectors at a time (one
+    multi-right-hand-side solve with the factor of K), kept M-orthonormal by full
+    re-orthogonalisation, and never restarted; the Ritz values θ of the projected operator
+    T = Vᵀ M K⁻¹ M V give λ = 1/θ. A Ritz pair (θ, y = V s) has the operator residual
+    ``‖K⁻¹M y − θ y‖_M = ‖R s_last‖`` (R: the last block's coupling to the next one), so
+    convergence is known without extra solves; it stops when every one of the k wanted pairs
+    has a residual below ``tol·θ``. Compared with ARPACK (one vector per solve, implicit
+    restarts, level-2 BLAS on the basis), the basis work is matrix–matrix products and the
+    solves are blocked, which is what dominates for 10⁵–10⁶ DOFs.
+
+    Parameters
+    ----------
+    Mii : sparse (n, n)
+        Mass matrix (positive definite on the range of K⁻¹M).
+    solve : callable
+        ``solve(B) -> K⁻¹ B`` for a dense (n, p) block.
+    k : int
+        Number of lowest modes.
+    block : int
+        Block size (vectors per step).
+    tol : float
+        Relative residual bound on the shift-inverted problem.
+    max_dim : int, optional
+        Basis size bound (default ``min(n, max(12 k, 10 block))``); the memory is n·max_dim·8 bytes.
+    seed : int
+        Seed of the start block (fixed: two runs give the same modes to the last digit).
+
+    Returns
+    -------
+    (lam, phi) : ndarray (k,), ndarray (n, k), ascending; or None if the basis bound was reached
+    (or the Krylov space became invariant) before convergence.
+
+    References
+    ----------
+    R. G. Grimes, J. G. Lewis, H. D. Simon, "A shifted block Lanczos algorithm for solving
+    sparse symmetric generalized eigenproblems", SIAM J. Matrix Anal. Appl. 15(1) 1994 228–272.
+    """
+    n = Mii.shape[0]
+    M = Mii.tocsr()
+    block = int(min(block, max(1, n // 4)))
+    max_dim = int(min(n, max_dim if max_dim is not None else max(12 * k, 10 * block)))
+    rng = np.random.default_rng(seed)
+    X = solve(M @ rng.standard_normal((n, block)))     # start in the range of K⁻¹M
+    V = np.empty((max_dim, n)).T                     # column-major: V[:, :m] is contiguous
+    T = np.zeros((max_dim + block, max_dim))
+    W, _, _ = _m_orthonormalize(X, M @ X, M, V, 0, 0)
+    m = W.shape[1]
+    V[:, :m] = W
+    start = 0
+    while True:
+        Wraw = solve(M @ V[:, start:m])
+        W, H, R = _m_orthonormalize(Wraw, M @ Wraw, M, V, m, 2 * block)
+        r = W.shape[1]
+        T[:m, start:m] = H
+        T[m:m + r, start:m] = R
+        Ts = T[:m, :m]
+        theta, S = np.linalg.eigh(0.5 * (Ts + Ts.T))
+        theta, S = theta[::-1], S[:, ::-1]
+        if m >= k and theta[k - 1] > 0:
+            res = np.linalg.norm(R @ S[start:m, :k], axis=0)
+            if np.all(res <= tol * theta[:k]):
+                lam = 1.0 / theta[:k]
+                return lam, V[:, :m] @ S[:, :k]
+        if r == 0 or m + r > max_dim:
+            return None
+        V[:, m:m + r] = W
+        start, m = m, m + r
+
+
+def _lowest_modes(Kii, Mii, lu, k, eigensolver):
+    if eigensolver == "block":
+        out = block_lanczos_modes(Mii, lu.solve, k)
+        if out is not None:
+            return out
+    return _arpack_modes(Kii, Mii, lu, k)
+
+
 def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
-                  massless_boundary: bool = False) -> CraigBamptonModel:
+                  massless_boundary: bool = False, eigensolver: str = "block") -> CraigBamptonModel:
     """Craig–Bampton reduction of (K, M) keeping `boundary` and `n_modes` fixed-interface modes.
 
     Parameters
@@ -249,6 +391,11 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
         *semi*-definite (boundary motion against a still interior has no kinetic energy), so
         only that is required here; the mass of whatever the boundary is attached to makes the
         coupled system's mass definite.
+    eigensolver : {"block", "arpack"}
+        Sparse eigensolver for models above the dense limit: ``"block"`` (default) is the
+        block shift-invert Lanczos of `block_lanczos_modes` (falls back to ARPACK if it does not
+        converge within its basis bound), ``"arpack"`` is ARPACK's shift-invert Lanczos
+        (``scipy.sparse.linalg.eigsh``). Both use the same factor of K_ii.
 
     Returns
     -------
@@ -279,6 +426,8 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
     if isinstance(n_modes, bool) or int(n_modes) != n_modes or n_modes < 0:
         raise InputError(f"modes: expected an integer >= 0, got {n_modes!r}")
     n_modes = int(n_modes)
+    if eigensolver not in ("block", "arpack"):
+        raise InputError(f"eigensolver: expected 'block' or 'arpack', got {eigensolver!r}")
     if check:
         K, M, b = validate_matrices(K, M, boundary)
     else:
@@ -309,13 +458,7 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
             raise InputError("mass matrix is indefinite (or singular) on the interior DOFs; expected a "
                              "positive definite interior mass matrix") from None
     else:
-        op = spla.LinearOperator((ni, ni), matvec=lu.solve, dtype=float)
-        # a fixed start vector: ARPACK's default is random, which makes two identical runs
-        # differ in the last digits (and near-degenerate modes swap places)
-        v0 = np.random.default_rng(0).standard_normal(ni)
-        lam, phi = spla.eigsh(Kii, k=n_modes, M=Mii, sigma=0.0, which="LM", OPinv=op, v0=v0)
-        order = np.argsort(lam)
-        lam, phi = lam[order], phi[:, order]
+        lam, phi = _lowest_modes(Kii, Mii, lu, n_modes, eigensolver)
     if np.any(lam < 0):
         raise InputError(f"fixed-interface eigenvalue {lam.min():.3g} < 0: stiffness or mass matrix is indefinite")
     if n_modes:

@@ -182,20 +182,26 @@ def era_poles(y, dt: float, orders=range(2, 41, 2), n_rows: int | None = None, f
     q = n - p - 1
     if q < 2:
         raise InputError(f"ERA: record too short ({n} samples) for {p} block rows")
-    idx = np.arange(p)[:, None] + np.arange(q)[None, :]
-    h0 = y[:, idx].transpose(1, 0, 2).reshape(p * m, q)
-    h1 = y[:, idx + 1].transpose(1, 0, 2).reshape(p * m, q)
     # SVD of H(0) through the Gram matrix of its smaller side (same U, S, V for the retained
     # orders, whose singular values are far above sqrt(eps) of the largest), much faster.
     if p * m <= q:
-        ev, u = np.linalg.eigh(h0 @ h0.T)
+        # one Gram product of the (p+1)-block-row Hankel matrix holds both H0 H0ᵀ (its leading
+        # p×p blocks) and H1 H0ᵀ (the same rows shifted by one block): half the flops of two
+        # products, and H(1) is never formed
+        idx = np.arange(p + 1)[:, None] + np.arange(q)[None, :]
+        hx = y[:, idx].transpose(1, 0, 2).reshape((p + 1) * m, q)
+        gx = hx @ hx[: p * m].T
+        ev, u = np.linalg.eigh(gx[: p * m])
         o = np.argsort(ev)[::-1]
         s, u = np.sqrt(np.clip(ev[o], 0.0, None)), u[:, o]
-        pm = u.T @ (h1 @ h0.T) @ u            # Uᵀ H1 H0ᵀ U = (Uᵀ H1 V) S
+        pm = u.T @ gx[m:] @ u                  # Uᵀ H1 H0ᵀ U = (Uᵀ H1 V) S
         c_all = u[:m]                          # C = U_r S_r^½  (scaled below)
-        x0_all = u.T @ h0[:, 0]                # S Vᵀ e_0
+        x0_all = u.T @ hx[: p * m, 0]          # S Vᵀ e_0
         wide = True
     else:
+        idx = np.arange(p)[:, None] + np.arange(q)[None, :]
+        h0 = y[:, idx].transpose(1, 0, 2).reshape(p * m, q)
+        h1 = y[:, idx + 1].transpose(1, 0, 2).reshape(p * m, q)
         ev, v = np.linalg.eigh(h0.T @ h0)
         o = np.argsort(ev)[::-1]
         s, v = np.sqrt(np.clip(ev[o], 0.0, None)), v[:, o]

@@ -29,6 +29,7 @@ file_columns      canonical column names of a Parquet/CSV file, from its header 
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -91,6 +92,19 @@ def canonical_name(name: str) -> str | None:
     return None
 
 
+#: Exact factors to rad/s of the usual rate units (equal to pint's conversions, test
+#: ``test_rate_unit_fast_path_equals_pint``); any other text goes through `jitterlab.units`.
+_RATE_UNITS = {
+    "rad/s": 1.0,
+    "mrad/s": 1e-3,
+    "urad/s": 1e-6,
+    "µrad/s": 1e-6,
+    "deg/s": math.pi / 180.0,
+    "arcmin/s": math.pi / (180.0 * 60.0),
+    "arcsec/s": math.pi / (180.0 * 3600.0),
+}
+
+
 def rate_unit_factor(unit: str) -> float:
     """Multiplier from `unit` (an angular rate, e.g. ``"deg/s"``, ``"arcsec/s"``) to rad/s.
 
@@ -101,10 +115,13 @@ def rate_unit_factor(unit: str) -> float:
     >>> round(rate_unit_factor("deg/s"), 9)
     0.017453293
     """
-    from jitterlab.units import to_si
-
     if not isinstance(unit, str) or not unit.strip():
         raise InputError(f"--rate-unit: expected an angular-rate unit such as rad/s or deg/s, got {unit!r}")
+    key = "".join(unit.split())
+    if key in _RATE_UNITS:  # the common spellings without pint's registry (~1 s to build)
+        return _RATE_UNITS[key]
+    from jitterlab.units import to_si
+
     try:
         return to_si(f"1 {unit}", "rad/s", "--rate-unit")
     except InputError:
