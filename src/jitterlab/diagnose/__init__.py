@@ -42,18 +42,35 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from typing import TYPE_CHECKING
+
 from jitterlab.diagnose.catalog import Catalog, Source, builtin_catalogs, load_catalog
-from jitterlab.diagnose.engine import Check, Diagnosis, SourceVerdict, diagnose
-from jitterlab.diagnose.evidence import (
-    Evidence,
-    Series,
-    evidence_from_analysis,
-    evidence_from_series,
-    read_series,
-    series_from_arrays,
-)
-from jitterlab.diagnose.report import render_html
 from jitterlab.errors import InputError
+
+if TYPE_CHECKING:  # the engine and evidence modules (scipy.signal, ndimage) load on first use
+    from jitterlab.diagnose.engine import Check, Diagnosis, SourceVerdict, diagnose
+    from jitterlab.diagnose.evidence import (Evidence, Series, evidence_from_analysis, evidence_from_series,
+                                             read_series, series_from_arrays)
+    from jitterlab.diagnose.report import render_html
+
+#: Attribute -> submodule, imported on first access (PEP 562): loading a scenario reads the
+#: `[diagnosis]` table through `jitterlab.diagnose.catalog` without importing scipy.signal.
+_LAZY = {
+    "Check": "engine", "Diagnosis": "engine", "SourceVerdict": "engine", "diagnose": "engine",
+    "Evidence": "evidence", "Series": "evidence", "evidence_from_analysis": "evidence",
+    "evidence_from_series": "evidence", "read_series": "evidence", "series_from_arrays": "evidence",
+    "render_html": "report",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f"jitterlab.diagnose.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'jitterlab.diagnose' has no attribute {name!r}")
 
 __all__ = [
     "Catalog",
@@ -86,7 +103,7 @@ def evidence_from_file(path, rate_unit: str = "rad/s", gyro_axes=None, identify_
     """
     import dataclasses as _dc
 
-    from jitterlab.diagnose.evidence import series_from_telemetry
+    from jitterlab.diagnose.evidence import evidence_from_analysis, series_from_telemetry
     from jitterlab.telemetry.analyze import analyze
     from jitterlab.telemetry.readers import read_telemetry_and_frame
 
@@ -108,6 +125,8 @@ def diagnose_file(path, catalog: str | Catalog = "hst", rate_unit: str = "rad/s"
     InputError
         Unreadable or invalid telemetry, unknown or invalid catalog.
     """
+    from jitterlab.diagnose.engine import diagnose
+
     cat = catalog if isinstance(catalog, Catalog) else load_catalog(catalog)
     return diagnose(evidence_from_file(path, rate_unit, gyro_axes, identify_modes), cat)
 
@@ -135,6 +154,8 @@ class DiagnoseStage:
 
 def _series_from_dataset(ds) -> Series:
     import numpy as np
+
+    from jitterlab.diagnose.evidence import series_from_arrays
 
     tname = "t" if "t" in ds.coords or "t" in ds else ("time" if "time" in ds.coords else None)
     if tname is None or not all(v in ds for v in ("v1", "v2", "v3")):
@@ -166,6 +187,10 @@ def run_stage(scenario, upstream: dict) -> DiagnoseStage:
     InputError
         No upstream result carries telemetry.
     """
+    from jitterlab.diagnose.engine import diagnose
+    from jitterlab.diagnose.evidence import evidence_from_series
+    from jitterlab.diagnose.report import render_html
+
     for name in ("telemetry", "simulate", "pointing", "control"):
         res = upstream.get(name)
         ds = getattr(res, "dataset", None)

@@ -1,0 +1,64 @@
+"""Fast paths of the telemetry stage equal the general code they stand in for."""
+
+import numpy as np
+import pytest
+
+from jitterlab.telemetry import modal_id
+from jitterlab.telemetry.readers import _RATE_UNITS, rate_unit_factor
+from jitterlab.units import to_si
+
+
+@pytest.mark.parametrize("unit", sorted(_RATE_UNITS))
+def test_rate_unit_fast_path_equals_pint(unit):
+    # the table is exact: pint's conversion of the same text agrees to round-off
+    assert rate_unit_factor(unit) == pytest.approx(to_si(f"1 {unit}", "rad/s", "unit"), rel=1e-15)
+    assert rate_unit_factor(unit.replace("/", " / ")) == rate_unit_factor(unit)
+
+
+def test_other_rate_units_still_go_through_pint():
+    assert rate_unit_factor("deg/min") == pytest.approx(np.pi / 180 / 60, rel=1e-15)
+    with pytest.raises(Exception, match="--rate-unit"):
+        rate_unit_factor("m/s")
+
+
+def _era_two_products(y, dt, orders, p):
+    """ERA with H0 H0ᵀ and H1 H0ᵀ as two separate products (the textbook form), wide branch."""
+    m, n = y.shape
+    q = n - p - 1
+    idx = np.arange(p)[:, None] + np.arange(q)[None, :]
+    h0 = y[:, idx].transpose(1, 0, 2).reshape(p * m, q)
+    h1 = y[:, idx + 1].transpose(1, 0, 2).reshape(p * m, q)
+    ev, u = np.linalg.eigh(h0 @ h0.T)
+    o = np.argsort(ev)[::-1]
+    s, u = np.sqrt(np.clip(ev[o], 0, None)), u[:, o]
+    pm = u.T @ (h1 @ h0.T) @ u
+    out = []
+    for r in orders:
+        sr = s[:r]
+        a = pm[:r, :r] / np.sqrt(sr)[:, None] / (sr ** 1.5)[None, :]
+        lam = np.log(np.linalg.eigvals(a).astype(complex)) / dt
+        lam = lam[lam.imag > 0]
+        out.append(np.sort(np.abs(lam) / (2 * np.pi)))
+    return out
+
+
+def test_era_single_gram_product_equals_two_products():
+    dt = 0.1
+    t = np.arange(0, 400, dt)
+    rng = np.random.default_rng(0)
+    y = np.vstack([np.exp(-0.002 * t) * np.cos(2 * np.pi * 0.1 * t + ph) + 0.5 * np.exp(-0.01 * t)
+                   * np.cos(2 * np.pi * 0.6 * t + 2 * ph) for ph in (0.0, 0.7, 1.9)])
+    y = y + 1e-4 * rng.standard_normal(y.shape)
+    p = 150
+    ref = _era_two_products(y, dt, [4, 8], p)
+    got = modal_id.era_poles(y, dt, orders=[4, 8], n_rows=p, zeta_max=1.0, contribution_min=0.0)
+    for r, g in zip(ref, got):
+        f_ref = r[(r >= 0) & (r <= 0.95 / (2 * dt))]
+        assert g.frequency_hz.size == f_ref.size
+        # the physical poles (the noise poles of an over-sized model, damping ~0.6 here, move
+        # with the summation order at 1e-5: the stabilisation diagram and zeta_max drop them)
+        # are the same realisation up to the summation order of the products: 1e-10 relative
+        phys = g.damping_ratio < 0.2
+        assert phys.sum() == 2
+        assert np.allclose(g.frequency_hz[phys], f_ref[phys], rtol=1e-10)
+    assert np.allclose(got[0].frequency_hz, [0.1, 0.6], rtol=1e-4)
