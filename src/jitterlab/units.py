@@ -27,6 +27,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from jitterlab import simple_units
 from jitterlab.errors import InputError
 
 __all__ = ["to_si", "to_si_array", "dimension_name", "MAX_TEXT"]
@@ -155,6 +156,8 @@ def to_si(value, unit: str, what: str) -> float:
         out = float(value)
     elif isinstance(value, str) and (value, unit) in _CONVERTED:
         out = _CONVERTED[(value, unit)]
+    elif isinstance(value, str) and len(value) <= MAX_TEXT and (fast := simple_units.convert(value, unit)) is not None:
+        out = fast  # a product of plain units: pint's factors without building its registry
     elif isinstance(value, str):
         q = _parse(value, what)
         ureg = _registry()

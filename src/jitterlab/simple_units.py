@@ -1,0 +1,104 @@
+"""Conversion of simple unit texts without pint's registry (which takes about a second to build).
+
+`jitterlab.units.to_si` tries this first. A text qualifies when its unit is a product or
+quotient of the units in `UNITS`, each with an optional numeric power (``"kg*m**2"``,
+``"N*m*s/rad"``, ``"rad/s**0.5"``, ``"Btu/(h*ft**2*degF)"``), with at most one ``/`` and
+parentheses only around the whole denominator; ``degF``/``degC`` count only inside a compound
+unit, where they are temperature differences (as in `jitterlab.units`). Anything else (``"20
+degC"``, a misspelt unit, a dimension mismatch) returns None and goes through pint, which also
+words the error messages. The factors are pint's
+definitions (SI exact or the international foot/pound of 1959; test
+``test_simple_units_equal_pint``), the dimensions those of pint with the radian dimensionless.
+
+Offers
+------
+convert(text, unit)    "number unit" -> float in `unit`, or None when not a simple text
+UNITS                  name -> (factor to SI, dimension exponents over m, kg, s, K)
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+__all__ = ["convert", "UNITS"]
+
+_LBF = 0.45359237 * 9.80665  # pound-force (avoirdupois pound × standard gravity)
+_INCH = 0.0254
+
+#: name -> (factor to SI, exponents of (m, kg, s, K)); the radian and its multiples are
+#: dimensionless, as in pint.
+UNITS: dict[str, tuple[float, tuple[float, float, float, float]]] = {
+    "m": (1.0, (1, 0, 0, 0)), "mm": (1e-3, (1, 0, 0, 0)), "cm": (1e-2, (1, 0, 0, 0)),
+    "km": (1e3, (1, 0, 0, 0)), "um": (1e-6, (1, 0, 0, 0)), "nmi": (1852.0, (1, 0, 0, 0)),
+    "inch": (_INCH, (1, 0, 0, 0)), "ft": (0.3048, (1, 0, 0, 0)),
+    "kg": (1.0, (0, 1, 0, 0)), "g": (1e-3, (0, 1, 0, 0)),
+    "s": (1.0, (0, 0, 1, 0)), "ms": (1e-3, (0, 0, 1, 0)), "min": (60.0, (0, 0, 1, 0)),
+    "h": (3600.0, (0, 0, 1, 0)),
+    "Hz": (1.0, (0, 0, -1, 0)),
+    "N": (1.0, (1, 1, -2, 0)), "lbf": (_LBF, (1, 1, -2, 0)),
+    "J": (1.0, (2, 1, -2, 0)), "W": (1.0, (2, 1, -3, 0)),
+    "Pa": (1.0, (-1, 1, -2, 0)), "psi": (_LBF / _INCH ** 2, (-1, 1, -2, 0)),
+    "K": (1.0, (0, 0, 0, 1)), "Btu": (1055.056, (2, 1, -2, 0)),
+    "rad": (1.0, (0, 0, 0, 0)), "mrad": (1e-3, (0, 0, 0, 0)), "urad": (1e-6, (0, 0, 0, 0)),
+    "deg": (math.pi / 180.0, (0, 0, 0, 0)), "arcmin": (math.pi / 10800.0, (0, 0, 0, 0)),
+    "arcsec": (math.pi / 648000.0, (0, 0, 0, 0)),
+}
+
+_NUMBER = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)[ \t]*([A-Za-z][A-Za-z0-9_*/. ()]*)?\s*")
+#: temperature *differences* inside a compound unit (as `jitterlab.units` reads them there)
+_DELTA = {"degF": (5.0 / 9.0, (0, 0, 0, 1)), "degC": (1.0, (0, 0, 0, 1))}
+_FACTOR = re.compile(r"([A-Za-z]+)(?:\^([-+]?\d+(?:\.\d+)?))?")
+
+
+def _unit(text: str):
+    """(factor, dims) of a simple unit expression, or None."""
+    text = text.replace(" ", "").replace("**", "^")
+    if not text or text.count("/") > 1:
+        return None
+    num, slash, den = text.partition("/")
+    if den.startswith("(") and den.endswith(")"):
+        den = den[1:-1]
+    if "(" in num + den or ")" in num + den:
+        return None
+    table = {**UNITS, **_DELTA} if (slash or "*" in text) else UNITS
+    factor = 1.0
+    dims = [0.0, 0.0, 0.0, 0.0]
+    for part, sign in ((num, 1.0), (den, -1.0)):
+        if sign < 0 and not slash:
+            break
+        if not part:
+            return None
+        for tok in part.split("*"):
+            m = _FACTOR.fullmatch(tok)
+            if m is None or m.group(1) not in table:
+                return None
+            f, d = table[m.group(1)]
+            p = sign * (float(m.group(2)) if m.group(2) else 1.0)
+            factor *= f ** p
+            for i in range(4):
+                dims[i] += p * d[i]
+    return factor, tuple(dims)
+
+
+def convert(text: str, unit: str):
+    """``"number unit"`` -> the number in `unit`, or None when either is not a simple unit text.
+
+    Examples
+    --------
+    >>> convert("330 nmi", "m")
+    611160.0
+    >>> round(convert("2.5 Btu/(h*ft**2*degF)", "W/(m**2*K)"), 3)
+    14.196
+    >>> convert("20 degC", "K") is None
+    True
+    """
+    m = _NUMBER.fullmatch(text)
+    if m is None or m.group(2) is None:
+        return None
+    src, dst = _unit(m.group(2)), _unit(unit)
+    if src is None or dst is None or any(abs(a - b) > 1e-12 for a, b in zip(src[1], dst[1])):
+        return None
+    if src[0] == dst[0]:
+        return float(m.group(1))  # same scale: the number as written, no rounding
+    return float(m.group(1)) * (src[0] / dst[0])

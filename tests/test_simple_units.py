@@ -1,0 +1,68 @@
+"""The registry-free unit conversion equals pint's, and leaves everything else to pint."""
+
+import sys
+
+import pytest
+
+from jitterlab import simple_units, units
+from jitterlab.config import builtin_scenarios, load_scenario
+from jitterlab.errors import InputError
+
+
+def _pint(text, unit):
+    q = units._parse(text, "test")
+    return float(q.to(units._registry().Unit(unit)).magnitude)
+
+
+@pytest.mark.parametrize("name", sorted(simple_units.UNITS))
+def test_each_table_unit_equals_pint(name):
+    factor, dims = simple_units.UNITS[name]
+    si = "*".join(f"{b}**{p:g}" for b, p in zip(("m", "kg", "s", "K"), dims) if p) or "rad"
+    got = simple_units.convert(f"1.7 {name}", si)
+    assert got == pytest.approx(_pint(f"1.7 {name}", si), rel=1e-15, abs=0)
+
+
+def test_scenario_texts_equal_pint(monkeypatch):
+    # every (text, unit) the built-in scenarios convert, through the fast path and through pint
+    seen = []
+    real = simple_units.convert
+
+    def spy(text, unit):
+        out = real(text, unit)
+        seen.append((text, unit, out))
+        return out
+
+    monkeypatch.setattr(simple_units, "convert", spy)
+    monkeypatch.setattr(units, "_CONVERTED", {})
+    for name in builtin_scenarios():
+        load_scenario(name)
+    assert len(seen) > 100
+    for text, unit, out in seen:
+        assert out is not None, text  # all of them are simple: loading needs no registry
+        # pint's own factor chain rounds differently in the last bits: 4 ulp
+        assert out == pytest.approx(_pint(text, unit), rel=1e-15 * 4, abs=0), (text, unit)
+
+
+@pytest.mark.parametrize("text, unit", [
+    ("20 degC", "K"),            # absolute temperature with an offset: pint
+    ("3 furlong", "m"),          # not in the table
+    ("1 m", "s"),                # dimension mismatch: pint words the error
+    ("1 m/(s*(kg))", "m/s/kg"),  # nested parentheses
+    ("2 m/s/s", "m/s**2"),       # two slashes
+])
+def test_other_texts_are_left_to_pint(text, unit):
+    assert simple_units.convert(text, unit) is None
+
+
+def test_dimension_mismatch_still_reported_by_name():
+    with pytest.raises(InputError, match="altitude.*length"):
+        units.to_si("30 s", "m", "altitude")
+
+
+def test_loading_a_scenario_needs_no_unit_registry():
+    import subprocess
+
+    code = ("import sys; from jitterlab.config import load_scenario; load_scenario('hst-1990'); "
+            "print('pint' in sys.modules, 'scipy.signal' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False"]
