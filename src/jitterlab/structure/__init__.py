@@ -44,26 +44,32 @@ import numpy as np
 from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 from jitterlab.modal import CG_DOFS, ModalModel
-from jitterlab.structure.appendages import AppendageModel, build_hinged_panels, build_tip_mass_boom
 from jitterlab.structure.config import StructureConfig
-from jitterlab.structure.craig_bampton import CraigBamptonModel, craig_bampton
-from jitterlab.structure.fe import BeamSection, FEAssembler, FEModel
-from jitterlab.structure.matrices_io import read_boundary, read_matrix
-from jitterlab.structure.system import (CoupledArraySystem, build_coupled_system, load_dof_groups,
-                                        load_dof_names)
-from jitterlab.structure.wing import WingModel, build_wing
 
 if TYPE_CHECKING:  # imported where used: reading the [structure] table stays light
     import xarray as xr
 
+    from jitterlab.structure.system import CoupledArraySystem
     from jitterlab.structure.transient import ModalResponse
 
+#: Attribute -> submodule, imported on first use (PEP 562): loading a scenario reads the
+#: [structure] table without scipy.linalg, the FE builders or the numba transient kernel.
+_LAZY = {
+    "AppendageModel": "appendages", "build_hinged_panels": "appendages", "build_tip_mass_boom": "appendages",
+    "CraigBamptonModel": "craig_bampton", "craig_bampton": "craig_bampton",
+    "BeamSection": "fe", "FEAssembler": "fe", "FEModel": "fe",
+    "read_boundary": "matrices_io", "read_matrix": "matrices_io",
+    "CoupledArraySystem": "system", "build_coupled_system": "system", "load_dof_groups": "system",
+    "load_dof_names": "system", "WingModel": "wing", "build_wing": "wing",
+    "ModalResponse": "transient", "modal_foh_response": "transient",
+}
 
-def __getattr__(name):  # the numba transient kernel, imported on first use (PEP 562)
-    if name in ("ModalResponse", "modal_foh_response"):
-        from jitterlab.structure import transient
 
-        return getattr(transient, name)
+def __getattr__(name):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f"jitterlab.structure.{_LAZY[name]}"), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
@@ -116,6 +122,8 @@ def coupled_modal_model(scenario) -> ModalModel:
     >>> "+V2/drum:rot_V2" in m.load_dofs
     True
     """
+    from jitterlab.structure.system import build_coupled_system
+
     return build_coupled_system(scenario).model
 
 
@@ -213,6 +221,8 @@ class StructureResult(StageResult):
 def run_stage(scenario, upstream: dict | None = None) -> StructureResult:
     """The chain's structure stage: the coupled model of the scenario's ``[spacecraft]``."""
     import xarray as xr
+
+    from jitterlab.structure.system import build_coupled_system
 
     cs = build_coupled_system(scenario)
     m = cs.model
