@@ -229,6 +229,35 @@ class LoopResponse:
     load_to_los: np.ndarray
 
 
+def _loop_at_a_time(Lfull):
+    """Loop-at-a-time gains L_i (nf, 3) of the 3×3 loop matrix: the other two loops closed."""
+    loop = np.empty((Lfull.shape[0], 3), dtype=complex)
+    for i in range(3):
+        r = [j for j in range(3) if j != i]
+        Lrr = Lfull[:, r][:, :, r]
+        Lir = Lfull[:, i, r]
+        Lri = Lfull[:, r, i]
+        sol = np.linalg.solve(np.eye(2) + Lrr, Lri[:, :, None])[:, :, 0]
+        loop[:, i] = Lfull[:, i, i] - np.einsum("fj,fj->f", Lir, sol)
+    return loop
+
+
+def _loop_gain(dplant: DiscretePlant, controller: DiscreteController, f_hz) -> np.ndarray:
+    """`loop_response(...).loop` alone (nf, 3), by the same operations in the same order (equal
+    to the last bit), without the sensitivities and disturbance responses: the margins'
+    crossover refinement evaluates it at one frequency at a time."""
+    f_hz = np.asarray(f_hz, dtype=float)
+    z = np.exp(2j * np.pi * f_hz * dplant.dt)
+    gq, gv = _mode_responses(dplant, z)
+    R = dplant.plant.phi_rot.astype(complex)
+    RgT = R.T
+    Pth = (R[None, :, :] * gq[:, None, :]) @ RgT
+    Pom = (R[None, :, :] * gv[:, None, :]) @ RgT
+    K = controller.frequency_response(z)
+    kth, kom = K[:, :, :3], K[:, :, 3:]
+    return _loop_at_a_time(-(kth @ Pth + kom @ Pom))
+
+
 def loop_response(dplant: DiscretePlant, controller: DiscreteController, f_hz,
                   disturbances: bool = True) -> LoopResponse:
     """Loop gains, sensitivities and disturbance-to-attitude responses on `f_hz`.
@@ -251,14 +280,7 @@ def loop_response(dplant: DiscretePlant, controller: DiscreteController, f_hz,
     K = controller.frequency_response(z)  # (nf, 3, 6): τ = K [θ; ω]
     kth, kom = K[:, :, :3], K[:, :, 3:]
     Lfull = -(kth @ Pth + kom @ Pom)  # (nf, 3, 3), L = −K P
-    loop = np.empty((len(z), 3), dtype=complex)
-    for i in range(3):
-        r = [j for j in range(3) if j != i]
-        Lrr = Lfull[:, r][:, :, r]
-        Lir = Lfull[:, i, r]
-        Lri = Lfull[:, r, i]
-        sol = np.linalg.solve(np.eye(2) + Lrr, Lri[:, :, None])[:, :, 0]
-        loop[:, i] = Lfull[:, i, i] - np.einsum("fj,fj->f", Lir, sol)
+    loop = _loop_at_a_time(Lfull)
     Sfull = np.linalg.inv(np.eye(3) + Lfull)
     torque_to_los = Pth @ Sfull
     Mw = kth @ Qth + kom @ Qom
@@ -447,7 +469,7 @@ def analyze_controller(dplant: DiscretePlant, controller: DiscreteController, cf
                          "band); its margins cannot be computed")
     mg = {}
     for i, ax in enumerate(AXES):
-        fn = (lambda f, i=i: loop_response(dplant, controller, np.atleast_1d(f), disturbances=False).loop[:, i])
+        fn = (lambda f, i=i: _loop_gain(dplant, controller, np.atleast_1d(f))[:, i])
         mg[ax] = margins(fn, f_hz, loop=resp.loop[:, i])
     s_d = loop_response(dplant, controller, fd, disturbances=False).sensitivity
     s_db = 20.0 * np.log10(np.abs(s_d))
