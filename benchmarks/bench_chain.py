@@ -57,24 +57,23 @@ def bench_sweep(n_cases: int, compute: str, batch: int):
     t0 = time.perf_counter()
     run_serial(spec)
     times["serial loop (no Dask)"] = time.perf_counter() - t0
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     startup = {}
-    for w in (1, 2):
+    from jitterlab.sweep import local_cluster
+
+    for w, prof in ((1, True), (1, False), (2, False)):
         with tempfile.TemporaryDirectory() as d:
             t0 = time.perf_counter()
-            with LocalCluster(n_workers=w, threads_per_worker=1, processes=True, host="127.0.0.1",
-                              dashboard_address=None,
-                              scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"}) as cl, \
-                    Client(cl) as client:
+            with local_cluster(w, worker_profile=prof) as cl, Client(cl) as client:
                 # workers import the package and validate a scenario once (as the serial loop did)
                 client.run(lambda: __import__("jitterlab.sweep").sweep.run_case(spec.to_dict(), 0))
                 startup[w] = time.perf_counter() - t0
                 for b in _batches(batch):
                     t0 = time.perf_counter()
                     rep = run_sweep(spec, Path(d) / f"s{b}", client=client, batch=b)
-                    times[f"LocalCluster, {w} worker{'s' if w > 1 else ''}, batch {b or 'auto'}"] = \
-                        time.perf_counter() - t0
+                    times[f"LocalCluster, {w} worker{'s' if w > 1 else ''}{', Dask profiler on' if prof else ''}, "
+                          f"batch {b or 'auto'}"] = time.perf_counter() - t0
                     assert rep.n_run == spec.n_cases
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()

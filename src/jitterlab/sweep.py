@@ -19,6 +19,7 @@ case_seed           per-case integer seed
 run_case            compute one case's record (runs anywhere: client, worker, serial)
 run_cases           several cases in one task
 run_serial          all cases in this process (the reference for a distributed run)
+local_cluster       the LocalCluster run_sweep starts (single-threaded workers, no profiler)
 run_sweep           all cases on Dask (LocalCluster or a scheduler address), stored as they finish
 read_store          the store as one pandas DataFrame, sorted by case id
 flatten             nested summary dict -> flat {"a.b": scalar} record
@@ -749,6 +750,22 @@ class SweepReport:
                 "n_run": self.n_run, "n_errors": self.n_errors, "scheduler": self.scheduler}
 
 
+def local_cluster(workers: int, *, worker_profile: bool = False):
+    """The LocalCluster of `run_sweep`: `workers` single-threaded worker processes on the
+    loopback interface, no dashboard, and (unless `worker_profile`) without Dask's statistical
+    profiler, which samples the task thread's stack every 10 ms, with the GIL: CPU taken from
+    the cases on a machine with one core per worker (the nannies hand the configuration to the
+    worker processes)."""
+    import dask.config
+    from distributed import LocalCluster
+
+    with dask.config.set({"distributed.worker.profile.enabled": bool(worker_profile)}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                            dashboard_address=None,
+                            # no dashboard, and its HTTP server on a free port, not 8787
+                            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
+
+
 def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = None, workers: int = 2,
               resume: bool = False, on_case: Callable[[dict], None] | None = None,
               max_in_flight: int | None = None, client=None, batch: int | None = None,
@@ -795,7 +812,7 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
     remaining workers. Because records are stored by the client, keyed by case id and
     deterministic, every case is stored exactly once whatever the failures.
     """
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
 
     store = Path(store)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
@@ -815,10 +832,7 @@ def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = Non
     if client is not None:
         address = str(getattr(client.scheduler, "address", "client"))
     elif scheduler is None:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None,
-                               # no dashboard, and its HTTP server on a free port, not 8787
-                               scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
+        cluster = local_cluster(workers)
         client = Client(cluster)
         address = "local"
     else:
