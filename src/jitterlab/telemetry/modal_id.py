@@ -33,6 +33,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import scipy.linalg
 from scipy import signal
 
 from jitterlab.errors import InputError
@@ -176,6 +177,7 @@ def era_poles(y, dt: float, orders=range(2, 41, 2), n_rows: int | None = None, f
     (0.1, 0.01)
     """
     y = _check_y(y)
+    orders = [int(r) for r in orders]
     m, n = y.shape
     fmax_hz = 0.95 / (2 * dt) if fmax_hz is None else fmax_hz
     p = n_rows or max(2, min(n // (m + 1), 600 // m))
@@ -191,7 +193,9 @@ def era_poles(y, dt: float, orders=range(2, 41, 2), n_rows: int | None = None, f
         idx = np.arange(p + 1)[:, None] + np.arange(q)[None, :]
         hx = y[:, idx].transpose(1, 0, 2).reshape((p + 1) * m, q)
         gx = hx @ hx[: p * m].T
-        ev, u = np.linalg.eigh(gx[: p * m])
+        # only the leading max(orders) eigenpairs are used: LAPACK's MRRR for that subset
+        r_top = int(min(max(orders, default=1), p * m))
+        ev, u = scipy.linalg.eigh(gx[: p * m], subset_by_index=[p * m - r_top, p * m - 1], check_finite=False)
         o = np.argsort(ev)[::-1]
         s, u = np.sqrt(np.clip(ev[o], 0.0, None)), u[:, o]
         pm = u.T @ gx[m:] @ u                  # Uᵀ H1 H0ᵀ U = (Uᵀ H1 V) S
