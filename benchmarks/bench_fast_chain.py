@@ -38,13 +38,14 @@ def _commands(tmp: Path) -> dict[str, tuple[list[str], list[str]]]:
     out = lambda name: str(tmp / name)  # noqa: E731
     tel = str(tmp / "tel.csv")
     return {
-        "run": (["run", "hst-1990", "--out", out("r")], ["run", "hst-1990", "--out", out("r"), "--no-cache"]),
+        "run": (["run", "hst-1990", "--out", out("r"), "--no-cache"],) * 2,
         "run cached, controller changed": (None, ["run", str(tmp / "phase3.toml"), "--out", out("r2")]),
         "thermal": (["thermal", "hst-1990", "--json"],) * 2,
         "modes": (["modes", "hst-1990", "--json"],) * 2,
         "loads": (["loads", "hst-1990", "--json"],) * 2,
         "control": (["control", "hst-1990", "--json"],) * 2,
         "scenarios": (["scenarios", "--json"],) * 2,
+        "scenarios --show": (["scenarios", "--show", "hst-1990", "--json"],) * 2,
         "orbit": (["orbit", "--altitude-km", "611", "--beta-deg", "0", "--json"],) * 2,
         "simulate-telemetry 600 s": (["simulate-telemetry", "hst-1990", "--duration-s", "600", "--out", tel],
                                      ["simulate-telemetry", "hst-1990", "--duration-s", "600", "--out", tel,
