@@ -15,7 +15,7 @@ changed (``extends`` + ``[control] active``), the issue's "second run" target; t
 Usage::
 
     .venv/bin/python benchmarks/bench_fast_chain.py --before /path/to/main/src --after src \
-        [--repeat 3] [--only run,thermal] [--telemetry orbit.csv]
+        [--repeat 3] [--only run,thermal] [--telemetry orbit.csv]   (--only: exact row names)
 """
 
 from __future__ import annotations
@@ -89,7 +89,7 @@ def main() -> None:
     print("| command | before [s] | after [s] | before / after | load avg (1 min) |")
     print("|---|---|---|---|---|")
     for name, (argv_b, argv_a) in rows.items():
-        if only and not any(name.startswith(o) for o in only):
+        if only and name not in only:
             continue
         if name in ("analyze", "diagnose"):
             if a.telemetry is None:
