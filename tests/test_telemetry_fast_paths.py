@@ -62,3 +62,38 @@ def test_era_single_gram_product_equals_two_products():
         assert phys.sum() == 2
         assert np.allclose(g.frequency_hz[phys], f_ref[phys], rtol=1e-10)
     assert np.allclose(got[0].frequency_hz, [0.1, 0.6], rtol=1e-4)
+
+
+def test_csv_read_as_numbers_equals_the_text_path(tmp_path):
+    """The direct numeric CSV read gives the same columns and the same floats, bit for bit, as
+    the text path it short-cuts (strip + `pd.to_numeric`), for 17- and 10-digit values."""
+    import pandas as pd
+
+    from jitterlab.telemetry import readers
+
+    rng = np.random.default_rng(4)
+    n = 5000
+    cols = {"t": np.arange(n) * 0.1, "v1": rng.standard_normal(n) * 1e-7,
+            "v2": rng.standard_normal(n) * 3e-9, "v3": np.exp(rng.uniform(-40, 5, n)), "sun": rng.integers(0, 2, n)}
+    for digits in ("%.17g", "%.10g"):
+        path = tmp_path / f"tel{digits[2:4]}.csv"
+        pd.DataFrame(cols).to_csv(path, index=False, float_format=digits)
+        fast = readers._read_csv_numbers(path)
+        text = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True, comment="#")
+        assert list(fast.columns) == list(text.columns)
+        for c in text.columns:
+            ref = readers._numeric(text[c], c, str(path), 2)
+            assert np.array_equal(readers._numeric(fast[c], c, str(path), 2), ref), (digits, c)
+
+
+def test_csv_with_text_or_missing_fields_takes_the_text_path(tmp_path):
+    from jitterlab.telemetry import readers
+
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,v1,v2,v3\n0,1e-9,2e-9,3e-9\n0.1,oops,2e-9,3e-9\n")
+    assert readers._read_csv_numbers(bad) is None
+    with pytest.raises(Exception, match="row 3, column 'v1'"):
+        readers.read_telemetry(bad)
+    gap = tmp_path / "gap.csv"
+    gap.write_text("t,v1,v2,v3\n0,1e-9,2e-9,3e-9\n0.1,,2e-9,3e-9\n")
+    assert readers._read_csv_numbers(gap) is None

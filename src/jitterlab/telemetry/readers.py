@@ -224,7 +224,26 @@ def contiguous_segments(t, ok, nominal_dt, min_samples=2, gap_factor=1.5) -> lis
 # raw reading, one function per format; all return a DataFrame of strings or numbers
 # ----------------------------------------------------------------------------------------------
 
+def _read_csv_numbers(path: Path) -> pd.DataFrame | None:
+    """The common case read directly as numbers (about 5x faster than as text): every field a
+    number, none missing. Anything else (text, an ISO time column, an empty or NA field, a
+    parse error) returns None and is read as text, which validates it field by field.
+    pandas' default ("high") float converter: the same one `pd.to_numeric` of the text path
+    uses, so the numbers are equal to the bit (neither is correctly rounded in the 17th digit:
+    ``round_trip`` would differ from them by one ulp in about 40 % of 17-digit values)."""
+    try:
+        df = pd.read_csv(path, dtype=float, keep_default_na=False, skipinitialspace=True, comment="#")
+    except (ValueError, TypeError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
+        return None
+    if df.shape[1] == 0 or df.shape[0] == 0 or df.isna().to_numpy().any():
+        return None
+    return df
+
+
 def _read_csv(path: Path) -> pd.DataFrame:
+    df = _read_csv_numbers(path)
+    if df is not None:
+        return df
     try:
         df = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True, comment="#")
     except pd.errors.EmptyDataError:
