@@ -331,20 +331,15 @@ def literal_text(fig):
     user chose (scenario, controller, appendage, channel): an odd number of ``$`` in one of them
     would make matplotlib fail at draw time. Call this just before saving.
     """
-    from matplotlib.axis import Axis
     from matplotlib.text import Text
 
-    # walk the artist tree without entering the axes' Axis objects, whose children are the
-    # tick labels and the offset text (the formatters' own mathtext, 10^-5 on log axes: kept);
-    # asking an Axis for its children would also build every tick, a large share of a
-    # figure's cost
-    stack = [fig]
-    while stack:
-        artist = stack.pop()
-        if isinstance(artist, Axis):
-            artist.label.set_parse_math(False)
-            continue
-        if isinstance(artist, Text):
-            artist.set_parse_math(False)
-        stack.extend(artist.get_children())
+    ticks = set()
+    for ax in fig.axes:  # tick labels are the formatters' own mathtext (10^-5 on log axes): keep them
+        for axis in (ax.xaxis, ax.yaxis):
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                ticks.update((id(tick.label1), id(tick.label2)))
+            ticks.add(id(axis.offsetText))
+    for t in fig.findobj(Text):
+        if id(t) not in ticks:
+            t.set_parse_math(False)
     return fig
