@@ -29,6 +29,7 @@ Pointing System", J. Spacecraft and Rockets 32(4), 1995 (NASA TP-3556).
 Examples
 --------
 >>> import numpy as np
+>>> from jitterlab.diagnose import diagnose, evidence_from_series, load_catalog, series_from_arrays
 >>> t = np.arange(0.0, 2000.0, 0.2)
 >>> rate = 1e-9 * np.random.default_rng(2).standard_normal((3, t.size))
 >>> rate[0] += 2e-8 * np.sin(2 * np.pi * 1.4 * t)
