@@ -49,7 +49,7 @@ def cb_case(boom_elements, n_strips, n_modes=50, eigensolver="block", save=None)
     t0 = time.perf_counter()
     fe, b = wing_model(boom_elements, n_strips)
     t1 = time.perf_counter()
-    cb = craig_bampton(fe.K, fe.M, b, n_modes, check=False, eigensolver=eigensolver)
+    cb = craig_bampton(fe.K, fe.M, b, n_modes, check=False, eigensolver=eigensolver)  # block / arpack explicitly
     t2 = time.perf_counter()
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     if save:

@@ -82,8 +82,8 @@ def test_block_lanczos_equals_dense_eigh_on_a_random_pencil():
 
 def test_block_lanczos_is_deterministic_and_reports_a_basis_bound(wing):
     K, M, b = wing
-    one = craig_bampton(K, M, b, 20, check=False)
-    two = craig_bampton(K, M, b, 20, check=False)
+    one = craig_bampton(K, M, b, 20, check=False, eigensolver="block")
+    two = craig_bampton(K, M, b, 20, check=False, eigensolver="block")
     assert np.array_equal(one.fixed_interface_frequencies_hz, two.fixed_interface_frequencies_hz)
     assert np.array_equal(one.phi, two.phi)
     Kc, Mc = sp.csc_matrix(K), sp.csc_matrix(M)
@@ -97,3 +97,14 @@ def test_unknown_eigensolver_is_named(wing):
     K, M, b = wing
     with pytest.raises(InputError, match="eigensolver"):
         craig_bampton(K, M, b, 5, check=False, eigensolver="lobpcg")
+
+
+def test_auto_keeps_arpack_for_small_models(wing):
+    """Below `BLOCK_LANCZOS_ABOVE` interior DOFs the default is ARPACK: the same modes as before."""
+    from jitterlab.structure import craig_bampton as cbm
+
+    K, M, b = wing
+    assert K.shape[0] < cbm.BLOCK_LANCZOS_ABOVE
+    auto = craig_bampton(K, M, b, 20, check=False)
+    arp = craig_bampton(K, M, b, 20, check=False, eigensolver="arpack")
+    assert np.array_equal(auto.fixed_interface_frequencies_hz, arp.fixed_interface_frequencies_hz)

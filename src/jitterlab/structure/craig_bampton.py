@@ -44,6 +44,8 @@ __all__ = ["CraigBamptonModel", "craig_bampton", "validate_matrices", "free_freq
            "block_lanczos_modes"]
 
 _DENSE_LIMIT = 600  # interior size below which dense LAPACK eigh is used (exact, robust)
+#: Interior size from which ``eigensolver="auto"`` uses the block Lanczos instead of ARPACK.
+BLOCK_LANCZOS_ABOVE = 50_000
 
 
 @dataclasses.dataclass(frozen=True)
@@ -364,6 +366,8 @@ def block_lanczos_modes(Mii, solve, k, *, block: int = 24, tol: float = 1e-12, m
 
 
 def _lowest_modes(Kii, Mii, lu, k, eigensolver):
+    if eigensolver == "auto":
+        eigensolver = "block" if Kii.shape[0] >= BLOCK_LANCZOS_ABOVE else "arpack"
     if eigensolver == "block":
         out = block_lanczos_modes(Mii, lu.solve, k)
         if out is not None:
@@ -372,7 +376,7 @@ def _lowest_modes(Kii, Mii, lu, k, eigensolver):
 
 
 def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
-                  massless_boundary: bool = False, eigensolver: str = "block") -> CraigBamptonModel:
+                  massless_boundary: bool = False, eigensolver: str = "auto") -> CraigBamptonModel:
     """Craig–Bampton reduction of (K, M) keeping `boundary` and `n_modes` fixed-interface modes.
 
     Parameters
@@ -391,11 +395,15 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
         *semi*-definite (boundary motion against a still interior has no kinetic energy), so
         only that is required here; the mass of whatever the boundary is attached to makes the
         coupled system's mass definite.
-    eigensolver : {"block", "arpack"}
-        Sparse eigensolver for models above the dense limit: ``"block"`` (default) is the
-        block shift-invert Lanczos of `block_lanczos_modes` (falls back to ARPACK if it does not
+    eigensolver : {"auto", "block", "arpack"}
+        Sparse eigensolver for models above the dense limit: ``"block"`` is the block
+        shift-invert Lanczos of `block_lanczos_modes` (falls back to ARPACK if it does not
         converge within its basis bound), ``"arpack"`` is ARPACK's shift-invert Lanczos
-        (``scipy.sparse.linalg.eigsh``). Both use the same factor of K_ii.
+        (``scipy.sparse.linalg.eigsh``); both use the same factor of K_ii and agree to ~1e-12.
+        ``"auto"`` (default) takes the block method from `BLOCK_LANCZOS_ABOVE` interior DOFs,
+        where it is faster (1.8x at 2·10⁵ DOFs; no faster at 2·10⁴, see benchmarks/RESULTS.md),
+        and ARPACK below, so that the small models of the built-in scenarios keep their modes
+        to the last digit.
 
     Returns
     -------
@@ -426,8 +434,8 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
     if isinstance(n_modes, bool) or int(n_modes) != n_modes or n_modes < 0:
         raise InputError(f"modes: expected an integer >= 0, got {n_modes!r}")
     n_modes = int(n_modes)
-    if eigensolver not in ("block", "arpack"):
-        raise InputError(f"eigensolver: expected 'block' or 'arpack', got {eigensolver!r}")
+    if eigensolver not in ("auto", "block", "arpack"):
+        raise InputError(f"eigensolver: expected 'auto', 'block' or 'arpack', got {eigensolver!r}")
     if check:
         K, M, b = validate_matrices(K, M, boundary)
     else:
