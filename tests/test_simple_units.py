@@ -19,7 +19,7 @@ def test_each_table_unit_equals_pint(name):
     factor, dims = simple_units.UNITS[name]
     si = "*".join(f"{b}**{p:g}" for b, p in zip(("m", "kg", "s", "K"), dims) if p) or "rad"
     got = simple_units.convert(f"1.7 {name}", si)
-    assert got == pytest.approx(_pint(f"1.7 {name}", si), rel=1e-15, abs=0)
+    assert got == _pint(f"1.7 {name}", si)  # to the bit
 
 
 def test_scenario_texts_equal_pint(monkeypatch):
@@ -37,10 +37,11 @@ def test_scenario_texts_equal_pint(monkeypatch):
     for name in builtin_scenarios():
         load_scenario(name)
     assert len(seen) > 100
+    left = {text for text, _, out in seen if out is None}
+    assert left == {"2.5 Btu/(h*ft**2*degF)"}  # an imperial compound: pint's own factor order
     for text, unit, out in seen:
-        assert out is not None, text  # all of them are simple: loading needs no registry
-        # pint's own factor chain rounds differently in the last bits: 4 ulp
-        assert out == pytest.approx(_pint(text, unit), rel=1e-15 * 4, abs=0), (text, unit)
+        if out is not None:
+            assert out == _pint(text, unit), (text, unit)  # to the bit: a chain run is unchanged
 
 
 @pytest.mark.parametrize("text, unit", [
@@ -49,6 +50,7 @@ def test_scenario_texts_equal_pint(monkeypatch):
     ("1 m", "s"),                # dimension mismatch: pint words the error
     ("1 m/(s*(kg))", "m/s/kg"),  # nested parentheses
     ("2 m/s/s", "m/s**2"),       # two slashes
+    ("0.01 lbf*inch", "N*m"),    # imperial units inside a compound
 ])
 def test_other_texts_are_left_to_pint(text, unit):
     assert simple_units.convert(text, unit) is None
@@ -62,7 +64,7 @@ def test_dimension_mismatch_still_reported_by_name():
 def test_loading_a_scenario_needs_no_unit_registry():
     import subprocess
 
-    code = ("import sys; from jitterlab.config import load_scenario; load_scenario('hst-1990'); "
+    code = ("import sys; from jitterlab.config import load_scenario; load_scenario('smallsat-550'); "
             "print('pint' in sys.modules, 'scipy.signal' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]

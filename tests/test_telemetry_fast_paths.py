@@ -5,13 +5,15 @@ import pytest
 
 from jitterlab.telemetry import modal_id
 from jitterlab.telemetry.readers import _RATE_UNITS, rate_unit_factor
-from jitterlab.units import to_si
 
 
 @pytest.mark.parametrize("unit", sorted(_RATE_UNITS))
 def test_rate_unit_fast_path_equals_pint(unit):
     # the table is exact: pint's conversion of the same text agrees to round-off
-    assert rate_unit_factor(unit) == pytest.approx(to_si(f"1 {unit}", "rad/s", "unit"), rel=1e-15)
+    from jitterlab import units
+
+    pint_value = float(units._parse(f"1 {unit}", "unit").to(units._registry().Unit("rad/s")).magnitude)
+    assert rate_unit_factor(unit) == pint_value  # to the bit
     assert rate_unit_factor(unit.replace("/", " / ")) == rate_unit_factor(unit)
 
 

@@ -2,13 +2,12 @@
 
 `jitterlab.units.to_si` tries this first. A text qualifies when its unit is a product or
 quotient of the units in `UNITS`, each with an optional numeric power (``"kg*m**2"``,
-``"N*m*s/rad"``, ``"rad/s**0.5"``, ``"Btu/(h*ft**2*degF)"``), with at most one ``/`` and
-parentheses only around the whole denominator; ``degF``/``degC`` count only inside a compound
-unit, where they are temperature differences (as in `jitterlab.units`). Anything else (``"20
-degC"``, a misspelt unit, a dimension mismatch) returns None and goes through pint, which also
-words the error messages. The factors are pint's
-definitions (SI exact or the international foot/pound of 1959; test
-``test_simple_units_equal_pint``), the dimensions those of pint with the radian dimensionless.
+``"N*m*s/rad"``, ``"rad/s**0.5"``), with at most one ``/`` and parentheses only around the
+whole denominator; the imperial units (inch, ft, lbf, psi, Btu) and nmi only alone. Anything
+else (``"2.5 Btu/(h*ft**2*degF)"``, ``"20 degC"``, a misspelt unit, a dimension mismatch)
+returns None and goes through pint, which also words the error messages. Every conversion
+equals pint's to the bit (test ``tests/test_simple_units.py``), so a chain run is unchanged;
+the dimensions are those of pint with the radian dimensionless.
 
 Offers
 ------
@@ -23,7 +22,6 @@ import re
 
 __all__ = ["convert", "UNITS"]
 
-_LBF = 0.45359237 * 9.80665  # pound-force (avoirdupois pound × standard gravity)
 _INCH = 0.0254
 
 #: name -> (factor to SI, exponents of (m, kg, s, K)); the radian and its multiples are
@@ -31,23 +29,28 @@ _INCH = 0.0254
 UNITS: dict[str, tuple[float, tuple[float, float, float, float]]] = {
     "m": (1.0, (1, 0, 0, 0)), "mm": (1e-3, (1, 0, 0, 0)), "cm": (1e-2, (1, 0, 0, 0)),
     "km": (1e3, (1, 0, 0, 0)), "um": (1e-6, (1, 0, 0, 0)), "nmi": (1852.0, (1, 0, 0, 0)),
-    "inch": (_INCH, (1, 0, 0, 0)), "ft": (0.3048, (1, 0, 0, 0)),
+    "inch": (_INCH, (1, 0, 0, 0)), "ft": (0.30479999999999996, (1, 0, 0, 0)),  # pint: 12 × 0.0254
     "kg": (1.0, (0, 1, 0, 0)), "g": (1e-3, (0, 1, 0, 0)),
     "s": (1.0, (0, 0, 1, 0)), "ms": (1e-3, (0, 0, 1, 0)), "min": (60.0, (0, 0, 1, 0)),
     "h": (3600.0, (0, 0, 1, 0)),
     "Hz": (1.0, (0, 0, -1, 0)),
-    "N": (1.0, (1, 1, -2, 0)), "lbf": (_LBF, (1, 1, -2, 0)),
+    "N": (1.0, (1, 1, -2, 0)), "lbf": (4.4482216152605005, (1, 1, -2, 0)),  # pint's float
     "J": (1.0, (2, 1, -2, 0)), "W": (1.0, (2, 1, -3, 0)),
-    "Pa": (1.0, (-1, 1, -2, 0)), "psi": (_LBF / _INCH ** 2, (-1, 1, -2, 0)),
+    "Pa": (1.0, (-1, 1, -2, 0)),
+    # pint's float for lbf/inch² (computed in its own order; lbf / inch**2 here is 1 ulp off)
+    "psi": (6894.7572931683635, (-1, 1, -2, 0)),
     "K": (1.0, (0, 0, 0, 1)), "Btu": (1055.056, (2, 1, -2, 0)),
     "rad": (1.0, (0, 0, 0, 0)), "mrad": (1e-3, (0, 0, 0, 0)), "urad": (1e-6, (0, 0, 0, 0)),
-    "deg": (math.pi / 180.0, (0, 0, 0, 0)), "arcmin": (math.pi / 10800.0, (0, 0, 0, 0)),
+    "deg": (math.pi / 180.0, (0, 0, 0, 0)), "arcmin": (0.00029088820866572163, (0, 0, 0, 0)),  # pint's float
     "arcsec": (math.pi / 648000.0, (0, 0, 0, 0)),
 }
 
 _NUMBER = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)[ \t]*([A-Za-z][A-Za-z0-9_*/. ()]*)?\s*")
-#: temperature *differences* inside a compound unit (as `jitterlab.units` reads them there)
-_DELTA = {"degF": (5.0 / 9.0, (0, 0, 0, 1)), "degC": (1.0, (0, 0, 0, 1))}
+#: Units whose factor is not a short decimal: pint multiplies a compound's factors in an order of
+#: its own, so a product of them can differ from pint's by an ulp, which a stick-slip friction
+#: model downstream amplifies to visible differences. Alone they convert exactly as pint does;
+#: inside a compound unit they are left to pint.
+_ALONE_ONLY = {"inch", "ft", "lbf", "psi", "Btu", "nmi"}
 _FACTOR = re.compile(r"([A-Za-z]+)(?:\^([-+]?\d+(?:\.\d+)?))?")
 
 
@@ -61,7 +64,7 @@ def _unit(text: str):
         den = den[1:-1]
     if "(" in num + den or ")" in num + den:
         return None
-    table = {**UNITS, **_DELTA} if (slash or "*" in text) else UNITS
+    compound = bool(slash) or "*" in text or "^" in text
     factor = 1.0
     dims = [0.0, 0.0, 0.0, 0.0]
     for part, sign in ((num, 1.0), (den, -1.0)):
@@ -71,9 +74,9 @@ def _unit(text: str):
             return None
         for tok in part.split("*"):
             m = _FACTOR.fullmatch(tok)
-            if m is None or m.group(1) not in table:
+            if m is None or m.group(1) not in UNITS or (compound and m.group(1) in _ALONE_ONLY):
                 return None
-            f, d = table[m.group(1)]
+            f, d = UNITS[m.group(1)]
             p = sign * (float(m.group(2)) if m.group(2) else 1.0)
             factor *= f ** p
             for i in range(4):
@@ -88,8 +91,8 @@ def convert(text: str, unit: str):
     --------
     >>> convert("330 nmi", "m")
     611160.0
-    >>> round(convert("2.5 Btu/(h*ft**2*degF)", "W/(m**2*K)"), 3)
-    14.196
+    >>> convert("2.5 Btu/(h*ft**2*degF)", "W/(m**2*K)") is None
+    True
     >>> convert("20 degC", "K") is None
     True
     """

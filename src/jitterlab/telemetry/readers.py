@@ -92,7 +92,7 @@ def canonical_name(name: str) -> str | None:
     return None
 
 
-#: Exact factors to rad/s of the usual rate units (equal to pint's conversions, test
+#: Factors to rad/s of the usual rate units (equal to pint's conversions to the bit, test
 #: ``test_rate_unit_fast_path_equals_pint``); any other text goes through `jitterlab.units`.
 _RATE_UNITS = {
     "rad/s": 1.0,
@@ -100,7 +100,7 @@ _RATE_UNITS = {
     "urad/s": 1e-6,
     "µrad/s": 1e-6,
     "deg/s": math.pi / 180.0,
-    "arcmin/s": math.pi / (180.0 * 60.0),
+    "arcmin/s": 0.00029088820866572163,  # pint's float (π/10800 rounds 1 ulp lower)
     "arcsec/s": math.pi / (180.0 * 3600.0),
 }
 
