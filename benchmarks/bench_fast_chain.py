@@ -15,7 +15,7 @@ changed (``extends`` + ``[control] active``), the issue's "second run" target; t
 Usage::
 
     .venv/bin/python benchmarks/bench_fast_chain.py --before /path/to/main/src --after src \
-        [--repeat 3] [--only run,thermal] [--telemetry orbit.csv]
+        [--repeat 3] [--only run,thermal] [--telemetry orbit.csv]   (--only: exact row names)
 """
 
 from __future__ import annotations
@@ -38,13 +38,14 @@ def _commands(tmp: Path) -> dict[str, tuple[list[str], list[str]]]:
     out = lambda name: str(tmp / name)  # noqa: E731
     tel = str(tmp / "tel.csv")
     return {
-        "run": (["run", "hst-1990", "--out", out("r")], ["run", "hst-1990", "--out", out("r"), "--no-cache"]),
+        "run": (["run", "hst-1990", "--out", out("r"), "--no-cache"],) * 2,
         "run cached, controller changed": (None, ["run", str(tmp / "phase3.toml"), "--out", out("r2")]),
         "thermal": (["thermal", "hst-1990", "--json"],) * 2,
         "modes": (["modes", "hst-1990", "--json"],) * 2,
         "loads": (["loads", "hst-1990", "--json"],) * 2,
         "control": (["control", "hst-1990", "--json"],) * 2,
         "scenarios": (["scenarios", "--json"],) * 2,
+        "scenarios --show": (["scenarios", "--show", "hst-1990", "--json"],) * 2,
         "orbit": (["orbit", "--altitude-km", "611", "--beta-deg", "0", "--json"],) * 2,
         "simulate-telemetry 600 s": (["simulate-telemetry", "hst-1990", "--duration-s", "600", "--out", tel],
                                      ["simulate-telemetry", "hst-1990", "--duration-s", "600", "--out", tel,
@@ -88,7 +89,7 @@ def main() -> None:
     print("| command | before [s] | after [s] | before / after | load avg (1 min) |")
     print("|---|---|---|---|---|")
     for name, (argv_b, argv_a) in rows.items():
-        if only and not any(name.startswith(o) for o in only):
+        if only and name not in only:
             continue
         if name in ("analyze", "diagnose"):
             if a.telemetry is None:

@@ -29,6 +29,7 @@ Pointing System", J. Spacecraft and Rockets 32(4), 1995 (NASA TP-3556).
 Examples
 --------
 >>> import numpy as np
+>>> from jitterlab.diagnose import diagnose, evidence_from_series, load_catalog, series_from_arrays
 >>> t = np.arange(0.0, 2000.0, 0.2)
 >>> rate = 1e-9 * np.random.default_rng(2).standard_normal((3, t.size))
 >>> rate[0] += 2e-8 * np.sin(2 * np.pi * 1.4 * t)
@@ -42,18 +43,35 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
+from typing import TYPE_CHECKING
+
 from jitterlab.diagnose.catalog import Catalog, Source, builtin_catalogs, load_catalog
-from jitterlab.diagnose.engine import Check, Diagnosis, SourceVerdict, diagnose
-from jitterlab.diagnose.evidence import (
-    Evidence,
-    Series,
-    evidence_from_analysis,
-    evidence_from_series,
-    read_series,
-    series_from_arrays,
-)
-from jitterlab.diagnose.report import render_html
 from jitterlab.errors import InputError
+
+if TYPE_CHECKING:  # the engine and evidence modules (scipy.signal, ndimage) load on first use
+    from jitterlab.diagnose.engine import Check, Diagnosis, SourceVerdict, diagnose
+    from jitterlab.diagnose.evidence import (Evidence, Series, evidence_from_analysis, evidence_from_series,
+                                             read_series, series_from_arrays)
+    from jitterlab.diagnose.report import render_html
+
+#: Attribute -> submodule, imported on first access (PEP 562): loading a scenario reads the
+#: `[diagnosis]` table through `jitterlab.diagnose.catalog` without importing scipy.signal.
+_LAZY = {
+    "Check": "engine", "Diagnosis": "engine", "SourceVerdict": "engine", "diagnose": "engine",
+    "Evidence": "evidence", "Series": "evidence", "evidence_from_analysis": "evidence",
+    "evidence_from_series": "evidence", "read_series": "evidence", "series_from_arrays": "evidence",
+    "render_html": "report",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f"jitterlab.diagnose.{_LAZY[name]}"), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'jitterlab.diagnose' has no attribute {name!r}")
 
 __all__ = [
     "Catalog",
@@ -86,7 +104,7 @@ def evidence_from_file(path, rate_unit: str = "rad/s", gyro_axes=None, identify_
     """
     import dataclasses as _dc
 
-    from jitterlab.diagnose.evidence import series_from_telemetry
+    from jitterlab.diagnose.evidence import evidence_from_analysis, series_from_telemetry
     from jitterlab.telemetry.analyze import analyze
     from jitterlab.telemetry.readers import read_telemetry_and_frame
 
@@ -108,6 +126,8 @@ def diagnose_file(path, catalog: str | Catalog = "hst", rate_unit: str = "rad/s"
     InputError
         Unreadable or invalid telemetry, unknown or invalid catalog.
     """
+    from jitterlab.diagnose.engine import diagnose
+
     cat = catalog if isinstance(catalog, Catalog) else load_catalog(catalog)
     return diagnose(evidence_from_file(path, rate_unit, gyro_axes, identify_modes), cat)
 
@@ -135,6 +155,8 @@ class DiagnoseStage:
 
 def _series_from_dataset(ds) -> Series:
     import numpy as np
+
+    from jitterlab.diagnose.evidence import series_from_arrays
 
     tname = "t" if "t" in ds.coords or "t" in ds else ("time" if "time" in ds.coords else None)
     if tname is None or not all(v in ds for v in ("v1", "v2", "v3")):
@@ -166,6 +188,10 @@ def run_stage(scenario, upstream: dict) -> DiagnoseStage:
     InputError
         No upstream result carries telemetry.
     """
+    from jitterlab.diagnose.engine import diagnose
+    from jitterlab.diagnose.evidence import evidence_from_series
+    from jitterlab.diagnose.report import render_html
+
     for name in ("telemetry", "simulate", "pointing", "control"):
         res = upstream.get(name)
         ds = getattr(res, "dataset", None)

@@ -29,6 +29,7 @@ file_columns      canonical column names of a Parquet/CSV file, from its header 
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from collections.abc import Iterator, Mapping
 from pathlib import Path
@@ -91,6 +92,19 @@ def canonical_name(name: str) -> str | None:
     return None
 
 
+#: Factors to rad/s of the usual rate units (equal to pint's conversions to the bit, test
+#: ``test_rate_unit_fast_path_equals_pint``); any other text goes through `jitterlab.units`.
+_RATE_UNITS = {
+    "rad/s": 1.0,
+    "mrad/s": 1e-3,
+    "urad/s": 1e-6,
+    "µrad/s": 1e-6,
+    "deg/s": math.pi / 180.0,
+    "arcmin/s": 0.00029088820866572163,  # pint's float (π/10800 rounds 1 ulp lower)
+    "arcsec/s": math.pi / (180.0 * 3600.0),
+}
+
+
 def rate_unit_factor(unit: str) -> float:
     """Multiplier from `unit` (an angular rate, e.g. ``"deg/s"``, ``"arcsec/s"``) to rad/s.
 
@@ -101,10 +115,13 @@ def rate_unit_factor(unit: str) -> float:
     >>> round(rate_unit_factor("deg/s"), 9)
     0.017453293
     """
-    from jitterlab.units import to_si
-
     if not isinstance(unit, str) or not unit.strip():
         raise InputError(f"--rate-unit: expected an angular-rate unit such as rad/s or deg/s, got {unit!r}")
+    key = "".join(unit.split())
+    if key in _RATE_UNITS:  # the common spellings without pint's registry (~1 s to build)
+        return _RATE_UNITS[key]
+    from jitterlab.units import to_si
+
     try:
         return to_si(f"1 {unit}", "rad/s", "--rate-unit")
     except InputError:
@@ -207,7 +224,26 @@ def contiguous_segments(t, ok, nominal_dt, min_samples=2, gap_factor=1.5) -> lis
 # raw reading, one function per format; all return a DataFrame of strings or numbers
 # ----------------------------------------------------------------------------------------------
 
+def _read_csv_numbers(path: Path) -> pd.DataFrame | None:
+    """The common case read directly as numbers (about 5x faster than as text): every field a
+    number, none missing. Anything else (text, an ISO time column, an empty or NA field, a
+    parse error) returns None and is read as text, which validates it field by field.
+    pandas' default ("high") float converter: the same one `pd.to_numeric` of the text path
+    uses, so the numbers are equal to the bit (neither is correctly rounded in the 17th digit:
+    ``round_trip`` would differ from them by one ulp in about 40 % of 17-digit values)."""
+    try:
+        df = pd.read_csv(path, dtype=float, keep_default_na=False, skipinitialspace=True, comment="#")
+    except (ValueError, TypeError, pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError):
+        return None
+    if df.shape[1] == 0 or df.shape[0] == 0 or df.isna().to_numpy().any():
+        return None
+    return df
+
+
 def _read_csv(path: Path) -> pd.DataFrame:
+    df = _read_csv_numbers(path)
+    if df is not None:
+        return df
     try:
         df = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True, comment="#")
     except pd.errors.EmptyDataError:
