@@ -464,8 +464,10 @@ def test_phase_levels_recover_the_controller_bandwidth(tmp_path):
     simulated by the chain with the baseline controller's bandwidth at 0.25 Hz instead of the
     scenario's 0.2 Hz (an estimate, §2.2): its per-phase levels, calibrated from 0.2 Hz, give back
     0.25 Hz within 2 reported standard deviations and 2 %. (A cheap parameter: only the control
-    stage reruns per evaluation; a friction or damping value works the same way at the cost of
-    the loads stage each time.)"""
+    stage reruns per evaluation.) The closed loop flies the loads stage's mechanism loads
+    (``mechanisms_in_loop = false``): with the mechanisms inside the loop the slip sequence, and
+    with it each phase's level, is a chaotic function of the controller at the scale of a
+    finite-difference step, so a least-squares Jacobian of it means nothing."""
     import pandas as pd
 
     from jitterlab.calibration import chain_record, run_calibration
@@ -473,12 +475,14 @@ def test_phase_levels_recover_the_controller_bandwidth(tmp_path):
 
     k = "control.controllers.baseline.bandwidth_hz"
     truth = 0.25
-    sc = load_scenario("hst-1990", overrides={k: truth})
+    scenario = _write(tmp_path / "loads-history.toml",
+                      'name = "hst-1990-loads-history"\nextends = "hst-1990"\n[control]\nmechanisms_in_loop = false\n')
+    sc = load_scenario(scenario, overrides={k: truth})
     res = run_chain(sc, runners={s: RUNNERS[s] for s in ("orbit", "thermal", "loads", "structure", "control")})
     pd.DataFrame(chain_record(res, sc, rate_hz=10.0, seed=3)).to_parquet(tmp_path / "flight.parquet")
     obs = _write(tmp_path / "obs.toml", '[phase_levels]\nfile = "flight.parquet"\n')
     fit = _write(tmp_path / "fit.toml", f'[[parameter]]\nkey = "{k}"\nbounds = [0.15, 0.3]\n')
-    cal, _, extras = run_calibration("hst-1990", obs, fit)
+    cal, _, extras = run_calibration(scenario, obs, fit)
     assert extras["phase_levels"]["phase_basis"] == "sun channel"
     json.dumps(extras["phase_levels"])        # part of the --json document
     assert {o.key.split(".")[1] for o in cal.observations} == {"sun_entry", "early_day", "late_day", "sun_exit",

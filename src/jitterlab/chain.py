@@ -44,7 +44,7 @@ __all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitSt
            "body_rates", "dominant_frequencies", "transition_peaks", "jitter_profile", "attitude_bands",
 ]
 
-STAGES = ("orbit", "thermal", "loads", "structure", "control", "pointing")
+from jitterlab.constants import STAGES  # noqa: E402 (one definition, importable without the chain)
 
 #: Upstream stages each stage needs; a stage is skipped (reported missing) without them.
 REQUIRES: dict[str, tuple[str, ...]] = {

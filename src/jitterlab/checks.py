@@ -418,8 +418,8 @@ class RunConfig:
     until: str = param("", doc="the last stage to run (empty: the whole chain)")
 
     def __post_init__(self):
-        from jitterlab.chain import STAGES
         from jitterlab.config import builtin_scenarios
+        from jitterlab.constants import STAGES
 
         if self.scenario and self.scenario not in builtin_scenarios():
             raise InputError(f"runs scenario: expected a built-in scenario ({', '.join(builtin_scenarios())}), "

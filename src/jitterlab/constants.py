@@ -10,6 +10,8 @@ Values and their sources:
   TSI is 1361 W/m^2. Scenarios may override it.
 - ``STEFAN_BOLTZMANN`` 5.670374419e-8 W/(m^2 K^4), CODATA 2018 (exact in SI 2019).
 - ``ARCSEC`` one arcsecond in radians.
+- ``STAGES`` the chain's stage names, in order (not a constant of nature: kept here so that it
+  imports without the stages).
 """
 
 import math
@@ -22,3 +24,7 @@ STEFAN_BOLTZMANN = 5.670374419e-8
 ARCSEC = math.pi / (180.0 * 3600.0)
 DEG = math.pi / 180.0
 G0 = 9.80665
+
+#: The chain's stages, in the order they run (`jitterlab.chain` runs them; defined here so that
+#: validating a scenario does not import the stages' machinery).
+STAGES = ("orbit", "thermal", "loads", "structure", "control", "pointing")

@@ -36,7 +36,9 @@ def test_hst_paper_frequencies(hst):
     assert 0.55 <= f["-V2 wing in-plane 1"] <= 0.62 and 0.62 <= f["+V2 wing in-plane 1"] <= 0.70
     assert m.damping_ratio[6] == 0.01 and np.all(m.damping_ratio[:6] == 0)
     g = load_dof_groups(m)
-    assert set(g) == {"+V2", "-V2"} and g["+V2"]["drum"] == [f"+V2/drum:{a}" for a in ("V1", "V2", "V3", "rot_V1", "rot_V2", "rot_V3")] and len(g["-V2"]["fwd"]) == 15
+    assert set(g) == {"+V2", "-V2"} and g["+V2"]["drum"] == [f"+V2/drum:{a}" for a in ("V1", "V2", "V3", "rot_V1", "rot_V2", "rot_V3")] and len(g["-V2"]["fwd"]) == 27
+    # per blanket: 5 points (two boom tips, the spreader bar's centre and its two rail ends) × 3
+    # forces, and 4 boom ends (two booms' tips and roots) × 3 moments
 
 
 def test_paper_transition_v1_two_orders_below(hst):
