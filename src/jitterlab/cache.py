@@ -67,7 +67,9 @@ STAGE_INPUTS: dict[str, tuple[str, ...]] = {
     "thermal": ("orbit", "attitude", "thermal", "spacecraft"),
     "loads": ("orbit", "attitude", "thermal", "loads", "structure", "spacecraft"),  # + the coupled model
     "structure": ("structure", "spacecraft", "attitude"),  # the arrays' normals follow the Sun
-    "control": ("control", "structure", "spacecraft", "attitude"),  # the model when no structure result is upstream
+    # the model when no structure result is upstream; the mechanisms flown inside the loop
+    # (their [loads] integration settings)
+    "control": ("control", "structure", "spacecraft", "attitude", "loads"),
     "pointing": ("pointing",),
 }
 
@@ -77,7 +79,7 @@ STAGE_UPSTREAM: dict[str, tuple[str, ...]] = {
     "thermal": ("orbit",),
     "loads": ("orbit", "thermal"),
     "structure": (),
-    "control": ("orbit", "loads", "structure"),
+    "control": ("orbit", "thermal", "loads", "structure"),  # thermal: the mechanisms' drives in the loop
     "pointing": ("control",),
 }
 

@@ -3,7 +3,7 @@
 Every default below that is marked ``estimate=True`` is an engineering estimate (EST in
 docs/reference/hst-parameters.md §2): the real HST PID gains, SAGA filters, sensor noise and
 wheel limits were not found in any source reached. Parameters chosen so that the compensators
-meet the issue's targets (≥10 dB lower |S| at the disturbance frequencies, ≥6 dB gain margin,
+meet the design targets (≥10 dB lower |S| at the disturbance frequencies, ≥6 dB gain margin,
 ≥30 deg phase margin) say so in their ``source``.
 
 Offers
@@ -369,7 +369,7 @@ class ControlConfig:
     sample_rate_hz: float = param(40.0, unit="Hz", gt=0.0, doc="control-law rate [Hz]",
                                   source="PUB: hst-parameters.md §2.1 (25 ms)")
     delay_samples: int = param(1, ge=0, le=10, doc="computation delay [samples]",
-                               source="issue 6: one-sample computation delay")
+                               source="EST: one-sample computation delay (DF-224)")
     disturbance_frequencies_hz: tuple[float, ...] = param((), unit="Hz", gt=0.0,
                                                           doc="frequencies where |S| is reported [Hz]; empty: "
                                                           "the four lowest flexible modes of the plant")

@@ -4,7 +4,7 @@ Offers
 ------
 modal_free_decay    sum of damped sinusoids on m outputs (exact)
 modal_ambient       modes driven by white noise (exact zero-order-hold discretisation)
-TRUTH_HST           the issue's reference modes: 0.100 / 0.120 / 0.600 Hz, ζ 0.5–1 %
+TRUTH_HST           the reference modes of the HST forensics case: 0.100 / 0.120 / 0.600 Hz, ζ 0.5–1 %
 """
 
 from __future__ import annotations
