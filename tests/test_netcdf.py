@@ -134,3 +134,20 @@ def test_the_cf_check_finds_what_it_should(tmp_path, cf_check):
 def test_chain_result_to_datatree_is_what_the_file_holds(small_run):
     dt = small_run.to_datatree()
     assert isinstance(small_run, ChainResult) and "control" in dt.children and dt.attrs["Conventions"] == "CF-1.10"
+
+
+def test_load_to_los_is_kept_for_the_flown_controller_and_the_loaded_dofs_only():
+    from jitterlab.netcdf import _control_reduce
+
+    f = np.array([0.1, 0.2])
+    ds = xr.Dataset({"load_to_los": (("controller", "frequency", "axis", "load_dof"), np.arange(2 * 2 * 3 * 3.0)
+                                     .reshape(2, 2, 3, 3))},
+                    coords={"controller": ["baseline", "phase1"], "frequency": f, "axis": ["V1", "V2", "V3"],
+                            "load_dof": ["a:V1", "b:V1", "c:rot_V2"]}, attrs={"controller": "phase1"})
+    out = _control_reduce(ds, {"a:V1", "c:rot_V2"})
+    assert out["load_to_los"].dims == ("frequency", "axis", "load_dof")
+    assert out["load_dof"].values.tolist() == ["a:V1", "c:rot_V2"]
+    np.testing.assert_array_equal(out["load_to_los"].values, ds["load_to_los"].values[1][:, :, [0, 2]])
+    assert "load DOFs the run's loads act on" in out["load_to_los"].attrs["comment"]
+    # without the loads stage's DOF names every column stays
+    assert _control_reduce(ds)["load_to_los"].sizes["load_dof"] == 3

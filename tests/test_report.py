@@ -178,9 +178,11 @@ def test_reference_check_of_the_identified_modes():
                                       "lowest_modes_recovered_1pct": low}}
         return _rows(doc)["modes_recovered"].status
 
+    # hst-1990 declares modes_recovered an expected failure (the flown lines lie below the locked
+    # FE model's modes), so a value outside the band reads "expected-fail", one inside "pass"
     assert row(0.75, {"0.1116": True, "0.1244": True}) == "pass"
-    assert row(0.5, {"0.1116": True, "0.1244": True}) == "fail"
-    assert row(1.0, {"0.1116": True, "0.1244": False}) == "fail"
+    assert row(0.5, {"0.1116": True, "0.1244": True}) == "expected-fail"
+    assert row(1.0, {"0.1116": True, "0.1244": False}) == "expected-fail"
 
 
 def test_reference_check_of_the_controller_improvement():

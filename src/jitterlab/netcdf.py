@@ -29,12 +29,15 @@ What is kept at which resolution: every variable on its stage's own grid, nothin
 (the closed-loop histories at the control rate, 40 Hz for HST; the loads on the thermal-loads
 grid; the loop responses on the analysis frequency grid). Two derived quantities are left out:
 the booms' curvature (it is −2·tip_deflection/L², stated on ``tip_deflection``) and the
-load-to-attitude responses of the controllers not flown (``jitterlab control`` gives them).
+load-to-attitude responses of the controllers not flown and of the load DOFs that the run's
+loads do not act on (``jitterlab control`` gives them all).
 Data variables with more than 10 000 values are stored as float32 with the mantissa rounded to
-17 bits (`bitround32`: a relative error at most 3.8e-6 of each value, e.g. 1e-7 arcsec on a
-0.02 arcsec attitude, far below any model uncertainty; their ``precision`` attribute says so);
+12 bits (`bitround32`: a relative error at most 1.2e-4 of each value, e.g. 1.2e-5 arcsec on a
+0.1 arcsec attitude, a hundredth of the fine guidance sensors' 1.5e-3 arcsec noise and far
+below any model uncertainty; their ``precision`` attribute says so);
 coordinates and smaller arrays stay float64 at full precision. Everything is compressed (zlib level 6 with shuffle).
-hst-1990 gives about 14 MB (the limit the tests hold it to is 15 MB).
+hst-1990 gives about 14 MB with the mechanisms in its closed loop (the per-wheel torques and
+speeds at 40 Hz; the limit the tests hold it to is 15 MB).
 
 Offers
 ------
@@ -58,7 +61,7 @@ __all__ = ["cf_datatree", "write_results", "cf_stage_dataset", "bitround32", "CF
 CF_CONVENTIONS = "CF-1.10"
 AXES = ("V1", "V2", "V3")
 _FLOAT32_ABOVE = 10_000
-_KEEPBITS = 17  # 2^-18 = 3.8e-6 relative: five significant digits
+_KEEPBITS = 12  # 2^-13 = 1.2e-4 relative: four significant digits
 _UNIT_FIXES = {"deg": "degree", "N*m": "N m", "kg*m**2": "kg m2", "1/m": "m-1", "rad/s": "rad s-1",
                "m/s": "m s-1", "rad/N": "rad N-1"}
 _COORD_NAMES = {"time": "time from the stage's origin (orbital noon for orbit-long histories)",
@@ -171,15 +174,23 @@ def _loads_reduce(ds: xr.Dataset) -> xr.Dataset:
     return ds
 
 
-def _control_reduce(ds: xr.Dataset) -> xr.Dataset:
+def _control_reduce(ds: xr.Dataset, loaded=None) -> xr.Dataset:
     active = ds.attrs.get("controller")
     if "load_to_los" in ds and "controller" in ds["load_to_los"].dims:
         names = [str(x) for x in ds["controller"].values]
         if active in names:
             da = ds["load_to_los"].sel(controller=active).drop_vars("controller")
-            da.attrs = {**ds["load_to_los"].attrs,
-                        "comment": f"for the flown controller {active} only (jitterlab control gives the others)"}
-            ds = ds.drop_vars("load_to_los").assign(load_to_los=da)
+            comment = f"for the flown controller {active} only (jitterlab control gives the others)"
+            if loaded is not None and "load_dof" in da.dims:
+                keep = [str(n) for n in da["load_dof"].values if str(n) in loaded]
+                if len(keep) < da.sizes["load_dof"]:
+                    da = da.sel(load_dof=keep)
+                    comment += "; for the load DOFs the run's loads act on"
+            da.attrs = {**ds["load_to_los"].attrs, "comment": comment}
+            ds = ds.drop_vars("load_to_los")
+            if "load_dof" in ds.coords and not any("load_dof" in ds[v].dims for v in ds.data_vars):
+                ds = ds.drop_vars("load_dof")      # the kept columns bring their own labels
+            ds = ds.assign(load_to_los=da)
     return ds
 
 
@@ -288,7 +299,7 @@ def _encoding(ds: xr.Dataset) -> dict:
     return enc
 
 
-def cf_stage_dataset(name: str, ds: xr.Dataset) -> xr.Dataset:
+def cf_stage_dataset(name: str, ds: xr.Dataset, loaded=None) -> xr.Dataset:
     """One stage's dataset made CF-conventional (see the module docstring).
 
     Examples
@@ -305,7 +316,7 @@ def cf_stage_dataset(name: str, ds: xr.Dataset) -> xr.Dataset:
     if name == "loads":
         ds = _loads_fixes(_loads_reduce(ds))
     if name == "control":
-        ds = _control_reduce(ds)
+        ds = _control_reduce(ds, loaded)
     if name == "structure":
         ds = _structure_fixes(ds)
     ds = _phase_flags(ds)
@@ -351,10 +362,14 @@ def cf_datatree(result, history: str | None = None) -> xr.DataTree:
         "stages_missing": ",".join(result.missing) or "none",
     })
     tree = {"/": root}
+    loads = getattr(getattr(result, "loads", None), "dataset", None)
+    loaded = None
+    if isinstance(loads, xr.Dataset) and "load_dof" in loads.coords:
+        loaded = {str(n) for n in loads["load_dof"].values}
     for name in STAGES:
         ds = getattr(getattr(result, name, None), "dataset", None)
         if isinstance(ds, xr.Dataset):
-            tree[f"/{name}"] = cf_stage_dataset(name, ds)
+            tree[f"/{name}"] = cf_stage_dataset(name, ds, loaded if name == "control" else None)
     return xr.DataTree.from_dict(tree)
 
 
