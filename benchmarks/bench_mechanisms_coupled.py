@@ -156,8 +156,8 @@ def main():
             names.append(f"{w}/drum:rot_V2")
             for b in c.blankets:
                 xd = 0.5 * (drives[f"{w}/{b}/boom-inboard"] - drives[f"{w}/{b}/boom-outboard"])
-                r = simulate_stick_slip(td, xd, mass=cp.slider_mass, stiffness=cp.spring_stiffness,
-                                        damping=2 * 0.05 * math.sqrt(cp.spring_stiffness * cp.slider_mass),
+                r = simulate_stick_slip(td, xd, mass=(0.5 * c.spreader_bar_mass), stiffness=cp.spring_stiffness,
+                                        damping=2 * 0.05 * math.sqrt(cp.spring_stiffness * (0.5 * c.spreader_bar_mass)),
                                         friction=FrictionParams(static=cp.static_force, kinetic=cp.kinetic_force,
                                                                 stribeck_velocity=cp.stribeck_velocity,
                                                                 stribeck_exponent=1.0),

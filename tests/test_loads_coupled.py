@@ -369,3 +369,14 @@ def test_a_start_without_warm_up_is_in_equilibrium(hst):
     _run(a, s, 1)
     assert np.all(s.stick == 1)
     assert np.max(np.abs(s.qd)) < 1e-7
+
+
+def test_each_bar_end_carries_half_the_wings_spreader_bar():
+    # one definition: the rails' sliding masses are the spreader bar the FE model builds
+    sc = load_scenario("hst-1990", {"spacecraft.templates.hst-array.spreader_bar_mass": "4.2 kg"})
+    mechs, _ = wing_mechanisms(loads_problem(sc, "+V2"))
+    ends = [m for m in mechs if "/compensator-" in m.name]
+    assert len(ends) == 4 and all(m.mass == pytest.approx(2.1, rel=1e-12) for m in ends)
+    sc0 = load_scenario("hst-1990", {"spacecraft.templates.hst-array.spreader_bar_mass": "0 kg"})
+    with pytest.raises(InputError, match="spreader_bar_mass: expected > 0"):
+        loads_problem(sc0, "+V2")

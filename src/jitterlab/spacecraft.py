@@ -239,8 +239,6 @@ class CompensatorConfig:
     kind: str = param("rails", choices=("rails", "bedsprings"),
                       doc="'rails': tapes, rollers and springs, the spreader bar sliding on rails with dry "
                       "friction; 'bedsprings': soft springs, no sliding")
-    slider_mass: float = param(1.75, unit="kg", gt=0.0, estimate=True, doc="spreader-bar end mass on one rail",
-                               source="EST: half of a 3.5 kg spreader bar")
     spring_stiffness: float = param(2000.0, unit="N/m", gt=0.0, estimate=True,
                                     doc="compensator tension-spring stiffness at one rail",
                                     source="EST: soft enough to absorb the ≈1 in. boom mismatch at tens of N")

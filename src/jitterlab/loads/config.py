@@ -128,6 +128,10 @@ class LoadsConfig(LoadsSettings):
                                            doc="membrane E·t of the blanket (the wing's blanket axial_stiffness)",
                                            source="EST: Kapton 2.5 GPa x 50 um")
     blanket_strips: int = param(4, ge=1, le=64, doc="strips of the FE blanket across its width")
+    spreader_bar_mass: float = param(3.5, unit="kg", gt=0.0, estimate=True,
+                                     doc="the spreader bar's mass (the wing's spreader_bar_mass): each of its two "
+                                     "ends on its rail carries half",
+                                     source="EST: 2-5 kg (hst-parameters §3.2)")
     blanket_expansion: float = param(6e-6, unit="1/K", ge=0.0, estimate=True,
                                      doc="effective thermal expansion of the blanket along its length",
                                      source="EST: silicon cells and cover glass (2.6-3e-6) on Kapton (20e-6)")
@@ -173,6 +177,14 @@ class LoadsConfig(LoadsSettings):
             raise InputError("bow_tip_deflection: expected a value below boom_length")
 
 
+def _bar_mass(wing: str, app) -> float:
+    """The spreader bar's mass, which its two ends carry on the compensator rails (> 0)."""
+    if not app.spreader_bar_mass > 0.0:
+        raise InputError(f"spacecraft.appendages.{wing}.spreader_bar_mass: expected > 0 kg (the bar's ends are "
+                         f"the compensator's sliding masses), got {app.spreader_bar_mass}")
+    return float(app.spreader_bar_mass)
+
+
 def loads_problem(scenario, wing: str) -> LoadsConfig:
     """The loads problem of one BI-STEM wing: its booms' material and section (the FE beam's EI),
     blankets, mechanisms and frame from ``[spacecraft]`` with the ``[loads]`` settings."""
@@ -198,6 +210,7 @@ def loads_problem(scenario, wing: str) -> LoadsConfig:
         section_radius=0.5 * app.boom.diameter, section_wall=wall, seams_away_blanket=seams_away,
         bowed_boom=bowed, bow_tip_deflection=app.bow_tip_deflection, tension_offset=app.boom_offset,
         blanket_axial_stiffness=app.blanket.axial_stiffness, blanket_strips=app.blanket.n_strips,
+        spreader_bar_mass=_bar_mass(wing, app),
         blanket_expansion=app.blanket.expansion, blanket_absorptance=app.blanket.absorptance,
         blanket_emittance=app.blanket.emittance,
         blanket_heat_capacity=app.blanket.areal_mass * app.blanket.specific_heat,

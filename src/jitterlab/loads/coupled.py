@@ -777,7 +777,7 @@ def wing_mechanisms(cfg) -> tuple[list, list]:
       r (θ − ψ) of every blanket (r = ``drum.radius``). A dashpot to the spar gives
       ``drum.damping_ratio`` on the blankets' stiffness.
     - Spreader bar ends (two per blanket): the position ξ of the bar end along the blanket's
-      roll-out direction a at each rail [m], inertia ``compensator.slider_mass``, friction of
+      roll-out direction a at each rail [m], inertia half the wing's ``spreader_bar_mass``, friction of
       one rail ``static_force`` / ``kinetic_force`` (none for ``bedsprings``); its mount is the
       rail at its boom tip, which the FE model holds rigidly to the bar's end node
       (``W/B/spreader-bar-inboard|outboard``, a·d_end) and which also moves with the boom's
@@ -819,7 +819,8 @@ def wing_mechanisms(cfg) -> tuple[list, list]:
                           damping=2.0 * drum.damping_ratio * math.sqrt(k_theta * drum.inertia)))
     bedsprings = comp.kind == "bedsprings"
     k_rail = comp.bedspring_stiffness if bedsprings else comp.spring_stiffness
-    c_rail = 2.0 * comp.damping_ratio * math.sqrt((k_rail + 0.5 * ns * k_strip) * comp.slider_mass)
+    m_end = 0.5 * cfg.spreader_bar_mass        # each end of the bar on its rail carries half of it
+    c_rail = 2.0 * comp.damping_ratio * math.sqrt((k_rail + 0.5 * ns * k_strip) * m_end)
     for bl in cfg.blankets:
         a = blanket_direction(cfg, bl)
         q = f"{w}/{bl}"
@@ -832,7 +833,7 @@ def wing_mechanisms(cfg) -> tuple[list, list]:
             frc = None if bedsprings else FrictionParams(static=comp.static_force, kinetic=comp.kinetic_force,
                                                          stribeck_velocity=comp.stribeck_velocity,
                                                          stribeck_exponent=1.0)
-            mechs.append(MechanismSpec(name=name, unit="m", mass=comp.slider_mass, mount=mount, friction=frc,
+            mechs.append(MechanismSpec(name=name, unit="m", mass=m_end, mount=mount, friction=frc,
                                        surface_drive=f"{q}/boom-{edge}"))
             paths.append(PathSpec(name=f"{name}/spring", mechanisms=((name, 1.0),), stiffness=k_rail,
                                   damping=c_rail, drive=f"{q}/boom-{edge}"))
