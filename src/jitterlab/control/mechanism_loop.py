@@ -8,7 +8,7 @@ scaling at a wheel's limit, anti-windup, wheel friction), and that torque is hel
 `jitterlab.loads.coupled.advance` sub-steps modes + mechanisms at the mechanism step
 dt_c / n_sub (n_sub = ⌈dt_c / ``[loads] friction_step``⌉, so the step is never coarser than the
 loads stage's). The mechanisms thus see the pointing loop's motion of their mounts and the loop
-sees their slips as they happen. The thermal tip forces stay a prescribed load history
+sees their slips as they happen. The booms' thermal end moments stay a prescribed load history
 (``CoupledArrays.G``): they are quasi-static.
 
 Attitude and torque use the full modal model (all modes, in the model's order): θ = Φ_rot q

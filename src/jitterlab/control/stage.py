@@ -19,7 +19,7 @@ Which closed loop flies (``summary["simulation"]["closed_loop_path"]``, with
 ``closed_loop_path_reason`` and ``peak_wheel_torque_fraction``): with ``[control]
 mechanisms_in_loop`` and a structure model of wings with mechanisms, ``"nonlinear+mechanisms"``
 (`jitterlab.control.mechanism_loop`: the drums and spreader bars integrated inside the loop, the
-thermal tip forces as the prescribed history); otherwise `simulate_closed_loop` with
+the booms' thermal end moments as the prescribed history); otherwise `simulate_closed_loop` with
 ``nonlinear="auto"``: ``"linear"`` when the linear run's minimum-norm wheel torques stay within
 95 % of every wheel's limit and no nonlinear element is on (the two paths then agree to
 rounding), else ``"nonlinear"`` (``[control] nonlinear = true`` always takes it).
@@ -385,7 +385,7 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
             "initial_state": sim.attrs["initial_state"],
             "duration_s": float(t[-1] - t[0]),
             "steps": int(n),
-            "loads": ("array mechanisms in the loop + thermal tip forces" if mech is not None else
+            "loads": ("array mechanisms in the loop + the booms' thermal end moments" if mech is not None else
                       "loads stage" if hist is not None else "none (sensor noise only)"),
             "mechanisms": None if mech is None else {
                 "step_s": mech.mechanism_step_s, "sub_steps": mech.n_sub,

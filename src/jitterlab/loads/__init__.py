@@ -1,4 +1,4 @@
-"""The loads stage: thermoelastic tip forces, drum and spreader-bar stick-slip, and the open-loop
+"""The loads stage: thermoelastic boom loads, drum and spreader-bar stick-slip, and the open-loop
 transition response (the paper's "Mechanisms of the Solar-Array Disturbances" and "Analytical
 Modeling of Transitional Disturbances" as software).
 
@@ -224,7 +224,7 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         ``transition`` (quarter-sine tip forces, DESIGN keys); ``transition_thermal`` (the
         physics-derived loads); ``orbit_response`` (all orbit loads); ``mode_split`` (1/Δf of
         the two modes dominating V2); ``thermal_source``; ``friction_model``;
-        ``dissipated_J``; ``boom_bending_stiffness_N_m2`` (per wing, the EI its tip forces use:
+        ``dissipated_J``; ``boom_bending_stiffness_N_m2`` (per wing, the EI its thermal loads use:
         the FE beam's, out-of-plane and in-plane); ``notes``.
 
     Examples

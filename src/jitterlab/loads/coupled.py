@@ -31,7 +31,7 @@ DOFs (then f = Cᵀ loads):
 
 where k_fe,p is the part of the path's stiffness that the FE model already has (its blanket
 strips join the drum to the spreader bar: only the mechanisms' increment is added, so nothing
-is counted twice). A prescribed generalised force G(t) (the thermal equivalent tip forces)
+is counted twice). A prescribed generalised force G(t) (the booms' thermal end moments)
 and an external held force f_ext are added. The system is energy-consistent: the paths store
 ½ k_p e_p² less ½ k_fe,p (S_p·y)², and a stuck mechanism passes its path forces to its mount.
 
@@ -63,9 +63,9 @@ other njit code and from Python):
 - ``n_sub`` : int, steps of ``a.dt`` to take (e.g. one control period = n_sub·dt).
 - ``f_hold`` : (n,) external generalised force held over the n_sub steps (e.g. the control
   torques Φ_actᵀ u), added to the mechanism reactions and the prescribed G(t). From
-  `coupled_from_scenario`, G(t) already holds the thermal equivalent tip forces (rigid-body
+  `coupled_from_scenario`, G(t) already holds the booms' thermal end moments (rigid-body
   share zeroed): a closed loop stepping with `advance` must not also apply the loads stage's
-  ``force`` history, which is the same open-loop mechanism loads plus those tip forces.
+  ``force`` history, which is the same open-loop mechanism loads plus those end moments.
   The time ``s.t[0]`` runs on the drive grid (``a.td0`` … warm-up orbits before orbital noon,
   then one orbit; past its end the drive positions hold their last value while their rates keep
   the last segment's, so a caller stays within it): a caller that flies several
@@ -605,7 +605,7 @@ def build_coupled(mechanisms, paths, model, dt: float, drive_t, drives: dict, *,
     drives : dict
         Drive name -> (nd,) positions [m] (linear between samples).
     prescribed : (names, loads (nd, k)), optional
-        Prescribed loads on named DOFs on `drive_t` (e.g. thermal tip forces).
+        Prescribed loads on named DOFs on `drive_t` (e.g. the booms' thermal end moments).
     friction_model : {"karnopp", "lugre"}
     t0 : float [s], optional
         Start time (default ``drive_t[0]``).
@@ -861,7 +861,7 @@ def wing_mechanisms(cfg) -> tuple[list, list]:
 def coupled_from_scenario(scenario, model, upstream=None, *, t_start: float | None = 0.0):
     """A scenario + `ModalModel` -> the built mechanism + structure system over its orbit.
 
-    The drives and the prescribed thermal tip forces cover the loads stage's span (warm-up
+    The drives and the prescribed thermal end moments cover the loads stage's span (warm-up
     orbits before orbital noon, then one orbit), from the thermal stage when the scenario has
     one (``upstream["thermal"]`` if it ran), else the paper's quarter sine; the mechanism step
     is ``[loads] friction_step``.

@@ -38,6 +38,7 @@ tip_deflection(kappa, L)    δ = −κ L²/2 [m];  tip_slope(kappa, L) = −κ L
 equivalent_tip_force(...)   F = 3 EI δ / L³ [N]
 element_thermal_loads(...)  consistent nodal loads of thermal curvature on beam elements
 thermal_load_columns(...)   one wing's boom thermal loads on the structure's named DOFs
+tip_force_columns(...)      tip forces given per boom in section axes -> body-axis load columns
                             (consistent end moments, or the paper's tip forces)
 cosine_section(...)         a closed thin tube of n nodes with T = T₀ + T₁ cos φ (for checks)
 
@@ -70,6 +71,7 @@ __all__ = [
     "cosine_section",
     "ThermalBending",
     "thermal_load_columns",
+    "tip_force_columns",
     "THERMAL_LOAD_FORMS",
 ]
 
@@ -401,6 +403,7 @@ def thermal_load_columns(thermal, cfg, t, *, form: str = "consistent", relative_
     p_hat = np.cross(n, ell)
     idx = {b: i for i, b in enumerate(thermal.booms)}
     cols: dict[str, np.ndarray] = {}
+    forces: dict[str, np.ndarray] = {}
 
     def put(point, kind, vec):                               # vec (nt, 3) in body axes
         for j, ax in enumerate(("V1", "V2", "V3")):
@@ -422,7 +425,32 @@ def thermal_load_columns(thermal, cfg, t, *, form: str = "consistent", relative_
                 for end, e in (("root", 0), ("tip", 1)):
                     put(f"{base}-{end}", "rot_", ms[:, e:e + 1] * ax_s + mp[:, e:e + 1] * ax_p)
             else:
-                F = equivalent_tip_force(EI, tip_deflection(k, L), L)   # (nt, 2)
-                put(f"{base}-tip", "", F[:, :1] * n + F[:, 1:] * p_hat)
+                forces[f"{cfg.wing}/{bl}/{bm}"] = equivalent_tip_force(EI, tip_deflection(k, L), L)   # (nt, 2)
+    if form == "tip_force":
+        return tip_force_columns(forces, cfg, t.size)
     names = tuple(sorted(cols))
     return names, (np.column_stack([cols[c] for c in names]) if names else np.zeros((t.size, 0)))
+
+
+def tip_force_columns(forces_sp, cfg, nt: int):
+    """Load columns of tip forces given per boom in its section axes: ``forces_sp[boom]`` (nt, 2)
+    = (F_s, F_p) [N] -> ``W/B/boom-X-tip:V*`` in body axes (ŝ the wing normal, p̂ = ŝ × ℓ, as
+    `thermal_load_columns`). Returns sorted (names, loads (nt, k)), columns that are not
+    identically zero only."""
+    from jitterlab.loads.config import BOOMS
+    from jitterlab.loads.mechanisms import wing_frame
+
+    ell, _, n = wing_frame(cfg)
+    p_hat = np.cross(n, ell)
+    cols: dict[str, np.ndarray] = {}
+    for bl in cfg.blankets:
+        for bm in BOOMS:
+            f = forces_sp.get(f"{cfg.wing}/{bl}/{bm}")
+            if f is None:
+                continue
+            vec = f[:, :1] * n + f[:, 1:2] * p_hat
+            for j, ax in enumerate(("V1", "V2", "V3")):
+                if np.any(vec[:, j] != 0.0):
+                    cols[f"{cfg.wing}/{bl}/boom-{bm}-tip:{ax}"] = vec[:, j]
+    names = tuple(sorted(cols))
+    return names, (np.column_stack([cols[c] for c in names]) if names else np.zeros((nt, 0)))

@@ -42,10 +42,9 @@ import scipy.signal
 from jitterlab.constants import ARCSEC
 from jitterlab.errors import InputError
 from jitterlab.loads.config import BOOMS, LoadsConfig
-from jitterlab.loads.mechanisms import (BoomThermal, blanket_direction, boom_case, quarter_sine, section_EI,
-                                        wing_frame)
+from jitterlab.loads.mechanisms import BoomThermal, boom_case, quarter_sine, section_EI
 from jitterlab.loads.thermoelastic import (cosine_section, equivalent_tip_force, section_properties,
-                                          thermal_load_columns, tip_deflection)
+                                          thermal_load_columns, tip_deflection, tip_force_columns)
 
 __all__ = [
     "quarter_sine_loads",
@@ -59,23 +58,6 @@ __all__ = [
 ]
 
 AXES = ("V1", "V2", "V3")
-
-
-def _tip_load_columns(forces_sp, cfg: LoadsConfig):
-    """forces_sp: dict boom -> (nt, 2) (s, p) forces of the wing of `cfg` -> (names, (nt, k)) in body axes."""
-    cols: dict[str, np.ndarray] = {}
-    _, _, n = wing_frame(cfg)
-    for bl in cfg.blankets:
-        a = blanket_direction(cfg, bl)
-        p_hat = np.cross(n, a)
-        for bm in BOOMS:
-            f = forces_sp[f"{cfg.wing}/{bl}/{bm}"]
-            vec = f[:, :1] * n[None, :] + f[:, 1:2] * p_hat[None, :]
-            for j, ax in enumerate(AXES):
-                if np.any(np.abs(vec[:, j]) > 0):
-                    cols[f"{cfg.wing}/{bl}/boom-{bm}-tip:{ax}"] = vec[:, j]
-    names = tuple(sorted(cols))
-    return names, np.column_stack([cols[k] for k in names]) if names else np.zeros((0, 0))
 
 
 def merge_columns(parts):
@@ -130,7 +112,7 @@ def quarter_sine_loads(t, cfg: LoadsConfig, EI: float | None = None):
             kappa = cfg.boom_expansion * 0.5 * cfg.transition_gradient * ratio / R
             F0 = float(equivalent_tip_force(EI, tip_deflection(kappa, cfg.boom_length), cfg.boom_length))
             forces[b] = np.column_stack([F0 * shape, np.zeros_like(t)])
-    return _tip_load_columns(forces, cfg)
+    return tip_force_columns(forces, cfg, t.size)
 
 
 def thermal_transition_loads(t, thermal: BoomThermal, t_entry: float, cfg: LoadsConfig, *,
