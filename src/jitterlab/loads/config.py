@@ -15,7 +15,7 @@ import math
 
 from jitterlab.config import param
 from jitterlab.errors import InputError
-from jitterlab.spacecraft import CompensatorConfig, DrumConfig  # the wing's mechanisms, defined once there
+from jitterlab.spacecraft import BistemWingConfig, CompensatorConfig, DrumConfig  # the wing's parts, defined once there
 
 __all__ = ["LoadsConfig", "LoadsSettings", "loads_problem", "DrumConfig", "CompensatorConfig", "WINGS", "BLANKETS",
            "BOOMS", "boom_names"]
@@ -128,10 +128,10 @@ class LoadsConfig(LoadsSettings):
                                            doc="membrane E·t of the blanket (the wing's blanket axial_stiffness)",
                                            source="EST: Kapton 2.5 GPa x 50 um")
     blanket_strips: int = param(4, ge=1, le=64, doc="strips of the FE blanket across its width")
-    spreader_bar_mass: float = param(3.5, unit="kg", gt=0.0, estimate=True,
+    spreader_bar_mass: float = param(BistemWingConfig.spreader_bar_mass, unit="kg", gt=0.0, estimate=True,
                                      doc="the spreader bar's mass (the wing's spreader_bar_mass): each of its two "
                                      "ends on its rail carries half",
-                                     source="EST: 2-5 kg (hst-parameters §3.2)")
+                                     source="the wing's spreader_bar_mass (jitterlab.spacecraft)")
     blanket_expansion: float = param(6e-6, unit="1/K", ge=0.0, estimate=True,
                                      doc="effective thermal expansion of the blanket along its length",
                                      source="EST: silicon cells and cover glass (2.6-3e-6) on Kapton (20e-6)")
