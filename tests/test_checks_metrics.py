@@ -254,6 +254,42 @@ def test_chain_runner_reuses_the_stages_whose_inputs_did_not_change(monkeypatch)
         run(RunConfig(set=("orbit.beta=1 m",), until="orbit"))
 
 
+def test_chain_runner_on_threads_waits_for_a_matching_run_under_way_and_runs_each_once(monkeypatch):
+    import concurrent.futures
+    import threading
+
+    from jitterlab import chain
+    from jitterlab.chain import with_overrides
+    from jitterlab.cli.run import SideThreads
+
+    calls = []
+
+    def orbit(sc, up):
+        calls.append(round(sc.orbit.beta, 6))
+        return chain._run_orbit(sc, up)
+
+    monkeypatch.setattr(chain, "RUNNERS", {"orbit": orbit})
+    sc = load_scenario("hst-1990")
+    serial = chain_runner(scenario=sc)
+    beta30 = RunConfig(set=("orbit.beta=30 deg",), until="orbit")
+    want = serial(beta30)
+    assert len(calls) == 1
+    # a run of beta = 30 deg under way: the check run waits for it and reuses its orbit stage
+    pending = concurrent.futures.Future()
+    with SideThreads(2) as ex:
+        run = chain_runner(scenario=sc, executor=ex)
+        run.add_known((with_overrides(sc, {"orbit.beta": "30 deg"}), pending))
+        run.prefetch(beta30)
+        run.prefetch(beta30)       # asked twice: one run
+        threading.Event().wait(0.2)
+        assert len(calls) == 1     # waiting for the run under way, not computing its own
+        pending.set_result(chain.run_chain(with_overrides(sc, {"orbit.beta": "30 deg"})))
+        assert len(calls) == 2     # (that run itself)
+        got = run(beta30)
+        other = run(RunConfig(set=("orbit.beta=10 deg",), until="orbit"))
+    assert len(calls) == 3 and got == want and round(other["orbit"]["beta_deg"]) == 10
+
+
 def test_run_json_lists_every_declared_check_with_band_basis_and_verdict(tmp_path, capsys, monkeypatch):
     import json
 

@@ -206,3 +206,66 @@ def test_full_builtin_scenario_runs_and_meets_its_checks(tmp_path, capsys, name,
         # the FE model's modes: the lowest modes are recovered exactly when the declared
         # modes_recovered check is expected to hold.
         assert len(low) == 2 and all(low.values()) == (declared["modes_recovered"].expected == "pass"), low
+
+
+def test_side_threads_one_per_cpu_at_most_one_per_run(monkeypatch):
+    import os
+
+    from jitterlab.cli.run import side_threads
+
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    assert side_threads(0) == 0 and side_threads(1) == 2 and side_threads(6) == 2
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(16)), raising=False)
+    assert side_threads(4) == 5          # four side runs + the main one's control stage
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0}, raising=False)
+    assert side_threads(6) == 0          # one CPU: everything in turn on the main thread
+
+
+def test_side_threads_run_calls_and_a_stopped_command_cancels_what_has_not_started():
+    import threading
+
+    from jitterlab.cli.run import SideThreads
+
+    gate, started = threading.Event(), threading.Event()
+
+    def first_call():
+        started.set()
+        return gate.wait(10) and 42
+
+    with pytest.raises(RuntimeError, match="stop"):
+        with SideThreads(1) as ex:
+            first = ex.submit(first_call)
+            queued = ex.submit(lambda: 1)
+            assert started.wait(10)
+            raise RuntimeError("stop")
+    gate.set()
+    assert first.result(timeout=10) == 42 and queued.cancelled()
+    with SideThreads(2) as ex:
+        boom = ex.submit(lambda: 1 / 0)
+        fine = ex.submit(lambda x: 2 * x, 21)
+    assert fine.result(timeout=10) == 42
+    with pytest.raises(ZeroDivisionError):
+        boom.result(timeout=10)
+
+
+@pytest.mark.slow
+def test_run_with_side_threads_equals_the_run_in_turn(tmp_path, capsys, monkeypatch):
+    """The other controllers and the check runs flown beside the main run give the same
+    summary.json and the same figures, byte for byte, as all in turn on one thread (short
+    closed-loop flights keep it affordable; the loads stage is the whole orbit)."""
+    from jitterlab.cli import run as run_mod
+
+    args = ["run", "hst-1990", "--no-cache", "--set", "control.simulation_duration=200 s"]
+    monkeypatch.setattr(run_mod, "side_threads", lambda n: 2)
+    assert main([*args, "--out", str(tmp_path / "threads")]) == 0
+    monkeypatch.setattr(run_mod, "side_threads", lambda n: 0)
+    assert main([*args, "--out", str(tmp_path / "serial")]) == 0
+    capsys.readouterr()
+    a, b = tmp_path / "threads", tmp_path / "serial"
+    doc = json.loads((a / "summary.json").read_text())
+    assert len(doc["controllers_compared"]) == 4 and doc["checks"]
+    assert (a / "summary.json").read_bytes() == (b / "summary.json").read_bytes()
+    figs = sorted(p.name for p in (a / "figures").iterdir())
+    assert figs == sorted(p.name for p in (b / "figures").iterdir()) and "jitter.png" in figs
+    for name in figs:
+        assert (a / "figures" / name).read_bytes() == (b / "figures" / name).read_bytes(), name

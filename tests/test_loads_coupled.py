@@ -380,3 +380,42 @@ def test_each_bar_end_carries_half_the_wings_spreader_bar():
     sc0 = load_scenario("hst-1990", {"spacecraft.templates.hst-array.spreader_bar_mass": "0 kg"})
     with pytest.raises(InputError, match="spreader_bar_mass: expected > 0"):
         loads_problem(sc0, "+V2")
+
+
+def test_a_resumed_rigid_warm_up_is_the_direct_one_to_the_bit(hst):
+    """The warm-up memo (runs of one scenario share their mechanisms' warm-up on a rigid
+    structure) resumes a stored state: the same steps from the same state, so the same bits."""
+    from jitterlab.loads import mechanisms as mech_mod
+
+    sc, cfgs, (td, drives, prescribed), _ = hst
+    mechs, paths = [], []
+    for c in cfgs.values():
+        mm, pp = wing_mechanisms(c)
+        mechs += mm
+        paths += pp
+    t_in = float(np.mod(GEOM.eclipse.penumbra_end, GEOM.period))
+    dt = 2e-3
+
+    def fresh():
+        return build_coupled(mechs, paths, None, dt, td, drives, prescribed=prescribed, t0=t_in - 5.0)[:2]
+
+    n1, n2 = 2500, 6000                      # 5 s and 12 s: through the sun entry's first slips
+    a, s = fresh()
+    nl, nm = len(a.C), len(s.x)
+    advance(a, s, n2, np.zeros(0), np.zeros(nl), np.zeros(nm), np.zeros(nm))
+    mech_mod._WARMUPS.clear()
+    a1, s1 = fresh()
+    mech_mod._rigid_warmup(a1, s1, n1)       # stored at n1 ...
+    a2, s2 = fresh()
+    mech_mod._rigid_warmup(a2, s2, n2)       # ... resumed from there to n2
+    assert sorted(k for k, _ in next(iter(mech_mod._WARMUPS.values()))) == [n1, n2]
+    assert int(s.n_events[0]) > 0
+    for name, x, y in zip(s._fields, s, s2):
+        assert np.array_equal(np.asarray(x), np.asarray(y)), name
+    a3, s3 = fresh()
+    mech_mod._rigid_warmup(a3, s3, n2)       # asked again: the stored state itself
+    assert all(np.array_equal(np.asarray(x), np.asarray(y)) for x, y in zip(s, s3))
+    # another system (another step) is another warm-up, not a stored one
+    b, sb = build_coupled(mechs, paths, None, 1e-3, td, drives, prescribed=prescribed, t0=t_in - 5.0)[:2]
+    mech_mod._rigid_warmup(b, sb, n1)
+    assert abs(float(sb.t[0]) - (t_in - 5.0 + n1 * 1e-3)) < 1e-9 and len(mech_mod._WARMUPS) == 2

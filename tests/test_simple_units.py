@@ -38,10 +38,22 @@ def test_scenario_texts_equal_pint(monkeypatch):
         load_scenario(name)
     assert len(seen) > 100
     left = {text for text, _, out in seen if out is None}
-    assert left == {"2.5 Btu/(h*ft**2*degF)"}  # an imperial compound: pint's own factor order
+    assert left == set()
     for text, unit, out in seen:
         if out is not None:
             assert out == _pint(text, unit), (text, unit)  # to the bit: a chain run is unchanged
+
+
+@pytest.mark.parametrize("name", sorted(simple_units.COMPOUNDS))
+def test_each_compound_equals_pint_for_any_value(name):
+    import numpy as np
+
+    _, dims = simple_units.COMPOUNDS[name]
+    si = "*".join(f"{b}**{p:g}" for b, p in zip(("m", "kg", "s", "K"), dims) if p)
+    values = [2.5, 1.0, 0.1, 1e-3, 7e5] + [float(v) for v in np.random.default_rng(0).uniform(0, 100, 300)]
+    for v in values:
+        text = f"{v!r} {name.replace('^', '**')}"
+        assert simple_units.convert(text, si) == _pint(text, si), text  # to the bit
 
 
 @pytest.mark.parametrize("text, unit", [
@@ -51,6 +63,7 @@ def test_scenario_texts_equal_pint(monkeypatch):
     ("1 m/(s*(kg))", "m/s/kg"),  # nested parentheses
     ("2 m/s/s", "m/s**2"),       # two slashes
     ("0.01 lbf*inch", "N*m"),    # imperial units inside a compound
+    ("2 Btu/(h*ft**2)", "W/m**2"),  # not one of the whole compounds
 ])
 def test_other_texts_are_left_to_pint(text, unit):
     assert simple_units.convert(text, unit) is None
@@ -64,7 +77,7 @@ def test_dimension_mismatch_still_reported_by_name():
 def test_loading_a_scenario_needs_no_unit_registry():
     import subprocess
 
-    code = ("import sys; from jitterlab.config import load_scenario; load_scenario('smallsat-550'); "
+    code = ("import sys; from jitterlab.config import load_scenario; load_scenario('smallsat-550'); load_scenario('hst-1990'); "
             "print('pint' in sys.modules, 'scipy.signal' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]

@@ -40,7 +40,7 @@ from jitterlab.config import Scenario
 from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 
-__all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "LazyStage", "StageUnavailable", "diagnose_run", "analyze_run", "rerun",
+__all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "LazyStage", "StageUnavailable", "diagnose_run", "analyze_run", "rerun", "with_overrides",
            "body_rates", "dominant_frequencies", "transition_peaks", "jitter_profile", "attitude_bands",
 ]
 
@@ -404,6 +404,14 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
     return ChainResult(scenario=scenario, missing=tuple(why), why_missing=types.MappingProxyType(why), **results)
 
 
+def with_overrides(scenario: Scenario, overrides: dict) -> Scenario:
+    """`scenario` with dotted-key `overrides` applied (the scenario `rerun` flies)."""
+    from jitterlab.config import apply_overrides, scenario_from_raw
+
+    raw = apply_overrides(scenario.raw, overrides, where=f"{scenario.source} (overrides)")
+    return scenario_from_raw(raw, scenario.source, scenario.name)
+
+
 def rerun(result: ChainResult, overrides: dict, from_stage: str = "control",
           on_stage: Callable[[str], None] | None = None, until: str | None = None,
           cache=None) -> ChainResult:
@@ -422,13 +430,9 @@ def rerun(result: ChainResult, overrides: dict, from_stage: str = "control",
     >>> round(r2.summary()["orbit"]["beta_deg"]), r2.orbit is r.orbit
     (30, False)
     """
-    from jitterlab.config import apply_overrides, scenario_from_raw
-
     if from_stage not in STAGES:
         raise InputError(f"from_stage: expected one of {', '.join(STAGES)}, got {from_stage!r}")
-    sc0 = result.scenario
-    raw = apply_overrides(sc0.raw, overrides, where=f"{sc0.source} (overrides)")
-    sc = scenario_from_raw(raw, sc0.source, sc0.name)
+    sc = with_overrides(result.scenario, overrides)
     keep = STAGES[: STAGES.index(from_stage)]
     return run_chain(sc, on_stage, until=until, reuse={n: getattr(result, n) for n in keep}, cache=cache)
 

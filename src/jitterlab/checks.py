@@ -552,7 +552,8 @@ def evaluate_checks(summary: Mapping, references: ReferencesConfig | None,
     return out
 
 
-def chain_runner(result=None, *, known=(), cache=None, on_run: Callable[[str], None] | None = None):
+def chain_runner(result=None, *, scenario=None, known=(), cache=None, on_run: Callable[[str], None] | None = None,
+                 executor=None):
     """The runner `jitterlab run` gives `evaluate_checks`: each `RunConfig` as a chain run.
 
     Parameters
@@ -560,51 +561,96 @@ def chain_runner(result=None, *, known=(), cache=None, on_run: Callable[[str], N
     result : jitterlab.chain.ChainResult, optional
         The main run: a `RunConfig` without ``scenario`` starts from its scenario (the run's own
         overrides and seed included).
-    known : iterable of ChainResult
-        Runs already made (the controller comparisons): a stage whose cache key (its inputs and
-        its upstream stages', `jitterlab.cache.stage_keys`) equals one of theirs is reused.
+    scenario : jitterlab.config.Scenario, optional
+        That scenario without a main run (yet): default ``result.scenario``.
+    known : iterable of ChainResult or (Scenario, Future of ChainResult)
+        Runs already made or under way (the controller comparisons): a stage whose cache key
+        (its inputs and its upstream stages', `jitterlab.cache.stage_keys`) equals one of theirs
+        is reused (a run under way is waited for only when one of its stages matches).
     cache : jitterlab.cache.StageCache, optional
         For the stages that must be computed.
     on_run : callable, optional
         Called with the run's label when a run starts (progress).
+    executor : concurrent.futures.Executor, optional
+        Where ``runner.prefetch(rc)`` starts a run ahead of its use (e.g. threads beside the
+        main run); without one, a run is made when first asked for.
 
     Returns
     -------
     callable
         `RunConfig` -> the run's summary (`jitterlab.chain.ChainResult.summary`); each distinct
-        run is made once.
+        run is made once. Its ``prefetch(rc)`` starts the run without waiting for it;
+        ``add_known(item)`` adds to `known` (for the runs that start after it);
+        ``scenario_of(rc)`` is the scenario the run flies.
     """
+    import concurrent.futures
+    import threading
+
     memo: dict = {}
-    pool = [r for r in (result, *known) if r is not None]
+    lock = threading.RLock()
+    pool = [(r.scenario, r) if not isinstance(r, tuple) else r for r in (result, *known) if r is not None]
+
+    def future(rc: RunConfig):
+        key = (rc.scenario, rc.set, rc.until)
+        with lock:
+            fut = memo.get(key)
+            if fut is None and executor is not None:
+                fut = memo[key] = executor.submit(compute, rc)
+            elif fut is None:
+                fut = memo[key] = concurrent.futures.Future()
+                try:
+                    fut.set_result(compute(rc))
+                except Exception as exc:  # delivered by .result(), as a direct call would raise it
+                    fut.set_exception(exc)
+        return fut
 
     def run(rc: RunConfig) -> dict:
-        from jitterlab.cache import stage_keys
-        from jitterlab.chain import STAGES, run_chain
+        return future(rc).result()
+
+    def prefetch(rc: RunConfig) -> None:
+        if executor is not None:
+            future(rc)
+
+    def scenario_of(rc: RunConfig):
         from jitterlab.config import apply_overrides, load_scenario, scenario_from_raw
 
-        key = (rc.scenario, rc.set, rc.until)
-        if key in memo:
-            return memo[key]
         over = rc.overrides()
         if rc.scenario:
-            sc = load_scenario(rc.scenario, over or None)
-        elif result is not None:
-            base = result.scenario
-            sc = scenario_from_raw(apply_overrides(base.raw, over, where=f"{base.source} (check run)"),
-                                   base.source, base.name)
-        else:
-            raise InputError("a check's run of this scenario needs the main run (chain_runner(result))")
+            return load_scenario(rc.scenario, over or None)
+        if scenario is not None or result is not None:
+            base = scenario if scenario is not None else result.scenario
+            return scenario_from_raw(apply_overrides(base.raw, over, where=f"{base.source} (check run)"),
+                                     base.source, base.name)
+        raise InputError("a check's run of this scenario needs the main run (chain_runner(result))")
+
+    def compute(rc: RunConfig) -> dict:
+        from jitterlab.cache import stage_keys
+        from jitterlab.chain import STAGES, run_chain
+
+        sc = scenario_of(rc)
         if on_run is not None:
             on_run(rc.label())
         want = stage_keys(sc)
         reuse: dict = {}
-        for r in pool:
-            have = stage_keys(r.scenario, present=[n for n in STAGES if getattr(r, n) is not None])
-            for n in STAGES:
-                if n not in reuse and getattr(r, n) is not None and want[n] is not None and want[n] == have[n]:
+        with lock:
+            known_now = list(pool)
+        for sc_r, r in known_now:
+            pending = isinstance(r, concurrent.futures.Future)
+            have = stage_keys(sc_r, present=None if pending else [n for n in STAGES if getattr(r, n) is not None])
+            match = [n for n in STAGES if n not in reuse and want[n] is not None and want[n] == have[n]]
+            if match and pending:
+                r = r.result()
+            for n in match:
+                if getattr(r, n) is not None:
                     reuse[n] = getattr(r, n)
         res = run_chain(sc, until=rc.until or None, reuse=reuse, cache=cache)
-        memo[key] = res.summary()
-        return memo[key]
+        return res.summary()
 
+    def add_known(item) -> None:
+        with lock:
+            pool.append((item.scenario, item) if not isinstance(item, tuple) else item)
+
+    run.prefetch = prefetch
+    run.add_known = add_known
+    run.scenario_of = scenario_of
     return run

@@ -3,9 +3,10 @@
 `jitterlab.units.to_si` tries this first. A text qualifies when its unit is a product or
 quotient of the units in `UNITS`, each with an optional numeric power (``"kg*m**2"``,
 ``"N*m*s/rad"``, ``"rad/s**0.5"``), with at most one ``/`` and parentheses only around the
-whole denominator; the imperial units (inch, ft, lbf, psi, Btu) and nmi only alone. Anything
-else (``"2.5 Btu/(h*ft**2*degF)"``, ``"20 degC"``, a misspelt unit, a dimension mismatch)
-returns None and goes through pint, which also words the error messages. Every conversion
+whole denominator; the imperial units (inch, ft, lbf, psi, Btu) and nmi only alone, or in the
+whole compounds of `COMPOUNDS` (``"2.5 Btu/(h*ft**2*degF)"``). Anything else (``"20 degC"``,
+``"1 lbf*inch"``, a misspelt unit, a dimension mismatch) returns None and goes through pint,
+which also words the error messages. Every conversion
 equals pint's to the bit (test ``tests/test_simple_units.py``), so a chain run is unchanged;
 the dimensions are those of pint with the radian dimensionless.
 
@@ -13,6 +14,7 @@ Offers
 ------
 convert(text, unit)    "number unit" -> float in `unit`, or None when not a simple text
 UNITS                  name -> (factor to SI, dimension exponents over m, kg, s, K)
+COMPOUNDS              whole imperial compound units -> (pint's factor to SI, dimensions)
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from __future__ import annotations
 import math
 import re
 
-__all__ = ["convert", "UNITS"]
+__all__ = ["convert", "UNITS", "COMPOUNDS"]
 
 _INCH = 0.0254
 
@@ -45,6 +47,15 @@ UNITS: dict[str, tuple[float, tuple[float, float, float, float]]] = {
     "arcsec": (math.pi / 648000.0, (0, 0, 0, 0)),
 }
 
+#: Compound units of the imperial tables as one factor each (normalised text: no spaces, ``^``
+#: for ``**``): pint's own conversion of one unit, to which pint's conversion of any value is
+#: the value times that factor (checked to the bit on random values against pint,
+#: tests/test_simple_units.py). degF is a temperature difference here, as `jitterlab.units`
+#: reads it in a heat-transfer coefficient.
+COMPOUNDS: dict[str, tuple[float, tuple[float, float, float, float]]] = {
+    "Btu/(h*ft^2*degF)": (5.678264134306047, (0, 1, -3, -1)),   # -> W/(m²·K)
+}
+
 _NUMBER = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)[ \t]*([A-Za-z][A-Za-z0-9_*/. ()]*)?\s*")
 #: Units whose factor is not a short decimal: pint multiplies a compound's factors in an order of
 #: its own, so a product of them can differ from pint's by an ulp, which a stick-slip friction
@@ -57,6 +68,8 @@ _FACTOR = re.compile(r"([A-Za-z]+)(?:\^([-+]?\d+(?:\.\d+)?))?")
 def _unit(text: str):
     """(factor, dims) of a simple unit expression, or None."""
     text = text.replace(" ", "").replace("**", "^")
+    if text in COMPOUNDS:
+        return COMPOUNDS[text]
     if not text or text.count("/") > 1:
         return None
     num, slash, den = text.partition("/")
@@ -91,7 +104,9 @@ def convert(text: str, unit: str):
     --------
     >>> convert("330 nmi", "m")
     611160.0
-    >>> convert("2.5 Btu/(h*ft**2*degF)", "W/(m**2*K)") is None
+    >>> convert("2.5 Btu/(h*ft**2*degF)", "W/(m**2*K)")
+    14.195660335765117
+    >>> convert("2.5 Btu*ft", "J*m") is None
     True
     >>> convert("20 degC", "K") is None
     True

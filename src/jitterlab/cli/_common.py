@@ -187,17 +187,22 @@ class Steps:
     """
 
     def __init__(self, advance):
+        import threading
+
         self._advance = advance
         self._running = False
+        self._lock = threading.Lock()  # runs beside the main one report from their threads
 
     def start(self, description: str) -> None:
-        self._advance(1 if self._running else 0, description=description)
-        self._running = True
+        with self._lock:
+            self._advance(1 if self._running else 0, description=description)
+            self._running = True
 
     def done(self) -> None:
-        if self._running:
-            self._advance(1)
-        self._running = False
+        with self._lock:
+            if self._running:
+                self._advance(1)
+            self._running = False
 
 
 def print_table(title: str, rows: list[tuple[str, str]]) -> None:

@@ -35,6 +35,123 @@ def _compare_controllers(result, steps, cache=None) -> dict:
     return out
 
 
+def side_threads(n_side: int) -> int:
+    """Threads for the runs beside the main one (other controllers, check runs): one per CPU this
+    process may use, at most one per run; 0 (all in turn on the main thread) on one CPU.
+
+    The heavy work of a run is compiled code that releases the GIL (the closed loop with the
+    mechanisms, the coupled loads), so the runs share the cores; each run's result is the same
+    as alone (no shared random state, the stage cache writes whole entries atomically).
+    """
+    import os
+
+    try:
+        n_cpu = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        n_cpu = os.cpu_count() or 1
+    return 0 if n_cpu < 2 or n_side < 1 else min(n_cpu, n_side + 1)
+
+
+def _chain_with_side_runs(sc, steps, others, cache, executor):
+    """The main run, the other controllers' runs and the scenario's check runs, the side runs on
+    `executor` as soon as what they reuse exists. Returns (result, comparisons, runner)."""
+    from jitterlab.chain import STAGES, rerun, run_chain, with_overrides
+    from jitterlab.checks import chain_runner
+
+    on_stage = lambda name: steps.start(f"stage: {name}")  # noqa: E731
+    runner = chain_runner(scenario=sc, cache=cache, executor=executor,
+                          on_run=lambda label: steps.start(f"check run: {label}"))
+    from jitterlab.cache import stage_keys
+
+    checks = [r for c in (sc.references.checks if sc.references else ()) for r in c.runs]
+    before_control = set(STAGES[: STAGES.index("control")])
+    # a run that ends before the control stage, or has loads of its own, can reuse nothing but
+    # the main run's cheap first stages: it starts at once
+    main_loads = stage_keys(sc)["loads"]
+    for rc in checks:
+        if (rc.until and rc.until in before_control) or stage_keys(runner.scenario_of(rc))["loads"] != main_loads:
+            runner.prefetch(rc)
+    pre = run_chain(sc, on_stage=on_stage, until=STAGES[STAGES.index("control") - 1], cache=cache)
+    runner.add_known(pre)
+    keep = {n: getattr(pre, n) for n in before_control if getattr(pre, n) is not None}
+    main = executor.submit(run_chain, sc, on_stage, reuse=keep, cache=cache)
+    runner.add_known((sc, main))
+
+    def compare(name):
+        steps.start(f"controller {name} on the same loads")
+        return rerun(pre, {"control.active": name}, cache=cache)
+
+    futures = {}
+    if others and sc.control is not None:
+        for name in others:
+            futures[name] = executor.submit(compare, name)
+            runner.add_known((with_overrides(sc, {"control.active": name}), futures[name]))
+    for rc in checks:
+        runner.prefetch(rc)
+    return main.result(), futures, runner
+
+
+class SideThreads:
+    """A few daemon threads that run submitted calls (``submit`` -> `concurrent.futures.Future`).
+
+    Leaving the block normally waits for every call. Unlike
+    `concurrent.futures.ThreadPoolExecutor`, whose threads the interpreter joins at exit, a
+    command stopped by a signal or an error exits at once: what is still queued is cancelled
+    and what is running is abandoned (it writes nothing a user sees: the outputs are staged,
+    and the stage cache writes whole entries atomically).
+    """
+
+    def __init__(self, n: int):
+        import queue
+        import threading
+
+        self._queue = queue.SimpleQueue()
+        self._threads = [threading.Thread(target=self._work, daemon=True, name=f"jitterlab-side-{k}")
+                         for k in range(int(n))]
+        for th in self._threads:
+            th.start()
+
+    def submit(self, fn, *args, **kwargs):
+        import concurrent.futures
+
+        fut = concurrent.futures.Future()
+        self._queue.put((fut, fn, args, kwargs))
+        return fut
+
+    def _work(self):
+        while True:
+            item = self._queue.get()
+            if item is None:
+                return
+            fut, fn, args, kwargs = item
+            if not fut.set_running_or_notify_cancel():
+                continue
+            try:
+                fut.set_result(fn(*args, **kwargs))
+            except BaseException as exc:  # delivered to whoever waits on the future
+                fut.set_exception(exc)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        import queue
+
+        while exc_type is not None:  # stopped: cancel what has not started, abandon the rest
+            try:
+                item = self._queue.get_nowait()
+            except queue.Empty:
+                break
+            if item is not None:
+                item[0].cancel()
+        for _ in self._threads:
+            self._queue.put(None)
+        if exc_type is None:  # done: what was submitted finishes
+            for th in self._threads:
+                th.join()
+        return False
+
+
 def _diagnosis_summary(diag) -> dict:
     """The ``diagnosis`` key of ``summary.json``: top source and the ranking."""
     doc = diag.to_dict()
@@ -54,7 +171,8 @@ def _diagnosis_html(diag) -> str | None:
 
 
 def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html: str | None = None,
-                  extra: dict | None = None, comparisons: dict | None = None, steps=None) -> list[Path]:
+                  extra: dict | None = None, comparisons: dict | None = None, steps=None,
+                  figures: dict | None = None) -> list[Path]:
     """Write the run's files into `out_dir` all-or-nothing; returns their final paths.
 
     Parameters
@@ -73,6 +191,8 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
         Controller name -> ChainResult with that controller, for the report's jitter figure.
     steps : jitterlab.cli._common.Steps, optional
         Progress: the writing of results.nc and of the report are steps.
+    figures : dict, optional
+        Figures already rendered (`jitterlab.report.render_figures`), not rendered again.
     """
     from jitterlab.io import staged_directory, write_json
 
@@ -90,7 +210,8 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
 
             if steps is not None:
                 steps.start("writing figures and report.html")
-            write_report(result, stage, summary=summary, diagnosis_html=diagnosis_html, comparisons=comparisons)
+            write_report(result, stage, summary=summary, diagnosis_html=diagnosis_html, comparisons=comparisons,
+                         figures=figures)
         rel = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
     return [out_dir / r for r in rel]
 
@@ -142,15 +263,23 @@ def register(app: typer.Typer) -> None:
         others = [] if no_report or not compare else _other_controllers(sc)
         check_runs = {(r.scenario, r.set, r.until) for c in (sc.references.checks if sc.references else ())
                       for r in c.runs}
-        n_steps = len(STAGES) + (0 if no_report else 3) + len(others) + len(check_runs) + 1
+        n_threads = side_threads(len(others) + len(check_runs))
+        n_steps = len(STAGES) + (0 if no_report else 3 + bool(n_threads)) + len(others) + len(check_runs) + 1
         cache = None
         if not no_cache:
             from jitterlab.cache import StageCache
 
             cache = StageCache()
-        with progress(f"jitterlab run {sc.name}", total=n_steps) as advance:
+        import contextlib
+
+        with progress(f"jitterlab run {sc.name}", total=n_steps) as advance, contextlib.ExitStack() as stack:
             steps = Steps(advance)
-            result = run_chain(sc, on_stage=lambda name: steps.start(f"stage: {name}"), cache=cache)
+            runner = None
+            if n_threads:
+                executor = stack.enter_context(SideThreads(n_threads))
+                result, pending, runner = _chain_with_side_runs(sc, steps, others, cache, executor)
+            else:
+                result = run_chain(sc, on_stage=lambda name: steps.start(f"stage: {name}"), cache=cache)
             for name in result.missing:  # stages not run still count, so that the bar completes
                 advance(1)
             extra: dict = {"seed": used_seed}
@@ -164,7 +293,16 @@ def register(app: typer.Typer) -> None:
                 ident = analyze_run(result, seed=used_seed)
                 if ident is not None:
                     extra["telemetry_analysis"] = ident
-            comparisons = _compare_controllers(result, steps, cache) if others else {}
+            figures = None
+            if runner is None:
+                comparisons = _compare_controllers(result, steps, cache) if others else {}
+            else:
+                if not no_report:  # while the side runs finish
+                    from jitterlab.report.figures import WITH_COMPARISONS, render_figures
+
+                    steps.start("rendering the figures")
+                    figures = render_figures(result, skip=WITH_COMPARISONS)
+                comparisons = {n: f.result() for n, f in pending.items()} if result.pointing is not None else {}
             if comparisons:
                 extra["controllers_compared"] = {
                     name: {**{k: r.pointing.summary.get(k) for k in _CMP_KEYS}, "flown": False}
@@ -173,11 +311,13 @@ def register(app: typer.Typer) -> None:
                     **{k: result.pointing.summary.get(k) for k in _CMP_KEYS}, "flown": True}
             from jitterlab.checks import chain_runner, evaluate_checks
 
-            runner = chain_runner(result, known=comparisons.values(), cache=cache,
-                                  on_run=lambda label: steps.start(f"check run: {label}"))
+            if runner is None:
+                runner = chain_runner(result, known=comparisons.values(), cache=cache,
+                                      on_run=lambda label: steps.start(f"check run: {label}"))
             extra["checks"] = evaluate_checks(result.summary() | extra, sc.references, runner=runner)
             written = write_outputs(result, out, report=not no_report, extra=extra,
-                                    diagnosis_html=_diagnosis_html(diag), comparisons=comparisons, steps=steps)
+                                    diagnosis_html=_diagnosis_html(diag), comparisons=comparisons, steps=steps,
+                                    figures=figures)
             steps.done()
         for name, why in result.why_missing.items():
             log.info(f"stage {name} not run: {why}")
@@ -187,8 +327,8 @@ def register(app: typer.Typer) -> None:
         if json_out:
             emit_json(summary)
         else:
-            typer.echo(f"scenario {sc.name}: wrote {len(written)} files under {out}/ "
-                       "(summary.json, results.nc, figures/, report.html)")
+            kinds = "summary.json, results.nc" + ("" if no_report else ", figures/, report.html")
+            typer.echo(f"scenario {sc.name}: wrote {len(written)} files under {out}/ ({kinds})")
             o = summary.get("orbit")
             if o:
                 typer.echo(f"  orbit: period {o['period_s']:.1f} s, umbra {o['eclipse_s']:.1f} s, "

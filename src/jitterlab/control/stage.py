@@ -260,8 +260,11 @@ def _phases(t, orbit_stage, transition):
     return lab.astype(str)
 
 
-def simulation_inputs(cfg: ControlConfig, dt: float, plant, upstream: dict):
+def simulation_inputs(cfg: ControlConfig, dt: float, plant, upstream: dict, interpolate: bool = True):
     """The closed-loop simulation's time grid and loads from the upstream stages.
+
+    With `interpolate` false the loads are not put on the grid (``loads`` is None): a loop that
+    flies the mechanisms itself needs only the grid.
 
     Returns
     -------
@@ -291,6 +294,7 @@ def simulation_inputs(cfg: ControlConfig, dt: float, plant, upstream: dict):
     unmatched: list = []
     if hist is not None:
         th, F, unmatched = hist
+    if hist is not None and interpolate:
         loads = np.column_stack([np.interp(t, th, F[:, j], left=0.0, right=F[-1, j])
                                  for j in range(F.shape[1])]) if F.shape[1] else None
     return t, loads, hist, unmatched
@@ -353,11 +357,12 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
     plant, dplant, ctrls, analyses, summary, ds = _analyse(cfg, model, source, _base_dir(scenario))
     if cfg.simulate:
         k = ctrls[cfg.active]
-        t, loads, hist, unmatched = simulation_inputs(cfg, k.dt, plant, upstream)
+        fly = cfg.mechanisms_in_loop and source == "structure" and _has_mechanisms(scenario)
+        t, loads, hist, unmatched = simulation_inputs(cfg, k.dt, plant, upstream, interpolate=not fly)
         orbit = upstream.get("orbit")
         n = t.size
         mech = None
-        if cfg.mechanisms_in_loop and source == "structure" and _has_mechanisms(scenario):
+        if fly:
             sim, mech = _fly_mechanisms(scenario, model, plant, k, t, upstream, cfg)
         else:
             sim = simulate_closed_loop(dplant, k, t, loads=loads, sensors=cfg.sensors, actuators=cfg.actuators,

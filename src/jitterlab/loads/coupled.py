@@ -171,8 +171,35 @@ ENERGY_TERMS = ("work_drive", "work_external", "friction", "path_damping", "moda
 @numba.njit(cache=True)
 def refresh_mounts(a, s):
     """Recompute the cached DOF motions ``s.y = C q``, ``s.yd = C q̇`` (compiled)."""
+    # four DOFs per pass: each DOF's sum runs over the modes in the same order as a plain dot
+    # product (the same result to the bit), but the eight sums are independent chains
     n = s.q.shape[0]
-    for c in range(a.C.shape[0]):
+    nd = a.C.shape[0]
+    c = 0
+    while c + 4 <= nd:
+        y0 = y1 = y2 = y3 = 0.0
+        d0 = d1 = d2 = d3 = 0.0
+        for j in range(n):
+            q = s.q[j]
+            qd = s.qd[j]
+            y0 += a.C[c, j] * q
+            d0 += a.C[c, j] * qd
+            y1 += a.C[c + 1, j] * q
+            d1 += a.C[c + 1, j] * qd
+            y2 += a.C[c + 2, j] * q
+            d2 += a.C[c + 2, j] * qd
+            y3 += a.C[c + 3, j] * q
+            d3 += a.C[c + 3, j] * qd
+        s.y[c] = y0
+        s.y[c + 1] = y1
+        s.y[c + 2] = y2
+        s.y[c + 3] = y3
+        s.yd[c] = d0
+        s.yd[c + 1] = d1
+        s.yd[c + 2] = d2
+        s.yd[c + 3] = d3
+        c += 4
+    while c < nd:
         y = 0.0
         yd = 0.0
         for j in range(n):
@@ -180,6 +207,7 @@ def refresh_mounts(a, s):
             yd += a.C[c, j] * s.qd[j]
         s.y[c] = y
         s.yd[c] = yd
+        c += 1
 
 
 @numba.njit(cache=True)
@@ -202,7 +230,7 @@ def _drive(a, t):
     return i, k - i
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def advance(a, s, n_sub, f_hold, acc_loads, acc_x, acc_force):  # pragma: no cover - compiled
     """Advance mechanisms and modes by `n_sub` steps of ``a.dt`` (see the module docstring)."""
     n = a.omega.shape[0]
@@ -426,7 +454,7 @@ def stored_energy(a, s) -> float:
     return E
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def run_bins(a, s, n_bins, n_sub, cg, out_loads, out_x, out_force, out_rate):  # pragma: no cover
     """Advance `n_bins` periods of `n_sub` steps with no external force, storing per period the
     means of the accumulators (`advance`) and the mean c.g. rates ``cg @ Δq / (n_sub dt)``

@@ -43,7 +43,9 @@ simulate_mechanisms         the orbit simulation for every wing, coupled with a 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
+import threading
 
 import numpy as np
 
@@ -596,6 +598,58 @@ def _copy_mechanisms(src, dst):
     dst.t[0] = src.t[0]
 
 
+#: Warm-ups of the mechanisms on a rigid structure already flown in this process: content digest
+#: of the system and its initial state -> [(steps, state after them)]. Several runs of one
+#: scenario (the controller comparison, the loads stage) share the same warm-up; resuming a
+#: stored state is the same computation step for step (the state is all `advance` reads).
+_WARMUPS: dict = {}
+_WARMUP_LOCKS: dict = {}
+_WARMUP_GUARD = threading.Lock()
+_WARMUP_KEYS = 4
+
+
+def _digest(*tuples) -> bytes:
+    h = hashlib.blake2b(digest_size=20)
+    for tup in tuples:
+        for x in tup:
+            arr = np.ascontiguousarray(x)
+            h.update(f"{arr.dtype}{arr.shape}".encode())
+            h.update(arr.tobytes())
+    return h.digest()
+
+
+def _copy_state(src, dst):
+    for x, y in zip(src, dst):
+        y[...] = x
+
+
+def _rigid_warmup(a0, s0, n: int):
+    """``advance(a0, s0, n)`` for a system without modes, resuming the longest stored warm-up of
+    the same system that is not past `n` steps (`s0` is updated in place)."""
+    from jitterlab.loads.coupled import advance
+
+    key = _digest(a0, s0)
+    with _WARMUP_GUARD:
+        lock = _WARMUP_LOCKS.setdefault(key, threading.Lock())
+    nl = len(a0.C)
+    with lock:
+        done = 0
+        for k, st in _WARMUPS.get(key, ()):
+            if done < k <= n:
+                done = k
+                _copy_state(st, s0)
+        advance(a0, s0, n - done, np.zeros(0), np.zeros(nl), np.zeros(len(s0.x)), np.zeros(len(s0.x)))
+        with _WARMUP_GUARD:
+            runs = _WARMUPS.setdefault(key, [])
+            if all(k != n for k, _ in runs):
+                runs.append((n, type(s0)(*[np.array(x, copy=True) for x in s0])))
+                del runs[:-2]
+            while len(_WARMUPS) > _WARMUP_KEYS:
+                old = next(iter(_WARMUPS))
+                del _WARMUPS[old]
+                _WARMUP_LOCKS.pop(old, None)
+
+
 def prepare_coupled(geom, thermals, cfgs, model=None, t_start: float = 0.0):
     """The coupled mechanisms + structure system warmed up to `t_start` (s from orbital noon).
 
@@ -649,7 +703,7 @@ def prepare_coupled(geom, thermals, cfgs, model=None, t_start: float = 0.0):
         if decay.size and np.all(decay > 0):
             t_c = min(t_c, 5.0 / float(decay.min()))
     t_switch = t_start - steps(t_start - t_c, t_start) * dt if model is not None else t_start
-    advance(a0, s0, steps(float(td[0]), t_switch), np.zeros(0), *scratch())
+    _rigid_warmup(a0, s0, steps(float(td[0]), t_switch))
     if model is None:
         return a0, s0, lay, 0.0, (td, drives)
     a, s, lay = build_coupled(mechs, paths, model, dt, td, drives, **kw)

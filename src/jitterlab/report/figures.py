@@ -466,30 +466,52 @@ def controller_names(result) -> list[str]:
     return list(fr[1]) if fr is not None else []
 
 
+def _makers(result, comparisons):
+    """(name, title, caption, make) of every figure the run may support, in report order."""
+    for name, title, fn in FIGURES:
+        yield name, title, caption_of(fn), (lambda fn=fn: fn(result, comparisons) if fn is jitter_figure
+                                            else fn(result))
+    for c in controller_names(result):
+        yield (f"bode_{c}", f"Loop gain and sensitivity, controller {c}", caption_of(bode_figure),
+               lambda c=c: bode_figure(result, c))
+
+
+#: Figures that show the other controllers' runs (`render_figures`' `comparisons`).
+WITH_COMPARISONS = frozenset({"jitter"})
+
+
 def build_figures(result, comparisons=None):
     """Every figure the run supports, unrendered: name -> (title, caption, Figure).
 
     The static `FIGURES` in order, then one ``bode_<controller>`` per controller of the run.
     """
     out = {}
-    for name, title, fn in FIGURES:
-        fig = fn(result, comparisons) if fn is jitter_figure else fn(result)
+    for name, title, caption, make in _makers(result, comparisons):
+        fig = make()
         if fig is not None:
-            out[name] = (title, caption_of(fn), fig)
-    for c in controller_names(result):
-        fig = bode_figure(result, c)
-        if fig is not None:
-            out[f"bode_{c}"] = (f"Loop gain and sensitivity, controller {c}", caption_of(bode_figure), fig)
+            out[name] = (title, caption, fig)
     return out
 
 
-def render_figures(result, dpi: int = 90, comparisons=None) -> dict[str, tuple[str, str, bytes]]:
+def render_figures(result, dpi: int = 90, comparisons=None, done=None,
+                   skip=()) -> dict[str, tuple[str, str, bytes]]:
     """Render every figure the run supports: name -> (title, caption, PNG bytes).
 
     A figure whose data is absent is left out (its name is not in the result). `comparisons`
     (controller name -> ChainResult of the same loads with that controller, `jitterlab.chain.rerun`)
     adds curves to the jitter figure. The caption is the figure function's first docstring
-    paragraph (`caption_of`).
+    paragraph (`caption_of`). `done`: figures already rendered (by an earlier call at the same
+    `dpi`), taken as they are; `skip`: names not to render (e.g. `WITH_COMPARISONS` while those
+    runs are still under way).
     """
-    return {name: (title, caption, figure_png(fig, dpi=dpi))
-            for name, (title, caption, fig) in build_figures(result, comparisons).items()}
+    out = {}
+    for name, title, caption, make in _makers(result, comparisons):
+        if name in skip:
+            continue
+        if done is not None and name in done:
+            out[name] = done[name]
+            continue
+        fig = make()
+        if fig is not None:
+            out[name] = (title, caption, figure_png(fig, dpi=dpi))
+    return out
