@@ -159,7 +159,9 @@ def test_run_stage_starts_at_equilibrium_so_a_load_present_from_t0_does_not_ring
     with the default initial_state = 'equilibrium'; initial_state = 'rest' keeps the step."""
     from jitterlab.control import run_stage
 
-    t = np.arange(0.0, 121.0, 0.5)
+    # the loads span the simulated 120 s exactly, so that the run without loads flies the same
+    # sensor noise (a run's noise is that of its whole loads span, `noise_steps`)
+    t = np.arange(0.0, 120.25, 0.5)
     f = np.full(t.size, 0.1)        # constant generalised force on the 0.11 Hz mode from t = 0
     da = xr.DataArray(f[:, None], dims=("time", "load_dof"), coords={"time": t, "load_dof": ["mode 4:modal"]})
     up = {"loads": types.SimpleNamespace(forces=da)}

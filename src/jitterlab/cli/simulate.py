@@ -19,7 +19,7 @@ def register(app: typer.Typer) -> None:
                                  "telemetry.axes.csv with --gyros). A path ending in .csv, .parquet, .h5 or .nc "
                                  "names the telemetry file itself, as before."),
         fmt: str = typer.Option("parquet", "--format", help="Telemetry file type in --out DIR: csv, parquet, h5, nc."),
-        duration_s: float = typer.Option(None, "--duration-s", help="Record length [s] (default: the whole simulation)."),
+        duration_s: float = typer.Option(None, "--duration-s", help="Record length [s] (default: the whole simulation). Shorter than an orbit, only that much is flown: the record is the whole orbit's first part, sample for sample."),
         rate_hz: float = typer.Option(10.0, "--rate-hz", help="Sample rate [Hz], at most the control rate."),
         seed: int = typer.Option(0, "--seed", help="Seed of the sensor noise."),
         gyros: bool = typer.Option(False, "--gyros", help="Write six skewed gyro channels g1..g6 and an axes file "
@@ -60,7 +60,16 @@ def register(app: typer.Typer) -> None:
         if seed < 0:
             raise InputError(f"--seed: expected a non-negative integer, got {seed}")
         noise = TelemetryNoise(arw_deg_rt_h) if arw_deg_rt_h != 0 else None
-        sc = load_scenario(scenario, parse_set(set_) or None)
+        overrides = parse_set(set_)
+        sc = load_scenario(scenario, overrides or None)
+        if (duration_s is not None and sc.control is not None and sc.control.simulation_duration == 0
+                and sc.orbit is not None):
+            # a record shorter than the orbit: fly only that much (the same samples as the whole
+            # orbit's first part, `jitterlab.control.stage.noise_steps`), so the cost goes with it
+            from jitterlab.orbit import scenario_orbit_geometry
+
+            if duration_s < scenario_orbit_geometry(sc).period:
+                sc = load_scenario(scenario, {**overrides, "control.simulation_duration": float(duration_s)})
         if sc.control is not None and rate_hz > sc.control.sample_rate_hz * (1 + 1e-9):
             # checked again on the simulation's own rate; refused here before the chain runs
             raise InputError(f"--rate-hz: expected at most the control rate {sc.control.sample_rate_hz:g} Hz, "

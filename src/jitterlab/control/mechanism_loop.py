@@ -225,7 +225,7 @@ def loop_system(scenario, model, dt_control: float, upstream=None):
 
 def fly_mechanisms(scenario, model, controller: DiscreteController, t_report, upstream=None,
                    actuators: ActuatorConfig | None = None, sensors: SensorConfig | None = None,
-                   seed: int | None = None) -> MechanismLoop:
+                   seed: int | None = None, noise_steps: int | None = None) -> MechanismLoop:
     """The closed loop with the scenario's array mechanisms in it, over the reported grid `t_report`.
 
     Parameters
@@ -242,6 +242,9 @@ def fly_mechanisms(scenario, model, controller: DiscreteController, t_report, up
     actuators, sensors : optional
     seed : int, optional
         Sensor-noise seed (default ``sensors.seed``).
+    noise_steps : int, optional
+        The sensor noise is that of a reported grid this long (default `t_report`'s): a shorter
+        run flies the first part of the longer one, pre-roll included.
 
     Returns
     -------
@@ -272,7 +275,7 @@ def fly_mechanisms(scenario, model, controller: DiscreteController, t_report, up
     _static_start(a, s, model)
     n_steps = n_pre + t_report.size
     if sensors is not None:
-        noise = sensor_noise(sensors, n_steps, dt, seed)
+        noise = sensor_noise(sensors, n_steps, dt, seed, n_draw=n_pre + int(noise_steps or 0))
     else:
         noise = None
     phi_rot = np.asarray(model.phi_cg, dtype=float)[3:6]

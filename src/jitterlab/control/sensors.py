@@ -52,8 +52,12 @@ def saturate(x, limit: float):
     return np.clip(np.asarray(x, dtype=float), -limit, limit)
 
 
-def sensor_noise(sensors: SensorConfig, n: int, dt: float, seed: int | None = None):
+def sensor_noise(sensors: SensorConfig, n: int, dt: float, seed: int | None = None, n_draw: int | None = None):
     """White attitude and rate noise per axis.
+
+    With `n_draw` > `n` the noise is that of an `n_draw`-sample record, of which the first `n`
+    samples are returned: a shorter simulation with the same seed flies the first part of the
+    longer one, sample for sample.
 
     Parameters
     ----------
@@ -64,6 +68,8 @@ def sensor_noise(sensors: SensorConfig, n: int, dt: float, seed: int | None = No
         Sample interval.
     seed : int, optional
         Default ``sensors.seed``.
+    n_draw : int, optional
+        Length of the record whose noise this is (default `n`).
 
     Returns
     -------
@@ -76,10 +82,14 @@ def sensor_noise(sensors: SensorConfig, n: int, dt: float, seed: int | None = No
     >>> nt, no = sensor_noise(SensorConfig(gyro_arw=1e-6, fgs_noise=1e-8), 100000, 0.025, seed=1)
     >>> round(float(no.std() * np.sqrt(0.025) / 1e-6), 2), round(float(nt.std() / 1e-8), 2)
     (1.0, 1.0)
+    >>> s_nt, s_no = sensor_noise(SensorConfig(gyro_arw=1e-6, fgs_noise=1e-8), 100, 0.025, seed=1, n_draw=100000)
+    >>> bool(np.array_equal(s_nt, nt[:100]) and np.array_equal(s_no, no[:100]))
+    True
     """
     rng = np.random.default_rng(sensors.seed if seed is None else seed)
-    n_theta = rng.standard_normal((n, 3)) * sensors.fgs_noise
-    n_omega = rng.standard_normal((n, 3)) * (sensors.gyro_arw / np.sqrt(dt))
+    m = max(int(n), int(n_draw or 0))
+    n_theta = rng.standard_normal((m, 3))[:n] * sensors.fgs_noise
+    n_omega = rng.standard_normal((m, 3))[:n] * (sensors.gyro_arw / np.sqrt(dt))
     return n_theta, n_omega
 
 

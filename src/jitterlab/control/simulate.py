@@ -686,7 +686,7 @@ def nonlinear_elements(actuators: ActuatorConfig | None, sensors: SensorConfig |
 def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, torque_disturbance=None,
                          sensors: SensorConfig | None = None, actuators: ActuatorConfig | None = None,
                          nonlinear: bool | str = False, seed: int | None = None,
-                         initial: str = "rest", n_sub: int = 1) -> xr.Dataset:
+                         initial: str = "rest", n_sub: int = 1, noise_steps: int | None = None) -> xr.Dataset:
     """Simulate the closed pointing loop at the control rate (see the module docstring).
 
     Parameters
@@ -721,6 +721,9 @@ def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, t
         starts on its quasi-static response. The chain uses ``"equilibrium"``.
     n_sub : int
         Nonlinear path: plant sub-steps per control period (see `nonlinear_response`).
+    noise_steps : int, optional
+        The sensor noise is that of a record this long (`jitterlab.control.sensors.sensor_noise`'s
+        ``n_draw``): a shorter run flies the first part of the longer one.
 
     Returns
     -------
@@ -758,7 +761,7 @@ def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, t
         raise InputError(f"nonlinear: expected true, false or 'auto', got {nonlinear!r}")
     n = t.size
     if sensors is not None:
-        n_th, n_om = sensor_noise(sensors, n, dt, seed)
+        n_th, n_om = sensor_noise(sensors, n, dt, seed, n_draw=noise_steps)
     else:
         n_th, n_om = np.zeros((n, 3)), np.zeros((n, 3))
     if initial not in ("rest", "equilibrium"):

@@ -300,6 +300,20 @@ def simulation_inputs(cfg: ControlConfig, dt: float, plant, upstream: dict, inte
     return t, loads, hist, unmatched
 
 
+def noise_steps(dt: float, hist, orbit, n: int) -> int:
+    """Samples of the record whose sensor noise a run of `n` samples flies: the grid of the whole
+    simulation without ``simulation_duration`` (the loads' span `hist` of `simulation_inputs`,
+    else one orbit) when that is longer, so that a shorter run is the first part of the whole
+    one (the same seed, the same noise sample for sample). Without either, `n`."""
+    if hist is not None:
+        span = float(hist[0][-1] - hist[0][0])
+    elif getattr(orbit, "geometry", None) is not None:
+        span = float(orbit.geometry.period)
+    else:
+        return int(n)
+    return max(int(n), int(np.floor(span / dt + 1e-9)) + 1)
+
+
 def _has_mechanisms(scenario) -> bool:
     sc = getattr(scenario, "spacecraft", None)
     if sc is None or getattr(scenario, "loads", None) is None:
@@ -309,12 +323,12 @@ def _has_mechanisms(scenario) -> bool:
     return bool(wings(sc))
 
 
-def _fly_mechanisms(scenario, model, plant, k, t, upstream, cfg: ControlConfig):
+def _fly_mechanisms(scenario, model, plant, k, t, upstream, cfg: ControlConfig, n_noise: int | None = None):
     """The closed loop with the mechanisms in it, as the Dataset of `simulate_closed_loop`."""
     from jitterlab.control.mechanism_loop import fly_mechanisms
     from jitterlab.control.simulate import WheelHistory, history_dataset
 
-    r = fly_mechanisms(scenario, model, k, t, upstream, cfg.actuators, cfg.sensors)
+    r = fly_mechanisms(scenario, model, k, t, upstream, cfg.actuators, cfg.sensors, noise_steps=n_noise)
     m = r.report
     w = r.wheels
     wh = WheelHistory(w.names, w.spin_axes, w.torque_limits, w.speed[m], w.torque[m], w.scale[m])
@@ -361,12 +375,14 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
         t, loads, hist, unmatched = simulation_inputs(cfg, k.dt, plant, upstream, interpolate=not fly)
         orbit = upstream.get("orbit")
         n = t.size
+        n_noise = noise_steps(k.dt, hist, orbit, n)
         mech = None
         if fly:
-            sim, mech = _fly_mechanisms(scenario, model, plant, k, t, upstream, cfg)
+            sim, mech = _fly_mechanisms(scenario, model, plant, k, t, upstream, cfg, n_noise)
         else:
             sim = simulate_closed_loop(dplant, k, t, loads=loads, sensors=cfg.sensors, actuators=cfg.actuators,
-                                       nonlinear=True if cfg.nonlinear else "auto", initial=cfg.initial_state)
+                                       nonlinear=True if cfg.nonlinear else "auto", initial=cfg.initial_state,
+                                       noise_steps=n_noise)
         nl = sim.attrs["closed_loop_path"] != "linear"
         ph = _phases(t, orbit, cfg.transition_duration)
         if ph is not None:
