@@ -6,8 +6,9 @@ kernel cache loading and the work), alternately with ``PYTHONPATH=BEFORE`` and
 1-minute load average of the (shared) machine around the runs. No thread variables are set
 (the user's default environment); set them in the shell to measure otherwise.
 
-The 'after' rows use ``--no-cache`` (every stage computed) unless the row says ``cached``: a
-cached row first runs ``run hst-1990`` once to fill a fresh cache (not timed). ``run cached,
+The 'after' rows use ``--no-cache`` (every stage computed) unless the row says ``cached``: the
+first cached row runs ``run hst-1990`` once to fill a fresh cache (not timed), and every cached
+command starts from that cache (the entries a timed command added are removed before the next). ``run cached,
 controller changed`` then times a run of the same scenario with only the flown controller
 changed (``extends`` + ``[control] active``), the issue's "second run" target; the cached
 ``simulate-telemetry`` rows time records of several lengths from the cached stages.
@@ -15,7 +16,7 @@ changed (``extends`` + ``[control] active``), the issue's "second run" target; t
 Usage::
 
     .venv/bin/python benchmarks/bench_fast_chain.py --before /path/to/main/src --after src \
-        [--repeat 3] [--only run,thermal] [--telemetry orbit.csv]   (--only: exact row names)
+        [--repeat 3] [--only 'run;thermal'] [--telemetry orbit.csv]   (--only: exact row names)
 """
 
 from __future__ import annotations
@@ -47,9 +48,8 @@ def _commands(tmp: Path) -> dict[str, tuple[list[str], list[str]]]:
         "scenarios": (["scenarios", "--json"],) * 2,
         "scenarios --show": (["scenarios", "--show", "hst-1990", "--json"],) * 2,
         "orbit": (["orbit", "--altitude-km", "611", "--beta-deg", "0", "--json"],) * 2,
-        "simulate-telemetry 600 s": (["simulate-telemetry", "hst-1990", "--duration-s", "600", "--out", tel],
-                                     ["simulate-telemetry", "hst-1990", "--duration-s", "600", "--out", tel,
-                                      "--no-cache"]),
+        "simulate-telemetry 600 s": (["simulate-telemetry", "hst-1990", "--duration-s", "600", "--out", tel,
+                                      "--no-cache"],) * 2,
         "simulate-telemetry 600 s cached": (None, ["simulate-telemetry", "hst-1990", "--duration-s", "600",
                                                    "--out", tel]),
         "simulate-telemetry 60 s cached": (None, ["simulate-telemetry", "hst-1990", "--duration-s", "60",
@@ -74,7 +74,7 @@ def main() -> None:
     ap.add_argument("--before", required=True)
     ap.add_argument("--after", required=True)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--only", default="")
+    ap.add_argument("--only", default="", help="rows to run, separated by ';' (exact names)")
     ap.add_argument("--telemetry", default=None,
                     help="10 Hz telemetry of one orbit for the analyze/diagnose rows (simulate-telemetry "
                     "hst-1990 --out FILE.csv); without it those rows are skipped")
@@ -85,7 +85,8 @@ def main() -> None:
                                      '[control]\nactive = "phase3"\n')
     cache_env = {"JITTERLAB_CACHE_DIR": str(tmp / "cache")}
     rows = _commands(tmp)
-    only = [s for s in a.only.split(",") if s]
+    only = [s.strip() for s in a.only.split(";") if s.strip()]
+    filled = None  # cache entries of one `run hst-1990` (the cached rows' starting point)
     print("| command | before [s] | after [s] | before / after | load avg (1 min) |")
     print("|---|---|---|---|---|")
     for name, (argv_b, argv_a) in rows.items():
@@ -101,8 +102,13 @@ def main() -> None:
             if argv_b is not None:
                 tb.append(_time(argv_b, before))
             if "cached" in name:
-                shutil.rmtree(tmp / "cache", ignore_errors=True)
-                _time(["run", "hst-1990", "--out", str(tmp / "r1")], after, cache_env)  # fill the cache
+                if filled is None:  # fill the cache once (not timed) ...
+                    shutil.rmtree(tmp / "cache", ignore_errors=True)
+                    _time(["run", "hst-1990", "--out", str(tmp / "r1")], after, cache_env)
+                    filled = {p.name for p in (tmp / "cache").iterdir()}
+                for p in (tmp / "cache").iterdir():  # ... and drop what a timed command added
+                    if p.name not in filled:
+                        shutil.rmtree(p, ignore_errors=True)
             elif "--no-cache" not in argv_a and argv_a[0] in ("run", "simulate-telemetry"):
                 raise SystemExit(f"{name}: an uncached row must say --no-cache")
             ta.append(_time(argv_a, after, cache_env))
