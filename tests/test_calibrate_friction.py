@@ -1,0 +1,129 @@
+"""Calibration of the drums' friction from per-orbit-phase disturbance levels: what the levels
+allow, measured.
+
+The drums' breakaway (static) friction torque, one value for both wings (the scenario's
+``hst-array`` template; tied in the parameter file), is fitted to the per-phase levels of a
+flight record (`jitterlab.calibration.phases`). The scenario is hst-1990 with the closed loop
+on the loads stage's mechanism loads (``control.mechanisms_in_loop = false``), as in
+``tests/test_calibrate.py::test_phase_levels_recover_the_controller_bandwidth``: the friction
+then acts only through the loads stage, where the drums and spreader bars slip against the
+flexible structure (`jitterlab.loads.coupled`) thousands of times per orbit.
+
+That slip sequence is a chaotic function of the friction: a change of the breakaway torque by
+one part in a million, far below anything physical or measurable, gives another sequence, and
+each phase's rms and peak level move by about as much as a 15 % change of the friction moves
+them. A least-squares Jacobian of such levels (forward differences, `jitterlab.calibration.fit`)
+measures the chaos, not the trend, so the recovery is an expected failure until the model's
+levels are averaged over an ensemble of slip sequences. Every evaluation reruns the structure,
+loads and control stages (about 25 s each on a 2-core machine).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from jitterlab.calibration import ChainModel
+from jitterlab.calibration.fit import FD_STEP
+from jitterlab.calibration.phases import PHASES, QUANTITIES, SIGMA_REL_PEAK, SIGMA_REL_RMS
+
+KEY = "spacecraft.appendages.+V2.drum.static_torque"
+TIED = "spacecraft.appendages.-V2.drum.static_torque"
+#: The scenario's breakaway torque (template ``hst-array``, an ESTIMATE) and the fit's bounds: the
+#: lower bound stays above the kinetic torque 0.154 N m (breakaway is never below running friction).
+START = 0.20
+BOUNDS = (0.16, 0.26)
+#: The perturbation a calibration would have to recover (+15 %).
+TRUTH = 1.15 * START
+PATHS = tuple(f"phase_levels.{ph}.{q}" for ph in PHASES for q in QUANTITIES)
+
+
+def _scenario(tmp_path: Path) -> Path:
+    p = tmp_path / "loads-history.toml"
+    p.write_text('name = "hst-1990-loads-history"\nextends = "hst-1990"\n[control]\nmechanisms_in_loop = false\n',
+                 encoding="utf-8")
+    return p
+
+
+def _fresh(model: ChainModel, value: float) -> np.ndarray:
+    """The levels at `value` for both wings, with nothing reused from an earlier evaluation."""
+    from jitterlab.calibration import model as model_mod
+
+    model_mod._REUSED.clear()
+    return model([value, value])
+
+
+@pytest.mark.slow
+def test_phase_levels_are_chaotic_in_the_drum_friction(tmp_path):
+    """The 40 per-phase levels (5 phases x 8 quantities, the model's own record) as a function
+    of the drums' breakaway torque, weighted with the calibration's own uncertainties (5 % of an
+    rms, 10 % of a peak: `phases.SIGMA_REL_RMS` / `SIGMA_REL_PEAK`):
+
+    - the model is deterministic: the same value twice, from scratch, gives the same numbers
+      to the bit (so what follows is the dynamics, not run-to-run noise);
+    - a change of 1e-6 of the torque moves the levels by more than 5 of their σ in norm
+      (χ² > 25; numerically insignificant changes of the slip thresholds reorder the slips);
+    - that is at least a quarter of what the +15 % change to be recovered does: at any
+      resolvable scale the levels scatter by as much as the friction's trend moves them;
+    - the forward-difference Jacobian the calibration driver takes (step `FD_STEP` of the
+      bounds, 5e-5 of the value here) is more than 100 times the secant over the 15 %: a
+      Gauss-Newton step from it would move the torque by less than 1 % of the way.
+
+    Measured with this model (one run, 2026-12-16): the relative scatter of a level over six
+    changes of ≤ 3e-6 of the torque is 12 % (median over the levels, 1–42 %), while its
+    logarithmic slope d ln(level)/d ln(torque) over ±20 % is 0.45 in median; the norms were
+    17–36 σ for changes of 1e-6..3e-6 and 21–43 σ for changes of 7–20 %.
+    """
+    model = ChainModel(str(_scenario(tmp_path)), (KEY, TIED), PATHS)
+    y0 = _fresh(model, START)
+    assert np.array_equal(_fresh(model, START), y0)
+    sig = np.array([(SIGMA_REL_PEAK if "peak" in p else SIGMA_REL_RMS) for p in PATHS]) * np.abs(y0)
+    assert np.all(np.isfinite(y0)) and np.all(sig > 0)
+
+    def moved(value):
+        return float(np.linalg.norm((_fresh(model, value) - y0) / sig))
+
+    tiny = moved(START * (1.0 + 1e-6))
+    h = FD_STEP * (BOUNDS[1] - BOUNDS[0])                 # the driver's step in the torque [N m]
+    step = moved(START + h)
+    signal = moved(TRUTH)
+    assert tiny > 5.0, tiny
+    assert tiny > 0.25 * signal, (tiny, signal)
+    assert step / h > 100.0 * signal / (TRUTH - START), (step, h, signal)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="the per-phase levels are a chaotic function of the drum friction at every "
+                   "resolvable scale (test_phase_levels_are_chaotic_in_the_drum_friction); recovering it needs "
+                   "levels averaged over an ensemble of slip sequences")
+def test_phase_levels_recover_the_drum_friction(tmp_path):
+    """A flight record (10 Hz gyro rates with the scenario's gyro noise, and the sun channel)
+    simulated with the drums' breakaway torque 15 % above the scenario's, calibrated from the
+    scenario's value (both wings tied): the estimate should be within 2 reported standard
+    deviations and 5 % of the truth (a third of the perturbation).
+
+    Fails as expected: the driver's Jacobian at the start is the chaotic scatter divided by a
+    step of 5e-5 of the value, orders of magnitude above the trend, so the fit stops close to
+    its start with a small and meaningless uncertainty."""
+    import pandas as pd
+
+    from jitterlab.calibration import chain_record, run_calibration
+    from jitterlab.chain import RUNNERS, run_chain
+    from jitterlab.config import load_scenario
+
+    scenario = _scenario(tmp_path)
+    sc = load_scenario(scenario, overrides={KEY: TRUTH, TIED: TRUTH})
+    res = run_chain(sc, runners={s: RUNNERS[s] for s in ("orbit", "thermal", "loads", "structure", "control")})
+    pd.DataFrame(chain_record(res, sc, rate_hz=10.0, seed=3)).to_parquet(tmp_path / "flight.parquet")
+    obs = tmp_path / "obs.toml"
+    obs.write_text('[phase_levels]\nfile = "flight.parquet"\n', encoding="utf-8")
+    fit = tmp_path / "fit.toml"
+    fit.write_text(f'[[parameter]]\nkey = "{KEY}"\ntied = ["{TIED}"]\nbounds = ["{BOUNDS[0]} N*m", "{BOUNDS[1]} N*m"]\n',
+                   encoding="utf-8")
+    cal, _, _ = run_calibration(scenario, obs, fit)
+    est, unc = float(cal.estimate[0]), float(cal.uncertainty[0])
+    assert np.isfinite(unc) and unc > 0
+    assert abs(est - TRUTH) <= 2 * unc, (est, unc)
+    assert est == pytest.approx(TRUTH, rel=0.05)
