@@ -20,6 +20,7 @@ loads and control stages (about 25 s each on a 2-core machine).
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +29,7 @@ import pytest
 from jitterlab.calibration import ChainModel
 from jitterlab.calibration.fit import FD_STEP
 from jitterlab.calibration.phases import PHASES, QUANTITIES, SIGMA_REL_PEAK, SIGMA_REL_RMS
+from jitterlab.calibration.spec import parse_scenario_key
 
 KEY = "spacecraft.appendages.+V2.drum.static_torque"
 TIED = "spacecraft.appendages.-V2.drum.static_torque"
@@ -38,6 +40,53 @@ BOUNDS = (0.16, 0.26)
 #: The perturbation a calibration would have to recover (+15 %).
 TRUTH = 1.15 * START
 PATHS = tuple(f"phase_levels.{ph}.{q}" for ph in PHASES for q in QUANTITIES)
+
+
+@dataclasses.dataclass(frozen=True)
+class _PowerLevels:
+    """Five observations x**k (k = 1..5) of one parameter x, optionally with a relative part
+    `chaos` sin(1e9 k x) that is unrelated between two values one finite-difference step apart
+    (the step is 8e-5 in x over the bounds [0.2, 1]: 8e4 rad of the sine): a stand-in for levels
+    that are chaotic at the step's scale, with an exactly known smooth trend."""
+
+    chaos: float = 0.0
+
+    def __call__(self, theta):
+        x = float(theta[0])
+        k = np.arange(1.0, 6.0)
+        return x**k * (1.0 + self.chaos * np.sin(1e9 * k * x))
+
+
+def _power_fit(chaos):
+    from jitterlab.calibration import calibrate
+    from jitterlab.calibration.spec import Observation, Parameter, parse_summary_path
+
+    y = _PowerLevels()([0.5])
+    obs = [Observation(parse_summary_path(f"phase_levels.{ph}.los_rms_arcsec"), float(v), 0.01 * float(v))
+           for ph, v in zip(PHASES, y)]
+    par = Parameter(key=parse_scenario_key("x"), lower=0.2, upper=1.0, start=0.6, unit="1", nominal=0.6)
+    return calibrate([par], obs, _PowerLevels(chaos))
+
+
+def test_smooth_model_passes_the_smoothness_check():
+    """The smooth trend alone: recovered to 1e-6 with a finite uncertainty and no warning (its
+    forward and backward quotients differ by O(step), far below `SMOOTHNESS_TOLERANCE`)."""
+    cal = _power_fit(0.0)
+    assert cal.estimate[0] == pytest.approx(0.5, rel=1e-6)
+    assert cal.identifiable[0] and np.isfinite(cal.uncertainty[0]) and cal.uncertainty[0] > 0
+    assert not any("smooth" in w for w in cal.warnings)
+
+
+def test_chaotic_model_gets_no_uncertainty():
+    """A 5 % chaotic part on the same trend: the forward-difference Jacobian is its noise over
+    the step (hundreds of times the trend), which would give an uncertainty far below the
+    trend's; the fit reports the parameter not smooth instead, with a null uncertainty, in the
+    ``--json`` document as well."""
+    cal = _power_fit(0.05)
+    assert not cal.identifiable[0] and np.isnan(cal.uncertainty[0])
+    assert any("not a smooth function" in w and "x:" in w for w in cal.warnings), cal.warnings
+    doc = cal.document()
+    assert doc["parameters"][0]["uncertainty"] is None and doc["parameters"][0]["set_by"] == []
 
 
 def _scenario(tmp_path: Path) -> Path:
@@ -96,17 +145,23 @@ def test_phase_levels_are_chaotic_in_the_drum_friction(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="the per-phase levels are a chaotic function of the drum friction at every "
-                   "resolvable scale (test_phase_levels_are_chaotic_in_the_drum_friction); recovering it needs "
-                   "levels averaged over an ensemble of slip sequences")
+                   "resolvable scale (test_phase_levels_are_chaotic_in_the_drum_friction): the fit's Jacobian fails "
+                   "the smoothness check, so no uncertainty is given; recovering the friction needs levels averaged "
+                   "over an ensemble of slip sequences")
 def test_phase_levels_recover_the_drum_friction(tmp_path):
     """A flight record (10 Hz gyro rates with the scenario's gyro noise, and the sun channel)
     simulated with the drums' breakaway torque 15 % above the scenario's, calibrated from the
-    scenario's value (both wings tied): the estimate should be within 2 reported standard
-    deviations and 5 % of the truth (a third of the perturbation).
+    scenario's value (both wings tied): the estimate should come with an uncertainty and be
+    within 2 of it and 5 % (a third of the perturbation) of the truth.
 
-    Fails as expected: the driver's Jacobian at the start is the chaotic scatter divided by a
-    step of 5e-5 of the value, orders of magnitude above the trend, so the fit stops close to
-    its start with a small and meaningless uncertainty."""
+    Fails as expected, at the first assertion: the driver's forward and backward difference
+    quotients at the estimate are unrelated (chaos over a step of 5e-5 of the value), so the fit
+    reports the torque not smooth and gives no uncertainty. The fit is held to 2 least-squares
+    iterations (each evaluation costs ~25 s); a smooth model of this size (the bandwidth test's)
+    gets within a few percent in that many Gauss-Newton steps. Measured without the bound and
+    before the smoothness check existed (2026-12-16): 16 evaluations, 400 s, "converged" (xtol)
+    at 0.200017 N m ± 8.2e-7 N m from the start 0.2 N m, with the truth 0.23 N m 36 000 of those
+    standard deviations away and no warning."""
     import pandas as pd
 
     from jitterlab.calibration import chain_record, run_calibration
@@ -122,8 +177,8 @@ def test_phase_levels_recover_the_drum_friction(tmp_path):
     fit = tmp_path / "fit.toml"
     fit.write_text(f'[[parameter]]\nkey = "{KEY}"\ntied = ["{TIED}"]\nbounds = ["{BOUNDS[0]} N*m", "{BOUNDS[1]} N*m"]\n',
                    encoding="utf-8")
-    cal, _, _ = run_calibration(scenario, obs, fit)
+    cal, _, _ = run_calibration(scenario, obs, fit, max_nfev=2)
     est, unc = float(cal.estimate[0]), float(cal.uncertainty[0])
-    assert np.isfinite(unc) and unc > 0
+    assert np.isfinite(unc) and unc > 0, cal.warnings
     assert abs(est - TRUTH) <= 2 * unc, (est, unc)
     assert est == pytest.approx(TRUTH, rel=0.05)

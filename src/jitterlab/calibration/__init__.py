@@ -46,7 +46,7 @@ def scenario_ref(name_or_path) -> str:
 
 
 def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int = 0, absolute_sigma: bool = True,
-                    seed: int = 0, on_eval=None, loop: str | None = None):
+                    seed: int = 0, on_eval=None, loop: str | None = None, max_nfev: int = 60):
     """The ``calibrate`` command without its I/O.
 
     Parameters
@@ -62,6 +62,9 @@ def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int
         What a pulse-test record's identified modes are compared with (`telemetry`): the
         structure's modes, the closed loop's poles, or decided from the record; default the
         observation file's ``[telemetry] loop`` (itself default "auto").
+    max_nfev : int
+        Bound on the least-squares iterations (`calibrate`): a fit whose evaluations are
+        expensive (each reruns the loads stage) can be held to a few.
 
     Returns
     -------
@@ -107,5 +110,5 @@ def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int
     model = ChainModel(ref, tuple(p.key.text for p in params), tuple(o.key for o in obs), record=record)
     extras["stages"] = list(model.stages)
     cal = calibrate(params, obs, model, client=client, mcmc_steps=mcmc_steps, absolute_sigma=absolute_sigma,
-                    seed=seed, on_eval=on_eval)
+                    seed=seed, on_eval=on_eval, max_nfev=max_nfev)
     return cal, sc, extras

@@ -14,6 +14,14 @@ the function call, so a Jacobian costs n evaluations, not n + 1. The step is 1e-
 instead of scipy's default √ε·|θ| because the chain's numbers come from iterative solvers
 (eigenvalues, periodic thermal states) whose last digits are not smooth in θ.
 
+Smoothness check: at the solution each column is taken a second time, over the step in the
+other direction (twice the step where that would leave the bounds). A smooth model gives two
+difference quotients that agree to O(step); a model that is not smooth at the step's scale (a
+chaotic one: the mechanisms' slip sequence) gives two unrelated ones. A parameter whose two
+columns differ by more than `SMOOTHNESS_TOLERANCE` of the larger is reported *not smooth*
+(uncertainty null, with a warning) instead of with the tiny uncertainty that the step's noise
+would give it. This costs n evaluations per fit.
+
 Uncertainty and identifiability
 -------------------------------
 At the solution, with the weighted Jacobian J (in SI units of θ), the covariance is
@@ -22,11 +30,13 @@ the residual variance s² = Σr²/(m − n) (σ_i then give relative weights onl
 reported *not constrained* (uncertainty null, not a small fake number) when
 
 - its column norm test fails: moving it across its whole bounds changes the observations by less
-  than one standard deviation (‖J_u[:, j]‖ < 1, J_u the Jacobian in scaled units), or
+  than one standard deviation (‖J_u[:, j]‖ < 1, J_u the Jacobian in scaled units),
+- it passes that test but its Jacobian column fails the smoothness check above, or
 - it takes part (|v_j| > 0.5) in a singular direction of J_u whose singular value is below 1
   (a combination of parameters that the observations do not fix within the bounds);
 
-with a prior, such a parameter is reported with the prior-dominated uncertainty and a warning.
+with a prior, such a parameter (unless it failed the smoothness check) is reported with the
+prior-dominated uncertainty and a warning.
 Pairs with |correlation| > 0.95 are reported as trading off.
 
 Offers
@@ -34,6 +44,7 @@ Offers
 Calibration       result (`Calibration.document` is the ``calibrate --json`` document)
 calibrate         parameters + observations + model -> Calibration
 FD_STEP           the scaled finite-difference step
+SMOOTHNESS_TOLERANCE   relative disagreement of the two difference quotients that fails the check
 """
 
 from __future__ import annotations
@@ -47,10 +58,15 @@ from jitterlab.calibration.model import evaluate_many
 from jitterlab.calibration.spec import Observation, Parameter
 from jitterlab.errors import InputError
 
-__all__ = ["Calibration", "calibrate", "FD_STEP", "CORRELATION_WARNING"]
+__all__ = ["Calibration", "calibrate", "FD_STEP", "CORRELATION_WARNING", "SMOOTHNESS_TOLERANCE"]
 
 #: Forward-difference step in scaled parameters (fraction of the bounds).
 FD_STEP = 1e-4
+#: Relative difference ‖J_fwd − J_other‖ / max(‖J_fwd‖, ‖J_other‖) of a parameter's two
+#: difference quotients (data rows) above which it is reported not smooth. A smooth model's
+#: quotients differ by about the step times the relative curvature over the bounds (1e-4 x a few),
+#: a chaotic model's by order 1: 0.5 separates the two with room on both sides.
+SMOOTHNESS_TOLERANCE = 0.5
 #: |correlation| above which a pair is reported as trading off.
 CORRELATION_WARNING = 0.95
 #: Fraction of a parameter's Fisher information an observation must supply to be listed as
@@ -294,20 +310,25 @@ def calibrate(parameters: Sequence[Parameter], observations: Sequence[Observatio
 
     n_jac = [0]
 
-    def jac(u):
-        u = np.asarray(u, float)
+    def forward_steps(u):
+        return np.where(u + FD_STEP <= 1.0, FD_STEP, -FD_STEP)
+
+    def columns(u, steps, what):
         f0 = predict_many([u], "residual")[0]
-        steps = np.where(u + FD_STEP <= 1.0, FD_STEP, -FD_STEP)
         pts = []
         for j in range(n):
             uj = u.copy()
             uj[j] += steps[j]
             pts.append(uj)
-        fs = predict_many(pts, "jacobian")
+        fs = predict_many(pts, what)
         r0 = resid_from(u, f0)
         cols = [(resid_from(p, f) - r0) / steps[j] for j, (p, f) in enumerate(zip(pts, fs))]
-        n_jac[0] += 1
         return np.column_stack(cols)
+
+    def jac(u):
+        u = np.asarray(u, float)
+        n_jac[0] += 1
+        return columns(u, forward_steps(u), "jacobian")
 
     u0 = np.array([p.to_scaled(p.start) for p in params])
     f_start = predict_many([u0], "start")[0]
@@ -318,12 +339,26 @@ def calibrate(parameters: Sequence[Parameter], observations: Sequence[Observatio
     ju_full = jac(u_hat)                       # residual rows incl. priors, scaled units
     ju = ju_full[:m]                           # data rows
     ok, warnings, svals = _identifiability(ju, params)
+    fwd = forward_steps(u_hat)
+    other = np.where((u_hat - fwd >= 0.0) & (u_hat - fwd <= 1.0), -fwd, 2.0 * fwd)
+    ju_other = columns(u_hat, other, "smoothness check")[:m]
+    rough = np.zeros(n, bool)
+    for j in range(n):
+        big = max(np.linalg.norm(ju[:, j]), np.linalg.norm(ju_other[:, j]))
+        diff = np.linalg.norm(ju[:, j] - ju_other[:, j])
+        if ok[j] and big > 0 and diff > SMOOTHNESS_TOLERANCE * big:   # (an unconstrained one is reported so)
+            rough[j] = True
+            ok[j] = False
+            warnings.append(f"{params[j].name}: the observations are not a smooth function of it at the "
+                            f"finite-difference step: the difference quotients over {fwd[j]:+.0e} and {other[j]:+.0e} of "
+                            f"its bounds differ by {diff / big:.0%} of the larger; no uncertainty is given and the "
+                            "estimate is not a fit")
     jt = ju_full / span[None, :]               # per SI unit of θ
     r_data = (f_hat - y) / sig
     chi2 = float(r_data @ r_data)
     # prior-constrained parameters keep a (prior-dominated) uncertainty
-    use = ok | has_prior
-    for j in np.flatnonzero(~ok & has_prior):
+    use = (ok | has_prior) & ~rough
+    for j in np.flatnonzero(~ok & has_prior & ~rough):
         warnings.append(f"{params[j].name}: its uncertainty comes from its prior, not from the observations")
     cov = np.full((n, n), np.nan)
     if use.any():
