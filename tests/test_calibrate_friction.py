@@ -144,9 +144,10 @@ def test_phase_levels_are_chaotic_in_the_drum_friction(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the per-phase levels are a chaotic function of the drum friction at every "
-                   "resolvable scale (test_phase_levels_are_chaotic_in_the_drum_friction): the fit's Jacobian fails "
-                   "the smoothness check, so no uncertainty is given; recovering the friction needs levels averaged "
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="the per-phase levels are a chaotic function of the drum friction at every resolvable "
+                   "scale (test_phase_levels_are_chaotic_in_the_drum_friction): the fit's Jacobian fails the "
+                   "smoothness check, so no uncertainty is given; recovering the friction needs levels averaged "
                    "over an ensemble of slip sequences")
 def test_phase_levels_recover_the_drum_friction(tmp_path):
     """A flight record (10 Hz gyro rates with the scenario's gyro noise, and the sun channel)
@@ -157,9 +158,9 @@ def test_phase_levels_recover_the_drum_friction(tmp_path):
     Fails as expected, at the first assertion: the driver's forward and backward difference
     quotients at the estimate are unrelated (chaos over a step of 5e-5 of the value), so the fit
     reports the torque not smooth and gives no uncertainty. The fit is held to 2 least-squares
-    iterations (each evaluation costs ~25 s); a smooth model of this size (the bandwidth test's)
-    gets within a few percent in that many Gauss-Newton steps. Measured without the bound and
-    before the smoothness check existed (2026-12-16): 16 evaluations, 400 s, "converged" (xtol)
+    iterations (each evaluation costs ~25 s), which keeps the test's cost down and is not what
+    makes it fail: measured without the bound and before the smoothness check existed
+    (2026-12-16), the fit took 16 evaluations, 400 s, and "converged" (xtol)
     at 0.200017 N m ± 8.2e-7 N m from the start 0.2 N m, with the truth 0.23 N m 36 000 of those
     standard deviations away and no warning."""
     import pandas as pd
@@ -175,8 +176,8 @@ def test_phase_levels_recover_the_drum_friction(tmp_path):
     obs = tmp_path / "obs.toml"
     obs.write_text('[phase_levels]\nfile = "flight.parquet"\n', encoding="utf-8")
     fit = tmp_path / "fit.toml"
-    fit.write_text(f'[[parameter]]\nkey = "{KEY}"\ntied = ["{TIED}"]\nbounds = ["{BOUNDS[0]} N*m", "{BOUNDS[1]} N*m"]\n',
-                   encoding="utf-8")
+    fit.write_text(f'[[parameter]]\nkey = "{KEY}"\ntied = ["{TIED}"]\n'
+                   f'bounds = ["{BOUNDS[0]} N*m", "{BOUNDS[1]} N*m"]\n', encoding="utf-8")
     cal, _, _ = run_calibration(scenario, obs, fit, max_nfev=2)
     est, unc = float(cal.estimate[0]), float(cal.uncertainty[0])
     assert np.isfinite(unc) and unc > 0, cal.warnings

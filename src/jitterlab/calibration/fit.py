@@ -346,13 +346,13 @@ def calibrate(parameters: Sequence[Parameter], observations: Sequence[Observatio
     for j in range(n):
         big = max(np.linalg.norm(ju[:, j]), np.linalg.norm(ju_other[:, j]))
         diff = np.linalg.norm(ju[:, j] - ju_other[:, j])
-        if ok[j] and big > 0 and diff > SMOOTHNESS_TOLERANCE * big:   # (an unconstrained one is reported so)
+        if ok[j] and big > 0 and diff > SMOOTHNESS_TOLERANCE * big:   # an unconstrained one is reported so
             rough[j] = True
             ok[j] = False
             warnings.append(f"{params[j].name}: the observations are not a smooth function of it at the "
-                            f"finite-difference step: the difference quotients over {fwd[j]:+.0e} and {other[j]:+.0e} of "
-                            f"its bounds differ by {diff / big:.0%} of the larger; no uncertainty is given and the "
-                            "estimate is not a fit")
+                            f"finite-difference step: the difference quotients over {fwd[j]:+.0e} and "
+                            f"{other[j]:+.0e} of its bounds differ by {diff / big:.0%} of the larger; no "
+                            "uncertainty is given and the estimate is not a fit")
     jt = ju_full / span[None, :]               # per SI unit of θ
     r_data = (f_hat - y) / sig
     chi2 = float(r_data @ r_data)
