@@ -120,10 +120,14 @@ def test_phase_levels_are_chaotic_in_the_drum_friction(tmp_path):
       bounds, 5e-5 of the value here) is more than 100 times the secant over the 15 %: a
       Gauss-Newton step from it would move the torque by less than 1 % of the way.
 
-    Measured with this model (one run, 2026-12-16): the relative scatter of a level over six
-    changes of ≤ 3e-6 of the torque is 12 % (median over the levels, 1–42 %), while its
-    logarithmic slope d ln(level)/d ln(torque) over ±20 % is 0.45 in median; the norms were
-    17–36 σ for changes of 1e-6..3e-6 and 21–43 σ for changes of 7–20 %.
+    Measured with this model (2026-12-16), here: 17.4 σ for the 1e-6 change (median relative
+    change of a level 12 %), 37.4 σ for +15 % (median 18 %), 13.2 σ for the driver's step, a
+    forward-difference Jacobian 1060 times the secant; the running torque (0.154 N m) alike,
+    20.2 σ for 1e-6 and 25.7 σ for +15 %. Over a 10 Hz record's windows, six changes of at most
+    3e-6 scattered each level by 12 % (median over the levels; 1–42 %), while its slope
+    d ln(level)/d ln(torque) fitted over seven values in ±20 % is 0.45 in median with 14 %
+    residual scatter about that line: the norms were 17–36 σ for changes of 1e-6..3e-6 and
+    21–43 σ for changes of 7–20 %.
     """
     model = ChainModel(str(_scenario(tmp_path)), (KEY, TIED), PATHS)
     y0 = _fresh(model, START)
