@@ -11,8 +11,8 @@ flexible structure (`jitterlab.loads.coupled`) thousands of times per orbit.
 
 That slip sequence is a chaotic function of the friction: a change of the breakaway torque by
 one part in a million, far below anything physical or measurable, gives another sequence, and
-each phase's rms and peak level move by about as much as a 15 % change of the friction moves
-them. A least-squares Jacobian of such levels (forward differences, `jitterlab.calibration.fit`)
+the phase's rms and peak levels move, in norm, by about half of what a 15 % change of the
+friction moves them. A least-squares Jacobian of such levels (forward differences, `jitterlab.calibration.fit`)
 measures the chaos, not the trend, so the recovery is an expected failure until the model's
 levels are averaged over an ensemble of slip sequences. Every evaluation reruns the structure,
 loads and control stages (about 25 s each on a 2-core machine).
@@ -117,8 +117,8 @@ def test_phase_levels_are_chaotic_in_the_drum_friction(tmp_path):
     - that is at least a quarter of what the +15 % change to be recovered does: at any
       resolvable scale the levels scatter by as much as the friction's trend moves them;
     - the forward-difference Jacobian the calibration driver takes (step `FD_STEP` of the
-      bounds, 5e-5 of the value here) is more than 100 times the secant over the 15 %: a
-      Gauss-Newton step from it would move the torque by less than 1 % of the way.
+      bounds, 5e-5 of the value here) is more than 100 times the secant over the 15 %: in a
+      linear picture a Gauss-Newton step from it moves the torque by ~1 % of the way or less.
 
     Measured with this model (2026-12-16), here: 17.4 σ for the 1e-6 change (median relative
     change of a level 12 %), 37.4 σ for +15 % (median 18 %), 13.2 σ for the driver's step, a
