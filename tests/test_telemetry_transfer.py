@@ -89,3 +89,34 @@ def test_analytic_jacobian_fit_equals_the_finite_difference_fit():
     assert a.delay_s == pytest.approx(b.delay_s, rel=1e-5)
     with pytest.raises(Exception, match="jacobian"):
         fit_modal_frf(fr, jacobian="3-point")
+
+
+def test_the_fit_takes_the_most_prominent_peaks_and_says_when_it_did_not_converge():
+    """By default at most MAX_FIT_MODES peaks, the most prominent ones (a flight record's H1
+    under feedback has many small ones); asked for all, it takes all; a fit stopped by its
+    evaluation bound says so instead of passing its last iterate off as converged."""
+    from jitterlab.telemetry.transfer import MAX_FIT_MODES, FrequencyResponse
+
+    f = np.linspace(0.01, 3.0, 6000)
+    fk = 0.12 * 1.35 ** np.arange(12)                       # well separated modes, 0.12-2.9 Hz
+    rk = 2e-4 * np.where(np.arange(12) % 3 == 0, 4.0, 1.0)  # of unequal strength
+    modes = [(float(a), 0.01, float(r)) for a, r in zip(fk[fk < 2.9], rk[fk < 2.9])]
+    h = frf_model(f, 1e-4, modes)
+    fr = FrequencyResponse(f, h, h, np.ones_like(f), 100)
+    fit = fit_modal_frf(fr)
+    assert len(modes) > MAX_FIT_MODES and len(fit.modes) == MAX_FIT_MODES and fit.converged
+    # the peaks it took are the most prominent of |H jω| (as the function finds them) ...
+    pk, props = signal.find_peaks(np.log(np.abs(h * 2j * np.pi * f)), prominence=0.5)
+    top = np.sort(f[pk[np.argsort(props["prominences"])[::-1][:MAX_FIT_MODES]]])
+    true_f = np.array([m[0] for m in modes])
+    nearest = [int(np.argmin(np.abs(true_f - m["frequency_hz"]))) for m in fit.modes]
+    assert sorted(set(nearest)) == sorted(int(np.argmin(np.abs(true_f - t))) for t in top)
+    # ... each fitted near its true mode; the unfitted neighbours' tails pull it a little
+    # (measured: frequency within 0.25 %, damping within 7 %)
+    for m, k in zip(fit.modes, nearest):
+        assert m["frequency_hz"] == pytest.approx(true_f[k], rel=5e-3)
+        assert m["damping_ratio"] == pytest.approx(0.01, rel=0.1)
+    full = fit_modal_frf(fr, n_modes=len(modes))   # asked for all: all (a 35-parameter fit)
+    assert len(full.modes) == len(modes) and full.converged
+    stopped = fit_modal_frf(fr, n_modes=len(modes), max_nfev=2)
+    assert not stopped.converged and stopped.n_evaluations <= 3

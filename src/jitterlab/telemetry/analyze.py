@@ -241,7 +241,10 @@ def _transfer(tel: Telemetry, seg, warnings: list[str]) -> dict | None:
         try:
             fit = fit_modal_frf(fr)
             entry.update(modes=list(fit.modes), inertia_kg_m2=fit.inertia, delay_s=fit.delay_s,
-                         band_hz=list(fit.band_hz))
+                         band_hz=list(fit.band_hz), converged=fit.converged)
+            if not fit.converged:
+                warnings.append(f"transfer function {ax}: the modal fit did not converge within "
+                                f"{fit.n_evaluations} evaluations; its modes are the last iterate")
         except InputError as exc:
             warnings.append(f"transfer function {ax}: {exc}")
         out[ax] = entry

@@ -35,7 +35,16 @@ from scipy import optimize, signal
 
 from jitterlab.errors import InputError
 
-__all__ = ["FrequencyResponse", "frf_estimate", "ModalFit", "fit_modal_frf", "frf_model"]
+__all__ = ["FrequencyResponse", "frf_estimate", "ModalFit", "fit_modal_frf", "frf_model", "MAX_FIT_MODES"]
+
+#: Peaks a transfer-function fit takes by default (the most prominent). A flight record's H1
+#: under feedback shows many small peaks; each adds three parameters, and the fit's cost grows
+#: with their number squared per iteration and with its iterations (22 peaks of one 10 Hz orbit
+#: of hst-1990 with the mechanisms in the loop: 68 parameters, 2000 evaluations without
+#: converging, 50 s). A test that injects its signal shows its few modes well inside this, and
+#: its fit converges in a few evaluations (6 for the tests' injected records), far inside the
+#: default bound of 300; a fit that has not converged by then is reported so, not waited for.
+MAX_FIT_MODES = 8
 
 
 @dataclasses.dataclass(frozen=True)
@@ -116,12 +125,16 @@ class ModalFit:
                                                   frequency_std_hz, damping_std}
     band_hz : tuple (f_lo, f_hi)                 band used (coherence above the threshold)
     delay_s : float [s]                          fitted pure delay τ
+    converged : bool                             the least-squares fit met its tolerances
+    n_evaluations : int                          model evaluations it took
     """
 
     inertia: float
     modes: tuple
     band_hz: tuple
     delay_s: float = 0.0
+    converged: bool = True
+    n_evaluations: int = 0
 
     def scenario_modes(self) -> list[dict]:
         """``[{frequency_hz, damping_ratio}]`` to replace a model's modes in a scenario."""
@@ -129,13 +142,16 @@ class ModalFit:
 
 
 def fit_modal_frf(fr: FrequencyResponse, n_modes: int | None = None, fmin_hz: float | None = None,
-                  fmax_hz: float | None = None, min_coherence: float = 0.5, jacobian: str = "analytic") -> ModalFit:
+                  fmax_hz: float | None = None, min_coherence: float = 0.5, jacobian: str = "analytic",
+                  max_modes: int = MAX_FIT_MODES, max_nfev: int = 300) -> ModalFit:
     """Fit rigid body + modes to H1 where the coherence is at least `min_coherence`.
 
-    Initial modes: the `n_modes` most prominent peaks of |H1·jω| (the rigid-body 1/ω trend
-    removed); initial damping from the half-power width (≥ one bin). The least-squares fit uses
-    the model's analytic Jacobian; ``jacobian="2-point"`` takes scipy's finite differences
-    instead (slower by about the number of parameters; kept to check the analytic one).
+    Initial modes: the `n_modes` (default: at most `max_modes`) most prominent peaks of |H1·jω|
+    (the rigid-body 1/ω trend removed); initial damping from the half-power width (≥ one bin).
+    The least-squares fit uses the model's analytic Jacobian; ``jacobian="2-point"`` takes
+    scipy's finite differences instead (slower by about the number of parameters; kept to check
+    the analytic one). At most `max_nfev` evaluations; ``ModalFit.converged`` says whether the
+    fit met scipy's tolerances within them.
 
     Examples
     --------
@@ -163,8 +179,7 @@ def fit_modal_frf(fr: FrequencyResponse, n_modes: int | None = None, fmin_hz: fl
     lg = np.log(g)
     pk, props = signal.find_peaks(lg, prominence=0.5)
     order = np.argsort(props["prominences"])[::-1] if pk.size else np.array([], int)
-    if n_modes is not None:
-        order = order[:n_modes]
+    order = order[: (n_modes if n_modes is not None else int(max_modes))]
     pk = np.sort(pk[order])
     if pk.size == 0:
         raise InputError("transfer-function fit: no resonance found in the coherent band")
@@ -228,7 +243,7 @@ def fit_modal_frf(fr: FrequencyResponse, n_modes: int | None = None, fmin_hz: fl
     xs[3:-1:3] = np.maximum(np.abs(p0[3:-1:3]), 1e-30)
     xs[-1] = max(p0[-1], 1e-6)
     sol = optimize.least_squares(resid, p0, jac=jac if jacobian == "analytic" else "2-point", x_scale=xs,
-                                 method="trf", max_nfev=2000)
+                                 method="trf", max_nfev=int(max_nfev))
     invj, modes = unpack(sol.x)
     # parameter covariance from the Jacobian (residual variance scaled)
     jac = sol.jac
@@ -245,4 +260,4 @@ def fit_modal_frf(fr: FrequencyResponse, n_modes: int | None = None, fmin_hz: fl
                     "frequency_std_hz": float(fk * sd[1 + 3 * k]), "damping_std": float(zk * sd[2 + 3 * k])})
     out.sort(key=lambda m: m["frequency_hz"])
     return ModalFit(inertia=float(1 / invj), modes=tuple(out), band_hz=(float(ff[0]), float(ff[-1])),
-                    delay_s=float(sol.x[-1]))
+                    delay_s=float(sol.x[-1]), converged=bool(sol.status > 0), n_evaluations=int(sol.nfev))
