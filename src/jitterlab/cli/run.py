@@ -54,14 +54,17 @@ def side_threads(n_side: int) -> int:
 
 def _chain_with_side_runs(sc, steps, others, cache, executor):
     """The main run, the other controllers' runs and the scenario's check runs, the side runs on
-    `executor` as soon as what they reuse exists. Returns (result, comparisons, runner)."""
+    `executor` as soon as what they reuse exists.
+
+    Returns (the main run, controller name -> Future of its run, the checks' runner).
+    """
+    from jitterlab.cache import stage_keys
     from jitterlab.chain import STAGES, rerun, run_chain, with_overrides
     from jitterlab.checks import chain_runner
 
     on_stage = lambda name: steps.start(f"stage: {name}")  # noqa: E731
     runner = chain_runner(scenario=sc, cache=cache, executor=executor,
                           on_run=lambda label: steps.start(f"check run: {label}"))
-    from jitterlab.cache import stage_keys
 
     checks = [r for c in (sc.references.checks if sc.references else ()) for r in c.runs]
     before_control = set(STAGES[: STAGES.index("control")])
