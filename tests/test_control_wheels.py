@@ -11,7 +11,7 @@ from jitterlab.config import parse_section
 from jitterlab.control import (ActuatorConfig, ControlConfig, ControllerConfig, build_plant, design_controller,
                                design_controllers, discretize_plant, reference_modal_model, simulate_closed_loop)
 from jitterlab.control.config import ReferenceModeConfig, ReferencePlantConfig, hst_wheel_axes
-from jitterlab.control.simulate import (LINEAR_TORQUE_MARGIN, linear_response, nonlinear_response,
+from jitterlab.control.simulate import (FRIC_EPS, LINEAR_TORQUE_MARGIN, linear_response, nonlinear_response,
                                         peak_wheel_torque_fraction, wheel_torques)
 from jitterlab.errors import InputError
 
@@ -117,7 +117,7 @@ def _reference_loop(dp, k, d, act, steps):
                 if push * np.sign(c[b]) > 0:
                     new[b, i0] = xc[b, i0]
         xc = new
-        f = act.friction_torque * np.tanh(W / 1e-3)
+        f = act.friction_torque * np.tanh(W / FRIC_EPS)
         W = W + DT * (-w - f) / act.wheel_inertia
         tb = S.T @ (w + f)
         g = R.T @ (tb + d[s])

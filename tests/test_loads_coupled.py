@@ -10,6 +10,7 @@ from jitterlab.config import load_scenario
 from jitterlab.errors import InputError
 from jitterlab.loads.config import loads_problem
 from jitterlab.loads.coupled import (
+    all_wing_mechanisms,
     ENERGY_TERMS,
     MechanismSpec,
     PathSpec,
@@ -212,11 +213,7 @@ def _window(hst, dt, model="karnopp", overrides=None, span=240.0, bins=False):
     if overrides:
         sc2 = load_scenario("hst-1990", overrides)
         cfgs = {w: loads_problem(sc2, w) for w in cfgs}
-    mechs, paths = [], []
-    for c in cfgs.values():
-        mm, pp = wing_mechanisms(c)
-        mechs += mm
-        paths += pp
+    mechs, paths = all_wing_mechanisms(cfgs)
     t_in = float(np.mod(GEOM.eclipse.penumbra_end, GEOM.period))
     a, s, lay = build_coupled(mechs, paths, m, dt, td, drives, prescribed=prescribed, friction_model=model,
                               t0=t_in - 30.0)
@@ -359,11 +356,7 @@ def test_a_start_without_warm_up_is_in_equilibrium(hst):
     # in the first step and the structure barely moves (the drives change by ≈1e-8 m per step;
     # measured |q̇| 7e-9 against ≈1e-3 of a slip's ring)
     sc, cfgs, (td, drives, prescribed), m = hst
-    mechs, paths = [], []
-    for c in cfgs.values():
-        mm, pp = wing_mechanisms(c)
-        mechs += mm
-        paths += pp
+    mechs, paths = all_wing_mechanisms(cfgs)
     a, s, lay = build_coupled(mechs, paths, m, 2e-3, td, drives, prescribed=prescribed, t0=float(td[0]))
     _static_start(a, s, m, free=True)
     _run(a, s, 1)
@@ -388,11 +381,7 @@ def test_a_resumed_rigid_warm_up_is_the_direct_one_to_the_bit(hst):
     from jitterlab.loads import mechanisms as mech_mod
 
     sc, cfgs, (td, drives, prescribed), _ = hst
-    mechs, paths = [], []
-    for c in cfgs.values():
-        mm, pp = wing_mechanisms(c)
-        mechs += mm
-        paths += pp
+    mechs, paths = all_wing_mechanisms(cfgs)
     t_in = float(np.mod(GEOM.eclipse.penumbra_end, GEOM.period))
     dt = 2e-3
 

@@ -39,13 +39,12 @@ import numpy as np
 
 from jitterlab.control.config import ActuatorConfig, SensorConfig
 from jitterlab.control.controllers import DiscreteController
-from jitterlab.control.simulate import WheelHistory, control_step, integrator_modes, measure, wheel_step
+from jitterlab.control.simulate import FRIC_EPS, WheelHistory, control_step, integrator_modes, measure, wheel_step
 from jitterlab.errors import InputError
 from jitterlab.loads.coupled import advance
 
 __all__ = ["MechanismLoop", "fly_mechanisms", "closed_loop_mechanisms", "mechanism_step", "loop_system"]
 
-_FRIC_EPS = 1e-3  # rad/s, as the nonlinear path
 
 
 @numba.njit(cache=True, nogil=True)
@@ -70,7 +69,7 @@ def _cl_kernel(a, s, n_sub, phi_rot, Ac, Bc, Cc, integ, im_w, im_v, im_cv, im_n,
         measure(phi_rot, s.q, s.qd, n_th[k], n_om[k], lsb_th, lsb_om, th[k], om[k], y)
         scale[k] = control_step(Ac, Bc, Cc, integ, im_w, im_v, im_cv, im_n, xc, xc2, y, cmd, sats, Pw, wlim,
                                 lsb_tau, w)
-        wheel_step(Aw, w, W, fric, _FRIC_EPS, Iw, dt, tb)
+        wheel_step(Aw, w, W, fric, FRIC_EPS, Iw, dt, tb)
         for i in range(nw):
             wt[k, i] = w[i]
             ws[k, i] = W[i]
@@ -199,27 +198,12 @@ def loop_system(scenario, model, dt_control: float, upstream=None):
         `mechanism_step` of the control period and ``[loads] friction_step``.
     (geom, thermals, cfgs) : the orbit geometry, per-wing boom thermal histories and loads problems.
     """
-    from jitterlab.loads import _thermal
-    from jitterlab.loads.config import loads_problem
-    from jitterlab.loads.coupled import build_coupled, wing_mechanisms
-    from jitterlab.loads.mechanisms import mechanism_drives
-    from jitterlab.orbit import scenario_orbit_geometry
-    from jitterlab.spacecraft import wings
+    from jitterlab.loads import scenario_wings
+    from jitterlab.loads.mechanisms import build_wings
 
-    upstream = upstream or {}
-    geom = getattr(upstream.get("orbit"), "geometry", None) or scenario_orbit_geometry(scenario)
-    cfgs = {w: loads_problem(scenario, w) for w in wings(scenario.require("spacecraft"))}
-    thermals = _thermal(scenario, upstream, geom, cfgs)
-    cfg0 = next(iter(cfgs.values()))
-    n_sub, h = mechanism_step(dt_control, cfg0.friction_step)
-    td, drives, prescribed = mechanism_drives(geom, thermals, cfgs)
-    mechs, paths = [], []
-    for cfg in cfgs.values():
-        m, p = wing_mechanisms(cfg)
-        mechs += m
-        paths += p
-    a, s, lay = build_coupled(mechs, paths, model, h, td, drives, prescribed=prescribed,
-                              friction_model=cfg0.friction_model)
+    geom, thermals, cfgs = scenario_wings(scenario, upstream)
+    n_sub, h = mechanism_step(dt_control, next(iter(cfgs.values())).friction_step)
+    a, s, lay = build_wings(geom, thermals, cfgs, model, h)
     return a, s, lay, n_sub, h, (geom, thermals, cfgs)
 
 
@@ -251,23 +235,22 @@ def fly_mechanisms(scenario, model, controller: DiscreteController, t_report, up
     MechanismLoop
     """
     from jitterlab.control.sensors import sensor_noise
-    from jitterlab.loads.mechanisms import _copy_mechanisms, _static_start, prepare_coupled
+    from jitterlab.loads.mechanisms import _copy_mechanisms, _static_start, coupled_pre_roll, prepare_coupled
 
     t_report = np.asarray(t_report, dtype=float)
     dt = controller.dt
     a, s, lay, n_sub, h, (geom, thermals, cfgs) = loop_system(scenario, model, dt, upstream)
-    cfg0 = next(iter(cfgs.values()))
-    # coupled pre-roll: five decay times of the least-damped flexible mode, at most the warm-up
-    P = float(geom.period)
-    flex = ~np.asarray(model.rigid_mask())
-    decay = (np.asarray(model.damping_ratio) * np.asarray(model.omega))[flex]
-    t_c = cfg0.warmup_orbits * P
-    if decay.size and np.all(decay > 0):
-        t_c = min(t_c, 5.0 / float(decay.min()))
+    # the coupled pre-roll (the loads stage's own rule)
+    t_c = coupled_pre_roll(model, next(iter(cfgs.values())), float(geom.period))
     n_pre = int(math.ceil(t_c / dt - 1e-9))
     t_start = float(t_report[0]) - n_pre * dt
     if t_start < a.td0 - 1e-9:
         raise InputError("mechanism loop: the reported grid starts before the mechanisms' drives")
+    t_end = a.td0 + (a.U.shape[0] - 1) * a.tdh
+    if t_report.size and float(t_report[-1]) + dt > t_end + 1e-9:
+        raise InputError(f"control.simulation_duration: the mechanisms in the loop fly the loads stage's span "
+                         f"(one orbit, to {t_end:.1f} s from orbital noon); the run reaches "
+                         f"{float(t_report[-1]) + dt:.1f} s: expected at most one orbit")
     # mechanisms alone (rigid structure) up to the pre-roll, then coupled from static equilibrium
     _, s0, _, _, _ = prepare_coupled(geom, thermals, cfgs, None, t_start=t_start)
     _copy_mechanisms(s0, s)

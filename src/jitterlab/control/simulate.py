@@ -79,7 +79,11 @@ __all__ = ["simulate_closed_loop", "sensor_noise", "LimitCycle", "detect_limit_c
            "linear_response", "nonlinear_response", "InitialState", "equilibrium_state", "WheelHistory",
            "wheel_torques", "peak_wheel_torque_fraction", "nonlinear_elements", "friction_body_torque",
            "LINEAR_TORQUE_MARGIN", "history_dataset", "integrator_modes", "measure", "control_step",
-           "wheel_step"]
+           "wheel_step", "FRIC_EPS"]
+
+#: [rad/s] Wheel speed that regularises sign(Ω) in the wheels' Coulomb friction, F tanh(Ω/ε):
+#: far below any bias speed (tens of rad/s), so the friction is F·sign(Ω) except within ±ε of 0.
+FRIC_EPS = 1e-3
 
 
 def _check_inputs(dplant, t, loads, torque_disturbance, dt):
@@ -554,7 +558,6 @@ def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, lo
         modes = (*modes[:3], np.zeros_like(modes[3]))
     act = actuators if actuators is not None else ActuatorConfig(torque_limit=np.inf)
     sen = sensors if sensors is not None else SensorConfig(gyro_arw=0.0, fgs_noise=0.0)
-    fric_eps = 1e-3  # rad/s: regularisation of sign(Ω) in the Coulomb friction
     n = dplant.plant.n_modes
     if x0 is None:
         q0, v0, xc0 = np.zeros(n), np.zeros(n), np.zeros(Ac.shape[:2])
@@ -575,7 +578,7 @@ def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, lo
         np.ascontiguousarray(loads, dtype=float), np.ascontiguousarray(dtau, dtype=float),
         np.ascontiguousarray(n_theta), np.ascontiguousarray(n_omega),
         float(sen.fgs_lsb), float(sen.gyro_lsb), float(act.torque_lsb), Aw, Pw, wlim,
-        float(act.friction_torque), fric_eps, float(act.wheel_inertia),
+        float(act.friction_torque), FRIC_EPS, float(act.wheel_inertia),
         np.full(S.shape[0], float(act.wheel_bias_speed)), float(dplant.dt),
         np.ascontiguousarray(q0, dtype=float), np.ascontiguousarray(v0, dtype=float),
         np.ascontiguousarray(xc0, dtype=float), n_sub)
@@ -589,7 +592,7 @@ def friction_body_torque(actuators: ActuatorConfig, wheel_speed=None) -> np.ndar
     (default: every wheel at ``wheel_bias_speed``), as the nonlinear kernel applies it."""
     S = actuators.spin_axes()
     W = np.full(S.shape[0], actuators.wheel_bias_speed) if wheel_speed is None else np.asarray(wheel_speed)
-    return S.T @ (actuators.friction_torque * np.tanh(W / 1e-3))
+    return S.T @ (actuators.friction_torque * np.tanh(W / FRIC_EPS))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -791,7 +794,7 @@ def simulate_closed_loop(plant, controller: DiscreteController, t, loads=None, t
         use_nl = False
     if not use_nl:
         th, om, tau = linear_response(dplant, controller, loads, dtau, n_th, n_om, x0=x0_for(False))
-        peak_lin = peak_wheel_torque_fraction(act, tau) if np.all(np.isfinite(act.wheel_torque_limits())) else 0.0
+        peak_lin = peak_wheel_torque_fraction(act, tau)
         if nonlinear == "auto":
             if peak_lin > LINEAR_TORQUE_MARGIN:
                 use_nl = True

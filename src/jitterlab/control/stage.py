@@ -280,14 +280,9 @@ def simulation_inputs(cfg: ControlConfig, dt: float, plant, upstream: dict, inte
     """
     hist = _loads_history(upstream.get("loads"), plant)
     orbit = upstream.get("orbit")
-    if cfg.simulation_duration > 0:
-        t0, dur = (float(hist[0][0]) if hist is not None else 0.0), cfg.simulation_duration
-    elif hist is not None:
-        t0, dur = float(hist[0][0]), float(hist[0][-1] - hist[0][0])
-    elif getattr(orbit, "geometry", None) is not None:
-        t0, dur = 0.0, float(orbit.geometry.period)
-    else:
-        t0, dur = 0.0, 600.0
+    t0 = float(hist[0][0]) if hist is not None else 0.0
+    whole = _whole_span(hist, orbit)
+    dur = cfg.simulation_duration if cfg.simulation_duration > 0 else (600.0 if whole is None else whole)
     n = int(np.floor(dur / dt + 1e-9)) + 1
     t = t0 + np.arange(n) * dt
     loads = None
@@ -305,13 +300,18 @@ def noise_steps(dt: float, hist, orbit, n: int) -> int:
     simulation without ``simulation_duration`` (the loads' span `hist` of `simulation_inputs`,
     else one orbit) when that is longer, so that a shorter run is the first part of the whole
     one (the same seed, the same noise sample for sample). Without either, `n`."""
+    span = _whole_span(hist, orbit)
+    return int(n) if span is None else max(int(n), int(np.floor(span / dt + 1e-9)) + 1)
+
+
+def _whole_span(hist, orbit) -> float | None:
+    """[s] The whole simulation's span without ``simulation_duration``: the loads' span, else one
+    orbit, else None."""
     if hist is not None:
-        span = float(hist[0][-1] - hist[0][0])
-    elif getattr(orbit, "geometry", None) is not None:
-        span = float(orbit.geometry.period)
-    else:
-        return int(n)
-    return max(int(n), int(np.floor(span / dt + 1e-9)) + 1)
+        return float(hist[0][-1] - hist[0][0])
+    if getattr(orbit, "geometry", None) is not None:
+        return float(orbit.geometry.period)
+    return None
 
 
 def _has_mechanisms(scenario) -> bool:

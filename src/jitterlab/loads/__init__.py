@@ -188,6 +188,24 @@ def _thermal(scenario, upstream, geom, cfgs):
     return out
 
 
+def scenario_wings(scenario, upstream=None):
+    """(orbit geometry, per-wing `BoomThermal`, per-wing `LoadsConfig`) of a scenario's BI-STEM
+    wings: what the mechanisms of every wing are built from (``upstream``: the orbit and thermal
+    stages' results where they ran)."""
+    from jitterlab.loads.config import loads_problem
+    from jitterlab.orbit import scenario_orbit_geometry
+    from jitterlab.spacecraft import wings
+
+    upstream = upstream or {}
+    geom = getattr(upstream.get("orbit"), "geometry", None) or scenario_orbit_geometry(scenario)
+    names = list(wings(scenario.require("spacecraft")))
+    if not names:
+        raise InputError(f"{scenario.source}: [loads] needs a BI-STEM wing: the spacecraft has no appendage of "
+                         "kind 'bistem_wing'")
+    cfgs = {w: loads_problem(scenario, w) for w in names}
+    return geom, _thermal(scenario, upstream, geom, cfgs), cfgs
+
+
 def _orbit_rate_result(t, rate, unmapped=()):
     """A `TransitionResult` of the coupled run's c.g. rates: peaks and dominant frequencies, no
     beat period."""
@@ -239,7 +257,6 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
     >>> r.summary["slip_events"], r.summary["transition"], round(r.summary["max_tip_deflection_m"], 3)
     (0, None, 0.372)
     """
-    from jitterlab.orbit import scenario_orbit_geometry
     from jitterlab.loads.transition import (
         mode_split_beat_period,
         quarter_sine_loads,
@@ -247,21 +264,12 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         transition_response,
     )
 
-    from jitterlab.loads.config import loads_problem
     from jitterlab.loads.transition import merge_columns
-    from jitterlab.spacecraft import wings
     from jitterlab.loads.mechanisms import boom_case, concat_boom_thermal, section_EI, simulate_mechanisms
 
     upstream = upstream or {}
     st = scenario.require("loads")
-    orb = upstream.get("orbit")
-    geom = getattr(orb, "geometry", None) or scenario_orbit_geometry(scenario)
-    names_w = list(wings(scenario.require("spacecraft")))
-    if not names_w:
-        raise InputError(f"{scenario.source}: [loads] needs a BI-STEM wing: the spacecraft has no appendage of "
-                         "kind 'bistem_wing'")
-    cfgs = {w: loads_problem(scenario, w) for w in names_w}
-    thermals = _thermal(scenario, upstream, geom, cfgs)
+    geom, thermals, cfgs = scenario_wings(scenario, upstream)
     model = (coupled_model(scenario, upstream)
              if upstream.get("structure") is not None or scenario.structure is not None else None)
     # the mechanisms and the structure in one integration (jitterlab.loads.coupled)

@@ -15,7 +15,12 @@ import math
 
 from jitterlab.config import param
 from jitterlab.errors import InputError
-from jitterlab.spacecraft import BistemWingConfig, CompensatorConfig, DrumConfig  # the wing's parts, defined once there
+from jitterlab.spacecraft import (  # the wing's parts, defined once there
+    BistemWingConfig,
+    BlanketConfig,
+    CompensatorConfig,
+    DrumConfig,
+)
 
 __all__ = ["LoadsConfig", "LoadsSettings", "loads_problem", "DrumConfig", "CompensatorConfig", "WINGS", "BLANKETS",
            "BOOMS", "boom_names"]
@@ -124,26 +129,28 @@ class LoadsConfig(LoadsSettings):
                                   "boom_offset, the same geometric offset the FE model has)",
                                   source="EST: the drum radius")
     # ---- blankets (drive of the drum)
-    blanket_axial_stiffness: float = param(1.25e5, unit="N/m", gt=0.0, estimate=True,
+    # (the wing's blanket, `jitterlab.spacecraft.BlanketConfig`: its defaults, one definition)
+    blanket_axial_stiffness: float = param(BlanketConfig.axial_stiffness, unit="N/m", gt=0.0, estimate=True,
                                            doc="membrane E·t of the blanket (the wing's blanket axial_stiffness)",
-                                           source="EST: Kapton 2.5 GPa x 50 um")
-    blanket_strips: int = param(4, ge=1, le=64, doc="strips of the FE blanket across its width")
+                                           source="the wing's blanket axial_stiffness (jitterlab.spacecraft)")
+    blanket_strips: int = param(BlanketConfig.n_strips, ge=1, le=64, doc="strips of the FE blanket across its width")
     spreader_bar_mass: float = param(BistemWingConfig.spreader_bar_mass, unit="kg", gt=0.0, estimate=True,
                                      doc="the spreader bar's mass (the wing's spreader_bar_mass): each of its two "
                                      "ends on its rail carries half",
                                      source="the wing's spreader_bar_mass (jitterlab.spacecraft)")
-    blanket_expansion: float = param(6e-6, unit="1/K", ge=0.0, estimate=True,
+    blanket_expansion: float = param(BlanketConfig.expansion, unit="1/K", ge=0.0, estimate=True,
                                      doc="effective thermal expansion of the blanket along its length",
-                                     source="EST: silicon cells and cover glass (2.6-3e-6) on Kapton (20e-6)")
-    blanket_absorptance: float = param(0.75, gt=0.0, le=1.0, estimate=True,
+                                     source="the wing's blanket expansion (jitterlab.spacecraft)")
+    blanket_absorptance: float = param(BlanketConfig.absorptance, gt=0.0, le=1.0, estimate=True,
                                        doc="solar absorptance of the cell side",
-                                       source="EST: typical BSFR silicon cells with cover glass")
-    blanket_emittance: float = param(1.6, gt=0.0, le=2.0, estimate=True,
+                                       source="the wing's blanket absorptance (jitterlab.spacecraft)")
+    blanket_emittance: float = param(BlanketConfig.emittance, gt=0.0, le=2.0, estimate=True,
                                      doc="sum of the front and back hemispherical emittances",
-                                     source="EST: 0.8 cover glass + 0.8 Kapton back")
-    blanket_heat_capacity: float = param(810.0, unit="J/(m**2*K)", gt=0.0, estimate=True,
+                                     source="the wing's blanket emittance (jitterlab.spacecraft)")
+    blanket_heat_capacity: float = param(BlanketConfig.areal_mass * BlanketConfig.specific_heat,
+                                         unit="J/(m**2*K)", gt=0.0, estimate=True,
                                          doc="blanket heat capacity per area",
-                                         source="EST: 0.9 kg/m^2 (as [structure]) x 900 J/(kg K)")
+                                         source="the wing's blanket areal_mass x specific_heat (jitterlab.spacecraft)")
     boom_absorptance: float = param(0.5, gt=0.0, le=1.0, estimate=True,
                                     doc="boom solar absorptance, used only without a thermal stage",
                                     source="EST: bare SS worst case (hst-parameters.md §5.3)")

@@ -83,6 +83,7 @@ MechanismSpec, PathSpec       one mechanism / one elastic path (pure Python desc
 CoupledLayout                 names of a built system
 build_coupled(...)            specs + ModalModel + drives -> (CoupledArrays, CoupledState, CoupledLayout)
 wing_mechanisms(cfg)          the drum and spreader-bar specs of one BI-STEM wing (`LoadsConfig`)
+all_wing_mechanisms(cfgs)     those of every wing, in order
 coupled_from_scenario(...)    a scenario + ModalModel -> the built system, warmed up to orbital noon
 advance(a, s, n_sub, f_hold, acc_loads, acc_x, acc_force)   the compiled step
 refresh_mounts(a, s)          recompute the cached DOF motions after editing q, q̇
@@ -112,6 +113,7 @@ __all__ = [
     "CoupledLayout",
     "build_coupled",
     "wing_mechanisms",
+    "all_wing_mechanisms",
     "coupled_from_scenario",
     "advance",
     "refresh_mounts",
@@ -792,6 +794,16 @@ def build_coupled(mechanisms, paths, model, dt: float, drive_t, drives: dict, *,
     return arrays, state, layout
 
 
+def all_wing_mechanisms(cfgs) -> tuple[list, list]:
+    """The mechanism and path specs of every wing (`wing_mechanisms` of each, in `cfgs`' order)."""
+    mechs, paths = [], []
+    for cfg in cfgs.values():
+        m, p = wing_mechanisms(cfg)
+        mechs += m
+        paths += p
+    return mechs, paths
+
+
 def wing_mechanisms(cfg) -> tuple[list, list]:
     """The drum and spreader-bar mechanisms of one BI-STEM wing (its `LoadsConfig`).
 
@@ -910,25 +922,11 @@ def coupled_from_scenario(scenario, model, upstream=None, *, t_start: float | No
     arrays, state, layout
         As `build_coupled`.
     """
-    from jitterlab.loads import _thermal
-    from jitterlab.loads.config import loads_problem
-    from jitterlab.loads.mechanisms import mechanism_drives, prepare_coupled
-    from jitterlab.orbit import scenario_orbit_geometry
-    from jitterlab.spacecraft import wings
+    from jitterlab.loads import scenario_wings
+    from jitterlab.loads.mechanisms import build_wings, prepare_coupled
 
-    upstream = upstream or {}
-    geom = getattr(upstream.get("orbit"), "geometry", None) or scenario_orbit_geometry(scenario)
-    cfgs = {w: loads_problem(scenario, w) for w in wings(scenario.require("spacecraft"))}
-    thermals = _thermal(scenario, upstream, geom, cfgs)
+    geom, thermals, cfgs = scenario_wings(scenario, upstream)
     if t_start is not None:
         a, s, lay, _, _ = prepare_coupled(geom, thermals, cfgs, model, t_start=t_start)
         return a, s, lay
-    cfg0 = next(iter(cfgs.values()))
-    td, drives, prescribed = mechanism_drives(geom, thermals, cfgs)
-    mechs, paths = [], []
-    for cfg in cfgs.values():
-        m, p = wing_mechanisms(cfg)
-        mechs += m
-        paths += p
-    return build_coupled(mechs, paths, model, cfg0.friction_step, td, drives, prescribed=prescribed,
-                         friction_model=cfg0.friction_model)
+    return build_wings(geom, thermals, cfgs, model)

@@ -35,6 +35,8 @@ paper_boom_thermal          the paper's quarter-sine gradient on a closed tube (
 lumped_temperature          one-node radiative temperature history under the orbit's sunlight
 thermal_loads               the booms' thermal end moments (consistent loads) at given times
 mechanism_drives            the mechanisms' thermal drives and the thermal end moments on a uniform grid
+build_wings                 every wing's mechanisms + a structure as one coupled system on those drives
+coupled_pre_roll            the coupled pre-roll before a reported span (five decay times, at most the warm-up)
 prepare_coupled             the coupled system warmed up to a given time (for a closed loop)
 MechanismsResult            slip events, histories, loads and c.g. rates of all mechanisms over one orbit
 simulate_mechanisms         the orbit simulation for every wing, coupled with a ModalModel (or rigid)
@@ -650,6 +652,32 @@ def _rigid_warmup(a0, s0, n: int):
                 _WARMUP_LOCKS.pop(old, None)
 
 
+def coupled_pre_roll(model, cfg, period: float) -> float:
+    """Length [s] of the coupled pre-roll before a reported span: five decay times 1/(ζω) of the
+    least-damped flexible mode of `model` (its start transient down to e⁻⁵ < 1 %), at most the
+    ``[loads] warmup_orbits`` of `cfg` (orbits of `period`)."""
+    flex = ~np.asarray(model.rigid_mask())
+    decay = (np.asarray(model.damping_ratio) * np.asarray(model.omega))[flex]
+    t_c = cfg.warmup_orbits * period
+    if decay.size and np.all(decay > 0):
+        t_c = min(t_c, 5.0 / float(decay.min()))
+    return t_c
+
+
+def build_wings(geom, thermals, cfgs, model=None, dt: float | None = None, *, grid=None, t0=None):
+    """Every wing's mechanisms with `model` (None: a rigid structure) as one coupled system
+    (`jitterlab.loads.coupled.build_coupled`) on the drives of `mechanism_drives` (or `grid`,
+    its result already computed), at the step `dt` (default ``[loads] friction_step``), with the
+    ``[loads]`` friction model; `t0`: the state's time (default the grid's start)."""
+    from jitterlab.loads.coupled import all_wing_mechanisms, build_coupled
+
+    cfg0 = next(iter(cfgs.values()))
+    td, drives, prescribed = grid if grid is not None else mechanism_drives(geom, thermals, cfgs)
+    mechs, paths = all_wing_mechanisms(cfgs)
+    return build_coupled(mechs, paths, model, cfg0.friction_step if dt is None else dt, td, drives,
+                         prescribed=prescribed, friction_model=cfg0.friction_model, t0=t0)
+
+
 def prepare_coupled(geom, thermals, cfgs, model=None, t_start: float = 0.0):
     """The coupled mechanisms + structure system warmed up to `t_start` (s from orbital noon).
 
@@ -674,19 +702,14 @@ def prepare_coupled(geom, thermals, cfgs, model=None, t_start: float = 0.0):
         Length of the coupled pre-roll before `t_start` (0 without a model).
     (t, drives) : the drive grid and drives (`mechanism_drives`).
     """
-    from jitterlab.loads.coupled import advance, build_coupled, wing_mechanisms
+    from jitterlab.loads.coupled import advance
 
     P = geom.period
     cfg0 = next(iter(cfgs.values()))
     dt = cfg0.friction_step
-    td, drives, prescribed = mechanism_drives(geom, thermals, cfgs)
-    mechs, paths = [], []
-    for cfg in cfgs.values():
-        m, p = wing_mechanisms(cfg)
-        mechs += m
-        paths += p
-    kw = dict(prescribed=prescribed, friction_model=cfg0.friction_model)
-    a0, s0, lay = build_coupled(mechs, paths, None, dt, td, drives, **kw)
+    grid = mechanism_drives(geom, thermals, cfgs)
+    td, drives, _ = grid
+    a0, s0, lay = build_wings(geom, thermals, cfgs, None, dt, grid=grid)
     nm = len(lay.mechanisms)
 
     def steps(t_from, t_to):
@@ -695,18 +718,12 @@ def prepare_coupled(geom, thermals, cfgs, model=None, t_start: float = 0.0):
     def scratch():
         return np.zeros(len(lay.load_dofs)), np.zeros(nm), np.zeros(nm)
 
-    t_c = 0.0
-    if model is not None:
-        flex = ~np.asarray(model.rigid_mask())
-        decay = (np.asarray(model.damping_ratio) * np.asarray(model.omega))[flex]
-        t_c = min(cfg0.warmup_orbits * P, float(t_start - td[0]))
-        if decay.size and np.all(decay > 0):
-            t_c = min(t_c, 5.0 / float(decay.min()))
+    t_c = min(coupled_pre_roll(model, cfg0, P), float(t_start - td[0])) if model is not None else 0.0
     t_switch = t_start - steps(t_start - t_c, t_start) * dt if model is not None else t_start
     _rigid_warmup(a0, s0, steps(float(td[0]), t_switch))
     if model is None:
         return a0, s0, lay, 0.0, (td, drives)
-    a, s, lay = build_coupled(mechs, paths, model, dt, td, drives, **kw)
+    a, s, lay = build_wings(geom, thermals, cfgs, model, dt, grid=grid)
     _copy_mechanisms(s0, s)
     # after a warm-up the mechanisms keep the offsets their friction left; without one, they
     # start in equilibrium with the structure
