@@ -388,9 +388,13 @@ def test_closed_loop_poles_without_a_controller_is_an_input_error():
     lp = closed_loop_poles(sc)
     assert all(0 < m["frequency_hz"] <= 2.0 and 0 < m["damping_ratio"] < 1 for m in lp)
     assert len({m["label"] for m in lp}) == len(lp)
-    # the discrete loop's poles, mapped back: |z| = exp(-zeta w T)
+    # each pole, mapped back to the discrete loop (z = exp(s T), s = -zeta w + j w sqrt(1 - zeta^2)),
+    # is an eigenvalue of the loop the chain closes (to rounding)
     cl, dp = closed_loop_system(sc)
-    assert cl.spectral_radius < 1
+    for m in lp:
+        w = 2 * np.pi * m["frequency_hz"]
+        z = np.exp((-m["damping_ratio"] * w + 1j * w * np.sqrt(1 - m["damping_ratio"] ** 2)) * dp.dt)
+        assert np.min(np.abs(cl.eigenvalues - z)) < 1e-9, m
     import dataclasses
 
     with pytest.raises(InputError, match="no \\[control\\] table"):
@@ -500,6 +504,7 @@ def test_reused_stages_give_the_numbers_of_a_fresh_evaluation():
     from jitterlab.calibration import model as model_mod
 
     m = ChainModel("hst-1990", ("spacecraft.surfaces.hst_bistem.absorptance",), ("thermal.max_gradient_K",))
+    model_mod._REUSED.clear()            # nothing from an earlier test's evaluations
     a = m([0.38])
     b = m([0.45])            # the thermal stage reruns; the orbit is reused
     assert model_mod._REUSED["orbit"] and b[0] != a[0]
@@ -514,9 +519,10 @@ def test_loop_option_bad_value_exit_2(tmp_path, capsys):
     assert rc == 2 and "--loop" in err and "sideways" in err and len(err.strip().splitlines()) == 1
 
 
-def test_phase_levels_table_bad_key_exit_2(tmp_path, capsys):
+def test_phase_levels_table_bad_quantity_exit_2(tmp_path, capsys):
     _write(tmp_path / "flight.csv", "t,v1,v2,v3\n0,0,0,0\n1,0,0,0\n")
     _write(tmp_path / "obs.toml", '[phase_levels]\nfile = "flight.csv"\nquantities = ["rate_rms.V4"]\n')
     rc = main(["calibrate", "hst-1990", "--observe", str(tmp_path / "obs.toml"), "--fit", str(tmp_path / "f.toml")])
     err = capsys.readouterr().err
     assert rc == 2 and "quantities" in err and "rate_rms.V4" in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err

@@ -148,20 +148,15 @@ def test_phase_levels_are_chaotic_in_the_drum_friction(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="the per-phase levels are a chaotic function of the drum friction at every resolvable "
-                   "scale (test_phase_levels_are_chaotic_in_the_drum_friction): the fit's Jacobian fails the "
-                   "smoothness check, so no uncertainty is given; recovering the friction needs levels averaged "
-                   "over an ensemble of slip sequences")
-def test_phase_levels_recover_the_drum_friction(tmp_path):
+def test_a_fit_of_the_drum_friction_from_phase_levels_says_it_is_not_a_fit(tmp_path):
     """A flight record (10 Hz gyro rates with the scenario's gyro noise, and the sun channel)
     simulated with the drums' breakaway torque 15 % above the scenario's, calibrated from the
-    scenario's value (both wings tied): the estimate should come with an uncertainty and be
-    within 2 of it and 5 % (a third of the perturbation) of the truth.
-
-    Fails as expected, at the first assertion: the driver's forward and backward difference
-    quotients at the estimate are unrelated (chaos over a step of 5e-5 of the value), so the fit
-    reports the torque not smooth and gives no uncertainty. The fit is held to 2 least-squares
+    scenario's value (both wings tied). A recovery would give an estimate with an uncertainty,
+    within 2 of it and 5 % (a third of the perturbation) of the truth; it does not exist
+    (`test_phase_levels_are_chaotic_in_the_drum_friction`): the driver's forward and backward
+    difference quotients at the estimate are unrelated (chaos over a step of 5e-5 of the
+    value), and the fit says so: the torque is reported not smooth, with no uncertainty (not the
+    tiny fake one a fit without the smoothness check gave, below). The fit is held to 2 least-squares
     iterations (each evaluation costs ~25 s), which keeps the test's cost down and is not what
     makes it fail: measured without the bound and before the smoothness check existed
     (2026-12-16), the fit took 16 evaluations, 400 s, and "converged" (xtol)
@@ -183,7 +178,6 @@ def test_phase_levels_recover_the_drum_friction(tmp_path):
     fit.write_text(f'[[parameter]]\nkey = "{KEY}"\ntied = ["{TIED}"]\n'
                    f'bounds = ["{BOUNDS[0]} N*m", "{BOUNDS[1]} N*m"]\n', encoding="utf-8")
     cal, _, _ = run_calibration(scenario, obs, fit, max_nfev=2)
-    est, unc = float(cal.estimate[0]), float(cal.uncertainty[0])
-    assert np.isfinite(unc) and unc > 0, cal.warnings
-    assert abs(est - TRUTH) <= 2 * unc, (est, unc)
-    assert est == pytest.approx(TRUTH, rel=0.05)
+    unc = float(cal.uncertainty[0])
+    assert not np.isfinite(unc), (cal.estimate, unc)
+    assert any("not a smooth function" in w and KEY.rsplit(".", 1)[-1] in w for w in cal.warnings), cal.warnings

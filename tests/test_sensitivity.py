@@ -3,6 +3,7 @@ parameter a jitterlab metric does not depend on, Dask evaluation and resuming, b
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -139,6 +140,9 @@ def test_nested_sobol_study_and_convergence_criterion():
     small = convergence(big, recs, samples=16)
     assert not small["metrics"]["orbit.y"]["converged"]
     assert convergence(big, recs, samples=16) == small      # the bootstrap is seeded: reproducible intervals
+    # also at seed 0 (SALib leaves its bootstrap unseeded for a seed of 0)
+    zero = dataclasses.replace(big, seed=0)
+    assert convergence(zero, recs, samples=16) == convergence(zero, recs, samples=16)
     with pytest.raises(InputError, match="power of two"):
         nested_study(big, 3000)
 

@@ -77,11 +77,13 @@ def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int
     """
     from jitterlab.config import load_scenario
 
+    from jitterlab.calibration.spec import LOOPS
+
+    if loop is not None and loop not in LOOPS:
+        raise InputError(f"--loop: expected one of {', '.join(LOOPS)}, got {loop!r}")
     ref = scenario_ref(scenario)
     sc = load_scenario(ref)
     obsset = load_observations(observe)
-    if loop is not None and loop not in ("auto", "open", "closed"):
-        raise InputError(f"--loop: expected auto, open or closed, got {loop!r}")
     if fit is None:
         if obsset.telemetry is None:
             raise InputError("--fit: a parameter file is required when --observe gives no telemetry "
@@ -90,10 +92,13 @@ def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int
     params = load_parameters(fit, sc)
     obs = list(obsset.observations)
     extras: dict = {"scenario": sc.name, "scenario_source": sc.source}
+    start = None
+    if obsset.telemetry is not None or (obsset.phase_levels is not None and "file" in obsset.phase_levels):
+        # the scenario at the parameters' start values (both kinds of record are read against it)
+        start = load_scenario(ref, overrides=overrides_for(sc, [p.key for p in params], [p.start for p in params]))
     if obsset.telemetry is not None:
         from jitterlab.structure import coupled_modal_model
 
-        start = load_scenario(ref, overrides=overrides_for(sc, [p.key for p in params], [p.start for p in params]))
         tel_obs, identified = observations_from_telemetry(obsset.telemetry, coupled_modal_model(start),
                                                           axes=obsset.axes, loop=loop or obsset.loop, scenario=start)
         obs += tel_obs
@@ -102,7 +107,6 @@ def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int
         extras["loop"] = identified[0].get("loop") if identified else None
     record = None
     if obsset.phase_levels is not None and "file" in obsset.phase_levels:
-        start = load_scenario(ref, overrides=overrides_for(sc, [p.key for p in params], [p.start for p in params]))
         lv_obs, record, info = levels_from_telemetry(obsset.phase_levels, start)
         have = {o.key for o in obs}
         obs += [o for o in lv_obs if o.key not in have]   # an explicit [[observation]] takes precedence

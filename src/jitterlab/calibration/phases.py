@@ -291,8 +291,10 @@ def _gyro_noise_rate(scenario, dt_s: float) -> float:
 def _transition_s(scenario, table) -> float:
     if table.get("transition_s") is not None:
         return float(table["transition_s"])
-    cfg = getattr(scenario, "control", None)
-    return float(getattr(cfg, "transition_duration", 300.0))
+    from jitterlab.control.config import ControlConfig
+
+    cfg = getattr(scenario, "control", None) or ControlConfig()   # (the control stage's default)
+    return float(cfg.transition_duration)
 
 
 def validate_table(table, base: Path, where: str) -> dict:

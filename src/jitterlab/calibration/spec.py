@@ -102,7 +102,11 @@ from jitterlab.errors import InputError
 __all__ = ["ScenarioKey", "parse_scenario_key", "scenario_value", "Parameter", "load_parameters",
            "SummaryPath", "parse_summary_path", "resolve_summary", "Observation", "ObservationSet",
            "load_observations", "stages_for", "overrides_for", "read_toml", "MAX_PARAMETERS",
-           "MAX_OBSERVATIONS", "TELEMETRY_SUFFIXES"]
+           "MAX_OBSERVATIONS", "TELEMETRY_SUFFIXES", "LOOPS"]
+
+#: What a pulse-test record's identified modes are compared with: decided from the record, the
+#: structure's modes (free drift), or the closed loop's poles.
+LOOPS = ("auto", "open", "closed")
 
 #: Bounds on user-controlled sizes, checked before any evaluation.
 MAX_PARAMETERS = 32
@@ -689,8 +693,8 @@ def load_observations(source, what: str = "--observe") -> ObservationSet:
         if bad:
             raise InputError(f"{where}: [telemetry]: unknown key {bad[0]!r}; allowed: axes, file, loop")
         loop = t.get("loop", "auto")
-        if loop not in ("auto", "open", "closed"):
-            raise InputError(f"{where}: [telemetry] loop: expected 'auto', 'open' or 'closed', got {loop!r}")
+        if loop not in LOOPS:
+            raise InputError(f"{where}: [telemetry] loop: expected one of {', '.join(LOOPS)}, got {loop!r}")
         if not isinstance(t["file"], str):
             raise InputError(f"{where}: [telemetry] file: expected a path")
         tel = Path(t["file"])

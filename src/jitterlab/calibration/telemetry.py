@@ -52,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-from jitterlab.calibration.spec import Observation, parse_summary_path
+from jitterlab.calibration.spec import LOOPS, Observation, parse_summary_path
 from jitterlab.errors import InputError
 
 __all__ = ["STRUCTURE_PARAMETERS", "pulse_test_record", "observations_from_telemetry", "PULSE_TORQUE_N_M",
@@ -89,7 +89,6 @@ DAMPING_PAIR_FACTOR = 4.0
 #: free body's drift rate below which the record is taken as closed loop.
 DRIFT_TAIL_S = 100.0
 DRIFT_RATIO = 0.5
-LOOPS = ("auto", "open", "closed")
 
 _AXES = ("V1", "V2", "V3")
 
@@ -263,6 +262,8 @@ def loop_state(t, rates, torque, inertia, axes: Sequence[str] = _AXES) -> tuple[
         `ratio` is the median over the pulses of |mean rate over the last `DRIFT_TAIL_S` of the
         decay| / (impulse / J_aa): ≈ 1 in free drift, ≈ 0 in the closed loop.
     """
+    from scipy.integrate import trapezoid  # (numpy's own is numpy >= 2 only)
+
     ratios = []
     total = np.abs(torque).sum(axis=0)
     starts = [a for a, _ in _pulses(t, total, "torque")]
@@ -271,7 +272,7 @@ def loop_state(t, rates, torque, inertia, axes: Sequence[str] = _AXES) -> tuple[
         for (i0, i1) in _pulses(t, torque[a], f"torque_v{a + 1}"):
             nxt = [s0 for s0 in starts if s0 > i1]
             stop = nxt[0] if nxt else t.size
-            impulse = float(np.trapezoid(torque[a, i0:i1 + 1], t[i0:i1 + 1])) if i1 > i0 else 0.0
+            impulse = float(trapezoid(torque[a, i0:i1 + 1], t[i0:i1 + 1])) if i1 > i0 else 0.0
             drift = impulse / float(inertia[a, a])
             tail = (t >= t[stop - 1] - DRIFT_TAIL_S) & (np.arange(t.size) < stop) & (np.arange(t.size) >= i1)
             if drift == 0 or not tail.any():

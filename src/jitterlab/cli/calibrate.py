@@ -41,8 +41,6 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--workers: expected an integer 1..256, got {workers}")
         if not 0 <= mcmc <= 100000:
             raise InputError(f"--mcmc: expected 0..100000 steps, got {mcmc}")
-        if loop is not None and loop not in ("auto", "open", "closed"):
-            raise InputError(f"--loop: expected auto, open or closed, got {loop!r}")
         if out is not None and out.exists() and not out.is_dir():
             raise InputError(f"--out: {out} exists and is not a directory")
         def on_eval(n, what):
