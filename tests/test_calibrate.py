@@ -421,7 +421,7 @@ def test_phase_windows_cover_the_orbit_once():
         assert p in names
     e = g.eclipse
     exits = [b - a for p, a, b in full if p == "sun_exit"]
-    assert exits[0] == pytest.approx(e.umbra_start - e.penumbra_start + 300.0, abs=1.0)   # penumbra + T_tr
+    assert exits[0] == pytest.approx(e.umbra_start - e.penumbra_start + 300.0, abs=1e-9)  # penumbra + T_tr
 
 
 def test_phase_levels_of_a_known_signal():

@@ -21,8 +21,12 @@ an ESTIMATE of the paper's 3–5 min):
 ``night``      sunset end + T_tr → next sunrise start
 =============  =====================================================================
 
+These phases tile the orbit (every sample in one). They are not the day/night segments of the
+paper check (`jitterlab.pointing.orbit_segments`), whose ``late_day`` is only the quiet last
+minutes before sunset and which leave gaps; here ``late_day`` is the whole second half of the day.
+
 The terminators come from the record's ``sun`` channel when it has one, else from the
-scenario's orbit geometry (`jitterlab.orbit`, time 0 at orbital noon) with record time t at
+scenario's eclipse times (`jitterlab.orbit`, time 0 at orbital noon) with record time t at
 orbit time t + ``t_offset_s`` (default: the record's ``t`` column is orbit time, as in a record
 the chain simulates). Terminators are repeated with the orbit period (the scenario's) so that a
 record that starts or ends inside a phase still gets its phases' windows, which are then clipped
@@ -161,19 +165,23 @@ def windows_from_sun(t, sun, period_s: float, transition_s: float) -> list[tuple
 
 
 def windows_from_orbit(t, geometry, transition_s: float) -> list[tuple[str, float, float]]:
-    """Phase windows of orbit times `t` from an `jitterlab.orbit.OrbitGeometry` (one orbit of its
-    illumination sampled at 1 s is enough: the terminators repeat with the period)."""
+    """Phase windows of orbit times `t` from an `jitterlab.orbit.OrbitGeometry`: its terminators
+    are the eclipse's own times (sunset: penumbra start to umbra start; sunrise: umbra end to
+    penumbra end; without an umbra the dimmest point, orbital midnight, divides the penumbra),
+    repeated with the period."""
+    from jitterlab.telemetry.events import Event
+
     t = np.asarray(t, float)
+    e = geometry.eclipse
     T = float(geometry.period)
-    tt = np.arange(0.0, T + 1.0, 0.25)
-    return windows_from_sun_grid(tt, geometry.visible_fraction(tt), T, float(t[0]), float(t[-1]), transition_s)
-
-
-def windows_from_sun_grid(tt, sun, period_s, t_first, t_last, transition_s):
-    """`phase_windows` of the terminators found in (`tt`, `sun`), over [t_first, t_last]."""
-    from jitterlab.telemetry.events import terminators_from_sun
-
-    return phase_windows(terminators_from_sun(tt, sun), period_s, t_first, t_last, transition_s)
+    if not (math.isfinite(e.penumbra_start) and math.isfinite(e.penumbra_end)):
+        raise InputError("phase windows: the orbit has no eclipse (no terminator crossing); per-phase levels "
+                         "need both terminators")
+    mid = 0.5 * T
+    u0 = e.umbra_start if math.isfinite(e.umbra_start) else mid
+    u1 = e.umbra_end if math.isfinite(e.umbra_end) else mid
+    ev = [Event(float(e.penumbra_start), float(u0), "sunset"), Event(float(u1), float(e.penumbra_end), "sunrise")]
+    return phase_windows(ev, T, float(t[0]), float(t[-1]), transition_s)
 
 
 # ------------------------------------------------------------------------------ levels
