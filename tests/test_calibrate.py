@@ -519,6 +519,16 @@ def test_loop_option_bad_value_exit_2(tmp_path, capsys):
     assert rc == 2 and "--loop" in err and "sideways" in err and len(err.strip().splitlines()) == 1
 
 
+def test_loop_option_without_a_telemetry_record_exit_2(tmp_path, capsys):
+    _write(tmp_path / "obs.toml", '[[observation]]\nkey = "thermal.max_gradient_K"\nvalue = 30.0\nsigma = 1.0\n')
+    _write(tmp_path / "fit.toml", '[[parameter]]\nkey = "spacecraft.surfaces.hst_bistem.absorptance"\n'
+           'bounds = [0.3, 0.5]\n')
+    rc = main(["calibrate", "hst-1990", "--observe", str(tmp_path / "obs.toml"), "--fit", str(tmp_path / "fit.toml"),
+               "--loop", "open"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--loop" in err and "telemetry" in err and len(err.strip().splitlines()) == 1
+
+
 def test_phase_levels_table_bad_quantity_exit_2(tmp_path, capsys):
     _write(tmp_path / "flight.csv", "t,v1,v2,v3\n0,0,0,0\n1,0,0,0\n")
     _write(tmp_path / "obs.toml", '[phase_levels]\nfile = "flight.csv"\nquantities = ["rate_rms.V4"]\n')

@@ -84,6 +84,9 @@ def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int
     ref = scenario_ref(scenario)
     sc = load_scenario(ref)
     obsset = load_observations(observe)
+    if loop is not None and obsset.telemetry is None:
+        raise InputError(f"--loop: chooses how a pulse-test record's modes are compared; {observe} gives no "
+                         "telemetry record")
     if fit is None:
         if obsset.telemetry is None:
             raise InputError("--fit: a parameter file is required when --observe gives no telemetry "
