@@ -39,7 +39,7 @@ import numpy as np
 
 from jitterlab.control.config import ActuatorConfig, SensorConfig
 from jitterlab.control.controllers import DiscreteController
-from jitterlab.control.simulate import FRIC_EPS, WheelHistory, control_step, integrator_modes, measure, wheel_step
+from jitterlab.control.simulate import FRIC_EPS, WheelHistory, control_step, loop_arrays, measure, wheel_step
 from jitterlab.errors import InputError
 from jitterlab.loads.coupled import advance
 
@@ -157,21 +157,12 @@ def closed_loop_mechanisms(arrays, state, layout, phi_rot, controller: DiscreteC
     phi_rot = np.ascontiguousarray(phi_rot, dtype=float)
     if phi_rot.shape != (3, n):
         raise InputError(f"phi_rot: expected shape (3, {n}), got {phi_rot.shape}")
-    act = actuators if actuators is not None else ActuatorConfig(torque_limit=np.inf)
-    sen = sensors if sensors is not None else SensorConfig(gyro_arw=0.0, fgs_noise=0.0)
-    Ac, Bc, Cc, integ = (np.ascontiguousarray(x) for x in controller.blocks())
-    modes = integrator_modes(Ac, Cc, integ)
-    if not anti_windup:
-        integ = np.full_like(integ, -1)
-        modes = (*modes[:3], np.zeros_like(modes[3]))
+    la = loop_arrays(controller, actuators, sensors, anti_windup)
+    Ac, Bc, Cc, integ = la["blocks"]
+    modes, act, sen, S, Aw, Pw, wlim, W = (la[k] for k in ("modes", "act", "sen", "S", "Aw", "Pw", "wlim", "W0"))
     xc = np.zeros(Ac.shape[:2]) if xc0 is None else np.array(xc0, dtype=float)
     n_th, n_om = (np.zeros((n_steps, 3)), np.zeros((n_steps, 3))) if noise is None else noise
     dtau = np.zeros((n_steps, 3)) if torque_disturbance is None else np.asarray(torque_disturbance, dtype=float)
-    S = act.spin_axes()
-    Aw = np.ascontiguousarray(S.T)
-    Pw = np.ascontiguousarray(np.linalg.pinv(Aw))
-    wlim = np.ascontiguousarray(act.wheel_torque_limits(), dtype=float)
-    W = np.full(S.shape[0], float(act.wheel_bias_speed))
     th, om, tau = np.zeros((n_steps, 3)), np.zeros((n_steps, 3)), np.zeros((n_steps, 3))
     nw = S.shape[0]
     ws, wt, sc = np.zeros((n_steps, nw)), np.zeros((n_steps, nw)), np.ones(n_steps)

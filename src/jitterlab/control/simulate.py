@@ -79,7 +79,7 @@ __all__ = ["simulate_closed_loop", "sensor_noise", "LimitCycle", "detect_limit_c
            "linear_response", "nonlinear_response", "InitialState", "equilibrium_state", "WheelHistory",
            "wheel_torques", "peak_wheel_torque_fraction", "nonlinear_elements", "friction_body_torque",
            "LINEAR_TORQUE_MARGIN", "history_dataset", "integrator_modes", "measure", "control_step",
-           "wheel_step", "FRIC_EPS"]
+           "wheel_step", "FRIC_EPS", "loop_arrays"]
 
 #: [rad/s] Wheel speed that regularises sign(Ω) in the wheels' Coulomb friction, F tanh(Ω/ε):
 #: far below any bias speed (tens of rad/s), so the friction is F·sign(Ω) except within ±ε of 0.
@@ -521,6 +521,33 @@ def integrator_modes(Ac, Cc, integ, tol: float = 1e-9):
             np.ascontiguousarray(im_n))
 
 
+def loop_arrays(controller: DiscreteController, actuators: ActuatorConfig | None = None,
+                sensors: SensorConfig | None = None, anti_windup: bool = True) -> dict:
+    """What a step-by-step loop kernel reads of the controller, the wheels and the sensors.
+
+    Returns
+    -------
+    dict
+        ``blocks`` (Ac, Bc, Cc, integ, contiguous), ``modes`` (`integrator_modes`, without
+        `anti_windup` none held: integ −1 and no modes), ``act``/``sen`` (the defaults: ideal,
+        unlimited), ``S`` (wheel spin axes), ``Aw`` = Sᵀ, ``Pw`` its pseudo-inverse (the
+        minimum-norm split), ``wlim`` (per-wheel limits), ``W0`` (the wheels' bias speeds).
+    """
+    Ac, Bc, Cc, integ = (np.ascontiguousarray(x) for x in controller.blocks())
+    modes = integrator_modes(Ac, Cc, integ)
+    if not anti_windup:
+        integ = np.full_like(integ, -1)
+        modes = (*modes[:3], np.zeros_like(modes[3]))
+    act = actuators if actuators is not None else ActuatorConfig(torque_limit=np.inf)
+    sen = sensors if sensors is not None else SensorConfig(gyro_arw=0.0, fgs_noise=0.0)
+    S = act.spin_axes()
+    Aw = np.ascontiguousarray(S.T)
+    return {"blocks": (Ac, Bc, Cc, integ), "modes": modes, "act": act, "sen": sen, "S": S, "Aw": Aw,
+            "Pw": np.ascontiguousarray(np.linalg.pinv(Aw)),
+            "wlim": np.ascontiguousarray(act.wheel_torque_limits(), dtype=float),
+            "W0": np.full(S.shape[0], float(act.wheel_bias_speed))}
+
+
 def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, loads, dtau, n_theta, n_omega,
                        actuators: ActuatorConfig | None = None, sensors: SensorConfig | None = None,
                        anti_windup: bool = True, x0=None, n_sub: int = 1, wheels: bool = False):
@@ -551,13 +578,9 @@ def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, lo
     theta, omega, tau, wheel_speed : ndarray (N, 3), (N, 3), (N, 3), (N, nw)
         and, with `wheels`, a fifth item: the `WheelHistory`.
     """
-    Ac, Bc, Cc, integ = (np.ascontiguousarray(x) for x in controller.blocks())
-    modes = integrator_modes(Ac, Cc, integ)
-    if not anti_windup:
-        integ = np.full_like(integ, -1)
-        modes = (*modes[:3], np.zeros_like(modes[3]))
-    act = actuators if actuators is not None else ActuatorConfig(torque_limit=np.inf)
-    sen = sensors if sensors is not None else SensorConfig(gyro_arw=0.0, fgs_noise=0.0)
+    la = loop_arrays(controller, actuators, sensors, anti_windup)
+    Ac, Bc, Cc, integ = la["blocks"]
+    modes, act, sen, S, Aw, Pw, wlim = la["modes"], la["act"], la["sen"], la["S"], la["Aw"], la["Pw"], la["wlim"]
     n = dplant.plant.n_modes
     if x0 is None:
         q0, v0, xc0 = np.zeros(n), np.zeros(n), np.zeros(Ac.shape[:2])
@@ -567,10 +590,6 @@ def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, lo
     if n_sub < 1:
         raise InputError(f"n_sub: expected a positive number of sub-steps, got {n_sub}")
     sub = dplant if n_sub == 1 else discretize_plant(dplant.plant, dplant.dt / n_sub)
-    S = act.spin_axes()
-    Aw = np.ascontiguousarray(S.T)
-    Pw = np.ascontiguousarray(np.linalg.pinv(Aw))
-    wlim = np.ascontiguousarray(act.wheel_torque_limits(), dtype=float)
     th, om, tau, ws, wt, sc = _nl_kernel(
         np.ascontiguousarray(sub.Ad), np.ascontiguousarray(sub.gamma),
         np.ascontiguousarray(dplant.plant.phi_rot), np.ascontiguousarray(dplant.plant.phi_loads),
@@ -579,7 +598,7 @@ def nonlinear_response(dplant: DiscretePlant, controller: DiscreteController, lo
         np.ascontiguousarray(n_theta), np.ascontiguousarray(n_omega),
         float(sen.fgs_lsb), float(sen.gyro_lsb), float(act.torque_lsb), Aw, Pw, wlim,
         float(act.friction_torque), FRIC_EPS, float(act.wheel_inertia),
-        np.full(S.shape[0], float(act.wheel_bias_speed)), float(dplant.dt),
+        la["W0"], float(dplant.dt),
         np.ascontiguousarray(q0, dtype=float), np.ascontiguousarray(v0, dtype=float),
         np.ascontiguousarray(xc0, dtype=float), n_sub)
     if wheels:
