@@ -336,3 +336,17 @@ def test_flying_another_controller_reuses_the_analysis_and_changes_only_the_simu
     assert again[4] == fresh[4]
     other = _cfg({"baseline": {"bandwidth_hz": 0.05}, "p3": PHASE3}, simulate=False)
     assert stage._analyse(other, model, "reference")[3] is not first[3]  # another design: recomputed
+
+
+def test_the_margins_one_frequency_loop_gain_equals_the_full_loop_response_exactly(ref_dplant):
+    from jitterlab.control.analysis import _loop_gain
+
+    ctrls = design_controllers(_cfg({"baseline": {}, "p3": PHASE3}, active="p3"), ref_dplant.plant.inertia)
+    f = analysis_grid_hz(1e-3, 19.9, 500, modes_hz=[0.11, 0.12, 0.66], zetas=[0.005] * 3)
+    for k in ctrls.values():
+        ref = loop_response(ref_dplant, k, f, disturbances=False).loop
+        assert np.array_equal(_loop_gain(ref_dplant, k, f), ref)
+        for x in (1e-3, 0.1101, 0.66, 3.0):   # one frequency at a time, as the refinement calls it
+            one = loop_response(ref_dplant, k, np.atleast_1d(x), disturbances=False).loop
+            assert np.array_equal(_loop_gain(ref_dplant, k, np.atleast_1d(x)), one)
+        assert np.all(np.isfinite(ref)) and np.ptp(np.abs(ref)) > 1.0  # a real loop gain, not zeros

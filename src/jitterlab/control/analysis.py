@@ -242,20 +242,26 @@ def _loop_at_a_time(Lfull):
     return loop
 
 
-def _loop_gain(dplant: DiscretePlant, controller: DiscreteController, f_hz) -> np.ndarray:
-    """`loop_response(...).loop` alone (nf, 3), by the same operations in the same order (equal
-    to the last bit), without the sensitivities and disturbance responses: the margins'
-    crossover refinement evaluates it at one frequency at a time."""
+def _open_loop(dplant: DiscretePlant, controller: DiscreteController, f_hz):
+    """The open loop on `f_hz`: (R, gq, gv, Pth, kth, kom, L) with the attitude response Pth
+    (nf, 3, 3), the controller's attitude and rate gains and L = −K P (nf, 3, 3)."""
     f_hz = np.asarray(f_hz, dtype=float)
     z = np.exp(2j * np.pi * f_hz * dplant.dt)
     gq, gv = _mode_responses(dplant, z)
     R = dplant.plant.phi_rot.astype(complex)
-    RgT = R.T
+    RgT = R.T  # (n, 3)
     Pth = (R[None, :, :] * gq[:, None, :]) @ RgT
     Pom = (R[None, :, :] * gv[:, None, :]) @ RgT
-    K = controller.frequency_response(z)
+    K = controller.frequency_response(z)  # (nf, 3, 6): τ = K [θ; ω]
     kth, kom = K[:, :, :3], K[:, :, 3:]
-    return _loop_at_a_time(-(kth @ Pth + kom @ Pom))
+    return R, gq, gv, Pth, kth, kom, -(kth @ Pth + kom @ Pom)
+
+
+def _loop_gain(dplant: DiscretePlant, controller: DiscreteController, f_hz) -> np.ndarray:
+    """`loop_response(...).loop` alone (nf, 3), the same computation, without the sensitivities
+    and disturbance responses: the margins' crossover refinement evaluates it at one frequency
+    at a time."""
+    return _loop_at_a_time(_open_loop(dplant, controller, f_hz)[-1])
 
 
 def loop_response(dplant: DiscretePlant, controller: DiscreteController, f_hz,
@@ -268,18 +274,10 @@ def loop_response(dplant: DiscretePlant, controller: DiscreteController, f_hz,
     responses are skipped (``load_to_los`` is then empty).
     """
     f_hz = np.asarray(f_hz, dtype=float)
-    z = np.exp(2j * np.pi * f_hz * dplant.dt)
-    gq, gv = _mode_responses(dplant, z)
-    R = dplant.plant.phi_rot.astype(complex)
+    R, gq, gv, Pth, kth, kom, Lfull = _open_loop(dplant, controller, f_hz)
     F = dplant.plant.phi_loads if disturbances else np.zeros((0, R.shape[1]))
-    RgT = R.T  # (n, 3)
-    Pth = (R[None, :, :] * gq[:, None, :]) @ RgT
-    Pom = (R[None, :, :] * gv[:, None, :]) @ RgT
     Qth = (R[None, :, :] * gq[:, None, :]) @ F.T
     Qom = (R[None, :, :] * gv[:, None, :]) @ F.T
-    K = controller.frequency_response(z)  # (nf, 3, 6): τ = K [θ; ω]
-    kth, kom = K[:, :, :3], K[:, :, 3:]
-    Lfull = -(kth @ Pth + kom @ Pom)  # (nf, 3, 3), L = −K P
     loop = _loop_at_a_time(Lfull)
     Sfull = np.linalg.inv(np.eye(3) + Lfull)
     torque_to_los = Pth @ Sfull
