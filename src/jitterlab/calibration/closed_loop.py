@@ -66,9 +66,7 @@ def closed_loop_system(scenario, model=None):
     (jitterlab.control.analysis.ClosedLoop, jitterlab.control.plant.DiscretePlant)
     """
     from jitterlab.control.analysis import closed_loop
-    from jitterlab.control.controllers import design_controllers
-    from jitterlab.control.plant import build_plant, discretize_plant
-    from jitterlab.control.stage import _base_dir
+    from jitterlab.control.stage import _base_dir, control_loop
 
     cfg = getattr(scenario, "control", None)
     if cfg is None:
@@ -78,10 +76,7 @@ def closed_loop_system(scenario, model=None):
         from jitterlab.structure import coupled_modal_model
 
         model = coupled_modal_model(scenario)
-    gyros = [g.direction for g in cfg.sensors.gyros] or None
-    plant = build_plant(model, gyro_axes=gyros, max_flexible_modes=cfg.max_flexible_modes)
-    ctrls = design_controllers(cfg, plant.inertia, base_dir=_base_dir(scenario))
-    dplant = discretize_plant(plant, 1.0 / cfg.sample_rate_hz)
+    cfg, _, dplant, ctrls = control_loop(cfg, model, _base_dir(scenario))   # the chain's own loop
     return closed_loop(dplant, ctrls[cfg.active]), dplant
 
 

@@ -312,7 +312,7 @@ class ActuatorConfig:
             return AXES
         if self.wheel_set == "custom":
             return tuple(w.name or f"W{i + 1}" for i, w in enumerate(self.wheels))
-        return tuple(f"W{i + 1}" for i in range(4))
+        return tuple(f"W{i + 1}" for i in range(self.spin_axes().shape[0]))
 
 
 @dataclasses.dataclass(frozen=True)

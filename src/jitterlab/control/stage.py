@@ -53,7 +53,7 @@ from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 from jitterlab.modal import ModalModel
 
-__all__ = ["ControlResult", "run_stage", "control_summary", "modal_model_for", "simulation_inputs"]
+__all__ = ["ControlResult", "run_stage", "control_summary", "modal_model_for", "simulation_inputs", "control_loop", "noise_steps"]
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
@@ -152,12 +152,19 @@ def _analyse(cfg: ControlConfig, model: ModalModel, source: str, base_dir=None):
     return out
 
 
-def _analyse_uncached(cfg: ControlConfig, model: ModalModel, source: str, base_dir=None):
+def control_loop(cfg: ControlConfig, model: ModalModel, base_dir=None):
+    """The chain's plant, its discretisation at the control rate and every designed controller:
+    ``(cfg with the model's disturbance frequencies, plant, dplant, controllers)``."""
     cfg = dataclasses.replace(cfg, disturbance_frequencies_hz=disturbance_frequencies(cfg, model))
     G = [g.direction for g in cfg.sensors.gyros] or None
     plant = build_plant(model, gyro_axes=G, max_flexible_modes=cfg.max_flexible_modes)
     ctrls = design_controllers(cfg, plant.inertia, base_dir=base_dir)
     dplant = discretize_plant(plant, 1.0 / cfg.sample_rate_hz)
+    return cfg, plant, dplant, ctrls
+
+
+def _analyse_uncached(cfg: ControlConfig, model: ModalModel, source: str, base_dir=None):
+    cfg, plant, dplant, ctrls = control_loop(cfg, model, base_dir)
     analyses = {name: analyze_controller(dplant, k, cfg) for name, k in ctrls.items()}
     summary = {
         "plant_source": source,
