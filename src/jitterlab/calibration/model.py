@@ -107,8 +107,11 @@ class ChainModel:
         over = overrides_for(base, keys, values)
         sc = load_scenario(self.ref, overrides=over)
         runners = {s: RUNNERS[s] for s in stages if s in RUNNERS}
-        res = run_chain(sc, runners=runners, reuse=_reusable(sc, stages))
-        _remember(sc, stages, res)
+        from jitterlab.cache import stage_keys
+
+        keys_now = stage_keys(sc, present=set(stages))   # None where a table cannot be hashed: no reuse
+        res = run_chain(sc, runners=runners, reuse=_reusable(keys_now, stages))
+        _remember(keys_now, stages, res)
         summ = res.summary()
         heads = {p.steps[0] for q in paths for p in ((q,) + ((q.denominator,) if q.denominator else ()))}
         if "closed_loop_modes" in heads:
@@ -136,17 +139,7 @@ class ChainModel:
         return np.array([resolve_summary(summ, p) for p in paths], dtype=float)
 
 
-def _keys(sc, stages):
-    from jitterlab.cache import stage_keys
-
-    try:
-        return stage_keys(sc, present=set(stages))
-    except Exception:  # noqa: BLE001 - an unhashable table: no reuse, never a wrong result
-        return {}
-
-
-def _reusable(sc, stages) -> dict:
-    keys = _keys(sc, stages)
+def _reusable(keys, stages) -> dict:
     out = {}
     for s in stages:
         if s not in REUSE_STAGES:
@@ -158,8 +151,7 @@ def _reusable(sc, stages) -> dict:
     return out
 
 
-def _remember(sc, stages, res) -> None:
-    keys = _keys(sc, stages)
+def _remember(keys, stages, res) -> None:
     for s in stages:
         k = keys.get(s)
         r = getattr(res, s, None)
