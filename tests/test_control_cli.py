@@ -178,3 +178,17 @@ def test_run_stage_starts_at_equilibrium_so_a_load_present_from_t0_does_not_ring
     # equilibrium the load adds nothing to the noise response (linear: the load part is flat)
     assert p_rest > 100 * p_noise
     assert abs(p_eq - p_noise) < 1e-6 * p_rest
+
+
+def test_mechanisms_in_the_loop_without_a_structure_says_what_it_flies_instead(toy, tmp_path):
+    """A reference-plant scenario cannot fly the mechanisms: the summary says so (it is not
+    silently the loads history)."""
+    from jitterlab.control import run_stage
+
+    p = tmp_path / "mech.toml"
+    p.write_text(toy.read_text().replace("[control]\n", "[control]\nmechanisms_in_loop = true\n", 1))
+    sim = run_stage(load_scenario(str(p)), {}).summary["simulation"]
+    assert sim["closed_loop_path"] != "nonlinear+mechanisms"
+    assert "mechanisms_in_loop is set but needs the structure stage's model" in sim["closed_loop_path_reason"]
+    plain = run_stage(load_scenario(str(toy)), {}).summary["simulation"]
+    assert "mechanisms_in_loop" not in plain["closed_loop_path_reason"]

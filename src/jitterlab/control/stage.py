@@ -402,7 +402,9 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
             "controller": cfg.active,
             "path": sim.attrs["path"],
             "closed_loop_path": sim.attrs["closed_loop_path"],
-            "closed_loop_path_reason": sim.attrs["closed_loop_path_reason"],
+            "closed_loop_path_reason": sim.attrs["closed_loop_path_reason"] + (
+                "; mechanisms_in_loop is set but needs the structure stage's model and BI-STEM wings: the loop "
+                "flies the loads stage's history instead" if cfg.mechanisms_in_loop and not fly else ""),
             "peak_wheel_torque_fraction": sim.attrs["peak_wheel_torque_fraction"],
             "linear_peak_wheel_torque_fraction": _nan_none(sim.attrs["linear_peak_wheel_torque_fraction"]),
             "saturated_fraction": sim.attrs["saturated_fraction"],
