@@ -333,12 +333,12 @@ def _has_mechanisms(scenario) -> bool:
 def _fly_mechanisms(scenario, model, plant, k, t, upstream, cfg: ControlConfig, n_noise: int | None = None):
     """The closed loop with the mechanisms in it, as the Dataset of `simulate_closed_loop`."""
     from jitterlab.control.mechanism_loop import fly_mechanisms
-    from jitterlab.control.simulate import WheelHistory, history_dataset
+    from jitterlab.control.simulate import history_dataset
 
     r = fly_mechanisms(scenario, model, k, t, upstream, cfg.actuators, cfg.sensors, noise_steps=n_noise)
     m = r.report
     w = r.wheels
-    wh = WheelHistory(w.names, w.spin_axes, w.torque_limits, w.speed[m], w.torque[m], w.scale[m])
+    wh = dataclasses.replace(w, speed=w.speed[m], torque=w.torque[m], scale=w.scale[m])   # the reported orbit
     attrs = {"controller": k.name, "dt_s": k.dt,
              "path": f"nonlinear with the mechanisms (sub-stepped at {r.mechanism_step_s:.4g} s)",
              "closed_loop_path": "nonlinear+mechanisms",
