@@ -115,8 +115,9 @@ def test_quiet_and_verbose_anywhere_through_logging(capsys, tmp_path, orbit_only
     assert logging.getLogger("jitterlab").level == logging.DEBUG
     assert logging.getLogger("distributed").level == logging.INFO
     run_cli(capsys, "orbit", "--altitude-km", "600", "--beta-deg", "0", "--json")
-    # Dask's own loggers are quiet again without -v (its "killing worker" warnings included)
-    assert logging.getLogger("distributed").level == logging.ERROR
+    # Dask's own loggers are silent again without -v (its "killing worker" warnings and the
+    # tracebacks of workers closed under a running case included)
+    assert logging.getLogger("distributed").level == logging.CRITICAL
 
 
 def test_run_seed_is_applied_and_recorded(capsys, tmp_path, orbit_only):

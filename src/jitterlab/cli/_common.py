@@ -83,7 +83,10 @@ log = logging.getLogger("jitterlab")
 OUT_HELP = ("Output directory: every file this command writes goes into it (created if absent, "
             "written all-or-nothing).")
 
-#: Loggers of the libraries that talk on their own (Dask's "killing worker" ...), quiet unless -v.
+#: Loggers of the libraries that talk on their own, silent unless -v: Dask's "killing worker"
+#: warnings, and the tracebacks its workers log when a stopped sweep closes the cluster under a
+#: running case (a heartbeat to a scheduler already gone). A Dask failure that matters reaches
+#: jitterlab as the task's exception (or KilledWorker) and is reported by it in one line.
 _NOISY = ("distributed", "dask", "bokeh", "tornado", "asyncio")
 
 
@@ -102,7 +105,7 @@ def configure_logging(verbosity: int = 0) -> None:
     """Route the ``jitterlab`` logger to stderr at the level of `verbosity`.
 
     ``-1`` (``-q``): WARNING; ``0``: INFO (progress, notes); ``>= 1`` (``-v``): DEBUG, and the
-    Dask / distributed loggers at INFO (ERROR otherwise; also for the workers of a local
+    Dask / distributed loggers at INFO (CRITICAL otherwise; also for the workers of a local
     cluster, through ``DASK_LOGGING__DISTRIBUTED``). Calling it again replaces the setting.
     """
     level = logging.WARNING if verbosity < 0 else logging.INFO if verbosity == 0 else logging.DEBUG
@@ -113,7 +116,7 @@ def configure_logging(verbosity: int = 0) -> None:
     log.addHandler(h)
     log.setLevel(level)
     log.propagate = False
-    noisy = logging.INFO if verbosity >= 1 else logging.ERROR
+    noisy = logging.INFO if verbosity >= 1 else logging.CRITICAL
     for name in _NOISY:
         logging.getLogger(name).setLevel(noisy)
     os.environ["DASK_LOGGING__DISTRIBUTED"] = logging.getLevelName(noisy).lower()
