@@ -103,6 +103,58 @@ def test_every_figure_renders_from_the_synthetic_run(full_result):
     assert figure_png(one, dpi=30) != figure_png(two, dpi=30)
 
 
+def test_figures_come_from_the_cache_only_for_the_same_data(full_result, tmp_path):
+    """A figure is read back from the stage cache only when what it shows is the same, every
+    array to the bit: the image read back is the one rendered, a changed input re-renders exactly
+    the figures that show it, and a damaged entry is a miss."""
+    from jitterlab.cache import StageCache
+
+    cold = StageCache(tmp_path)
+    fresh = render_figures(full_result, dpi=30, cache=cold)
+    assert (cold.figure_hits, cold.figures_stored) == (0, len(fresh)) and len(fresh) > 8
+    warm = StageCache(tmp_path)
+    assert render_figures(full_result, dpi=30, cache=warm) == fresh
+    assert (warm.figure_hits, warm.figures_stored) == (len(fresh), 0)
+    only = lambda *names: set(fresh) - set(names)  # noqa: E731  (render_figures' skip)
+    # one bit of one gradient sample changed: only the gradient figure shows it
+    ds = full_result.thermal.dataset.copy(deep=True)
+    g = ds["gradient"].values
+    g[0, g.shape[1] // 2] = np.nextafter(g[0, g.shape[1] // 2], np.inf)
+    changed = dataclasses.replace(full_result, thermal=_Stage(ds, full_result.thermal.summary))
+    c = StageCache(tmp_path)
+    got = render_figures(changed, dpi=30, cache=c)
+    assert (c.figure_hits, c.figures_stored) == (len(fresh) - 1, 1)
+    assert {k: v for k, v in got.items() if k != "gradients"} == {k: v for k, v in fresh.items() if k != "gradients"}
+    assert got["gradients"] == render_figures(changed, dpi=30, skip=only("gradients"))["gradients"]  # (same pixels)
+    g[:] *= 0.5
+    halved = render_figures(changed, dpi=30, cache=StageCache(tmp_path), skip=only("gradients"))["gradients"]
+    assert halved == render_figures(changed, dpi=30, skip=only("gradients"))["gradients"] != fresh["gradients"]
+    # another resolution is another image
+    d = StageCache(tmp_path)
+    render_figures(full_result, dpi=20, cache=d, skip=only("jitter"))
+    assert (d.figure_hits, d.figures_stored) == (0, 1)
+    # a damaged entry is a miss, removed, and rendered again
+    for png in tmp_path.glob("figure-*/figure.png"):
+        png.write_bytes(png.read_bytes()[:-1])
+    e = StageCache(tmp_path)
+    assert render_figures(full_result, dpi=30, cache=e, skip=only("illumination")) == {"illumination": fresh["illumination"]}
+    assert (e.figure_hits, e.figures_stored) == (0, 1)
+
+
+def test_every_figure_is_drawn_from_its_data_alone(full_result):
+    """The part of each figure that draws sees only the data its key is made of (so a cached
+    image cannot hide an input): drawing from a deep copy of the data, with the run gone, gives
+    the same image."""
+    import copy
+
+    from jitterlab.report.figures import _makers, figure_png
+
+    for name, _, _, data_of, plot in _makers(full_result, None):
+        data = data_of()
+        assert data is not None, name
+        assert figure_png(plot(copy.deepcopy(data)), dpi=20) == figure_png(plot(data), dpi=20), name
+
+
 def test_report_renders_in_headless_chromium(full_result, tmp_path):
     exe = _chromium()
     written = write_report(full_result, tmp_path, dpi=50, diagnosis_html="<p id='diag'>solar arrays</p>")

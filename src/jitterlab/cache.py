@@ -32,6 +32,7 @@ default_cache_dir   ``$JITTERLAB_CACHE_DIR``, else the user cache dir (platformd
 StageCache      lookups and stores in one directory; ``hits`` / ``stored`` name what it did
 CachedStage     a stage result read back from the cache
 stage_keys      every stage's key for a scenario
+content_key     the key of any other stored product (a rendered figure) from what it shows
 Uncacheable     raised (internally) for a value the formats here cannot store exactly
 """
 
@@ -53,7 +54,7 @@ from typing import Any
 import numpy as np
 
 __all__ = ["STAGE_INPUTS", "STAGE_UPSTREAM", "CACHED_STAGES", "CACHE_DIR_ENV", "CACHE_MAX_MB_ENV",
-           "default_cache_dir", "StageCache", "CachedStage", "stage_keys", "Uncacheable"]
+           "default_cache_dir", "StageCache", "CachedStage", "stage_keys", "content_key", "Uncacheable"]
 
 #: Scenario tables each stage reads (attribute names of `jitterlab.config.Scenario`). When a
 #: table moves (e.g. the spacecraft description into ``[spacecraft]``, the Sun direction into
@@ -185,6 +186,17 @@ def _stage_key(name, scenario, keys, present=None) -> str | None:
     except Uncacheable:
         return None
     doc = {"code": _code_digest(), "stage": name, "inputs": tables, "upstream": ups}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+
+def content_key(kind: str, content) -> str | None:
+    """Cache key of a product of `kind` (e.g. ``"figure"``) made from `content` alone: SHA-256
+    of `content` (scenario-like values and arrays, every bit; `_canonical`) and the code digest;
+    None if `content` holds a value that cannot be hashed exactly."""
+    try:
+        doc = {"code": _code_digest(), "kind": kind, "content": _canonical(content)}
+    except Uncacheable:
+        return None
     return hashlib.sha256(json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
@@ -336,6 +348,8 @@ class StageCache:
     ----------
     hits, stored : list of str
         Stages read from / written to the cache, in order.
+    figure_hits, figures_stored : int
+        Rendered figures read from / written to the cache.
     """
 
     def __init__(self, root=None, max_mb: float | None = None):
@@ -348,6 +362,8 @@ class StageCache:
         self.max_bytes = max(0.0, max_mb) * 2**20
         self.hits: list[str] = []
         self.stored: list[str] = []
+        self.figure_hits = 0
+        self.figures_stored = 0
 
     def _entry(self, stage: str, key: str) -> Path:
         return self.root / f"{stage}-{key}"
@@ -399,6 +415,54 @@ class StageCache:
             shutil.rmtree(tmp, ignore_errors=True)
             return final.exists()
         self.stored.append(stage)
+        self._evict()
+        return True
+
+    def load_figure(self, key: str | None) -> bytes | None:
+        """The PNG stored under `key` (`jitterlab.report.figures.figure_key`), or None (absent,
+        or an entry that does not match its key or its checksum: removed)."""
+        if key is None:
+            return None
+        d = self._entry("figure", key)
+        try:
+            meta = json.loads((d / "entry.json").read_text())
+            png = (d / "figure.png").read_bytes()
+            if (meta.get("key") != key or meta.get("format") != _FORMAT
+                    or meta.get("sha256") != hashlib.sha256(png).hexdigest()):
+                raise ValueError("entry does not match its key")
+        except FileNotFoundError:
+            return None
+        except Exception:  # a damaged or foreign entry is a miss, and is removed
+            shutil.rmtree(d, ignore_errors=True)
+            return None
+        try:
+            os.utime(d)
+        except OSError:
+            pass
+        self.figure_hits += 1
+        return png
+
+    def store_figure(self, key: str | None, png: bytes) -> bool:
+        """Store a rendered figure under `key`; False if nothing could be written."""
+        if key is None:
+            return False
+        final = self._entry("figure", key)
+        if final.exists():
+            return True
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix=".figure-", dir=self.root))
+        except OSError:
+            return False
+        try:
+            (tmp / "figure.png").write_bytes(png)
+            (tmp / "entry.json").write_text(json.dumps({"format": _FORMAT, "key": key,
+                                                        "sha256": hashlib.sha256(png).hexdigest()}))
+            os.replace(tmp, final)
+        except OSError:
+            shutil.rmtree(tmp, ignore_errors=True)
+            return final.exists()
+        self.figures_stored += 1
         self._evict()
         return True
 

@@ -331,15 +331,23 @@ def literal_text(fig):
     user chose (scenario, controller, appendage, channel): an odd number of ``$`` in one of them
     would make matplotlib fail at draw time. Call this just before saving.
     """
+    from matplotlib.axis import Axis, Tick
     from matplotlib.text import Text
 
-    ticks = set()
-    for ax in fig.axes:  # tick labels are the formatters' own mathtext (10^-5 on log axes): keep them
-        for axis in (ax.xaxis, ax.yaxis):
-            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
-                ticks.update((id(tick.label1), id(tick.label2)))
-            ticks.add(id(axis.offsetText))
-    for t in fig.findobj(Text):
-        if id(t) not in ticks:
-            t.set_parse_math(False)
+    # Tick labels and an axis's offset text are the formatters' own mathtext (10^-5 on log axes):
+    # keep them. An axis's other child is its label. The walk does not ask an axis for its
+    # children: that would build its ticks for the limits of the moment (on log axes, every
+    # minor tick: about a tenth of the figure's rendering time), before the draw builds them.
+    def walk(artist):
+        if isinstance(artist, Axis):
+            artist.label.set_parse_math(False)
+            return
+        if isinstance(artist, Tick):
+            return
+        if isinstance(artist, Text):
+            artist.set_parse_math(False)
+        for child in artist.get_children():
+            walk(child)
+
+    walk(fig)
     return fig

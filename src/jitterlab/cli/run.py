@@ -175,7 +175,7 @@ def _diagnosis_html(diag) -> str | None:
 
 def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html: str | None = None,
                   extra: dict | None = None, comparisons: dict | None = None, steps=None,
-                  figures: dict | None = None) -> list[Path]:
+                  figures: dict | None = None, cache=None) -> list[Path]:
     """Write the run's files into `out_dir` all-or-nothing; returns their final paths.
 
     Parameters
@@ -196,27 +196,40 @@ def write_outputs(result, out_dir: Path, *, report: bool = True, diagnosis_html:
         Progress: the writing of results.nc and of the report are steps.
     figures : dict, optional
         Figures already rendered (`jitterlab.report.render_figures`), not rendered again.
+    cache : jitterlab.cache.StageCache, optional
+        Where figures rendered before for the same data are found, and new ones kept.
     """
-    from jitterlab.io import staged_directory, write_json
+    from jitterlab.io import staged_directory
 
-    out_dir = Path(out_dir)
-    with staged_directory(out_dir) as stage:
+    with staged_directory(Path(out_dir)) as stage:
+        return _write_into(stage, Path(out_dir), result, report=report, diagnosis_html=diagnosis_html,
+                           extra=extra, comparisons=comparisons, steps=steps, figures=figures, cache=cache)
+
+
+def _write_into(stage: Path, out_dir: Path, result, *, report, diagnosis_html, extra, comparisons, steps,
+                figures, results_nc=None, cache=None) -> list[Path]:
+    """`write_outputs` into the staging folder `stage` of `out_dir`; `results_nc`: a Future of
+    results.nc already being written there (waited for), else it is written here."""
+    from jitterlab.io import write_json
+
+    summary = result.summary() | dict(extra or {})
+    if steps is not None:
+        steps.start("writing summary.json and results.nc")
+    if results_nc is None:
         from jitterlab.netcdf import write_results
 
-        summary = result.summary() | dict(extra or {})
-        if steps is not None:
-            steps.start("writing summary.json and results.nc")
         write_results(result, stage / "results.nc")
-        write_json(stage / "summary.json", summary)
-        if report:
-            from jitterlab.report import write_report
+    else:
+        results_nc.result()
+    write_json(stage / "summary.json", summary)
+    if report:
+        from jitterlab.report import write_report
 
-            if steps is not None:
-                steps.start("writing figures and report.html")
-            write_report(result, stage, summary=summary, diagnosis_html=diagnosis_html, comparisons=comparisons,
-                         figures=figures)
-        rel = sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())
-    return [out_dir / r for r in rel]
+        if steps is not None:
+            steps.start("writing figures and report.html")
+        write_report(result, stage, summary=summary, diagnosis_html=diagnosis_html, comparisons=comparisons,
+                     figures=figures, cache=cache)
+    return [out_dir / r for r in sorted(p.relative_to(stage) for p in stage.rglob("*") if p.is_file())]
 
 
 def register(app: typer.Typer) -> None:
@@ -238,8 +251,8 @@ def register(app: typer.Typer) -> None:
         compare: bool = typer.Option(True, "--compare-controllers/--no-compare-controllers",
                                      help="Also fly the scenario's other controllers on the same loads "
                                      "(jitter before/after in the report)."),
-        no_cache: bool = typer.Option(False, "--no-cache", help="Recompute every stage: neither read nor "
-                                      "write the stage cache ($JITTERLAB_CACHE_DIR, else the user cache "
+        no_cache: bool = typer.Option(False, "--no-cache", help="Recompute every stage and figure: neither "
+                                      "read nor write the stage cache ($JITTERLAB_CACHE_DIR, else the user cache "
                                       "directory; entries are keyed by the content of each stage's inputs "
                                       "and the jitterlab code)."),
     ):
@@ -278,9 +291,18 @@ def register(app: typer.Typer) -> None:
         with progress(f"jitterlab run {sc.name}", total=n_steps) as advance, contextlib.ExitStack() as stack:
             steps = Steps(advance)
             runner = None
+            stage, results_nc = None, None
             if n_threads:
+                from jitterlab.io import staged_directory
+                from jitterlab.netcdf import write_results
+
                 executor = stack.enter_context(SideThreads(n_threads))
                 result, pending, runner = _chain_with_side_runs(sc, steps, others, cache, executor)
+                # results.nc (compressed in C, without the GIL) is written beside the diagnosis, the
+                # figures and the side runs, into the staged output
+                stage = stack.enter_context(staged_directory(out))
+                results_nc = stack.enter_context(SideThreads(1)).submit(write_results, result,
+                                                                        stage / "results.nc")
             else:
                 result = run_chain(sc, on_stage=lambda name: steps.start(f"stage: {name}"), cache=cache)
             for name in result.missing:  # stages not run still count, so that the bar completes
@@ -304,7 +326,7 @@ def register(app: typer.Typer) -> None:
                     from jitterlab.report.figures import WITH_COMPARISONS, render_figures
 
                     steps.start("rendering the figures")
-                    figures = render_figures(result, skip=WITH_COMPARISONS)
+                    figures = render_figures(result, skip=WITH_COMPARISONS, cache=cache)
                 comparisons = {n: f.result() for n, f in pending.items()} if result.pointing is not None else {}
             if comparisons:
                 extra["controllers_compared"] = {
@@ -318,14 +340,18 @@ def register(app: typer.Typer) -> None:
                 runner = chain_runner(result, known=comparisons.values(), cache=cache,
                                       on_run=lambda label: steps.start(f"check run: {label}"))
             extra["checks"] = evaluate_checks(result.summary() | extra, sc.references, runner=runner)
-            written = write_outputs(result, out, report=not no_report, extra=extra,
-                                    diagnosis_html=_diagnosis_html(diag), comparisons=comparisons, steps=steps,
-                                    figures=figures)
+            outputs = dict(report=not no_report, extra=extra, diagnosis_html=_diagnosis_html(diag),
+                           comparisons=comparisons, steps=steps, figures=figures, cache=cache)
+            if stage is None:
+                written = write_outputs(result, out, **outputs)
+            else:
+                written = _write_into(stage, Path(out), result, results_nc=results_nc, **outputs)
             steps.done()
         for name, why in result.why_missing.items():
             log.info(f"stage {name} not run: {why}")
-        if cache is not None and cache.hits:
-            log.info(f"from the stage cache ({cache.root}): {', '.join(cache.hits)}")
+        if cache is not None and (cache.hits or cache.figure_hits):
+            figs = f"; {cache.figure_hits} figure(s)" if cache.figure_hits else ""
+            log.info(f"from the stage cache ({cache.root}): {', '.join(cache.hits) or 'no stage'}{figs}")
         summary = result.summary() | extra
         if json_out:
             emit_json(summary)

@@ -314,11 +314,12 @@ def render_html(summary: Mapping, figures: Mapping[str, tuple[str, str, bytes]] 
 
 
 def write_report(result, out_dir, *, summary: Mapping | None = None, diagnosis_html: str | None = None,
-                 dpi: int = 90, comparisons=None, figures=None) -> list[Path]:
+                 dpi: int = 90, comparisons=None, figures=None, cache=None) -> list[Path]:
     """Write ``figures/<name>.png`` and ``report.html`` for a chain run into `out_dir`.
 
     `comparisons`: controller name -> ChainResult of the same run with that controller (the
     jitter figure shows them). `figures`: some already rendered at `dpi` (`render_figures`).
+    `cache` (`jitterlab.cache.StageCache`): figures rendered before for the same data.
     Every file is written atomically. Returns the paths.
     """
     from jitterlab.io import atomic_path
@@ -327,7 +328,7 @@ def write_report(result, out_dir, *, summary: Mapping | None = None, diagnosis_h
 
     out_dir = Path(out_dir)
     summary = summary if summary is not None else result.summary()
-    figs = render_figures(result, dpi=dpi, comparisons=comparisons, done=figures)
+    figs = render_figures(result, dpi=dpi, comparisons=comparisons, done=figures, cache=cache)
     written = []
     for name, (_, _, png) in figs.items():
         path = out_dir / "figures" / f"{name}.png"

@@ -9,7 +9,8 @@ Offers
 ------
 FIGURES                 (name, title, function) of every figure, in report order
 build_figures           ChainResult -> {name: (title, caption, Figure)} (FIGURES + one Bode per controller)
-render_figures          ChainResult -> {name: (title, caption, png bytes)}
+render_figures          ChainResult -> {name: (title, caption, png bytes)}, optionally from the stage cache
+figure_key              the stage-cache key of a rendered figure (what it shows, the code, matplotlib)
 caption_of              a figure function's caption (its first docstring paragraph)
 controller_names        controllers whose loop responses a run holds
 figure_png              Figure -> PNG bytes
@@ -43,6 +44,7 @@ from jitterlab.report.format import format_percent, format_value
 __all__ = [
     "FIGURES",
     "render_figures",
+    "figure_key",
     "figure_png",
     "illumination_figure",
     "disturbance_figure",
@@ -125,27 +127,45 @@ def _events(result):
     return e, [(e.umbra_end, "night-to-day (sunrise)"), (e.penumbra_start, "day-to-night (sunset)")]
 
 
-def illumination_figure(result):
-    """Visible fraction of the solar disk through the penumbra at sunset and sunrise (orbit stage)."""
+def _drawn(data, plot):
+    """``plot(data)``, or None when the run lacks the data (``data`` is None)."""
+    return None if data is None else plot(data)
+
+
+def _illumination_data(result):
     ds = _ds(result, "orbit")
     if ds is None or "f" not in ds:
         return None
     e = result.orbit.geometry.eclipse
     t = np.asarray(ds["time"].values)
-    fig, axs = _figure(1, 2, height=2.6)
-    for ax, (t_ev, label) in zip(axs[0], ((e.penumbra_start, "sunset"), (e.umbra_end, "sunrise"))):
+    f = ds["f"].values
+    panels = []
+    for t_ev, label in ((e.penumbra_start, "sunset"), (e.umbra_end, "sunrise")):
         if not np.isfinite(t_ev):
+            panels.append(None)
             continue
         m = (t > t_ev - 30) & (t < t_ev + 40)
-        ax.plot(t[m] - t_ev, ds["f"].values[m])
-        ax.set(xlabel=f"time from {label} penumbra edge [s]", ylabel="visible solar disk [-]", title=label)
+        panels.append({"label": label, "t": t[m] - t_ev, "f": f[m]})
+    return {"panels": panels}
+
+
+def _illumination_plot(d):
+    fig, axs = _figure(1, 2, height=2.6)
+    for ax, p in zip(axs[0], d["panels"]):
+        if p is None:
+            continue
+        ax.plot(p["t"], p["f"])
+        ax.set(xlabel=f"time from {p['label']} penumbra edge [s]", ylabel="visible solar disk [-]", title=p["label"])
         ax.grid(alpha=0.3)
     return fig
 
 
-def disturbance_figure(result, window_s: float = 600.0):
-    """Attitude (closed loop) or open-loop c.g. rate about V1..V3 after orbital sunrise and sunset
-    (paper Figs. 6-9)."""
+def illumination_figure(result):
+    """Visible fraction of the solar disk through the penumbra at sunset and sunrise (orbit stage)."""
+    return _drawn(_illumination_data(result), _illumination_plot)
+
+
+def _disturbance_data(result, window_s: float = 600.0):
     if getattr(result, "orbit", None) is None:
         return None
     cl = _closed_loop(result)
@@ -161,27 +181,41 @@ def disturbance_figure(result, window_s: float = 600.0):
         y = y / ARCSEC
         ylabel, kind = "c.g. rate [arcsec/s]", "open loop (no control stage)"
     e, events = _events(result)
-    fig, axs = _figure(2, 1, height=3.0)
-    for ax, (t_ev, label) in zip(axs[:, 0], events):
+    panels = []
+    for t_ev, label in events:
         if not np.isfinite(t_ev):
-            ax.set_title(f"{label}: no eclipse")
+            panels.append({"label": label, "t": None, "y": None})
             continue
         tt = (t - t_ev + 0.1 * window_s) % e.period - 0.1 * window_s
         m = tt < window_s
         order = np.argsort(tt[m])
+        panels.append({"label": label, "t": tt[m][order], "y": [y[k][m][order] for k in range(len(AXES))]})
+    return {"ylabel": ylabel, "kind": kind, "panels": panels}
+
+
+def _disturbance_plot(d):
+    fig, axs = _figure(2, 1, height=3.0)
+    for ax, p in zip(axs[:, 0], d["panels"]):
+        label = p["label"]
+        if p["t"] is None:
+            ax.set_title(f"{label}: no eclipse")
+            continue
         for k, a in enumerate(AXES):
-            ax.plot(tt[m][order], y[k][m][order], lw=0.7, label=a)
-        ax.set(xlabel=f"time from {label.split()[0]} terminator [s]", ylabel=ylabel, title=f"{label}, {kind}")
+            ax.plot(p["t"], p["y"][k], lw=0.7, label=a)
+        ax.set(xlabel=f"time from {label.split()[0]} terminator [s]", ylabel=d["ylabel"],
+               title=f"{label}, {d['kind']}")
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
     return fig
 
 
-def spectra_figure(result):
-    """Power spectral density per axis of the closed-loop attitude (or the open-loop c.g. rate)
-    over the orbit (paper Figs. 10-12)."""
-    from scipy.signal import welch
+def disturbance_figure(result, window_s: float = 600.0):
+    """Attitude (closed loop) or open-loop c.g. rate about V1..V3 after orbital sunrise and sunset
+    (paper Figs. 6-9)."""
+    return _drawn(_disturbance_data(result, window_s), _disturbance_plot)
 
+
+def _spectra_data(result):
     cl = _closed_loop(result)
     if cl is not None:
         (t, y), unit = cl, "arcsec²/Hz"
@@ -193,8 +227,14 @@ def spectra_figure(result):
     dt = np.diff(t)
     if t.size < 64 or np.ptp(dt) > 1e-6 * np.median(dt):
         return None
-    fs = 1.0 / np.median(dt)
-    nper = int(min(t.size, 2 ** int(np.ceil(np.log2(400.0 * fs)))))  # >= 400 s segments: 0.0025 Hz bins
+    return {"fs": 1.0 / np.median(dt), "n": t.size, "y": y, "unit": unit}
+
+
+def _spectra_plot(d):
+    from scipy.signal import welch
+
+    fs, y, unit = d["fs"], d["y"], d["unit"]
+    nper = int(min(d["n"], 2 ** int(np.ceil(np.log2(400.0 * fs)))))  # >= 400 s segments: 0.0025 Hz bins
     fig, axs = _figure(1, 1, height=3.4)
     ax = axs[0, 0]
     top = 0.0
@@ -213,9 +253,13 @@ def spectra_figure(result):
     return fig
 
 
-def gradient_figure(result):
-    """Boom cross-section temperature gradient over the orbit and after first light, per
-    thermal case (paper Figs. 17-20)."""
+def spectra_figure(result):
+    """Power spectral density per axis of the closed-loop attitude (or the open-loop c.g. rate)
+    over the orbit (paper Figs. 10-12)."""
+    return _drawn(_spectra_data(result), _spectra_plot)
+
+
+def _gradient_data(result):
     ds = _ds(result, "thermal")
     if ds is None or "gradient" not in ds:
         return None
@@ -225,7 +269,11 @@ def gradient_figure(result):
     y = np.asarray(da.transpose(d, ...).values, dtype=float).reshape(t.size, -1)
     other = [x for x in da.dims if x != d]
     labels = [str(v) for v in ds[other[0]].values] if other and other[0] in ds.coords else [""] * y.shape[1]
-    t_light = ds.attrs.get("first_light_s", ds.attrs.get("sun_entry_s"))
+    return {"t": t, "y": y, "labels": labels, "t_light": ds.attrs.get("first_light_s", ds.attrs.get("sun_entry_s"))}
+
+
+def _gradient_plot(d):
+    t, y, labels, t_light = d["t"], d["y"], d["labels"], d["t_light"]
     fig, axs = _figure(1, 2, height=3.2)
     for j in range(y.shape[1]):
         axs[0, 0].plot(t, y[:, j], lw=0.9, label=labels[j])
@@ -240,8 +288,13 @@ def gradient_figure(result):
     return fig
 
 
-def tip_force_figure(result, window_s: float = 600.0):
-    """Solar-array boom-tip loads after sun entry (paper Fig. 21)."""
+def gradient_figure(result):
+    """Boom cross-section temperature gradient over the orbit and after first light, per
+    thermal case (paper Figs. 17-20)."""
+    return _drawn(_gradient_data(result), _gradient_plot)
+
+
+def _tip_force_data(result, window_s: float = 600.0):
     ds = _ds(result, "loads")
     if ds is None or "force" not in ds:
         return None
@@ -262,35 +315,56 @@ def tip_force_figure(result, window_s: float = 600.0):
     order = np.argsort(tt[m])
     amp = np.ptp(y[m][:, pick], axis=0)
     top = [pick[i] for i in np.argsort(amp)[::-1][:8]]
+    return {"t": tt[m][order], "names": [names[i] for i in top],
+            "y": [(y[m, i] - y[m, i][order][0])[order] for i in top]}
+
+
+def _tip_force_plot(d):
     fig, axs = _figure(1, 1, height=3.6)
     ax = axs[0, 0]
-    for i in top:
-        ax.plot(tt[m][order], (y[m, i] - y[m, i][order][0])[order], lw=0.8, label=names[i])
+    for name, y in zip(d["names"], d["y"]):
+        ax.plot(d["t"], y, lw=0.8, label=name)
     ax.set(xlabel="time from sun entry [s]", ylabel="load change since sun entry [N]")
     ax.legend(fontsize=6, ncol=2)
     ax.grid(alpha=0.3)
     return fig
 
 
-def cg_response_figure(result):
-    """Open-loop c.g. rates of the coupled system after sun entry: quarter-sine and
-    physics-derived tip forces (paper Fig. 22; the beating of the two wings)."""
+def tip_force_figure(result, window_s: float = 600.0):
+    """Solar-array boom-tip loads after sun entry (paper Fig. 21)."""
+    return _drawn(_tip_force_data(result, window_s), _tip_force_plot)
+
+
+def _cg_response_data(result):
     ds = _ds(result, "loads")
     names = [v for v in ("transition_rate", "transition_thermal_rate") if ds is not None and v in ds]
     if not names:
         return None
-    fig, axs = _figure(len(names), 1, height=2.8)
-    for ax, v in zip(axs[:, 0], names):
+    panels = []
+    for v in names:
         da = ds[v]
         d = _tdim(da)
-        t = _coord(ds, d)
-        y = np.asarray(da.transpose(d, ...).values, dtype=float)
+        panels.append({"t": _coord(ds, d), "y": np.asarray(da.transpose(d, ...).values, dtype=float),
+                       "title": da.attrs.get("long_name", v)})
+    return {"panels": panels}
+
+
+def _cg_response_plot(d):
+    fig, axs = _figure(len(d["panels"]), 1, height=2.8)
+    for ax, p in zip(axs[:, 0], d["panels"]):
+        t, y = p["t"], p["y"]
         for k, a in enumerate(AXES[: y.shape[1]]):
             ax.plot(t, y[:, k] / ARCSEC, lw=0.8, label=a)
-        ax.set(xlabel="time from sun entry [s]", ylabel="c.g. rate [arcsec/s]", title=da.attrs.get("long_name", v))
+        ax.set(xlabel="time from sun entry [s]", ylabel="c.g. rate [arcsec/s]", title=p["title"])
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
     return fig
+
+
+def cg_response_figure(result):
+    """Open-loop c.g. rates of the coupled system after sun entry: quarter-sine and
+    physics-derived tip forces (paper Fig. 22; the beating of the two wings)."""
+    return _drawn(_cg_response_data(result), _cg_response_plot)
 
 
 def _modal_frf(model, f_hz):
@@ -330,33 +404,37 @@ def _control_fr(result, var):
     return _coord(ds, fd), names, vals
 
 
-def frequency_response_figure(result):
-    """Closed-loop response of the attitude to a body-torque disturbance, |θ/τ| about each axis,
-    for every controller of the run (paper Figs. 23-25: the compensators lower it at the array
-    frequencies). Without a control stage: the open-loop rotation of the coupled structure per
-    unit torque."""
+def _frequency_response_data(result):
     fr = _control_fr(result, "torque_to_los")
-    fig, axs = _figure(1, 3, height=3.2)
     if fr is not None:
         f, names, vals = fr  # vals (nc, nf, axis, torque_axis)
+        return {"closed_loop": True, "f": f, "names": names,
+                "y": [[vals[c, :, k, k] / ARCSEC for k in range(len(AXES))] for c in range(len(names))]}
+    model = getattr(getattr(result, "structure", None), "model", None)
+    if model is None:
+        return None
+    f = np.logspace(-2, 0.5, 1500)
+    H = _modal_frf(model, f)
+    return {"closed_loop": False, "f": f, "y": [np.abs(H[k]) * (2 * np.pi * f) ** 2 for k in range(len(AXES))]}
+
+
+def _frequency_response_plot(d):
+    fig, axs = _figure(1, 3, height=3.2)
+    f = d["f"]
+    if d["closed_loop"]:
         for k, a in enumerate(AXES):
             ax = axs[0, k]
-            for c, name in enumerate(names):
-                ax.loglog(f, vals[c, :, k, k] / ARCSEC, lw=0.9, label=name)
+            for c, name in enumerate(d["names"]):
+                ax.loglog(f, d["y"][c][k], lw=0.9, label=name)
             ax.set(xlabel="frequency [Hz]", title=f"{a}: torque {a} → attitude {a}")
             ax.grid(alpha=0.3, which="both")
         axs[0, 0].set_ylabel("|θ/τ| [arcsec/(N·m)]")
         axs[0, 0].legend(fontsize=7)
         fig.suptitle("closed loop, per controller")
         return fig
-    model = getattr(getattr(result, "structure", None), "model", None)
-    if model is None:
-        return None
-    f = np.logspace(-2, 0.5, 1500)
-    H = _modal_frf(model, f)
     for k, a in enumerate(AXES):
         ax = axs[0, k]
-        ax.loglog(f, np.abs(H[k]) * (2 * np.pi * f) ** 2, lw=0.9)
+        ax.loglog(f, d["y"][k], lw=0.9)
         ax.set(xlabel="frequency [Hz]", title=f"{a}: |θ/τ|·ω²")
         ax.grid(alpha=0.3, which="both")
     axs[0, 0].set_ylabel("|rotation / torque| · ω² [1/(kg·m²)]")
@@ -364,22 +442,33 @@ def frequency_response_figure(result):
     return fig
 
 
-def bode_figure(result, controller: str):
-    """Loop-at-a-time loop gain |L| and phase, and sensitivity |S| = |1/(1 + L)|, per axis, of
-    one controller on the run's plant, with the disturbance frequencies and the controller's
-    gain and phase margins marked (python-control's ``stability_margins`` on this frequency
-    response gives the same margins)."""
-    from matplotlib.ticker import MultipleLocator
+def frequency_response_figure(result):
+    """Closed-loop response of the attitude to a body-torque disturbance, |θ/τ| about each axis,
+    for every controller of the run (paper Figs. 23-25: the compensators lower it at the array
+    frequencies). Without a control stage: the open-loop rotation of the coupled structure per
+    unit torque."""
+    return _drawn(_frequency_response_data(result), _frequency_response_plot)
 
+
+def _bode_data(result, controller: str):
     got = [_control_fr(result, v) for v in ("loop_gain_db", "loop_phase_deg", "sensitivity_db")]
     if any(g is None for g in got) or controller not in got[0][1]:
         return None
-    f = got[0][0]
     c = got[0][1].index(controller)
     gain, phase, sens = (g[2][c] for g in got)  # (nf, axis)
-    phase = np.rad2deg(np.unwrap(np.deg2rad(phase), axis=0))  # continuous through ±180°
-    summ = ((getattr(getattr(result, "control", None), "summary", {}) or {}).get("controllers") or {}).get(controller, {})
-    fd = ((getattr(getattr(result, "control", None), "summary", {}) or {}).get("disturbance_frequencies_hz") or [])
+    summary = getattr(getattr(result, "control", None), "summary", {}) or {}
+    summ = (summary.get("controllers") or {}).get(controller, {})
+    return {"controller": controller, "f": got[0][0], "gain": gain,
+            "phase": np.rad2deg(np.unwrap(np.deg2rad(phase), axis=0)),  # continuous through ±180°
+            "sens": sens, "fd": summary.get("disturbance_frequencies_hz") or [],
+            **{k: summ.get(k) for k in ("gain_margin_db", "phase_margin_deg", "gain_margin_frequency_hz",
+                                        "phase_margin_frequency_hz")}}
+
+
+def _bode_plot(d):
+    from matplotlib.ticker import MultipleLocator
+
+    f, gain, phase, sens, fd = d["f"], d["gain"], d["phase"], d["sens"], d["fd"]
     fig, axs = _figure(3, 1, height=2.3, sharex=True)
     for k, a in enumerate(AXES):
         axs[0, 0].semilogx(f, gain[:, k], lw=0.9, label=a)
@@ -399,29 +488,33 @@ def bode_figure(result, controller: str):
     axs[1, 0].yaxis.set_major_locator(MultipleLocator(90.0))
     axs[2, 0].set(ylabel="|S| [dB]", xlabel="frequency [Hz]",
                   ylim=(max(-80.0, float(np.nanmin(sens))), float(np.nanmax(sens)) + 3))
-    gm, pm = summ.get("gain_margin_db"), summ.get("phase_margin_deg")
-    fgm, fpm = summ.get("gain_margin_frequency_hz"), summ.get("phase_margin_frequency_hz")
+    gm, pm = d["gain_margin_db"], d["phase_margin_deg"]
+    fgm, fpm = d["gain_margin_frequency_hz"], d["phase_margin_frequency_hz"]
     if isinstance(fgm, float) and np.isfinite(fgm):
         axs[0, 0].axvline(fgm, color="C3", lw=0.8, ls="--", label=f"GM {format_value(gm)} dB")
     if isinstance(fpm, float) and np.isfinite(fpm):
         axs[1, 0].axvline(fpm, color="C4", lw=0.8, ls="--", label=f"PM {format_value(pm)}°")
     axs[0, 0].legend(fontsize=7, ncol=4)
     axs[1, 0].legend(fontsize=7, ncol=4)
-    axs[0, 0].set_title(f"controller {controller}")
+    axs[0, 0].set_title(f"controller {d['controller']}")
     return fig
 
 
-def jitter_figure(result, comparisons=None):
-    """Windowed line-of-sight jitter over the orbit against the requirement, for the flown
-    controller and the scenario's other controllers on the same loads (paper Figs. 26-27:
-    jitter before and after the control-system changes)."""
+def bode_figure(result, controller: str):
+    """Loop-at-a-time loop gain |L| and phase, and sensitivity |S| = |1/(1 + L)|, per axis, of
+    one controller on the run's plant, with the disturbance frequencies and the controller's
+    gain and phase margins marked (python-control's ``stability_margins`` on this frequency
+    response gives the same margins)."""
+    return _drawn(_bode_data(result, controller), _bode_plot)
+
+
+def _jitter_data(result, comparisons=None):
     runs = [(f"{result.scenario.name} ({getattr(result.scenario.control, 'active', 'active')}, flown)", result)]
     runs += [(f"controller {name}", r) for name, r in (comparisons or {}).items()]
     runs = [(label, r) for label, r in runs if _ds(r, "pointing") is not None and "los_window_rms" in _ds(r, "pointing")]
     if not runs:
         return None
-    fig, axs = _figure(1, 1, height=3.4)
-    ax = axs[0, 0]
+    curves = []
     for label, r in runs:
         ds = _ds(r, "pointing")
         da = ds["los_window_rms"]
@@ -429,15 +522,30 @@ def jitter_figure(result, comparisons=None):
         frac = (getattr(r.pointing, "summary", {}) or {}).get("fraction_within_requirement")
         extra = f", {format_percent(frac)} within" if isinstance(frac, float) else ""
         step = max(1, t.size // 20000)  # plotting resolution only
-        ax.semilogy(t[::step], np.maximum(np.asarray(da.values, dtype=float)[::step] / ARCSEC, 1e-6), lw=0.8,
-                    label=label + extra)
-    req = (getattr(result.pointing, "summary", {}) or {}).get("requirement_arcsec")
+        curves.append({"label": label + extra, "t": t[::step],
+                       "y": np.maximum(np.asarray(da.values, dtype=float)[::step] / ARCSEC, 1e-6)})
+    return {"curves": curves, "requirement": (getattr(result.pointing, "summary", {}) or {}).get("requirement_arcsec")}
+
+
+def _jitter_plot(d):
+    fig, axs = _figure(1, 1, height=3.4)
+    ax = axs[0, 0]
+    for c in d["curves"]:
+        ax.semilogy(c["t"], c["y"], lw=0.8, label=c["label"])
+    req = d["requirement"]
     if req:
         ax.axhline(req, color="k", ls="--", lw=1, label=f"requirement {req:g} arcsec")
     ax.set(xlabel="time from orbital noon [s]", ylabel="windowed LOS rms [arcsec]")
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3, which="both")
     return fig
+
+
+def jitter_figure(result, comparisons=None):
+    """Windowed line-of-sight jitter over the orbit against the requirement, for the flown
+    controller and the scenario's other controllers on the same loads (paper Figs. 26-27:
+    jitter before and after the control-system changes)."""
+    return _drawn(_jitter_data(result, comparisons), _jitter_plot)
 
 
 #: (name, title, function) of every figure, in report order.
@@ -466,14 +574,31 @@ def controller_names(result) -> list[str]:
     return list(fr[1]) if fr is not None else []
 
 
+#: figure function -> (data, plot): what it reads from a run, and how it draws that alone
+_PARTS: dict[Callable, tuple[Callable, Callable]] = {
+    illumination_figure: (_illumination_data, _illumination_plot),
+    disturbance_figure: (_disturbance_data, _disturbance_plot),
+    spectra_figure: (_spectra_data, _spectra_plot),
+    gradient_figure: (_gradient_data, _gradient_plot),
+    tip_force_figure: (_tip_force_data, _tip_force_plot),
+    cg_response_figure: (_cg_response_data, _cg_response_plot),
+    frequency_response_figure: (_frequency_response_data, _frequency_response_plot),
+    bode_figure: (_bode_data, _bode_plot),
+    jitter_figure: (_jitter_data, _jitter_plot),
+}
+
+
 def _makers(result, comparisons):
-    """(name, title, caption, make) of every figure the run may support, in report order."""
+    """(name, title, caption, data, plot) of every figure the run may support, in report order:
+    ``data()`` is what the figure shows (None: the run lacks it), ``plot(data)`` its Figure."""
     for name, title, fn in FIGURES:
-        yield name, title, caption_of(fn), (lambda fn=fn: fn(result, comparisons) if fn is jitter_figure
-                                            else fn(result))
+        data_of, plot = _PARTS[fn]
+        yield name, title, caption_of(fn), (lambda d=data_of: d(result, comparisons) if d is _jitter_data
+                                            else d(result)), plot
+    data_of, plot = _PARTS[bode_figure]
     for c in controller_names(result):
         yield (f"bode_{c}", f"Loop gain and sensitivity, controller {c}", caption_of(bode_figure),
-               lambda c=c: bode_figure(result, c))
+               lambda c=c: data_of(result, c), plot)
 
 
 #: Figures that show the other controllers' runs (`render_figures`' `comparisons`).
@@ -486,15 +611,33 @@ def build_figures(result, comparisons=None):
     The static `FIGURES` in order, then one ``bode_<controller>`` per controller of the run.
     """
     out = {}
-    for name, title, caption, make in _makers(result, comparisons):
-        fig = make()
-        if fig is not None:
-            out[name] = (title, caption, fig)
+    for name, title, caption, data_of, plot in _makers(result, comparisons):
+        data = data_of()
+        if data is not None:
+            out[name] = (title, caption, plot(data))
     return out
 
 
-def render_figures(result, dpi: int = 90, comparisons=None, done=None,
-                   skip=()) -> dict[str, tuple[str, str, bytes]]:
+def figure_key(name: str, data, dpi: int) -> str | None:
+    """Key of a rendered figure in the stage cache: SHA-256 of what it shows (`data`, every array
+    to the bit), its name, the resolution, jitterlab's code digest (which covers the plotting
+    code), the matplotlib and Pillow versions and matplotlib's style settings; None if `data`
+    holds a value that cannot be hashed exactly (the figure is then rendered, not cached)."""
+    import hashlib
+    from importlib import metadata
+
+    import matplotlib
+
+    from jitterlab.cache import content_key
+
+    style = sorted((k, repr(v)) for k, v in dict.items(matplotlib.rcParams) if not k.startswith("backend"))
+    return content_key("figure", {"figure": name, "dpi": int(dpi), "data": data,
+                                  "matplotlib": matplotlib.__version__, "pillow": metadata.version("pillow"),
+                                  "style": hashlib.sha256(repr(style).encode()).hexdigest()})
+
+
+def render_figures(result, dpi: int = 90, comparisons=None, done=None, skip=(),
+                   cache=None) -> dict[str, tuple[str, str, bytes]]:
     """Render every figure the run supports: name -> (title, caption, PNG bytes).
 
     A figure whose data is absent is left out (its name is not in the result). `comparisons`
@@ -502,16 +645,24 @@ def render_figures(result, dpi: int = 90, comparisons=None, done=None,
     adds curves to the jitter figure. The caption is the figure function's first docstring
     paragraph (`caption_of`). `done`: figures already rendered (by an earlier call at the same
     `dpi`), taken as they are; `skip`: names not to render (e.g. `WITH_COMPARISONS` while those
-    runs are still under way).
+    runs are still under way). `cache` (`jitterlab.cache.StageCache`): a figure showing the same
+    data as one rendered before (`figure_key`) is read from it, the others are stored in it.
     """
     out = {}
-    for name, title, caption, make in _makers(result, comparisons):
+    for name, title, caption, data_of, plot in _makers(result, comparisons):
         if name in skip:
             continue
         if done is not None and name in done:
             out[name] = done[name]
             continue
-        fig = make()
-        if fig is not None:
-            out[name] = (title, caption, figure_png(fig, dpi=dpi))
+        data = data_of()
+        if data is None:
+            continue
+        key = figure_key(name, data, dpi) if cache is not None else None
+        png = cache.load_figure(key) if key is not None else None
+        if png is None:
+            png = figure_png(plot(data), dpi=dpi)
+            if key is not None:
+                cache.store_figure(key, png)
+        out[name] = (title, caption, png)
     return out
