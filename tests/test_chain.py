@@ -99,6 +99,13 @@ def test_summary_keys_follow_design(hst):
     from jitterlab.orbit import orbit_geometry, orbit_summary
 
     assert s["orbit"] == orbit_summary(orbit_geometry(hst.orbit))
+    # computed once; each call hands out its own copy, so a caller's change stays its own
+    s["modes"][0]["frequency_hz"] = 99.0
+    s["orbit"].clear()
+    again = res.summary()
+    assert again["modes"] == st.summary["modes"] and again["orbit"] == orbit_summary(orbit_geometry(hst.orbit))
+    # a result with another stage (dataclasses.replace) has its own summary
+    assert "structure" not in dataclasses.replace(res, structure=None).summary()
 
 
 def test_dataset_prefixes_each_stage(hst):

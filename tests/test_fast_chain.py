@@ -3,6 +3,8 @@ CLI's BLAS/OpenMP thread limit, and the on-disk stage cache."""
 
 from __future__ import annotations
 
+import json
+
 import os
 import subprocess
 import sys
@@ -272,6 +274,27 @@ def test_a_run_read_from_the_cache_equals_the_computed_run(tmp_path):
     assert cache.hits == ["thermal", "loads", "structure", "control", "pointing"]
     assert second.summary() == first.summary()
     xr.testing.assert_identical(second.dataset(), first.dataset())
+
+
+@pytest.mark.slow
+def test_a_run_from_the_cache_imports_no_stage_machinery(tmp_path):
+    """Every stage read from the cache: the chain never imports the stage modules' machinery
+    (python-control, numba), and the summary is the computed run's."""
+    import subprocess
+    import sys
+
+    code = ("import json, sys; from jitterlab.chain import run_chain; from jitterlab.config import load_scenario; "
+            "from jitterlab.cache import StageCache; c = StageCache(sys.argv[1]); "
+            "r = run_chain(load_scenario('smallsat-550'), cache=c); "
+            "print(json.dumps([c.hits, 'control' in sys.modules, 'numba' in sys.modules, r.summary()], default=str))")
+    run = lambda: json.loads(subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True,  # noqa: E731
+                                            text=True, check=True).stdout)
+    hits, _, _, first = run()
+    assert hits == []
+    hits, ctl, nb, second = run()
+    assert hits == ["thermal", "loads", "structure", "control", "pointing"]
+    assert (ctl, nb) == (False, False)
+    assert second == first
 
 
 # --- diagnose: the telemetry file read once ----------------------------------------------------

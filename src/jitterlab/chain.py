@@ -27,6 +27,7 @@ attitude_bands  third-octave band rms of the closed-loop attitude (summary key)
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 import importlib.util
 import types
@@ -203,7 +204,8 @@ class ChainResult:
     why_missing: Any = dataclasses.field(default_factory=dict)
 
     def summary(self) -> dict:
-        """The ``summary.json`` document (``run --json``).
+        """The ``summary.json`` document (``run --json``): a new copy on each call of the one
+        computed on the first (the result's fields do not change).
 
         Keys: ``scenario``, ``description``, ``scenario_source``, ``scenario_hash``
         (`jitterlab.provenance.scenario_hash` of the resolved scenario), ``jitterlab_version``;
@@ -216,6 +218,12 @@ class ChainResult:
         ``attitude_band_rms_arcsec`` (`attitude_bands`);
         ``stages_missing`` and ``stages_missing_reasons``.
         """
+        import copy
+
+        return copy.deepcopy(self._summary)
+
+    @functools.cached_property
+    def _summary(self) -> dict:
         from jitterlab.provenance import jitterlab_version, scenario_hash
 
         out: dict = {"scenario": self.scenario.name, "description": self.scenario.description,
@@ -381,6 +389,17 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
             absent = [t for t in _NEEDS_TABLES[name] if getattr(scenario, t, None) is None]
             why[name] = f"the scenario has no [{absent[0]}] table"
         else:
+            key = None
+            if cache is not None:  # a hit needs no stage module (python-control, numba kernels)
+                from jitterlab.cache import _stage_key
+
+                keys[name] = key = _stage_key(name, scenario, keys, present=results)
+                hit = cache.load(name, key)
+                if hit is not None:
+                    if on_stage is not None:
+                        on_stage(name)
+                    results[name] = hit
+                    continue
             if isinstance(runner, LazyStage):
                 try:
                     runner = runner.resolve()
@@ -389,15 +408,6 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
                     continue
             if on_stage is not None:
                 on_stage(name)
-            key = None
-            if cache is not None:
-                from jitterlab.cache import _stage_key
-
-                keys[name] = key = _stage_key(name, scenario, keys, present=results)
-                hit = cache.load(name, key)
-                if hit is not None:
-                    results[name] = hit
-                    continue
             results[name] = runner(scenario, dict(results))
             if cache is not None:
                 cache.store(name, key, results[name])
