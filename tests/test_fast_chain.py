@@ -297,6 +297,30 @@ def test_a_run_from_the_cache_imports_no_stage_machinery(tmp_path):
     assert second == first
 
 
+@pytest.mark.parametrize("command, scenario, stage", [("thermal", "smallsat-550", "thermal"),
+                                                     ("loads", "smallsat-550", "loads"),
+                                                     ("modes", "hst-1990", "structure")])
+def test_stage_commands_read_what_the_chain_stored(command, scenario, stage, tmp_path, monkeypatch, capsys):
+    """A stage command gives the stage's result as `run` computes it: from the stage cache once an
+    entry of the same inputs is there (the same JSON as computed), and --no-cache neither reads
+    nor writes it."""
+    from jitterlab.cache import CACHE_DIR_ENV
+    from jitterlab.cli import main
+
+    monkeypatch.setenv(CACHE_DIR_ENV, str(tmp_path / "c"))
+    outs = []
+    for extra in (["--no-cache"], [], []):
+        assert main([command, scenario, "--json", *extra]) == 0
+        cap = capsys.readouterr()
+        outs.append((json.loads(cap.out), f"{stage}: from the stage cache" in cap.err))
+        if extra:
+            assert not (tmp_path / "c").exists()
+    assert [hit for _, hit in outs] == [False, False, True]
+    assert outs[0][0] == outs[1][0] == outs[2][0]
+    entries = {p.name.split("-")[0] for p in (tmp_path / "c").iterdir()}
+    assert stage in entries and entries <= {"thermal", "loads", "structure"}
+
+
 # --- diagnose: the telemetry file read once ----------------------------------------------------
 
 def test_diagnose_reads_the_file_once_and_keeps_the_same_context_channels(tmp_path, monkeypatch):

@@ -24,6 +24,8 @@ OUT_HELP                       the one help text of ``--out DIR``
 output_dir(path)               check an ``--out DIR`` (InputError if it names a file)
 print_table(title, rows)       key/value table for human output (stdout)
 log                            the ``jitterlab`` logger
+stage_through_cache(sc, stage) a stage's result as ``run`` computes it, through the stage cache
+NO_CACHE_HELP                  the one help text of a stage command's ``--no-cache``
 """
 
 from __future__ import annotations
@@ -42,7 +44,31 @@ from jitterlab.errors import InputError
 from jitterlab.io import to_jsonable
 
 __all__ = ["emit_json", "stderr_console", "progress", "print_table", "configure_logging", "Steps", "OUT_HELP",
-           "output_dir", "log", "parse_set"]
+           "output_dir", "log", "parse_set", "NO_CACHE_HELP", "stage_through_cache"]
+
+
+NO_CACHE_HELP = ("Compute the stage: neither read nor write the stage cache ($JITTERLAB_CACHE_DIR, else the "
+                 "user cache directory; `run` fills it, entries are keyed by the content of the stage's "
+                 "inputs and the jitterlab code).")
+
+
+def stage_through_cache(sc, stage: str, no_cache: bool = False):
+    """The result of `stage` for scenario `sc` as ``jitterlab run`` computes it (the chain, with
+    only the upstream stages the stage reads), read from the stage cache when an entry of the
+    same inputs is there, else computed and stored. A hit is a `jitterlab.cache.CachedStage`
+    (``summary``, ``dataset``, ``model``)."""
+    from jitterlab.cache import STAGE_UPSTREAM, StageCache
+    from jitterlab.chain import RUNNERS, run_chain
+
+    need = {"orbit", stage, *STAGE_UPSTREAM.get(stage, ())}
+    cache = None if no_cache else StageCache()
+    result = run_chain(sc, until=stage, cache=cache, runners={n: r for n, r in RUNNERS.items() if n in need})
+    if cache is not None and stage in cache.hits:
+        log.info(f"{stage}: from the stage cache ({cache.root})")
+    res = getattr(result, stage)
+    if res is None:
+        raise InputError(f"scenario {sc.name}: the {stage} stage did not run ({result.why_missing.get(stage, '')})")
+    return res
 
 
 def parse_set(items) -> dict:

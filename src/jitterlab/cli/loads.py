@@ -7,7 +7,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import OUT_HELP, emit_json, parse_set, print_table, progress
+from jitterlab.cli._common import NO_CACHE_HELP, OUT_HELP, emit_json, parse_set, print_table, progress, stage_through_cache
 from jitterlab.errors import InputError
 
 
@@ -21,9 +21,14 @@ def register(app: typer.Typer) -> None:
         out: Path | None = typer.Option(None, "--out", help=OUT_HELP + " Gets loads.nc, summary.json and figures."),
         friction_model: str | None = typer.Option(None, "--friction-model",
                                                   help="Override [loads] friction_model: karnopp or lugre."),
+        no_cache: bool = typer.Option(False, "--no-cache", help=NO_CACHE_HELP + " With --out the stage is "
+                                      "computed (its figures need the whole result)."),
     ):
         """max_tip_deflection_m, slip_events (per orbit) and transition{peak_rate_arcsec_s,
-        dominant_frequency_hz, beat_period_s}."""
+        dominant_frequency_hz, beat_period_s}.
+
+        Without --out the result comes from the stage cache when `run` (or an earlier call) stored
+        one for the same inputs."""
         from jitterlab.config import load_scenario
         from jitterlab.loads import run_stage
 
@@ -37,7 +42,7 @@ def register(app: typer.Typer) -> None:
         sc = load_scenario(scenario, {**parse_set(set_), **overrides} or None)
         sc.require("loads")
         with progress("loads: thermoelastic loads, stick-slip over an orbit, transition response", total=None):
-            res = run_stage(sc, {})
+            res = run_stage(sc, {}) if out is not None else stage_through_cache(sc, "loads", no_cache)
         summary = {"scenario": sc.name, **res.summary}
         if out is not None:
             _write(out, res, summary)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import OUT_HELP, emit_json, parse_set, print_table, progress
+from jitterlab.cli._common import NO_CACHE_HELP, OUT_HELP, emit_json, parse_set, print_table, progress, stage_through_cache
 from jitterlab.errors import InputError
 
 
@@ -19,8 +19,13 @@ def register(app: typer.Typer) -> None:
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
         out: Path | None = typer.Option(None, "--out", help=OUT_HELP + " Gets thermal.nc, summary.json and figures."),
         nodes: int | None = typer.Option(None, "--nodes", help="Override nodes per sleeve (>= 2)."),
+        no_cache: bool = typer.Option(False, "--no-cache", help=NO_CACHE_HELP + " With --out the stage is "
+                                      "computed (its figures need the whole result)."),
     ):
-        """Boom temperatures over an orbit: max_gradient_K, gradient_rise_time_s, max_gradient_rate_K_per_s."""
+        """Boom temperatures over an orbit: max_gradient_K, gradient_rise_time_s, max_gradient_rate_K_per_s.
+
+        Without --out the result comes from the stage cache when `run` (or an earlier call) stored
+        one for the same inputs."""
         from jitterlab.config import load_scenario
         from jitterlab.thermal import run_stage
 
@@ -33,7 +38,7 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--out: {out} exists and is not a directory")
         sc = load_scenario(scenario, {**parse_set(set_), **overrides} or None)
         with progress("thermal: boom cross-section over an orbit", total=None):
-            res = run_stage(sc, {})
+            res = run_stage(sc, {}) if out is not None else stage_through_cache(sc, "thermal", no_cache)
             unshielded = None
             if out is not None and res.config is not None and res.config.shield.enabled:
                 import dataclasses
