@@ -536,3 +536,14 @@ def test_phase_levels_table_bad_quantity_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and "quantities" in err and "rate_rms.V4" in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+def test_phase_levels_table_without_its_record_exit_2(tmp_path, capsys):
+    """Every key of [phase_levels] describes a flight record: without 'file' the table would
+    silently do nothing, so it is refused, naming what is missing and the alternative."""
+    _write(tmp_path / "obs.toml", '[phase_levels]\nquantities = ["rate_rms.V2"]\n\n[[observation]]\n'
+                                  'key = "modes[0].frequency_hz"\nvalue = 0.1\nsigma = 0.01\n')
+    rc = main(["calibrate", "hst-1990", "--observe", str(tmp_path / "obs.toml"), "--fit", str(tmp_path / "f.toml")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "[phase_levels]" in err and "no 'file'" in err and "[[observation]]" in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err

@@ -314,14 +314,17 @@ def validate_table(table, base: Path, where: str) -> dict:
     if bad:
         raise InputError(f"{where}: unknown key {bad[0]!r}; allowed: {', '.join(sorted(_TABLE_KEYS))}")
     out = dict(table)
-    if "file" in out:
-        if not isinstance(out["file"], str):
-            raise InputError(f"{where} file: expected a path")
-        p = Path(out["file"])
-        p = p if p.is_absolute() else base / p
-        if not p.is_file():
-            raise InputError(f"{where} file: {p} not found")
-        out["file"] = p
+    if "file" not in out:  # every other key describes that record: without it the table would do nothing
+        raise InputError(f"{where}: no 'file'; expected the flight record whose per-phase levels to fit "
+                         "(file = \"flight.parquet\"); levels of the model's own record are [[observation]] "
+                         "entries with keys phase_levels.<phase>.<quantity>")
+    if not isinstance(out["file"], str):
+        raise InputError(f"{where} file: expected a path")
+    p = Path(out["file"])
+    p = p if p.is_absolute() else base / p
+    if not p.is_file():
+        raise InputError(f"{where} file: {p} not found")
+    out["file"] = p
     ph = out.get("phases", list(PHASES))
     if not isinstance(ph, list) or not ph or any(x not in PHASES for x in ph):
         raise InputError(f"{where} phases: expected a list of {', '.join(PHASES)}, got {ph!r}")
@@ -382,7 +385,7 @@ def levels_from_telemetry(table: Mapping, scenario, what: str = "[phase_levels]"
     """
     from jitterlab.calibration.spec import Observation, parse_summary_path
     from jitterlab.orbit import scenario_orbit_geometry
-    from jitterlab.telemetry.readers import file_columns, read_frame, read_telemetry
+    from jitterlab.telemetry.readers import file_columns, read_frame, read_telemetry_and_frame
 
     path = Path(table["file"])
     try:
@@ -395,15 +398,15 @@ def levels_from_telemetry(table: Mapping, scenario, what: str = "[phase_levels]"
             users = [q for q in quantities if c in _needed_channels([q])]
             raise InputError(f"{what}: {path}: the telemetry has no {c!r} column (body rate about V{c[1]}), which "
                              f"the per-phase level {users[0]!r} needs; columns: {', '.join(sorted(cols))}")
-    tel = read_telemetry(path)
+    tel, raw = read_telemetry_and_frame(path)  # one read: the validated record and the file's own times
     if tel.t.size > MAX_RECORD_SAMPLES:
         raise InputError(f"{what}: {path}: {tel.t.size} samples; at most {MAX_RECORD_SAMPLES} are supported")
     dt = float(tel.nominal_dt)
     if np.any(np.abs(np.diff(tel.t) - dt) > 0.01 * dt):
         raise InputError(f"{what}: {path}: the sample spacing is not uniform (gaps or jitter in 't'); per-phase "
                          "levels need a uniformly sampled record (invalid samples may be NaN)")
-    raw = read_frame(path)
-    t_first_raw = float(raw["t"].iloc[0]) if "t" in raw.columns else 0.0
+    t_col = tel.columns.get("t")
+    t_first_raw = float(raw[t_col].iloc[0]) if t_col in raw.columns else 0.0
     t_orbit = tel.t + t_first_raw + float(table.get("t_offset_s", 0.0))
     geom = scenario_orbit_geometry(scenario)
     tr = _transition_s(scenario, table)

@@ -61,7 +61,7 @@ Observation file
     loop = "auto"                  # "open" (free drift), "closed" (controller active) or "auto"
 
     [phase_levels]                 # optional: per-orbit-phase disturbance levels of a flight record
-    file = "flight.parquet"        # t, v1..v3 [rad/s], optional sun (`jitterlab.calibration.phases`)
+    file = "flight.parquet"        # required: t, v1..v3 [rad/s], optional sun (`jitterlab.calibration.phases`)
     phases = ["sun_entry", "early_day", "late_day", "sun_exit", "night"]   # default: all five
     quantities = ["los_rms_arcsec", "rate_rms.V2"]                         # default: all
     transition_s = 300.0           # default: the scenario's control.transition_duration
