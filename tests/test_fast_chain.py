@@ -321,6 +321,30 @@ def test_stage_commands_read_what_the_chain_stored(command, scenario, stage, tmp
     assert stage in entries and entries <= {"thermal", "loads", "structure"}
 
 
+def test_control_answers_from_the_stage_run_stored(tmp_path, monkeypatch, capsys):
+    """`control` is the analysis part of the control stage: once a run (here `control --simulate`)
+    stored the stage, `control --json` gives the computed document from the cache, and
+    `--simulate` the stored stage itself."""
+    from jitterlab.cache import CACHE_DIR_ENV
+    from jitterlab.cli import main
+
+    monkeypatch.setenv(CACHE_DIR_ENV, str(tmp_path / "c"))
+
+    def doc(*extra):
+        assert main(["control", "smallsat-550", "--json", *extra]) == 0
+        cap = capsys.readouterr()
+        return json.loads(cap.out), "from the stage cache" in cap.err
+
+    analysis, hit = doc()
+    assert not hit and not (tmp_path / "c").exists()  # the analysis alone is not a stage entry
+    flown, hit = doc("--simulate")
+    assert not hit and "simulation" in flown
+    assert doc() == (analysis, True)
+    assert doc("--simulate") == (flown, True)
+    assert doc("--no-cache") == (analysis, False)
+    assert {k: v for k, v in flown.items() if k != "simulation"} == analysis
+
+
 # --- diagnose: the telemetry file read once ----------------------------------------------------
 
 def test_diagnose_reads_the_file_once_and_keeps_the_same_context_channels(tmp_path, monkeypatch):

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import OUT_HELP, emit_json, parse_set, print_table, stderr_console
+from jitterlab.cli._common import (NO_CACHE_HELP, OUT_HELP, emit_json, log, parse_set, print_table, stage_through_cache,
+                                   stderr_console)
 from jitterlab.errors import InputError
 
 
@@ -28,10 +29,15 @@ def register(app: typer.Typer) -> None:
         simulate: bool = typer.Option(False, "--simulate",
                                       help="Also simulate the active controller over one orbit (loads when "
                                       "the loads stage is available)."),
+        no_cache: bool = typer.Option(False, "--no-cache", help=NO_CACHE_HELP + " With --out the analysis "
+                                      "is computed (control.nc holds the analysis alone)."),
     ):
-        """Gain/phase/disk margins and |S| at the disturbance frequencies of each controller."""
+        """Gain/phase/disk margins and |S| at the disturbance frequencies of each controller.
+
+        The document comes from the stage cache when `run` stored the control stage of the same
+        inputs (its analysis part; with --simulate, the whole stage)."""
         from jitterlab.config import load_scenario
-        from jitterlab.control.stage import control_summary, run_stage
+        from jitterlab.control.stage import control_summary
         from jitterlab.io import atomic_path, write_json
 
         sc = load_scenario(scenario, parse_set(set_) or None)
@@ -39,14 +45,15 @@ def register(app: typer.Typer) -> None:
         if out is not None and out.exists() and not out.is_dir():
             raise InputError(f"--out: {str(out)!r} exists and is not a directory")
         stderr_console.print(f"control: {sc.name} ...")
+        stored = None if (simulate or no_cache or out is not None) else _stored_analysis(sc)
         if simulate:
-            from jitterlab.chain import run_chain
-
-            res = run_chain(sc, until="control") if _chain_has_until() else None
-            result = res.control if res is not None and res.control is not None else run_stage(sc, {})
+            result = stage_through_cache(sc, "control", no_cache)
+            summary = result.summary
+        elif stored is not None:
+            result, summary = None, stored
         else:
             result = control_summary(sc)
-        summary = result.summary
+            summary = result.summary
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)
             with atomic_path(out / "control.nc") as tmp:
@@ -65,9 +72,14 @@ def register(app: typer.Typer) -> None:
         print_table(f"Pointing control, {sc.name}", rows)
 
 
-def _chain_has_until() -> bool:
-    import inspect
+def _stored_analysis(sc) -> dict | None:
+    """The analysis part of a control stage `run` stored for the same inputs (the stage's summary
+    without its ``simulation``: the analysis is computed first, the same way), or None."""
+    from jitterlab.cache import StageCache, stage_keys
 
-    from jitterlab.chain import run_chain
-
-    return "until" in inspect.signature(run_chain).parameters
+    cache = StageCache()
+    hit = cache.load("control", stage_keys(sc)["control"])
+    if hit is None:
+        return None
+    log.info(f"control: the analysis from the stage cache ({cache.root})")
+    return {k: v for k, v in hit.summary.items() if k != "simulation"}
