@@ -71,8 +71,8 @@ def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int
     cal : Calibration
     sc : Scenario
     extras : dict
-        ``stages`` (run per evaluation), ``identified_modes`` and ``loop`` (pulse-test
-        telemetry), ``phase_levels`` (a flight record's levels, windows and phase basis),
+        ``stages`` (run per evaluation), ``identified_modes``, ``loop`` and, with ``loop = "auto"``,
+        ``loop_drift_ratio`` (pulse-test telemetry), ``phase_levels`` (a flight record's levels, windows and phase basis),
         ``scenario``.
     """
     from jitterlab.config import load_scenario
@@ -102,12 +102,14 @@ def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int
     if obsset.telemetry is not None:
         from jitterlab.structure import coupled_modal_model
 
-        tel_obs, identified = observations_from_telemetry(obsset.telemetry, coupled_modal_model(start),
-                                                          axes=obsset.axes, loop=loop or obsset.loop, scenario=start)
+        tel_obs, identified, matching = observations_from_telemetry(
+            obsset.telemetry, coupled_modal_model(start), axes=obsset.axes, loop=loop or obsset.loop, scenario=start)
         obs += tel_obs
         extras["identified_modes"] = identified
         extras["telemetry"] = str(obsset.telemetry)
-        extras["loop"] = identified[0].get("loop") if identified else None
+        extras["loop"] = matching["loop"]
+        if matching["drift_ratio"] is not None:
+            extras["loop_drift_ratio"] = matching["drift_ratio"]
     record = None
     if obsset.phase_levels is not None and "file" in obsset.phase_levels:
         lv_obs, record, info = levels_from_telemetry(obsset.phase_levels, start)

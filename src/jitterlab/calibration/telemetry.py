@@ -287,7 +287,7 @@ def loop_state(t, rates, torque, inertia, axes: Sequence[str] = _AXES) -> tuple[
 
 def observations_from_telemetry(path, model_modes, axes: Sequence[str] = _AXES, f_max_hz: float = 1.0,
                                 f_min_hz: float = 0.03, *, loop: str = "open",
-                                scenario=None) -> tuple[list[Observation], list[dict]]:
+                                scenario=None) -> tuple[list[Observation], list[dict], dict]:
     """Identify the pulse test's decays in telemetry `path` and pair them with the model.
 
     Parameters
@@ -311,8 +311,10 @@ def observations_from_telemetry(path, model_modes, axes: Sequence[str] = _AXES, 
     observations : list of Observation
     identified : list of dict
         Every identified mode (axis of the pulse, frequency, damping, uncertainties, the model
-        mode or closed-loop pole it was paired with or None). Its first entry's ``loop`` (and
-        ``drift_ratio`` with "auto") records the matching used.
+        mode or closed-loop pole it was paired with or None).
+    matching : dict
+        ``loop``: the matching used ("open" or "closed"); ``drift_ratio``: the record's measure
+        that decided it with "auto" (`loop_state`), else None.
 
     Raises
     ------
@@ -379,10 +381,6 @@ def observations_from_telemetry(path, model_modes, axes: Sequence[str] = _AXES, 
                         best[j]["paired_with"] = None
                     best[j] = rec
                     rec["paired_with"] = cands.labels[j]
-    if identified:
-        identified[0]["loop"] = loop
-        if drift is not None:
-            identified[0]["drift_ratio"] = drift
     obs: list[Observation] = []
     for j in sorted(best, key=lambda j: f[j]):
         if not cands.observable[j]:
@@ -399,7 +397,7 @@ def observations_from_telemetry(path, model_modes, axes: Sequence[str] = _AXES, 
             obs.append(Observation(path=p, value=float(v), sigma=float(s_), source=src))
     if not obs:
         raise InputError(f"{path}: no identified mode could be paired with a mode of the model")
-    return obs, identified
+    return obs, identified, {"loop": loop, "drift_ratio": drift}
 
 
 def _quote(label: str) -> str:
