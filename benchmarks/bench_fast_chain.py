@@ -6,12 +6,15 @@ kernel cache loading and the work), alternately with ``PYTHONPATH=BEFORE`` and
 1-minute load average of the (shared) machine around the runs. No thread variables are set
 (the user's default environment); set them in the shell to measure otherwise.
 
-The 'after' rows use ``--no-cache`` (every stage computed) unless the row says ``cached``: the
-first cached row runs ``run hst-1990`` once to fill a fresh cache (not timed), and every cached
-command starts from that cache (the entries a timed command added are removed before the next). ``run cached,
-controller changed`` then times a run of the same scenario with only the flown controller
-changed (``extends`` + ``[control] active``), the issue's "second run" target; the cached
-``simulate-telemetry`` rows time records of several lengths from the cached stages.
+The rows use ``--no-cache`` (every stage computed; the stage commands, which have no such option
+before, an empty cache) unless the row says ``cached``: for each
+tree, the first cached row runs ``run hst-1990`` once to fill a fresh cache of that tree's own
+(not timed), and every cached command starts from that cache (the entries a timed command added
+are removed before the next). ``run cached, controller changed`` then times a run of the same
+scenario with only the flown controller changed (``extends`` + ``[control] active``), the
+"second run"; the cached ``simulate-telemetry`` rows time records of several lengths from the
+cached stages, and the cached stage rows the stage commands after a run. A row whose command the
+'before' tree does not have is timed on the 'after' tree only.
 
 Usage::
 
@@ -40,7 +43,11 @@ def _commands(tmp: Path) -> dict[str, tuple[list[str], list[str]]]:
     tel = str(tmp / "tel.csv")
     return {
         "run": (["run", "hst-1990", "--out", out("r"), "--no-cache"],) * 2,
-        "run cached, controller changed": (None, ["run", str(tmp / "phase3.toml"), "--out", out("r2")]),
+        "run cached, controller changed": (["run", str(tmp / "phase3.toml"), "--out", out("r2")],) * 2,
+        "thermal cached": (["thermal", "hst-1990", "--json"],) * 2,
+        "modes cached": (["modes", "hst-1990", "--json"],) * 2,
+        "loads cached": (["loads", "hst-1990", "--json"],) * 2,
+        "control cached": (["control", "hst-1990", "--json"],) * 2,
         "thermal": (["thermal", "hst-1990", "--json"],) * 2,
         "modes": (["modes", "hst-1990", "--json"],) * 2,
         "loads": (["loads", "hst-1990", "--json"],) * 2,
@@ -50,11 +57,11 @@ def _commands(tmp: Path) -> dict[str, tuple[list[str], list[str]]]:
         "orbit": (["orbit", "--altitude-km", "611", "--beta-deg", "0", "--json"],) * 2,
         "simulate-telemetry 600 s": (["simulate-telemetry", "hst-1990", "--duration-s", "600", "--out", tel,
                                       "--no-cache"],) * 2,
-        "simulate-telemetry 600 s cached": (None, ["simulate-telemetry", "hst-1990", "--duration-s", "600",
-                                                   "--out", tel]),
-        "simulate-telemetry 60 s cached": (None, ["simulate-telemetry", "hst-1990", "--duration-s", "60",
-                                                  "--out", tel]),
-        "simulate-telemetry 5815 s cached": (None, ["simulate-telemetry", "hst-1990", "--out", tel]),
+        "simulate-telemetry 600 s cached": (["simulate-telemetry", "hst-1990", "--duration-s", "600",
+                                             "--out", tel],) * 2,
+        "simulate-telemetry 60 s cached": (["simulate-telemetry", "hst-1990", "--duration-s", "60",
+                                            "--out", tel],) * 2,
+        "simulate-telemetry 5815 s cached": (["simulate-telemetry", "hst-1990", "--out", tel],) * 2,
         "analyze": (["analyze", "ORBIT", "--json"],) * 2,
         "diagnose": (["diagnose", "ORBIT", "--json"],) * 2,
     }
@@ -83,12 +90,28 @@ def main() -> None:
     tmp = Path(tempfile.mkdtemp(prefix="bench-fast-chain-"))
     (tmp / "phase3.toml").write_text('name = "hst-1990-phase3-flown"\nextends = "hst-1990"\n\n'
                                      '[control]\nactive = "phase3"\n')
-    cache_env = {"JITTERLAB_CACHE_DIR": str(tmp / "cache")}
+    caches = {"before": tmp / "cache-before", "after": tmp / "cache-after"}
+    filled: dict[str, set] = {}  # tree -> entries of its one `run hst-1990` (the cached rows' start)
     rows = _commands(tmp)
     only = [s.strip() for s in a.only.split(";") if s.strip()]
-    filled = None  # cache entries of one `run hst-1990` (the cached rows' starting point)
     print("| command | before [s] | after [s] | before / after | load avg (1 min) |")
     print("|---|---|---|---|---|")
+
+    def timed(tree, src, argv, cached):
+        env = {"JITTERLAB_CACHE_DIR": str(caches[tree] if cached else tmp / "cache-empty")}
+        shutil.rmtree(tmp / "cache-empty", ignore_errors=True)  # an uncached row finds nothing
+        if cached:
+            if tree not in filled:  # fill the tree's cache once (not timed) ...
+                shutil.rmtree(caches[tree], ignore_errors=True)
+                _time(["run", "hst-1990", "--out", str(tmp / f"fill-{tree}")], src, env)
+                filled[tree] = {p.name for p in caches[tree].iterdir()}
+            for p in caches[tree].iterdir():  # ... and drop what a timed command added
+                if p.name not in filled[tree]:
+                    shutil.rmtree(p, ignore_errors=True)
+        elif "--no-cache" not in argv and argv[0] in ("run", "simulate-telemetry"):
+            raise SystemExit(f"{' '.join(argv)}: an uncached row must say --no-cache")
+        return _time(argv, src, env)
+
     for name, (argv_b, argv_a) in rows.items():
         if only and name not in only:
             continue
@@ -100,18 +123,8 @@ def main() -> None:
         for _ in range(a.repeat):
             loads.append(os.getloadavg()[0])
             if argv_b is not None:
-                tb.append(_time(argv_b, before))
-            if "cached" in name:
-                if filled is None:  # fill the cache once (not timed) ...
-                    shutil.rmtree(tmp / "cache", ignore_errors=True)
-                    _time(["run", "hst-1990", "--out", str(tmp / "r1")], after, cache_env)
-                    filled = {p.name for p in (tmp / "cache").iterdir()}
-                for p in (tmp / "cache").iterdir():  # ... and drop what a timed command added
-                    if p.name not in filled:
-                        shutil.rmtree(p, ignore_errors=True)
-            elif "--no-cache" not in argv_a and argv_a[0] in ("run", "simulate-telemetry"):
-                raise SystemExit(f"{name}: an uncached row must say --no-cache")
-            ta.append(_time(argv_a, after, cache_env))
+                tb.append(timed("before", before, argv_b, "cached" in name))
+            ta.append(timed("after", after, argv_a, "cached" in name))
             loads.append(os.getloadavg()[0])
         mb = statistics.median(tb) if tb else float("nan")
         ma = statistics.median(ta)
