@@ -3,6 +3,10 @@
 Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_structure.py [--big] [--transient-only]``
 or ``... bench_structure.py --cb-compare [--big] [--repeat 3]`` (the block shift-invert Lanczos
 against ARPACK on the same wing model, alternating fresh subprocesses, medians)
+or ``... bench_structure.py --cb-before OLD_SRC [--big] [--repeat 3] [--arpack]`` (the block method
+of another source tree, e.g. ``git archive`` of an earlier commit's ``src``, against this tree's,
+alternating fresh subprocesses, medians, the load average before each run; ``--arpack`` adds one
+ARPACK run of this tree as the accuracy reference)
 (one BLAS thread keeps the timings stable on a shared, oversubscribed machine).
 
 1. Craig–Bampton of refined HST wing models (~20k and, with --big, ~200k DOF; 50 fixed-interface
@@ -80,6 +84,48 @@ def cb_compare(boom_elements, n_strips, repeat):
           f"max rel diff of the 50 fixed-interface frequencies {np.max(np.abs(fb - fa) / fa):.1e}")
 
 
+def cb_before_after(boom_elements, n_strips, repeat, before_src, arpack):
+    """This tree's block Lanczos against another tree's (`before_src`), alternating fresh
+    subprocesses (one BLAS thread each), medians; optionally one ARPACK run as the reference."""
+    import statistics
+    import tempfile
+
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "src")
+    trees = {"before": os.path.abspath(before_src), "after": os.path.abspath(here)}
+    times = {"before": [], "after": []}
+    rss, loads = {}, []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(repeat):
+            for name in ("before", "after"):
+                loads.append(os.getloadavg()[0])
+                r = _sub("cb_case", boom_elements, n_strips, 50, "block", f"{tmp}/{name}.npy",
+                         pythonpath=trees[name])
+                times[name].append(r["cb_s"])
+                rss[name] = r["peak_rss_MiB"]
+                n_dof = r["n_dof"]
+                print(f"  {name}: reduce {r['cb_s']:.2f} s, peak RSS {r['peak_rss_MiB']:.0f} MiB "
+                      f"(load {loads[-1]:.2f})", file=sys.stderr, flush=True)
+        f = {name: np.load(f"{tmp}/{name}.npy") for name in times}
+        if arpack:
+            loads.append(os.getloadavg()[0])
+            r = _sub("cb_case", boom_elements, n_strips, 50, "arpack", f"{tmp}/arpack.npy",
+                     pythonpath=trees["after"])
+            f["arpack"] = np.load(f"{tmp}/arpack.npy")
+            print(f"  arpack: reduce {r['cb_s']:.2f} s, peak RSS {r['peak_rss_MiB']:.0f} MiB "
+                  f"(load {loads[-1]:.2f})", file=sys.stderr, flush=True)
+    mb, ma = statistics.median(times["before"]), statistics.median(times["after"])
+    print(f"CB {n_dof} DOF, 50 modes, block Lanczos, median of {repeat}: before {mb:.1f} s "
+          f"({', '.join(f'{t:.1f}' for t in times['before'])}; peak RSS {rss['before']:.0f} MiB), after {ma:.1f} s "
+          f"({', '.join(f'{t:.1f}' for t in times['after'])}; {rss['after']:.0f} MiB), ratio {mb / ma:.2f}x; "
+          f"load average (1 min) {min(loads):.2f}-{max(loads):.2f}")
+    rel = lambda a, b: float(np.max(np.abs(a - b) / b))  # noqa: E731
+    line = f"max rel diff of the 50 fixed-interface frequencies: after vs before {rel(f['after'], f['before']):.1e}"
+    if arpack:
+        line += (f", after vs ARPACK {rel(f['after'], f['arpack']):.1e}, before vs ARPACK "
+                 f"{rel(f['before'], f['arpack']):.1e} (ARPACK {r['cb_s']:.1f} s)")
+    print(line)
+
+
 def sdynpy_case(boom_elements, n_strips, n_modes=50):
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     import sdynpy as sdpy
@@ -152,14 +198,23 @@ def transient_case(n_modes=100, rate_hz=40.0, duration_s=5815.0):
             "speedup": (t3 - t2) / (t1 - t0), "max_diff_rel_to_peak": err, "kernel_s": kernel}
 
 
-def _sub(fn, *args):
-    code = f"import json, sys; sys.path.insert(0, 'benchmarks'); import bench_structure as b; print(json.dumps(b.{fn}{args!r}))"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+def _sub(fn, *args, pythonpath=None):
+    here = os.path.dirname(os.path.abspath(__file__))
+    code = f"import json, sys; sys.path.insert(0, {here!r}); import bench_structure as b; print(json.dumps(b.{fn}{args!r}))"
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    if pythonpath is not None:
+        env["PYTHONPATH"] = pythonpath
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 if __name__ == "__main__":
     big = "--big" in sys.argv
+    if "--cb-before" in sys.argv:
+        rep = int(sys.argv[sys.argv.index("--repeat") + 1]) if "--repeat" in sys.argv else 3
+        cb_before_after(*((1000, 30) if big else (200, 12)), rep, sys.argv[sys.argv.index("--cb-before") + 1],
+                        "--arpack" in sys.argv)
+        sys.exit(0)
     if "--cb-compare" in sys.argv:
         rep = int(sys.argv[sys.argv.index("--repeat") + 1]) if "--repeat" in sys.argv else 3
         cb_compare(*((1000, 30) if big else (200, 12)), rep)

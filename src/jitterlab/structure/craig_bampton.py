@@ -31,12 +31,15 @@ References
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import dataclasses
 
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg.blas import dgemm as _dgemm, dtrsm as _dtrsm
 
 from jitterlab.errors import InputError
 
@@ -247,7 +250,53 @@ def _arpack_modes(Kii, Mii, lu, k):
     return lam[order], phi[:, order]
 
 
-def _m_orthonormalize(W, MW, M, V, m, local):
+@contextlib.contextmanager
+def _heap_reuse():
+    """Keep freed large blocks in the C heap for the duration (glibc only; elsewhere a no-op).
+
+    glibc serves each allocation above its mmap threshold (at most 32 MiB) with fresh pages
+    from the kernel and returns them when freed. SuperLU's multi-right-hand-side solve
+    allocates an n × p work array on every call (40 MB for 2·10⁵ DOFs and 24 vectors), so every
+    block paid ≈10⁴ page faults, and on the virtual machines this was measured on a fault on
+    memory new to the guest costs ≈30 µs: 0.3–0.5 s a solve, as much as the solve itself.
+    Inside the context the heap is neither mapped per block (``M_MMAP_MAX = 0``) nor trimmed
+    (``M_TRIM_THRESHOLD``), so the same pages serve every block; on exit glibc's defaults are
+    set again (128 KiB trim threshold, 65 536 maps) and ``malloc_trim(0)`` returns the free
+    heap to the kernel.
+    """
+    try:
+        libc = ctypes.CDLL(None)
+        mallopt, malloc_trim = libc.mallopt, libc.malloc_trim
+    except (OSError, AttributeError):  # not glibc
+        yield
+        return
+    m_trim_threshold, m_mmap_max = -1, -4
+    mallopt(m_mmap_max, 0)
+    mallopt(m_trim_threshold, 1 << 30)
+    try:
+        yield
+    finally:
+        mallopt(m_mmap_max, 65536)
+        mallopt(m_trim_threshold, 128 * 1024)
+        malloc_trim(0)
+
+
+class _MassProduct:
+    """``M @ X`` for a column-major block X, into a given column-major buffer (no allocation)."""
+
+    def __init__(self, M):
+        from jitterlab.structure._blockops import csr_times_block
+
+        M = sp.csr_matrix(M)
+        M.sort_indices()
+        self._args = (M.indptr, M.indices, np.ascontiguousarray(M.data, dtype=float))
+        self._kernel = csr_times_block
+
+    def __call__(self, X, out):
+        return self._kernel(*self._args, X, out)
+
+
+def _m_orthonormalize(W, MW, mdot, V, m, local, spare):
     """M-orthonormalise the block W against the M-orthonormal columns V[:, :m] and in itself.
 
     First against the last `local` columns (in exact arithmetic the operator couples a block
@@ -258,38 +307,48 @@ def _m_orthonormalize(W, MW, M, V, m, local):
     matrix is diagonalised (columns of M-norm below 1e-10 of the largest are dropped as
     already spanned) and one Cholesky pass restores orthonormality to round-off.
 
-    Returns ``(Wn, H, R)`` with ``W = V[:, :m] H + Wn R``, ``Wnᵀ M Wn = I``, ``V[:, :m]ᵀ M Wn ≈ 0``.
+    Everything n-sized is column-major and preallocated: W (the block) and MW (``M @ W``, made
+    by ``mdot(X, out)``) are overwritten, `spare` (same shape) receives the result, and each
+    product with V is one level-3 BLAS call (``dgemm``, ``dtrsm``) that updates its output in
+    place. On 2·10⁵ DOFs, fresh n × p temporaries (page faults) and element-wise arithmetic
+    between row- and column-major blocks had taken longer than the products themselves.
+
+    Returns ``(Wn, H, R)`` with ``W = V[:, :m] H + Wn R``, ``Wnᵀ M Wn = I``, ``V[:, :m]ᵀ M Wn ≈ 0``;
+    ``Wn`` is a view of the first columns of `spare`.
     """
     H = np.zeros((m, W.shape[1]))
     if m:
         lo = max(0, m - local)
         VL = V[:, lo:m]
-        h = VL.T @ MW
-        W = W - VL @ h
+        h = _dgemm(1.0, VL, MW, trans_a=1)
+        W = _dgemm(-1.0, VL, h, 1.0, W, overwrite_c=1)
         H[lo:m] += h
-        MW = M @ W
+        MW = mdot(W, MW)
         before = np.einsum("ij,ij->j", W, MW)
         Vm = V[:, :m]
         for _ in range(2):
-            h = Vm.T @ MW
-            W = W - Vm @ h
+            h = _dgemm(1.0, Vm, MW, trans_a=1)
+            W = _dgemm(-1.0, Vm, h, 1.0, W, overwrite_c=1)
             H += h
-            MW = M @ W
+            MW = mdot(W, MW)
             after = np.einsum("ij,ij->j", W, MW)
             if np.all(after > 0.25 * before):  # squared norms: kept more than half the M-norm
                 break
             before = after
-    G = W.T @ MW
+    G = _dgemm(1.0, W, MW, trans_a=1)
     g, U = np.linalg.eigh(0.5 * (G + G.T))
     keep = g > 1e-20 * max(g[-1], 0.0)
     g, U = g[keep], U[:, keep]
     s = np.sqrt(g)
-    W, MW = (W @ U) / s, (MW @ U) / s
+    r = len(s)
+    Us = np.asfortranarray(U / s)
+    Wn = _dgemm(1.0, W, Us, 0.0, spare[:, :r], overwrite_c=1)
+    MWn = _dgemm(1.0, MW, Us, 0.0, W[:, :r], overwrite_c=1)   # W is no longer needed
     R = s[:, None] * U.T
-    G = W.T @ MW
+    G = _dgemm(1.0, Wn, MWn, trans_a=1)
     C = np.linalg.cholesky(0.5 * (G + G.T))
-    W = scipy.linalg.solve_triangular(C, W.T, lower=True).T
-    return W, H, C.T @ R
+    Wn = _dtrsm(1.0, C, Wn, side=1, lower=1, trans_a=1, overwrite_b=1)  # Wn C⁻ᵀ
+    return Wn, H, C.T @ R
 
 
 def block_lanczos_modes(Mii, solve, k, *, block: int = 24, tol: float = 1e-12, max_dim: int | None = None,
@@ -333,21 +392,32 @@ def block_lanczos_modes(Mii, solve, k, *, block: int = 24, tol: float = 1e-12, m
     R. G. Grimes, J. G. Lewis, H. D. Simon, "A shifted block Lanczos algorithm for solving
     sparse symmetric generalized eigenproblems", SIAM J. Matrix Anal. Appl. 15(1) 1994 228–272.
     """
+    with _heap_reuse():
+        return _block_lanczos(Mii, solve, k, block, tol, max_dim, seed)
+
+
+def _block_lanczos(Mii, solve, k, block, tol, max_dim, seed):
     n = Mii.shape[0]
     M = Mii.tocsr()
+    mdot = _MassProduct(M)
     block = int(min(block, max(1, n // 4)))
     max_dim = int(min(n, max_dim if max_dim is not None else max(12 * k, 10 * block)))
     rng = np.random.default_rng(seed)
-    X = solve(M @ rng.standard_normal((n, block)))     # start in the range of K⁻¹M
+    # three column-major n × block work arrays, reused for every block: the operator's input
+    # M V_j, M W in the orthogonalisation, and the new block
+    A, B, C = (np.empty((block, n)).T for _ in range(3))
+    X = np.asfortranarray(solve(np.asfortranarray(M @ rng.standard_normal((n, block)))))  # in range(K⁻¹M)
     V = np.empty((max_dim, n)).T                     # column-major: V[:, :m] is contiguous
     T = np.zeros((max_dim + block, max_dim))
-    W, _, _ = _m_orthonormalize(X, M @ X, M, V, 0, 0)
+    W, _, _ = _m_orthonormalize(X, mdot(X, B), mdot, V, 0, 0, C)
     m = W.shape[1]
     V[:, :m] = W
     start = 0
     while True:
-        Wraw = solve(M @ V[:, start:m])
-        W, H, R = _m_orthonormalize(Wraw, M @ Wraw, M, V, m, 2 * block)
+        MV = mdot(V[:, start:m], A[:, :m - start])
+        Wraw = np.asfortranarray(solve(MV))
+        W, H, R = _m_orthonormalize(Wraw, mdot(Wraw, B[:, :m - start]), mdot, V, m, 2 * block,
+                                    C[:, :m - start])
         r = W.shape[1]
         T[:m, start:m] = H
         T[m:m + r, start:m] = R
