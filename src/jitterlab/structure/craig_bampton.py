@@ -251,34 +251,49 @@ def _arpack_modes(Kii, Mii, lu, k):
 
 
 @contextlib.contextmanager
-def _heap_reuse():
-    """Keep freed large blocks in the C heap for the duration (glibc only; elsewhere a no-op).
+def _block_memory():
+    """Memory settings for the block eigensolver's large, short-lived arrays (restored on exit).
 
-    glibc serves each allocation above its mmap threshold (at most 32 MiB) with fresh pages
-    from the kernel and returns them when freed. SuperLU's multi-right-hand-side solve
-    allocates an n × p work array on every call (40 MB for 2·10⁵ DOFs and 24 vectors), so every
-    block paid ≈10⁴ page faults, and on the virtual machines this was measured on a fault on
-    memory new to the guest costs ≈30 µs: 0.3–0.5 s a solve, as much as the solve itself.
-    Inside the context the heap is neither mapped per block (``M_MMAP_MAX = 0``) nor trimmed
-    (``M_TRIM_THRESHOLD``), so the same pages serve every block; on exit glibc's defaults are
-    set again (128 KiB trim threshold, 65 536 maps) and ``malloc_trim(0)`` returns the free
-    heap to the kernel.
+    Measured on the 2-core virtual machines this project runs on (2·10⁵ DOFs, 24 vectors):
+
+    - glibc serves each allocation above its mmap threshold (at most 32 MiB) with fresh pages
+      from the kernel and unmaps them when freed. SuperLU's solve allocates an n × p work array
+      on every call (40 MB), and such faults on memory new to the guest cost ≈30 µs each:
+      0.3–0.5 s a solve. Inside the context the heap is neither mapped per block
+      (``M_MMAP_MAX = 0``) nor trimmed (``M_TRIM_THRESHOLD``), so the same pages serve every
+      block; on exit glibc's defaults come back (65 536 maps, 128 KiB trim threshold) and
+      ``malloc_trim(0)`` returns the free heap to the kernel. Not glibc: nothing changes.
+    - numpy asks for transparent huge pages on every array above 4 MiB; with the kernel's
+      ``defrag = madvise`` setting each first touch of a 2 MiB page may compact memory
+      synchronously, and writing the 800 MB Krylov basis took 1.2–6.6 s that way against
+      0.8–1.0 s in 4 KiB pages. Inside the context numpy does not ask.
     """
+    try:
+        from numpy._core.multiarray import _set_madvise_hugepage
+    except ImportError:  # numpy < 2
+        try:
+            from numpy.core.multiarray import _set_madvise_hugepage
+        except ImportError:
+            _set_madvise_hugepage = None
+    huge = _set_madvise_hugepage(False) if _set_madvise_hugepage is not None else None
     try:
         libc = ctypes.CDLL(None)
         mallopt, malloc_trim = libc.mallopt, libc.malloc_trim
     except (OSError, AttributeError):  # not glibc
-        yield
-        return
+        mallopt = malloc_trim = None
     m_trim_threshold, m_mmap_max = -1, -4
-    mallopt(m_mmap_max, 0)
-    mallopt(m_trim_threshold, 1 << 30)
+    if mallopt is not None:
+        mallopt(m_mmap_max, 0)
+        mallopt(m_trim_threshold, 1 << 30)
     try:
         yield
     finally:
-        mallopt(m_mmap_max, 65536)
-        mallopt(m_trim_threshold, 128 * 1024)
-        malloc_trim(0)
+        if mallopt is not None:
+            mallopt(m_mmap_max, 65536)
+            mallopt(m_trim_threshold, 128 * 1024)
+            malloc_trim(0)
+        if huge is not None:
+            _set_madvise_hugepage(huge)
 
 
 class _MassProduct:
@@ -294,6 +309,38 @@ class _MassProduct:
 
     def __call__(self, X, out):
         return self._kernel(*self._args, X, out)
+
+
+class _BlockLUSolve:
+    """``solve(B) -> K⁻¹ B`` for a column-major block B, from SuperLU's factor of K (compiled).
+
+    The factor's L and U are taken out of `scipy.sparse.linalg.SuperLU` once (CSC, sorted) and
+    applied by `jitterlab.structure._blockops.lu_solve_block`, which passes over the factors once
+    a block: on the 2·10⁵-DOF wing 2.5–4× faster than SuperLU's own multi-right-hand-side solve
+    (whose supernodes are too narrow there for its BLAS calls to pay), equal to it to ~1e-14.
+    The returned block is a buffer that the next call overwrites.
+    """
+
+    def __init__(self, lu, n):
+        from jitterlab.structure._blockops import lu_solve_block
+
+        L, U = lu.L.tocsc(), lu.U.tocsc()
+        L.sort_indices()
+        U.sort_indices()
+        idx = np.arange(n)
+        if not (np.array_equal(L.indices[L.indptr[:-1]], idx) and np.array_equal(U.indices[U.indptr[1:] - 1], idx)):
+            raise ValueError("factor without a stored diagonal")  # not from splu: use lu.solve
+        self._args = (L.indptr, L.indices, L.data, U.indptr, U.indices, U.data,
+                      np.asarray(lu.perm_r), np.asarray(lu.perm_c))
+        self._kernel = lu_solve_block
+        self._n = n
+        self._p = -1
+
+    def __call__(self, B):
+        p = B.shape[1]
+        if p != self._p:
+            self._p, self._X, self._Y = p, np.empty((p, self._n)).T, np.empty((self._n, p))
+        return self._kernel(*self._args, np.asfortranarray(B, dtype=float), self._X, self._Y)
 
 
 def _m_orthonormalize(W, MW, mdot, V, m, local, spare):
@@ -370,7 +417,8 @@ def block_lanczos_modes(Mii, solve, k, *, block: int = 24, tol: float = 1e-12, m
     Mii : sparse (n, n)
         Mass matrix (positive definite on the range of K⁻¹M).
     solve : callable
-        ``solve(B) -> K⁻¹ B`` for a dense (n, p) block.
+        ``solve(B) -> K⁻¹ B`` for a dense (n, p) block (column-major); the result may be a
+        buffer that the next call overwrites (each block is used up before the next solve).
     k : int
         Number of lowest modes.
     block : int
@@ -392,7 +440,7 @@ def block_lanczos_modes(Mii, solve, k, *, block: int = 24, tol: float = 1e-12, m
     R. G. Grimes, J. G. Lewis, H. D. Simon, "A shifted block Lanczos algorithm for solving
     sparse symmetric generalized eigenproblems", SIAM J. Matrix Anal. Appl. 15(1) 1994 228–272.
     """
-    with _heap_reuse():
+    with _block_memory():
         return _block_lanczos(Mii, solve, k, block, tol, max_dim, seed)
 
 
@@ -439,7 +487,11 @@ def _lowest_modes(Kii, Mii, lu, k, eigensolver):
     if eigensolver == "auto":
         eigensolver = "block" if Kii.shape[0] >= BLOCK_LANCZOS_ABOVE else "arpack"
     if eigensolver == "block":
-        out = block_lanczos_modes(Mii, lu.solve, k)
+        try:
+            solve = _BlockLUSolve(lu, Kii.shape[0])
+        except ValueError:
+            solve = lu.solve
+        out = block_lanczos_modes(Mii, solve, k)
         if out is not None:
             return out
     return _arpack_modes(Kii, Mii, lu, k)
