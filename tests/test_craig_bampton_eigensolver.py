@@ -108,3 +108,76 @@ def test_auto_keeps_arpack_for_small_models(wing):
     auto = craig_bampton(K, M, b, 20, check=False)
     arp = craig_bampton(K, M, b, 20, check=False, eigensolver="arpack")
     assert np.array_equal(auto.fixed_interface_frequencies_hz, arp.fixed_interface_frequencies_hz)
+
+
+def _spd_pencil(n, seed):
+    rng = np.random.default_rng(seed)
+    A = sp.random(n, n, density=5.0 / n, random_state=rng)
+    K = (A @ A.T + sp.diags(rng.uniform(0.01, 1.0, n))).tocsc()
+    M = (sp.diags(rng.uniform(0.5, 1.5, n)) + 0.05 * sp.diags([np.ones(n - 1)] * 2, [-1, 1])).tocsc()
+    return K, M, rng
+
+
+def test_compiled_block_products_equal_scipy():
+    """The compiled mass product and LU solve against scipy's own on the same matrices."""
+    from jitterlab.structure.craig_bampton import _BlockLUSolve, _MassProduct
+
+    K, M, rng = _spd_pencil(700, 5)
+    M = M.tocsr()
+    M.indices, M.data = M.indices.copy(), M.data.copy()
+    for i in range(M.shape[0]):  # scramble each row's storage order: the kernel must not assume it
+        a, b = M.indptr[i], M.indptr[i + 1]
+        p = rng.permutation(b - a)
+        M.indices[a:b], M.data[a:b] = M.indices[a:b][p], M.data[a:b][p]
+    M.has_sorted_indices = False
+    X = np.asfortranarray(rng.standard_normal((700, 7)))
+    out = np.empty((7, 700)).T
+    np.testing.assert_allclose(_MassProduct(M)(X, out), M @ X, rtol=0, atol=1e-13 * np.abs(M @ X).max())
+    lu = spla.splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    solve = _BlockLUSolve(lu, 700)
+    for p in (7, 3):  # a narrower block (columns dropped) re-sizes the buffers
+        B = np.asfortranarray(rng.standard_normal((700, p)))
+        ref = lu.solve(B)
+        got = solve(B)
+        assert got.shape == (700, p)
+        assert np.abs(got - ref).max() < 1e-12 * np.abs(ref).max()
+        assert np.linalg.norm(K @ got - B) < 1e-10 * np.linalg.norm(B)
+
+
+def test_m_orthonormalize_drops_spanned_columns_and_keeps_the_decomposition():
+    """W = V H + Wn R with Wn M-orthonormal and M-orthogonal to V; a column already in span(V)
+    is dropped (what is left of it after the Gram–Schmidt passes is round-off, ~1e-16 of its
+    norm, below the 1e-10 bound)."""
+    from jitterlab.structure.craig_bampton import _m_orthonormalize, _MassProduct
+
+    n, m, p = 400, 30, 6
+    _, M, rng = _spd_pencil(n, 7)
+    mdot = _MassProduct(M)
+    X = rng.standard_normal((n, m))
+    C = np.linalg.cholesky(X.T @ (M @ X))
+    V = np.empty((m + p, n)).T
+    V[:, :m] = scipy.linalg.solve_triangular(C, X.T, lower=True).T  # M-orthonormal
+    W0 = rng.standard_normal((n, p))
+    W0[:, 2] = V[:, :m] @ rng.standard_normal(m)
+    W = np.asfortranarray(W0.copy())
+    Wn, H, R = _m_orthonormalize(W, mdot(W, np.empty((p, n)).T), mdot, V, m, 2 * p, np.empty((p, n)).T)
+    assert Wn.shape == (n, 5) and R.shape == (5, p)
+    assert np.abs(Wn.T @ (M @ Wn) - np.eye(5)).max() < 1e-13
+    assert np.abs(V[:, :m].T @ (M @ Wn)).max() < 1e-13
+    assert np.abs(V[:, :m] @ H + Wn @ R - W0).max() < 1e-12 * np.abs(W0).max()
+
+
+def test_block_memory_settings_are_restored():
+    from numpy._core.multiarray import _set_madvise_hugepage
+
+    from jitterlab.structure.craig_bampton import _block_memory
+
+    before = _set_madvise_hugepage(True)
+    try:
+        with pytest.raises(RuntimeError):
+            with _block_memory():
+                assert _set_madvise_hugepage(False) is False  # off inside
+                raise RuntimeError
+        assert _set_madvise_hugepage(True) is True  # back on after an exception too
+    finally:
+        _set_madvise_hugepage(before)
