@@ -34,6 +34,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import dataclasses
+import threading
 
 import numpy as np
 import scipy.linalg
@@ -252,8 +253,10 @@ def _arpack_modes(Kii, Mii, lu, k):
 
 @contextlib.contextmanager
 def _block_memory():
-    """Memory settings for the block eigensolver's large, short-lived arrays (restored on exit).
+    """Memory settings for a big model's reduction: large, short-lived arrays (restored on exit).
 
+    Used around the block eigensolver and, in `craig_bampton`, around the whole reduction that
+    takes it; nested or concurrent uses share one setting (the outermost sets and restores it).
     Measured on the 2-core virtual machines this project runs on (2·10⁵ DOFs, 24 vectors):
 
     - glibc serves each allocation above its mmap threshold (at most 32 MiB) with fresh pages
@@ -268,6 +271,25 @@ def _block_memory():
       synchronously, and writing the 800 MB Krylov basis took 1.2–6.6 s that way against
       0.8–1.0 s in 4 KiB pages. Inside the context numpy does not ask.
     """
+    with _MEMORY_LOCK:
+        _MEMORY_STATE["depth"] += 1
+        if _MEMORY_STATE["depth"] == 1:
+            _MEMORY_STATE["restore"] = _set_block_memory()
+    try:
+        yield
+    finally:
+        with _MEMORY_LOCK:
+            _MEMORY_STATE["depth"] -= 1
+            if _MEMORY_STATE["depth"] == 0:
+                _MEMORY_STATE.pop("restore")()
+
+
+_MEMORY_LOCK = threading.Lock()
+_MEMORY_STATE = {"depth": 0}  # nested or concurrent uses: the outermost sets and restores
+
+
+def _set_block_memory():
+    """Apply `_block_memory`'s settings; return the function that restores them."""
     try:
         from numpy._core.multiarray import _set_madvise_hugepage
     except ImportError:  # numpy < 2
@@ -285,15 +307,16 @@ def _block_memory():
     if mallopt is not None:
         mallopt(m_mmap_max, 0)
         mallopt(m_trim_threshold, 1 << 30)
-    try:
-        yield
-    finally:
+
+    def restore():
         if mallopt is not None:
             mallopt(m_mmap_max, 65536)
             mallopt(m_trim_threshold, 128 * 1024)
             malloc_trim(0)
         if huge is not None:
             _set_madvise_hugepage(huge)
+
+    return restore
 
 
 class _MassProduct:
@@ -576,36 +599,40 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
     Mib = Mc[i][:, b]
     Kbb = Kc[b][:, b].toarray()
     Mbb = Mc[b][:, b].toarray()
-    lu = _factor(Kii)
-    psi = -lu.solve(np.asarray(Kib.toarray()))
-    if n_modes == 0:
-        phi = np.zeros((ni, 0))
-        lam = np.zeros(0)
-    elif ni <= _DENSE_LIMIT or n_modes >= ni - 1:
-        try:
-            lam, phi = scipy.linalg.eigh(Kii.toarray(), Mii.toarray(), subset_by_index=[0, n_modes - 1])
-        except np.linalg.LinAlgError:
-            raise InputError("mass matrix is indefinite (or singular) on the interior DOFs; expected a "
-                             "positive definite interior mass matrix") from None
-    else:
-        lam, phi = _lowest_modes(Kii, Mii, lu, n_modes, eigensolver)
-    if np.any(lam < 0):
-        raise InputError(f"fixed-interface eigenvalue {lam.min():.3g} < 0: stiffness or mass matrix is indefinite")
-    if n_modes:
-        MPhi = Mii @ phi
-        norms = np.einsum("ij,ij->j", phi, MPhi)
-        if np.any(norms <= 0):
-            raise InputError("mass matrix is indefinite on the interior (a mode has zero or negative modal mass)")
-        phi = phi / np.sqrt(norms)
-        MPhi = MPhi / np.sqrt(norms)
-        ortho = float(np.abs(phi.T @ MPhi - np.eye(n_modes)).max())
-    else:
-        MPhi = np.zeros((ni, 0))
-        ortho = 0.0
-    Mii_psi = Mii @ psi
-    Kr_bb = Kbb + Kib.T @ psi
-    Mr_bb = Mbb + Mib.T @ psi + psi.T @ Mib.toarray() + psi.T @ Mii_psi
-    Mr_bq = (Mib.T @ phi) + psi.T @ MPhi
+    # the large, short-lived arrays of a big model's reduction: see `_block_memory`
+    sparse_block = 0 < n_modes < ni - 1 and ni > _DENSE_LIMIT and (
+        eigensolver == "block" or (eigensolver == "auto" and ni >= BLOCK_LANCZOS_ABOVE))
+    with _block_memory() if sparse_block else contextlib.nullcontext():
+        lu = _factor(Kii)
+        psi = -lu.solve(np.asarray(Kib.toarray()))
+        if n_modes == 0:
+            phi = np.zeros((ni, 0))
+            lam = np.zeros(0)
+        elif ni <= _DENSE_LIMIT or n_modes >= ni - 1:
+            try:
+                lam, phi = scipy.linalg.eigh(Kii.toarray(), Mii.toarray(), subset_by_index=[0, n_modes - 1])
+            except np.linalg.LinAlgError:
+                raise InputError("mass matrix is indefinite (or singular) on the interior DOFs; expected a "
+                                 "positive definite interior mass matrix") from None
+        else:
+            lam, phi = _lowest_modes(Kii, Mii, lu, n_modes, eigensolver)
+        if np.any(lam < 0):
+            raise InputError(f"fixed-interface eigenvalue {lam.min():.3g} < 0: stiffness or mass matrix is indefinite")
+        if n_modes:
+            MPhi = Mii @ phi
+            norms = np.einsum("ij,ij->j", phi, MPhi)
+            if np.any(norms <= 0):
+                raise InputError("mass matrix is indefinite on the interior (a mode has zero or negative modal mass)")
+            phi = phi / np.sqrt(norms)
+            MPhi = MPhi / np.sqrt(norms)
+            ortho = float(np.abs(phi.T @ MPhi - np.eye(n_modes)).max())
+        else:
+            MPhi = np.zeros((ni, 0))
+            ortho = 0.0
+        Mii_psi = Mii @ psi
+        Kr_bb = Kbb + Kib.T @ psi
+        Mr_bb = Mbb + Mib.T @ psi + psi.T @ Mib.toarray() + psi.T @ Mii_psi
+        Mr_bq = (Mib.T @ phi) + psi.T @ MPhi
     nb = len(b)
     Kr = np.zeros((nb + n_modes, nb + n_modes))
     Mr = np.zeros_like(Kr)
