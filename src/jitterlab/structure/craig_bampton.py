@@ -8,7 +8,9 @@ with Ψ the static constraint modes and Φ the N lowest fixed-interface normal m
 (K_ii Φ = M_ii Φ Ω², ΦᵀM_iiΦ = I). K_ii is factorised once (sparse LU); the same factor gives Ψ
 and drives a block shift-invert Lanczos at σ = 0 (`block_lanczos_modes`: blocked solves and
 matrix–matrix re-orthogonalisation; ARPACK's ``eigsh`` as the fallback and on request), so
-models of 10⁵–10⁶ DOFs reduce in seconds to a minute. The reduced stiffness is block-diagonal, ``K_r = diag(K_bb + K_bi Ψ, Ω²)``.
+models of 10⁵–10⁶ DOFs reduce in seconds to a minute. For the block method the factor's L and U
+are applied by a compiled kernel, one pass over them a block, and the mass matrix by another
+(`jitterlab.structure._blockops`); its large arrays live in reused, column-major buffers. The reduced stiffness is block-diagonal, ``K_r = diag(K_bb + K_bi Ψ, Ω²)``.
 
 Offers
 ------
@@ -546,7 +548,7 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
         converge within its basis bound), ``"arpack"`` is ARPACK's shift-invert Lanczos
         (``scipy.sparse.linalg.eigsh``); both use the same factor of K_ii and agree to ~1e-12.
         ``"auto"`` (default) takes the block method from `BLOCK_LANCZOS_ABOVE` interior DOFs,
-        where it is faster (1.8x at 2·10⁵ DOFs; no faster at 2·10⁴, see benchmarks/RESULTS.md),
+        where it is faster (≈3x at 2·10⁵ DOFs; no faster at 2·10⁴, see benchmarks/RESULTS.md),
         and ARPACK below, so that the small models of the built-in scenarios keep their modes
         to the last digit.
 
