@@ -168,7 +168,10 @@ def test_m_orthonormalize_drops_spanned_columns_and_keeps_the_decomposition():
 
 
 def test_block_memory_settings_are_restored():
-    from numpy._core.multiarray import _set_madvise_hugepage
+    try:
+        from numpy._core.multiarray import _set_madvise_hugepage
+    except ImportError:  # numpy < 2
+        from numpy.core.multiarray import _set_madvise_hugepage
 
     from jitterlab.structure.craig_bampton import _block_memory
 

@@ -3,18 +3,20 @@
 Offers
 ------
 csr_times_block   ``Y = A X`` for a CSR matrix A and a column-major dense block X, into Y
+lu_solve_block    ``X = A⁻¹ B`` for a block B from a sparse LU factor (SuperLU's L, U, permutations)
 
 scipy's sparse-times-dense product for a block of p vectors allocates its result, copies a
 column-major block to row-major first, and on a 2·10⁵-DOF mass matrix with 1.5 entries a row
-took 5× the time of p single-vector products; the block Lanczos applies the mass matrix four
-times a block, so this kernel writes into a buffer that is reused and runs column by column.
+took 8× the time of p single-vector products (benchmarks/RESULTS.md, Craig–Bampton third pass);
+the block Lanczos applies the mass matrix four times a block, so this kernel writes into a buffer
+that is reused and runs column by column.
 """
 
 from __future__ import annotations
 
 import numba
 
-__all__ = ["csr_times_block"]
+__all__ = ["csr_times_block", "lu_solve_block"]
 
 
 @numba.njit(cache=True, nogil=True)

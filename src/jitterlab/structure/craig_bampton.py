@@ -259,7 +259,8 @@ def _block_memory():
 
     Used around the block eigensolver and, in `craig_bampton`, around the whole reduction that
     takes it; nested or concurrent uses share one setting (the outermost sets and restores it).
-    Measured on the 2-core virtual machines this project runs on (2·10⁵ DOFs, 24 vectors):
+    Measured on the 2-core virtual machines this project runs on (2·10⁵ DOFs, 24 vectors;
+    benchmarks/RESULTS.md, Craig–Bampton third pass):
 
     - glibc serves each allocation above its mmap threshold (at most 32 MiB) with fresh pages
       from the kernel and unmaps them when freed. SuperLU's solve allocates an n × p work array
@@ -342,7 +343,8 @@ class _BlockLUSolve:
     The factor's L and U are taken out of `scipy.sparse.linalg.SuperLU` once (CSC, sorted) and
     applied by `jitterlab.structure._blockops.lu_solve_block`, which passes over the factors once
     a block: on the 2·10⁵-DOF wing 2.5–4× faster than SuperLU's own multi-right-hand-side solve
-    (whose supernodes are too narrow there for its BLAS calls to pay), equal to it to ~1e-14.
+    (whose supernodes are too narrow there for its BLAS calls to pay), equal to it to ~1e-14
+    (benchmarks/RESULTS.md, Craig–Bampton third pass).
     The returned block is a buffer that the next call overwrites.
     """
 
