@@ -267,8 +267,10 @@ def _block_memory():
       on every call (40 MB), and such faults on memory new to the guest cost ≈30 µs each:
       0.3–0.5 s a solve. Inside the context the heap is neither mapped per block
       (``M_MMAP_MAX = 0``) nor trimmed (``M_TRIM_THRESHOLD``), so the same pages serve every
-      block; on exit glibc's defaults come back (65 536 maps, 128 KiB trim threshold) and
-      ``malloc_trim(0)`` returns the free heap to the kernel. Not glibc: nothing changes.
+      block. On exit ``malloc_trim(0)`` returns the free heap to the kernel and glibc is left
+      where its own dynamic rule ends in a process that frees large arrays: 65 536 maps, mmap
+      threshold 32 MiB (the rule's ceiling), trim threshold twice that (setting either fixes
+      them; the rule would not adjust them any more). Not glibc: nothing changes.
     - numpy asks for transparent huge pages on every array above 4 MiB; with the kernel's
       ``defrag = madvise`` setting each first touch of a 2 MiB page may compact memory
       synchronously, and writing the 800 MB Krylov basis took 1.2–6.6 s that way against
@@ -306,16 +308,17 @@ def _set_block_memory():
         mallopt, malloc_trim = libc.mallopt, libc.malloc_trim
     except (OSError, AttributeError):  # not glibc
         mallopt = malloc_trim = None
-    m_trim_threshold, m_mmap_max = -1, -4
+    m_trim_threshold, m_mmap_threshold, m_mmap_max = -1, -3, -4
     if mallopt is not None:
         mallopt(m_mmap_max, 0)
         mallopt(m_trim_threshold, 1 << 30)
 
     def restore():
         if mallopt is not None:
-            mallopt(m_mmap_max, 65536)
-            mallopt(m_trim_threshold, 128 * 1024)
             malloc_trim(0)
+            mallopt(m_mmap_max, 65536)
+            mallopt(m_mmap_threshold, 32 << 20)
+            mallopt(m_trim_threshold, 64 << 20)
         if huge is not None:
             _set_madvise_hugepage(huge)
 
