@@ -8,7 +8,9 @@ with Ψ the static constraint modes and Φ the N lowest fixed-interface normal m
 (K_ii Φ = M_ii Φ Ω², ΦᵀM_iiΦ = I). K_ii is factorised once (sparse LU); the same factor gives Ψ
 and drives a block shift-invert Lanczos at σ = 0 (`block_lanczos_modes`: blocked solves and
 matrix–matrix re-orthogonalisation; ARPACK's ``eigsh`` as the fallback and on request), so
-models of 10⁵–10⁶ DOFs reduce in seconds to a minute. The reduced stiffness is block-diagonal, ``K_r = diag(K_bb + K_bi Ψ, Ω²)``.
+models of 10⁵–10⁶ DOFs reduce in seconds to a minute. For the block method the factor's L and U
+are applied by a compiled kernel, one pass over them a block, and the mass matrix by another
+(`jitterlab.structure._blockops`); its large arrays live in reused, column-major buffers. The reduced stiffness is block-diagonal, ``K_r = diag(K_bb + K_bi Ψ, Ω²)``.
 
 Offers
 ------
@@ -31,12 +33,16 @@ References
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import dataclasses
+import threading
 
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.linalg.blas import dgemm as _dgemm, dtrsm as _dtrsm
 
 from jitterlab.errors import InputError
 
@@ -247,7 +253,127 @@ def _arpack_modes(Kii, Mii, lu, k):
     return lam[order], phi[:, order]
 
 
-def _m_orthonormalize(W, MW, M, V, m, local):
+@contextlib.contextmanager
+def _block_memory():
+    """Memory settings for a big model's reduction: large, short-lived arrays (restored on exit).
+
+    Used around the block eigensolver and, in `craig_bampton`, around the whole reduction that
+    takes it; nested or concurrent uses share one setting (the outermost sets and restores it).
+    Measured on the 2-core virtual machines this project runs on (2·10⁵ DOFs, 24 vectors;
+    benchmarks/RESULTS.md, Craig–Bampton third pass):
+
+    - glibc serves each allocation above its mmap threshold (at most 32 MiB) with fresh pages
+      from the kernel and unmaps them when freed. SuperLU's solve allocates an n × p work array
+      on every call (40 MB), and such faults on memory new to the guest cost ≈30 µs each:
+      0.3–0.5 s a solve. Inside the context the heap is neither mapped per block
+      (``M_MMAP_MAX = 0``) nor trimmed (``M_TRIM_THRESHOLD``), so the same pages serve every
+      block. On exit ``malloc_trim(0)`` returns the free heap to the kernel and glibc is left
+      where its own dynamic rule ends in a process that frees large arrays: 65 536 maps, mmap
+      threshold 32 MiB (the rule's ceiling), trim threshold twice that (setting either fixes
+      them; the rule would not adjust them any more). Not glibc: nothing changes.
+    - numpy asks for transparent huge pages on every array above 4 MiB; with the kernel's
+      ``defrag = madvise`` setting each first touch of a 2 MiB page may compact memory
+      synchronously, and writing the 800 MB Krylov basis took 1.2–6.6 s that way against
+      0.8–1.0 s in 4 KiB pages. Inside the context numpy does not ask.
+    """
+    with _MEMORY_LOCK:
+        _MEMORY_STATE["depth"] += 1
+        if _MEMORY_STATE["depth"] == 1:
+            _MEMORY_STATE["restore"] = _set_block_memory()
+    try:
+        yield
+    finally:
+        with _MEMORY_LOCK:
+            _MEMORY_STATE["depth"] -= 1
+            if _MEMORY_STATE["depth"] == 0:
+                _MEMORY_STATE.pop("restore")()
+
+
+_MEMORY_LOCK = threading.Lock()
+_MEMORY_STATE = {"depth": 0}  # nested or concurrent uses: the outermost sets and restores
+
+
+def _set_block_memory():
+    """Apply `_block_memory`'s settings; return the function that restores them."""
+    try:
+        from numpy._core.multiarray import _set_madvise_hugepage
+    except ImportError:  # numpy < 2
+        try:
+            from numpy.core.multiarray import _set_madvise_hugepage
+        except ImportError:
+            _set_madvise_hugepage = None
+    huge = _set_madvise_hugepage(False) if _set_madvise_hugepage is not None else None
+    try:
+        libc = ctypes.CDLL(None)
+        mallopt, malloc_trim = libc.mallopt, libc.malloc_trim
+    except (OSError, AttributeError):  # not glibc
+        mallopt = malloc_trim = None
+    m_trim_threshold, m_mmap_threshold, m_mmap_max = -1, -3, -4
+    if mallopt is not None:
+        mallopt(m_mmap_max, 0)
+        mallopt(m_trim_threshold, 1 << 30)
+
+    def restore():
+        if mallopt is not None:
+            malloc_trim(0)
+            mallopt(m_mmap_max, 65536)
+            mallopt(m_mmap_threshold, 32 << 20)
+            mallopt(m_trim_threshold, 64 << 20)
+        if huge is not None:
+            _set_madvise_hugepage(huge)
+
+    return restore
+
+
+class _MassProduct:
+    """``M @ X`` for a column-major block X, into a given column-major buffer (no allocation)."""
+
+    def __init__(self, M):
+        from jitterlab.structure._blockops import csr_times_block
+
+        M = sp.csr_matrix(M)
+        M.sort_indices()
+        self._args = (M.indptr, M.indices, np.ascontiguousarray(M.data, dtype=float))
+        self._kernel = csr_times_block
+
+    def __call__(self, X, out):
+        return self._kernel(*self._args, X, out)
+
+
+class _BlockLUSolve:
+    """``solve(B) -> K⁻¹ B`` for a column-major block B, from SuperLU's factor of K (compiled).
+
+    The factor's L and U are taken out of `scipy.sparse.linalg.SuperLU` once (CSC, sorted) and
+    applied by `jitterlab.structure._blockops.lu_solve_block`, which passes over the factors once
+    a block: on the 2·10⁵-DOF wing 2.5–4× faster than SuperLU's own multi-right-hand-side solve
+    (whose supernodes are too narrow there for its BLAS calls to pay), equal to it to ~1e-14
+    (benchmarks/RESULTS.md, Craig–Bampton third pass).
+    The returned block is a buffer that the next call overwrites.
+    """
+
+    def __init__(self, lu, n):
+        from jitterlab.structure._blockops import lu_solve_block
+
+        L, U = lu.L.tocsc(), lu.U.tocsc()
+        L.sort_indices()
+        U.sort_indices()
+        idx = np.arange(n)
+        if not (np.array_equal(L.indices[L.indptr[:-1]], idx) and np.array_equal(U.indices[U.indptr[1:] - 1], idx)):
+            raise ValueError("factor without a stored diagonal")  # not from splu: use lu.solve
+        self._args = (L.indptr, L.indices, L.data, U.indptr, U.indices, U.data,
+                      np.asarray(lu.perm_r), np.asarray(lu.perm_c))
+        self._kernel = lu_solve_block
+        self._n = n
+        self._p = -1
+
+    def __call__(self, B):
+        p = B.shape[1]
+        if p != self._p:
+            self._p, self._X, self._Y = p, np.empty((p, self._n)).T, np.empty((self._n, p))
+        return self._kernel(*self._args, np.asfortranarray(B, dtype=float), self._X, self._Y)
+
+
+def _m_orthonormalize(W, MW, mdot, V, m, local, spare):
     """M-orthonormalise the block W against the M-orthonormal columns V[:, :m] and in itself.
 
     First against the last `local` columns (in exact arithmetic the operator couples a block
@@ -258,38 +384,48 @@ def _m_orthonormalize(W, MW, M, V, m, local):
     matrix is diagonalised (columns of M-norm below 1e-10 of the largest are dropped as
     already spanned) and one Cholesky pass restores orthonormality to round-off.
 
-    Returns ``(Wn, H, R)`` with ``W = V[:, :m] H + Wn R``, ``Wnᵀ M Wn = I``, ``V[:, :m]ᵀ M Wn ≈ 0``.
+    Everything n-sized is column-major and preallocated: W (the block) and MW (``M @ W``, made
+    by ``mdot(X, out)``) are overwritten, `spare` (same shape) receives the result, and each
+    product with V is one level-3 BLAS call (``dgemm``, ``dtrsm``) that updates its output in
+    place. On 2·10⁵ DOFs, fresh n × p temporaries (page faults) and element-wise arithmetic
+    between row- and column-major blocks had taken longer than the products themselves.
+
+    Returns ``(Wn, H, R)`` with ``W = V[:, :m] H + Wn R``, ``Wnᵀ M Wn = I``, ``V[:, :m]ᵀ M Wn ≈ 0``;
+    ``Wn`` is a view of the first columns of `spare`.
     """
     H = np.zeros((m, W.shape[1]))
     if m:
         lo = max(0, m - local)
         VL = V[:, lo:m]
-        h = VL.T @ MW
-        W = W - VL @ h
+        h = _dgemm(1.0, VL, MW, trans_a=1)
+        W = _dgemm(-1.0, VL, h, 1.0, W, overwrite_c=1)
         H[lo:m] += h
-        MW = M @ W
+        MW = mdot(W, MW)
         before = np.einsum("ij,ij->j", W, MW)
         Vm = V[:, :m]
         for _ in range(2):
-            h = Vm.T @ MW
-            W = W - Vm @ h
+            h = _dgemm(1.0, Vm, MW, trans_a=1)
+            W = _dgemm(-1.0, Vm, h, 1.0, W, overwrite_c=1)
             H += h
-            MW = M @ W
+            MW = mdot(W, MW)
             after = np.einsum("ij,ij->j", W, MW)
             if np.all(after > 0.25 * before):  # squared norms: kept more than half the M-norm
                 break
             before = after
-    G = W.T @ MW
+    G = _dgemm(1.0, W, MW, trans_a=1)
     g, U = np.linalg.eigh(0.5 * (G + G.T))
     keep = g > 1e-20 * max(g[-1], 0.0)
     g, U = g[keep], U[:, keep]
     s = np.sqrt(g)
-    W, MW = (W @ U) / s, (MW @ U) / s
+    r = len(s)
+    Us = np.asfortranarray(U / s)
+    Wn = _dgemm(1.0, W, Us, 0.0, spare[:, :r], overwrite_c=1)
+    MWn = _dgemm(1.0, MW, Us, 0.0, W[:, :r], overwrite_c=1)   # W is no longer needed
     R = s[:, None] * U.T
-    G = W.T @ MW
+    G = _dgemm(1.0, Wn, MWn, trans_a=1)
     C = np.linalg.cholesky(0.5 * (G + G.T))
-    W = scipy.linalg.solve_triangular(C, W.T, lower=True).T
-    return W, H, C.T @ R
+    Wn = _dtrsm(1.0, C, Wn, side=1, lower=1, trans_a=1, overwrite_b=1)  # Wn C⁻ᵀ
+    return Wn, H, C.T @ R
 
 
 def block_lanczos_modes(Mii, solve, k, *, block: int = 24, tol: float = 1e-12, max_dim: int | None = None,
@@ -311,7 +447,8 @@ def block_lanczos_modes(Mii, solve, k, *, block: int = 24, tol: float = 1e-12, m
     Mii : sparse (n, n)
         Mass matrix (positive definite on the range of K⁻¹M).
     solve : callable
-        ``solve(B) -> K⁻¹ B`` for a dense (n, p) block.
+        ``solve(B) -> K⁻¹ B`` for a dense (n, p) block (column-major); the result may be a
+        buffer that the next call overwrites (each block is used up before the next solve).
     k : int
         Number of lowest modes.
     block : int
@@ -333,21 +470,32 @@ def block_lanczos_modes(Mii, solve, k, *, block: int = 24, tol: float = 1e-12, m
     R. G. Grimes, J. G. Lewis, H. D. Simon, "A shifted block Lanczos algorithm for solving
     sparse symmetric generalized eigenproblems", SIAM J. Matrix Anal. Appl. 15(1) 1994 228–272.
     """
+    with _block_memory():
+        return _block_lanczos(Mii, solve, k, block, tol, max_dim, seed)
+
+
+def _block_lanczos(Mii, solve, k, block, tol, max_dim, seed):
     n = Mii.shape[0]
     M = Mii.tocsr()
+    mdot = _MassProduct(M)
     block = int(min(block, max(1, n // 4)))
     max_dim = int(min(n, max_dim if max_dim is not None else max(12 * k, 10 * block)))
     rng = np.random.default_rng(seed)
-    X = solve(M @ rng.standard_normal((n, block)))     # start in the range of K⁻¹M
+    # three column-major n × block work arrays, reused for every block: the operator's input
+    # M V_j, M W in the orthogonalisation, and the new block
+    A, B, C = (np.empty((block, n)).T for _ in range(3))
+    X = np.asfortranarray(solve(np.asfortranarray(M @ rng.standard_normal((n, block)))))  # in range(K⁻¹M)
     V = np.empty((max_dim, n)).T                     # column-major: V[:, :m] is contiguous
     T = np.zeros((max_dim + block, max_dim))
-    W, _, _ = _m_orthonormalize(X, M @ X, M, V, 0, 0)
+    W, _, _ = _m_orthonormalize(X, mdot(X, B), mdot, V, 0, 0, C)
     m = W.shape[1]
     V[:, :m] = W
     start = 0
     while True:
-        Wraw = solve(M @ V[:, start:m])
-        W, H, R = _m_orthonormalize(Wraw, M @ Wraw, M, V, m, 2 * block)
+        MV = mdot(V[:, start:m], A[:, :m - start])
+        Wraw = np.asfortranarray(solve(MV))
+        W, H, R = _m_orthonormalize(Wraw, mdot(Wraw, B[:, :m - start]), mdot, V, m, 2 * block,
+                                    C[:, :m - start])
         r = W.shape[1]
         T[:m, start:m] = H
         T[m:m + r, start:m] = R
@@ -369,7 +517,11 @@ def _lowest_modes(Kii, Mii, lu, k, eigensolver):
     if eigensolver == "auto":
         eigensolver = "block" if Kii.shape[0] >= BLOCK_LANCZOS_ABOVE else "arpack"
     if eigensolver == "block":
-        out = block_lanczos_modes(Mii, lu.solve, k)
+        try:
+            solve = _BlockLUSolve(lu, Kii.shape[0])
+        except ValueError:
+            solve = lu.solve
+        out = block_lanczos_modes(Mii, solve, k)
         if out is not None:
             return out
     return _arpack_modes(Kii, Mii, lu, k)
@@ -401,7 +553,7 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
         converge within its basis bound), ``"arpack"`` is ARPACK's shift-invert Lanczos
         (``scipy.sparse.linalg.eigsh``); both use the same factor of K_ii and agree to ~1e-12.
         ``"auto"`` (default) takes the block method from `BLOCK_LANCZOS_ABOVE` interior DOFs,
-        where it is faster (1.8x at 2·10⁵ DOFs; no faster at 2·10⁴, see benchmarks/RESULTS.md),
+        where it is faster (≈3x at 2·10⁵ DOFs; no faster at 2·10⁴, see benchmarks/RESULTS.md),
         and ARPACK below, so that the small models of the built-in scenarios keep their modes
         to the last digit.
 
@@ -454,36 +606,40 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
     Mib = Mc[i][:, b]
     Kbb = Kc[b][:, b].toarray()
     Mbb = Mc[b][:, b].toarray()
-    lu = _factor(Kii)
-    psi = -lu.solve(np.asarray(Kib.toarray()))
-    if n_modes == 0:
-        phi = np.zeros((ni, 0))
-        lam = np.zeros(0)
-    elif ni <= _DENSE_LIMIT or n_modes >= ni - 1:
-        try:
-            lam, phi = scipy.linalg.eigh(Kii.toarray(), Mii.toarray(), subset_by_index=[0, n_modes - 1])
-        except np.linalg.LinAlgError:
-            raise InputError("mass matrix is indefinite (or singular) on the interior DOFs; expected a "
-                             "positive definite interior mass matrix") from None
-    else:
-        lam, phi = _lowest_modes(Kii, Mii, lu, n_modes, eigensolver)
-    if np.any(lam < 0):
-        raise InputError(f"fixed-interface eigenvalue {lam.min():.3g} < 0: stiffness or mass matrix is indefinite")
-    if n_modes:
-        MPhi = Mii @ phi
-        norms = np.einsum("ij,ij->j", phi, MPhi)
-        if np.any(norms <= 0):
-            raise InputError("mass matrix is indefinite on the interior (a mode has zero or negative modal mass)")
-        phi = phi / np.sqrt(norms)
-        MPhi = MPhi / np.sqrt(norms)
-        ortho = float(np.abs(phi.T @ MPhi - np.eye(n_modes)).max())
-    else:
-        MPhi = np.zeros((ni, 0))
-        ortho = 0.0
-    Mii_psi = Mii @ psi
-    Kr_bb = Kbb + Kib.T @ psi
-    Mr_bb = Mbb + Mib.T @ psi + psi.T @ Mib.toarray() + psi.T @ Mii_psi
-    Mr_bq = (Mib.T @ phi) + psi.T @ MPhi
+    # the large, short-lived arrays of a big model's reduction: see `_block_memory`
+    sparse_block = 0 < n_modes < ni - 1 and ni > _DENSE_LIMIT and (
+        eigensolver == "block" or (eigensolver == "auto" and ni >= BLOCK_LANCZOS_ABOVE))
+    with _block_memory() if sparse_block else contextlib.nullcontext():
+        lu = _factor(Kii)
+        psi = -lu.solve(np.asarray(Kib.toarray()))
+        if n_modes == 0:
+            phi = np.zeros((ni, 0))
+            lam = np.zeros(0)
+        elif ni <= _DENSE_LIMIT or n_modes >= ni - 1:
+            try:
+                lam, phi = scipy.linalg.eigh(Kii.toarray(), Mii.toarray(), subset_by_index=[0, n_modes - 1])
+            except np.linalg.LinAlgError:
+                raise InputError("mass matrix is indefinite (or singular) on the interior DOFs; expected a "
+                                 "positive definite interior mass matrix") from None
+        else:
+            lam, phi = _lowest_modes(Kii, Mii, lu, n_modes, eigensolver)
+        if np.any(lam < 0):
+            raise InputError(f"fixed-interface eigenvalue {lam.min():.3g} < 0: stiffness or mass matrix is indefinite")
+        if n_modes:
+            MPhi = Mii @ phi
+            norms = np.einsum("ij,ij->j", phi, MPhi)
+            if np.any(norms <= 0):
+                raise InputError("mass matrix is indefinite on the interior (a mode has zero or negative modal mass)")
+            phi = phi / np.sqrt(norms)
+            MPhi = MPhi / np.sqrt(norms)
+            ortho = float(np.abs(phi.T @ MPhi - np.eye(n_modes)).max())
+        else:
+            MPhi = np.zeros((ni, 0))
+            ortho = 0.0
+        Mii_psi = Mii @ psi
+        Kr_bb = Kbb + Kib.T @ psi
+        Mr_bb = Mbb + Mib.T @ psi + psi.T @ Mib.toarray() + psi.T @ Mii_psi
+        Mr_bq = (Mib.T @ phi) + psi.T @ MPhi
     nb = len(b)
     Kr = np.zeros((nb + n_modes, nb + n_modes))
     Mr = np.zeros_like(Kr)
