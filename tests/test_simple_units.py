@@ -62,7 +62,7 @@ def test_each_compound_equals_pint_for_any_value(name):
     ("1 m", "s"),                # dimension mismatch: pint words the error
     ("1 m/(s*(kg))", "m/s/kg"),  # nested parentheses
     ("2 m/s/s", "m/s**2"),       # two slashes
-    ("0.01 lbf*inch", "N*m"),    # imperial units inside a compound
+    ("0.01 lbf*ft", "N*m"),      # imperial units inside a compound that is not one of the whole compounds
     ("2 Btu/(h*ft**2)", "W/m**2"),  # not one of the whole compounds
 ])
 def test_other_texts_are_left_to_pint(text, unit):

@@ -4,8 +4,8 @@
 quotient of the units in `UNITS`, each with an optional numeric power (``"kg*m**2"``,
 ``"N*m*s/rad"``, ``"rad/s**0.5"``), with at most one ``/`` and parentheses only around the
 whole denominator; the imperial units (inch, ft, lbf, psi, Btu) and nmi only alone, or in the
-whole compounds of `COMPOUNDS` (``"2.5 Btu/(h*ft**2*degF)"``). Anything else (``"20 degC"``,
-``"1 lbf*inch"``, a misspelt unit, a dimension mismatch) returns None and goes through pint,
+whole compounds of `COMPOUNDS` (``"2.5 Btu/(h*ft**2*degF)"``, ``"0.01 lbf*inch"``). Anything else
+(``"20 degC"``, ``"1 lbf*ft"``, a misspelt unit, a dimension mismatch) returns None and goes through pint,
 which also words the error messages. Every conversion
 equals pint's to the bit (test ``tests/test_simple_units.py``), so a chain run is unchanged;
 the dimensions are those of pint with the radian dimensionless.
@@ -54,6 +54,7 @@ UNITS: dict[str, tuple[float, tuple[float, float, float, float]]] = {
 #: reads it in a heat-transfer coefficient.
 COMPOUNDS: dict[str, tuple[float, tuple[float, float, float, float]]] = {
     "Btu/(h*ft^2*degF)": (5.678264134306047, (0, 1, -3, -1)),   # -> W/(m²·K)
+    "lbf*inch": (0.11298482902761671, (2, 1, -2, 0)),           # -> N·m (the diagnosis catalogs' torques)
 }
 
 _NUMBER = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)[ \t]*([A-Za-z][A-Za-z0-9_*/. ()]*)?\s*")
