@@ -211,6 +211,53 @@ def test_transfer_key_with_injected_torque(tmp_path):
     assert "V1" not in s["transfer"]  # no torque column for V1
 
 
+def test_transfer_fits_on_threads_equal_the_fits_in_turn(tmp_path, monkeypatch):
+    """The three axes' transfer-function fits run on one thread per CPU; each fit is the one it
+    gives alone (no shared state), so the ``transfer`` key and the warnings are the same, in
+    the same order, as with the fits in turn on one CPU."""
+    import os
+    import threading
+
+    from scipy import signal
+
+    from jitterlab.telemetry import transfer
+
+    fs, n = 2.0, 16000
+    rng = np.random.default_rng(9)
+    t = np.arange(n) / fs
+    cols = {"t": t}
+    for k, (f0, zeta) in enumerate(((0.1, 0.01), (0.23, 0.02), (0.4, 0.005))):
+        w = 2 * np.pi * f0
+        num = np.polyadd(np.polymul([1 / 8e4], [1, 2 * zeta * w, w * w]), np.polymul([3e-5, 0], [1, 0]))
+        den = np.polymul([1, 0], [1, 2 * zeta * w, w * w])
+        bd, ad, _ = signal.cont2discrete((num, den), 1 / fs, method="zoh")
+        u = 0.5 * rng.standard_normal(n)
+        cols[f"v{k + 1}"] = signal.lfilter(np.ravel(bd), ad, u) + 1e-7 * rng.standard_normal(n)
+        cols[f"torque_v{k + 1}"] = u
+    p = tmp_path / "tf3.parquet"
+    pd.DataFrame(cols).to_parquet(p)
+    tel = read_telemetry(p)
+    names = []
+    fit = transfer.fit_modal_frf
+
+    def spy(fr, **kw):
+        names.append(threading.current_thread().name)
+        return fit(fr, max_nfev=6, **kw)  # stopped early: the not-converged warnings too
+
+    monkeypatch.setattr(transfer, "fit_modal_frf", spy)
+    runs = {}
+    for cpus in ({0}, {0, 1, 2}):
+        monkeypatch.setattr(os, "sched_getaffinity", lambda pid, cpus=cpus: cpus, raising=False)
+        names.clear()
+        s = analyze(tel, identify_modes=False, manoeuvre_threshold=1.0).summary
+        runs[len(cpus)] = (s["transfer"], s["warnings"], list(names))
+    (one, warn1, threads1), (three, warn3, threads3) = runs[1], runs[3]
+    assert set(one) == {"note", "V1", "V2", "V3"} and all(len(one[ax]["modes"]) >= 1 for ax in ("V1", "V2", "V3"))
+    assert threads1 == ["MainThread"] * 3 and all(name.startswith("jitterlab-fit") for name in threads3)
+    assert json.dumps(one) == json.dumps(three)  # the same numbers to the bit, the same key order
+    assert warn1 == warn3 and sum("did not converge" in w for w in warn1) == 3
+
+
 def test_degenerate_records(tmp_path, capsys):
     """All-zero rates, a record shorter than a window, gaps everywhere: results or exit 2, no warnings
     (the suite turns warnings into errors) and no traceback."""

@@ -120,3 +120,50 @@ def test_the_fit_takes_the_most_prominent_peaks_and_says_when_it_did_not_converg
     assert len(full.modes) == len(modes) and full.converged
     stopped = fit_modal_frf(fr, n_modes=len(modes), max_nfev=2)
     assert not stopped.converged and stopped.n_evaluations <= 3
+
+
+def _jacobian_by_columns(p, w, weight):
+    """The fit's Jacobian assembled column by column from the textbook derivatives (complex
+    columns, then real parts over imaginary parts): an independent assembly of the same sums."""
+    n_modes = (p.size - 2) // 3
+    jw = 1j * w
+    invj = np.exp(p[0])
+    delay = np.exp(-1j * w * p[-1])
+    cols = np.empty((w.size, p.size), dtype=complex)
+    cols[:, 0] = invj / jw
+    total = invj / jw
+    for k in range(n_modes):
+        fk, zk, rk = np.exp(p[1 + 3 * k]), np.exp(p[2 + 3 * k]), p[3 + 3 * k]
+        wk = 2 * np.pi * fk
+        d = wk ** 2 - w ** 2 + 2j * zk * wk * w
+        t = jw / d
+        total = total + rk * t
+        cols[:, 3 + 3 * k] = t
+        cols[:, 1 + 3 * k] = -rk * t / d * (2 * wk + 2j * zk * w) * wk
+        cols[:, 2 + 3 * k] = -rk * t / d * (2j * wk * w) * zk
+    cols[:, :-1] *= delay[:, None]
+    cols[:, -1] = -jw * total * delay
+    cols *= weight[:, None]
+    return np.concatenate([cols.real, cols.imag])
+
+
+def test_jacobian_equals_the_column_by_column_assembly_to_the_bit():
+    """The row-wise Jacobian (the fast one the fit uses) does per element the same floating-point
+    operations as the column-wise assembly of the same derivatives, so it equals it exactly,
+    layout included (C order, as scipy's trust-region step gets it); a fit that runs into its
+    evaluation bound, where any difference of one ulp would grow over the iterations, takes
+    the same path."""
+    from jitterlab.telemetry.transfer import frf_jacobian
+
+    rng = np.random.default_rng(3)
+    w = 2 * np.pi * np.linspace(0.02, 4.5, 3000)
+    weight = rng.uniform(0.1, 30.0, w.size) / 1e-5
+    for n_modes in (1, 8):
+        p = np.concatenate([[np.log(4e-7)],
+                            np.ravel([[np.log(f), np.log(z), r] for f, z, r in
+                                      zip(rng.uniform(0.1, 3.0, n_modes), rng.uniform(0.005, 0.5, n_modes),
+                                          rng.uniform(-6e-5, 6e-5, n_modes))]), [0.07]])
+        got = frf_jacobian(p, w, weight)
+        ref = _jacobian_by_columns(p, w, weight)
+        assert got.flags.c_contiguous and got.shape == ref.shape == (2 * w.size, p.size)
+        assert np.array_equal(got, ref)

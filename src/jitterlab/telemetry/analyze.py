@@ -226,6 +226,7 @@ def _transfer(tel: Telemetry, seg, warnings: list[str]) -> dict | None:
     i0, i1 = seg
     out = {"note": "H1 = G_uy/G_uu from torque_v* to v*; valid for an injected test torque, "
                    "biased under pure feedback"}
+    jobs = []
     for k, ax in enumerate(AXES):
         u = tel.torque[k, i0:i1]
         y = tel.rates[k, i0:i1]
@@ -237,18 +238,56 @@ def _transfer(tel: Telemetry, seg, warnings: list[str]) -> dict | None:
         if nps < 64:
             continue
         fr = frf_estimate(u, y, tel.sample_rate_hz, nps)
-        entry = {"median_coherence": float(np.median(fr.coherence[1:])), "n_averages": fr.n_averages}
-        try:
-            fit = fit_modal_frf(fr)
+        jobs.append((ax, fr, {"median_coherence": float(np.median(fr.coherence[1:])), "n_averages": fr.n_averages}))
+    for (ax, _, entry), fit in zip(jobs, _map_threads(_fit_or_error(fit_modal_frf), [fr for _, fr, _ in jobs])):
+        if isinstance(fit, InputError):
+            warnings.append(f"transfer function {ax}: {fit}")
+        else:
             entry.update(modes=list(fit.modes), inertia_kg_m2=fit.inertia, delay_s=fit.delay_s,
                          band_hz=list(fit.band_hz), converged=fit.converged)
             if not fit.converged:
                 warnings.append(f"transfer function {ax}: the modal fit did not converge within "
                                 f"{fit.n_evaluations} evaluations; its modes are the last iterate")
-        except InputError as exc:
-            warnings.append(f"transfer function {ax}: {exc}")
         out[ax] = entry
     return out
+
+
+def _fit_or_error(fn):
+    """`fn` returning its `InputError` instead of raising it (one axis's failure is a warning)."""
+    def call(*args):
+        try:
+            return fn(*args)
+        except InputError as exc:
+            return exc
+    return call
+
+
+def _map_threads(fn, items: list) -> list:
+    """``[fn(x) for x in items]``, on up to one thread per CPU.
+
+    For independent pieces of work that spend their time in code releasing the GIL (LAPACK,
+    numpy on long arrays): each result is the one `fn` gives alone. An error in any call
+    propagates after the calls still running finish; the calls not started are cancelled.
+    """
+    import os
+
+    try:
+        n_cpu = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        n_cpu = os.cpu_count() or 1
+    if len(items) < 2 or n_cpu < 2:
+        return [fn(x) for x in items]
+    import concurrent.futures
+
+    with concurrent.futures.ThreadPoolExecutor(max_workers=min(n_cpu, len(items)),
+                                               thread_name_prefix="jitterlab-fit") as ex:
+        futures = [ex.submit(fn, x) for x in items]
+        try:
+            return [f.result() for f in futures]
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
 
 
 def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, orbit=None,

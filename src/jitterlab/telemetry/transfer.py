@@ -17,6 +17,8 @@ Offers
 ------
 frf_estimate     u, y -> `FrequencyResponse` (H1, H2, coherence)
 fit_modal_frf    FrequencyResponse -> `ModalFit`
+frf_model        the fit's model H(jω)
+frf_jacobian     the Jacobian of the fit's weighted residuals
 FrequencyResponse, ModalFit
 
 References
@@ -35,7 +37,8 @@ from scipy import optimize, signal
 
 from jitterlab.errors import InputError
 
-__all__ = ["FrequencyResponse", "frf_estimate", "ModalFit", "fit_modal_frf", "frf_model", "MAX_FIT_MODES"]
+__all__ = ["FrequencyResponse", "frf_estimate", "ModalFit", "fit_modal_frf", "frf_model", "frf_jacobian",
+           "MAX_FIT_MODES"]
 
 #: Peaks a transfer-function fit takes by default (the most prominent). A flight record's H1
 #: under feedback shows many small peaks; each adds three parameters, and the fit's cost grows
@@ -112,6 +115,63 @@ def frf_model(f_hz, inv_inertia: float, modes) -> np.ndarray:
         wk = 2 * np.pi * fk
         h = h + rk * jw / (wk ** 2 - w ** 2 + 2j * zk * wk * w)
     return h
+
+
+def frf_jacobian(p, w, weight) -> np.ndarray:
+    """Jacobian of the weighted fit residuals (real parts over imaginary parts) of `fit_modal_frf`.
+
+    The residual at ω is weight · (H(jω; p) e^(−jωτ) − H_measured); `p` is (log(1/J),
+    (log f_k, log ζ_k, r_k) per mode, τ). Columns in the order of `p`.
+
+    Parameters
+    ----------
+    p : ndarray (3 K + 2,)
+    w : ndarray (nf,) [rad/s]      the fitted frequencies
+    weight : ndarray (nf,)         the residuals' weights
+
+    Returns
+    -------
+    ndarray (2 nf, 3 K + 2), C-ordered
+
+    Examples
+    --------
+    Against central differences of the model:
+
+    >>> w = 2 * np.pi * np.linspace(0.05, 1.0, 50)
+    >>> p = np.array([np.log(1e-4), np.log(0.3), np.log(0.02), 1e-4, 0.1])
+    >>> def r(p):
+    ...     e = frf_model(w / (2 * np.pi), np.exp(p[0]), [(np.exp(p[1]), np.exp(p[2]), p[3])]) * np.exp(-1j * w * p[-1])
+    ...     return np.concatenate([e.real, e.imag])
+    >>> fd = np.column_stack([(r(p + h) - r(p - h)) / 2e-7 for h in 1e-7 * np.eye(p.size)])
+    >>> bool(np.allclose(frf_jacobian(p, w, np.ones_like(w)), fd, rtol=1e-5, atol=1e-9))
+    True
+    """
+    w = np.asarray(w, float)
+    n_modes = (p.size - 2) // 3
+    jw = 1j * w
+    w2 = w ** 2
+    invj = np.exp(p[0])
+    delay = np.exp(-1j * w * p[-1])
+    rows = np.empty((p.size, w.size), dtype=complex)  # one row per parameter: contiguous writes
+    rows[0] = invj / jw
+    total = rows[0]
+    for k in range(n_modes):
+        fk, zk, rk = np.exp(p[1 + 3 * k]), np.exp(p[2 + 3 * k]), p[3 + 3 * k]
+        wk = 2 * np.pi * fk
+        d = wk ** 2 - w2 + 2j * zk * wk * w
+        t = jw / d
+        total = total + rk * t
+        rows[3 + 3 * k] = t                                        # d/d r_k
+        g = -rk * t / d
+        rows[1 + 3 * k] = g * (2 * wk + 2j * zk * w) * wk          # d/d log f_k (dω_k = ω_k d log f_k)
+        rows[2 + 3 * k] = g * (2j * wk * w) * zk                   # d/d log ζ_k
+    rows[:-1] *= delay
+    rows[-1] = -jw * total * delay
+    rows *= weight
+    out = np.empty((2 * w.size, p.size))
+    out[: w.size] = rows.real.T
+    out[w.size:] = rows.imag.T
+    return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -213,29 +273,10 @@ def fit_modal_frf(fr: FrequencyResponse, n_modes: int | None = None, fmin_hz: fl
         e = (frf_model(ff, invj, modes) * np.exp(-1j * w * p[-1]) - hh) / scale * wt
         return np.concatenate([e.real, e.imag])
 
-    jw = 1j * w
-    w2 = w ** 2
     weight = wt / scale
 
     def jac(p):
-        """d resid / d p: columns for log(1/J), then (log f_k, log ζ_k, r_k) per mode, then τ."""
-        invj, modes = unpack(p)
-        delay = np.exp(-1j * w * p[-1])
-        cols = np.empty((w.size, p.size), dtype=complex)
-        cols[:, 0] = invj / jw
-        total = invj / jw
-        for k, (fk, zk, rk) in enumerate(modes):
-            wk = 2 * np.pi * fk
-            d = wk ** 2 - w2 + 2j * zk * wk * w
-            t = jw / d
-            total = total + rk * t
-            cols[:, 3 + 3 * k] = t                                          # d/d r_k
-            cols[:, 1 + 3 * k] = -rk * t / d * (2 * wk + 2j * zk * w) * wk  # d/d log f_k (dω_k = ω_k d log f_k)
-            cols[:, 2 + 3 * k] = -rk * t / d * (2j * wk * w) * zk           # d/d log ζ_k
-        cols[:, :-1] *= delay[:, None]
-        cols[:, -1] = -jw * total * delay
-        cols *= weight[:, None]
-        return np.concatenate([cols.real, cols.imag])
+        return frf_jacobian(p, w, weight)
 
     if jacobian not in ("analytic", "2-point"):
         raise InputError(f"jacobian: expected 'analytic' or '2-point', got {jacobian!r}")
