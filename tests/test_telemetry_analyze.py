@@ -258,6 +258,27 @@ def test_transfer_fits_on_threads_equal_the_fits_in_turn(tmp_path, monkeypatch):
     assert warn1 == warn3 and sum("did not converge" in w for w in warn1) == 3
 
 
+def test_thread_helpers_give_the_results_in_order_and_raise_the_first_error(monkeypatch):
+    import os
+
+    from jitterlab.telemetry.analyze import _Background, _map_threads
+
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1}, raising=False)
+    items = list(range(7))
+    assert _map_threads(lambda x: x * x, items) == [x * x for x in items]
+
+    def boom(x):
+        if x in (2, 5):
+            raise ValueError(f"item {x}")
+        return x
+
+    with pytest.raises(ValueError, match="item 2"):  # the first in the order of the items
+        _map_threads(boom, items)
+    assert _Background(sum, [1, 2, 3]).result() == 6
+    with pytest.raises(ValueError, match="item 5"):
+        _Background(boom, 5).result()
+
+
 def test_degenerate_records(tmp_path, capsys):
     """All-zero rates, a record shorter than a window, gaps everywhere: results or exit 2, no warnings
     (the suite turns warnings into errors) and no traceback."""
