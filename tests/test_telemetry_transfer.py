@@ -153,7 +153,7 @@ def test_jacobian_equals_the_column_by_column_assembly_to_the_bit():
     layout included (C order, as scipy's trust-region step gets it); a fit that runs into its
     evaluation bound, where any difference of one ulp would grow over the iterations, takes
     the same path."""
-    from jitterlab.telemetry.transfer import frf_jacobian
+    from jitterlab.telemetry.transfer import _model_terms, frf_jacobian
 
     rng = np.random.default_rng(3)
     w = 2 * np.pi * np.linspace(0.02, 4.5, 3000)
@@ -167,3 +167,7 @@ def test_jacobian_equals_the_column_by_column_assembly_to_the_bit():
         ref = _jacobian_by_columns(p, w, weight)
         assert got.flags.c_contiguous and got.shape == ref.shape == (2 * w.size, p.size)
         assert np.array_equal(got, ref)
+        # with the residuals' terms at the same p handed over (as the fit does): the same
+        modes = [(np.exp(p[1 + 3 * k]), np.exp(p[2 + 3 * k]), p[3 + 3 * k]) for k in range(n_modes)]
+        _, dens = _model_terms(w, 1j * w, w ** 2, np.exp(p[0]), modes)
+        assert np.array_equal(frf_jacobian(p, w, weight, _terms=(np.exp(-1j * w * p[-1]), dens)), ref)

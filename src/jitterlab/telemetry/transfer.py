@@ -108,16 +108,23 @@ def frf_estimate(u, y, fs: float, nperseg: int, overlap: float = 0.5, window="ha
 def frf_model(f_hz, inv_inertia: float, modes) -> np.ndarray:
     """Rate-per-torque model: 1/(J jω) + Σ r jω/(ω_k² − ω² + 2jζω_kω); modes = [(f_k, ζ_k, r_k)]."""
     w = 2 * np.pi * np.asarray(f_hz, float)
-    jw = 1j * w
+    return _model_terms(w, 1j * w, w ** 2, inv_inertia, modes)[0]
+
+
+def _model_terms(w, jw, w2, inv_inertia, modes):
+    """`frf_model` at ω = `w` (with jω and ω² given), and each mode's denominator ω_k² − ω² + 2jζω_kω."""
     with np.errstate(divide="ignore", invalid="ignore"):
         h = inv_inertia / jw
+    dens = []
     for fk, zk, rk in modes:
         wk = 2 * np.pi * fk
-        h = h + rk * jw / (wk ** 2 - w ** 2 + 2j * zk * wk * w)
-    return h
+        d = wk ** 2 - w2 + 2j * zk * wk * w
+        h = h + rk * jw / d
+        dens.append(d)
+    return h, dens
 
 
-def frf_jacobian(p, w, weight) -> np.ndarray:
+def frf_jacobian(p, w, weight, _terms=None) -> np.ndarray:
     """Jacobian of the weighted fit residuals (real parts over imaginary parts) of `fit_modal_frf`.
 
     The residual at ω is weight · (H(jω; p) e^(−jωτ) − H_measured); `p` is (log(1/J),
@@ -128,6 +135,9 @@ def frf_jacobian(p, w, weight) -> np.ndarray:
     p : ndarray (3 K + 2,)
     w : ndarray (nf,) [rad/s]      the fitted frequencies
     weight : ndarray (nf,)         the residuals' weights
+    _terms : (delay, denominators), optional
+        e^(−jωτ) and the modes' denominators at this `p` (`_model_terms`), when the residuals
+        have just been evaluated there: the same numbers, not computed twice.
 
     Returns
     -------
@@ -151,14 +161,14 @@ def frf_jacobian(p, w, weight) -> np.ndarray:
     jw = 1j * w
     w2 = w ** 2
     invj = np.exp(p[0])
-    delay = np.exp(-1j * w * p[-1])
+    delay, dens = _terms if _terms is not None else (np.exp(-1j * w * p[-1]), None)
     rows = np.empty((p.size, w.size), dtype=complex)  # one row per parameter: contiguous writes
     rows[0] = invj / jw
     total = rows[0]
     for k in range(n_modes):
         fk, zk, rk = np.exp(p[1 + 3 * k]), np.exp(p[2 + 3 * k]), p[3 + 3 * k]
         wk = 2 * np.pi * fk
-        d = wk ** 2 - w2 + 2j * zk * wk * w
+        d = dens[k] if dens is not None else wk ** 2 - w2 + 2j * zk * wk * w
         t = jw / d
         total = total + rk * t
         rows[3 + 3 * k] = t                                        # d/d r_k
@@ -268,15 +278,23 @@ def fit_modal_frf(fr: FrequencyResponse, n_modes: int | None = None, fmin_hz: fl
         modes = [(np.exp(p[1 + 3 * k]), np.exp(p[2 + 3 * k]), p[3 + 3 * k]) for k in range(pk.size)]
         return np.exp(p[0]), modes
 
+    jw = 1j * w
+    w2 = w ** 2
+    last: dict = {}  # the model's terms at the last residual evaluation (where the Jacobian follows)
+
     def resid(p):
         invj, modes = unpack(p)
-        e = (frf_model(ff, invj, modes) * np.exp(-1j * w * p[-1]) - hh) / scale * wt
+        h, dens = _model_terms(w, jw, w2, invj, modes)
+        delay = np.exp(-1j * w * p[-1])
+        last.update(p=np.array(p, copy=True), terms=(delay, dens))
+        e = (h * delay - hh) / scale * wt
         return np.concatenate([e.real, e.imag])
 
     weight = wt / scale
 
     def jac(p):
-        return frf_jacobian(p, w, weight)
+        same = "p" in last and np.array_equal(last["p"], p)
+        return frf_jacobian(p, w, weight, _terms=last["terms"] if same else None)
 
     if jacobian not in ("analytic", "2-point"):
         raise InputError(f"jacobian: expected 'analytic' or '2-point', got {jacobian!r}")
