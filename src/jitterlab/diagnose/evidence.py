@@ -429,9 +429,10 @@ def read_series(path, rate_unit: str = "rad/s", gyro_axes=None) -> tuple[Series,
     The file is validated by `jitterlab.telemetry.read_telemetry` (schema, units, gaps, NaNs,
     implausible values); see `series_from_telemetry` for what is kept.
     """
-    from jitterlab.telemetry import read_telemetry
+    from jitterlab.telemetry.readers import read_telemetry_and_frame
 
-    return series_from_telemetry(read_telemetry(path, rate_unit=rate_unit, gyro_axes=gyro_axes), path)
+    tel, raw = read_telemetry_and_frame(path, rate_unit=rate_unit, gyro_axes=gyro_axes)  # one read
+    return series_from_telemetry(tel, path, frame=raw)
 
 
 # --------------------------------------------------------------------------------------------
