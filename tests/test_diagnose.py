@@ -558,15 +558,14 @@ def test_read_series_reads_the_file_once_with_its_context_channels(tmp_path, mon
     """`read_series` (the telemetry beside an analyze document) takes the context channels from
     the one read that validates the record: the same channels, the file read once."""
     from jitterlab.diagnose import read_series
-    from jitterlab.telemetry import readers
 
     t = np.arange(2000) * 0.5
     p = tmp_path / "ctx.csv"
     pd.DataFrame({"t": t, "v1": 1e-7 * np.sin(0.3 * t), "v2": 0 * t, "v3": 0 * t,
                   "array_angle": 0.25 * np.arange(2000)}).to_csv(p, index=False)  # exact in decimal
     calls = []
-    real = readers.read_raw_frame
-    monkeypatch.setattr(readers, "read_raw_frame", lambda path: calls.append(path) or real(path))
+    real = pd.read_csv
+    monkeypatch.setattr(pd, "read_csv", lambda *a, **k: calls.append(a) or real(*a, **k))
     series, _ = read_series(p)
     assert len(calls) == 1
     np.testing.assert_array_equal(series.context["array_angle"], 0.25 * np.arange(2000))
