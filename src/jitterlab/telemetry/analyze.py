@@ -214,22 +214,18 @@ def _jitter(tel, att, segments, phase, requirement, window):
     }
 
 
-def _transfer(tel: Telemetry, seg) -> tuple[dict, list[str]]:
+def _transfer(tel: Telemetry, seg, warnings: list[str]) -> dict | None:
     """Transfer-function test per axis from the torque columns (input) to the rates (output).
 
     H1 is unbiased only when the torque holds an injected test signal independent of the
     disturbances (the paper's on-orbit test); with a pure feedback torque it estimates the
-    controller's inverse instead. Stated in the result's ``note``. Returns the ``transfer``
-    entry and its warnings. The axes' fits run on one thread per CPU (`_map_threads`).
+    controller's inverse instead. Stated in the result's ``note``.
     """
     from jitterlab.telemetry.transfer import fit_modal_frf, frf_estimate
-
-    warnings: list[str] = []
 
     i0, i1 = seg
     out = {"note": "H1 = G_uy/G_uu from torque_v* to v*; valid for an injected test torque, "
                    "biased under pure feedback"}
-    jobs = []
     for k, ax in enumerate(AXES):
         u = tel.torque[k, i0:i1]
         y = tel.rates[k, i0:i1]
@@ -241,104 +237,18 @@ def _transfer(tel: Telemetry, seg) -> tuple[dict, list[str]]:
         if nps < 64:
             continue
         fr = frf_estimate(u, y, tel.sample_rate_hz, nps)
-        jobs.append((ax, fr, {"median_coherence": float(np.median(fr.coherence[1:])), "n_averages": fr.n_averages}))
-    for (ax, _, entry), fit in zip(jobs, _map_threads(_fit_or_error(fit_modal_frf), [fr for _, fr, _ in jobs])):
-        if isinstance(fit, InputError):
-            warnings.append(f"transfer function {ax}: {fit}")
-        else:
+        entry = {"median_coherence": float(np.median(fr.coherence[1:])), "n_averages": fr.n_averages}
+        try:
+            fit = fit_modal_frf(fr)
             entry.update(modes=list(fit.modes), inertia_kg_m2=fit.inertia, delay_s=fit.delay_s,
                          band_hz=list(fit.band_hz), converged=fit.converged)
             if not fit.converged:
                 warnings.append(f"transfer function {ax}: the modal fit did not converge within "
                                 f"{fit.n_evaluations} evaluations; its modes are the last iterate")
-        out[ax] = entry
-    return out, warnings
-
-
-def _fit_or_error(fn):
-    """`fn` returning its `InputError` instead of raising it (one axis's failure is a warning)."""
-    def call(*args):
-        try:
-            return fn(*args)
         except InputError as exc:
-            return exc
-    return call
-
-
-def _n_cpus() -> int:
-    import os
-
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
-
-
-class _Background:
-    """``fn(*args)`` on a daemon thread from construction on; `result` waits for it (and raises
-    what it raised). A daemon thread: a command stopped meanwhile exits without waiting."""
-
-    def __init__(self, fn, *args, name: str = "jitterlab-background"):
-        import threading
-
-        self._out = None
-        self._exc = None
-
-        def run():
-            try:
-                self._out = fn(*args)
-            except BaseException as exc:  # re-raised in the thread that asks for the result
-                self._exc = exc
-
-        self._thread = threading.Thread(target=run, daemon=True, name=name)
-        self._thread.start()
-
-    def result(self):
-        self._thread.join()
-        if self._exc is not None:
-            raise self._exc
-        return self._out
-
-
-def _map_threads(fn, items: list) -> list:
-    """``[fn(x) for x in items]``, on up to one (daemon) thread per CPU.
-
-    For independent pieces of work that spend their time in code releasing the GIL (LAPACK,
-    numpy on long arrays): each result is the one `fn` gives alone. The first error (in the
-    order of `items`) propagates once every started call has finished; no new call starts
-    after an error.
-    """
-    n = min(_n_cpus(), len(items))
-    if n < 2:
-        return [fn(x) for x in items]
-    import threading
-
-    results: list = [None] * len(items)
-    errors: dict[int, BaseException] = {}
-    todo = iter(list(enumerate(items)))
-    lock = threading.Lock()
-
-    def work():
-        while True:
-            with lock:
-                nxt = None if errors else next(todo, None)
-            if nxt is None:
-                return
-            i, x = nxt
-            try:
-                results[i] = fn(x)
-            except BaseException as exc:  # re-raised in the calling thread
-                with lock:
-                    errors[i] = exc
-
-    threads = [threading.Thread(target=work, daemon=True, name=f"jitterlab-fit-{k}") for k in range(n)]
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join()
-    if errors:
-        raise errors[min(errors)]
-    return results
+            warnings.append(f"transfer function {ax}: {exc}")
+        out[ax] = entry
+    return out
 
 
 def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, orbit=None,
@@ -382,10 +292,6 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
     beats = []
     all_peaks = []
     lseg = max(segments, key=lambda s: s[1] - s[0])
-    # the transfer-function test (the longest part of the analysis, and independent of the rest)
-    # runs beside it where there is a second CPU; its warnings come last either way
-    transfer_job = (_Background(_transfer, tel, lseg, name="jitterlab-transfer")
-                    if tel.torque is not None and _n_cpus() > 1 else None)
     usable = np.zeros(tel.t.size, bool)
     for a, b in segments:
         usable[a:b] = True
@@ -445,10 +351,7 @@ def analyze(tel: Telemetry, requirement: float = 3.4e-8, window: float = 60.0, o
                                          if ok and pair[0] is not pair[1] else None)
     att = integrate_rates(tel.t, np.nan_to_num(rates), segments)
     jit = _jitter(tel, att, segments, evs.phase, requirement, window)
-    transfer = None
-    if tel.torque is not None:
-        transfer, tr_warnings = transfer_job.result() if transfer_job is not None else _transfer(tel, lseg)
-        warnings += tr_warnings
+    transfer = _transfer(tel, lseg, warnings) if tel.torque is not None else None
     summary = {
         "source": tel.source,
         "sample_rate_hz": fs,
