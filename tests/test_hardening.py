@@ -311,8 +311,9 @@ def test_simulate_rate_refused_before_the_chain_runs(tmp_path, capsys, monkeypat
 
 
 def test_unit_string_length_is_capped_and_not_echoed_whole():
-    from jitterlab.units import MAX_TEXT, to_si
+    from jitterlab.units import MAX_TEXT, _registry, to_si
 
+    _registry()  # pint's registry (about a second to build, once per process) is not what is timed
     for text in ("1 m" + " " * 40_000 + "s", "1 " + "m*" * 50_000 + "m", "x" * 1_000_000):
         t0 = time.perf_counter()
         with pytest.raises(InputError) as exc:
