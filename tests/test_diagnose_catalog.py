@@ -152,3 +152,15 @@ def test_any_malformed_catalog_gives_an_input_error_or_a_catalog(sources):
         for src in cat.sources.values():
             for b in src.bands:
                 assert b.low_hz < b.high_hz
+
+
+def test_the_builtin_catalogs_load_without_building_pints_registry():
+    """Their quantities ("0.01 lbf*inch", "0.1 N*m") convert through `jitterlab.simple_units`
+    (pint's factors, equal to the bit): a diagnosis does not pay the registry's second."""
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom jitterlab.diagnose import builtin_catalogs, load_catalog\n"
+            "for name in builtin_catalogs():\n    load_catalog(name)\nprint('pint' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False", out.stderr
