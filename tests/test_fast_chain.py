@@ -298,8 +298,7 @@ def test_a_run_from_the_cache_imports_no_stage_machinery(tmp_path):
 
 
 @pytest.mark.parametrize("command, scenario, stage", [("thermal", "smallsat-550", "thermal"),
-                                                     ("loads", "smallsat-550", "loads"),
-                                                     ("modes", "hst-1990", "structure")])
+                                                     ("loads", "smallsat-550", "loads")])
 def test_stage_commands_read_what_the_chain_stored(command, scenario, stage, tmp_path, monkeypatch, capsys):
     """A stage command gives the stage's result as `run` computes it: from the stage cache once an
     entry of the same inputs is there (the same JSON as computed), and --no-cache neither reads
@@ -318,7 +317,7 @@ def test_stage_commands_read_what_the_chain_stored(command, scenario, stage, tmp
     assert [hit for _, hit in outs] == [False, False, True]
     assert outs[0][0] == outs[1][0] == outs[2][0]
     entries = {p.name.split("-")[0] for p in (tmp_path / "c").iterdir()}
-    assert stage in entries and entries <= {"thermal", "loads", "structure"}
+    assert stage in entries and entries <= {"thermal", "loads"}
 
 
 def test_control_answers_from_the_stage_run_stored(tmp_path, monkeypatch, capsys):

@@ -60,7 +60,7 @@ def stage_through_cache(sc, stage: str, no_cache: bool = False):
     from jitterlab.cache import STAGE_UPSTREAM, StageCache
     from jitterlab.chain import RUNNERS, run_chain
 
-    need = {"orbit", stage, *STAGE_UPSTREAM.get(stage, ())}
+    need = {stage, *STAGE_UPSTREAM.get(stage, ())}
     cache = None if no_cache else StageCache()
     result = run_chain(sc, until=stage, cache=cache, runners={n: r for n, r in RUNNERS.items() if n in need})
     if cache is not None and stage in cache.hits:

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import NO_CACHE_HELP, OUT_HELP, emit_json, parse_set, print_table, stage_through_cache
+from jitterlab.cli._common import OUT_HELP, emit_json, parse_set, print_table
 
 
 def register(app: typer.Typer) -> None:
@@ -18,23 +18,15 @@ def register(app: typer.Typer) -> None:
         json_out: bool = typer.Option(False, "--json", help="Print one JSON document on stdout."),
         out: Path | None = typer.Option(None, "--out", help=OUT_HELP + " Gets modes.json and the "
                                         "array mode-shape figure (paper Fig. 14)."),
-        no_cache: bool = typer.Option(False, "--no-cache", help=NO_CACHE_HELP + " With --out the modes are "
-                                      "computed (the mode-shape figure needs the whole model)."),
     ):
-        """Coupled free-free modes: modes: [{frequency_hz, damping_ratio, label}].
-
-        Without --out the modes come from the stage cache when `run` (or an earlier call) stored
-        the structure for the same inputs."""
+        """Coupled free-free modes: modes: [{frequency_hz, damping_ratio, label}]."""
         from jitterlab.config import load_scenario
         from jitterlab.io import staged_directory, write_json
         from jitterlab.structure import build_coupled_system, modes_summary
 
         sc = load_scenario(scenario, parse_set(set_) or None)
-        if out is None:
-            doc = {"scenario": sc.name, "modes": stage_through_cache(sc, "structure", no_cache).summary["modes"]}
-        else:
-            cs = build_coupled_system(sc)
-            doc = {"scenario": sc.name, "modes": modes_summary(cs.model)}
+        cs = build_coupled_system(sc)
+        doc = {"scenario": sc.name, "modes": modes_summary(cs.model)}
         if out is not None:
             from jitterlab.structure.plots import plot_mode_shapes
 
