@@ -12,7 +12,7 @@ Measures, in one invocation on the same machine:
 
 Usage::
 
-    .venv/bin/python benchmarks/bench_chain.py [--scenario hst-1990] [--cases 200] [--compute thermal]
+    .venv/bin/python benchmarks/bench_chain.py [--scenario hst-1990] [--cases 200] [--compute thermal] [--core-rows]
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def bench_run(scenario: str, repeat: int) -> tuple[float, float]:
     return min(walls), max(peaks)
 
 
-def bench_sweep(n_cases: int, compute: str, batch: int):
+def bench_sweep(n_cases: int, compute: str, batch: int, extra_rows: bool = True):
     from jitterlab.sweep import load_spec, run_serial, run_sweep
 
     n_beta = 5
@@ -62,7 +62,7 @@ def bench_sweep(n_cases: int, compute: str, batch: int):
     startup = {}
     from jitterlab.sweep import local_cluster
 
-    for w, prof in ((1, True), (1, False), (2, False)):
+    for w, prof in ((1, True), (1, False), (2, False)) if extra_rows else ((1, False), (2, False)):
         with tempfile.TemporaryDirectory() as d:
             t0 = time.perf_counter()
             with local_cluster(w, worker_profile=prof) as cl, Client(cl) as client:
@@ -75,6 +75,8 @@ def bench_sweep(n_cases: int, compute: str, batch: int):
                     times[f"LocalCluster, {w} worker{'s' if w > 1 else ''}{', Dask profiler on' if prof else ''}, "
                           f"batch {b or 'auto'}"] = time.perf_counter() - t0
                     assert rep.n_run == spec.n_cases
+    if not extra_rows:
+        return spec.n_cases, times, startup
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
         rep = run_sweep(spec, Path(d) / "inproc", workers=1)
@@ -96,6 +98,8 @@ def main():
     ap.add_argument("--compute", default="orbit", help="chain stage each sweep case runs up to")
     ap.add_argument("--batch", type=int, default=20, help="cases per task, besides 1 and automatic (0: none)")
     ap.add_argument("--skip-run", action="store_true")
+    ap.add_argument("--core-rows", action="store_true", help="only the serial loop and 1 and 2 workers (no "
+                    "profiler-on and in-process rows): the long whole-chain sweeps")
     args = ap.parse_args()
     print(f"machine: {os.cpu_count()} CPUs, python {sys.version.split()[0]}")
     if not args.skip_run:
@@ -105,7 +109,7 @@ def main():
 
     print(f"load average (1, 5, 15 min) at the start: {os.getloadavg()}")
     with limited_threads():  # the serial loop with one BLAS thread, as Dask's workers get
-        n, times, startup = bench_sweep(args.cases, args.compute, args.batch)
+        n, times, startup = bench_sweep(args.cases, args.compute, args.batch, extra_rows=not args.core_rows)
     print(f"sweep of {n} cases, compute={args.compute!r} (cluster start-up excluded: "
           f"{startup[1]:.1f} s for 1 worker, {startup[2]:.1f} s for 2):")
     base = times["serial loop (no Dask)"]
