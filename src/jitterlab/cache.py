@@ -368,18 +368,14 @@ class StageCache:
     def _entry(self, stage: str, key: str) -> Path:
         return self.root / f"{stage}-{key}"
 
-    def load(self, stage: str, key: str | None) -> CachedStage | None:
-        """The stored result of `stage` under `key`, or None (absent, unreadable or not matching)."""
-        if key is None or stage not in CACHED_STAGES:
+    def _read(self, kind: str, key: str | None, read):
+        """``read(entry folder)`` of the entry `kind`-`key`, or None: absent, or damaged or foreign
+        (`read` raised: the entry is removed). A hit marks the entry as recently used."""
+        if key is None:
             return None
-        d = self._entry(stage, key)
+        d = self._entry(kind, key)
         try:
-            meta = json.loads((d / "entry.json").read_text())
-            if meta.get("key") != key or meta.get("stage") != stage or meta.get("format") != _FORMAT:
-                raise ValueError("entry does not match its key")
-            with np.load(d / "arrays.npz", allow_pickle=False) as z:
-                arrays = {k: z[k] for k in z.files}
-            out = _decode_result(meta["result"], arrays, key)
+            out = read(d)
         except FileNotFoundError:
             return None
         except Exception:  # a damaged or foreign entry is a miss, and is removed
@@ -389,7 +385,46 @@ class StageCache:
             os.utime(d)
         except OSError:
             pass
-        self.hits.append(stage)
+        return out
+
+    def _write(self, kind: str, key: str | None, write) -> bool | None:
+        """Write the entry `kind`-`key` whole (``write(folder)`` into a temporary folder, then one
+        rename): True if written, False if nothing could be, None if it was there already."""
+        if key is None:
+            return False
+        final = self._entry(kind, key)
+        if final.exists():
+            return None
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            tmp = Path(tempfile.mkdtemp(prefix=f".{kind}-", dir=self.root))
+        except OSError:
+            return False
+        try:
+            write(tmp)
+            os.replace(tmp, final)
+        except OSError:
+            shutil.rmtree(tmp, ignore_errors=True)
+            return None if final.exists() else False
+        self._evict()
+        return True
+
+    def load(self, stage: str, key: str | None) -> CachedStage | None:
+        """The stored result of `stage` under `key`, or None (absent, unreadable or not matching)."""
+        if stage not in CACHED_STAGES:
+            return None
+
+        def read(d):
+            meta = json.loads((d / "entry.json").read_text())
+            if meta.get("key") != key or meta.get("stage") != stage or meta.get("format") != _FORMAT:
+                raise ValueError("entry does not match its key")
+            with np.load(d / "arrays.npz", allow_pickle=False) as z:
+                arrays = {k: z[k] for k in z.files}
+            return _decode_result(meta["result"], arrays, key)
+
+        out = self._read(stage, key, read)
+        if out is not None:
+            self.hits.append(stage)
         return out
 
     def store(self, stage: str, key: str | None, result) -> bool:
@@ -397,74 +432,52 @@ class StageCache:
         exactly or the directory is not writable."""
         if key is None or stage not in CACHED_STAGES:
             return False
-        final = self._entry(stage, key)
-        if final.exists():
+        if self._entry(stage, key).exists():
             return True
         arrays: dict = {}
         try:
             doc = {"format": _FORMAT, "stage": stage, "key": key, "result": _encode_result(result, arrays)}
-            self.root.mkdir(parents=True, exist_ok=True)
-            tmp = Path(tempfile.mkdtemp(prefix=f".{stage}-", dir=self.root))
-        except (Uncacheable, OSError):
+        except Uncacheable:
             return False
-        try:
+
+        def write(tmp):
             np.savez(tmp / "arrays.npz", **arrays)
             (tmp / "entry.json").write_text(json.dumps(doc, allow_nan=False))
-            os.replace(tmp, final)
-        except OSError:
-            shutil.rmtree(tmp, ignore_errors=True)
-            return final.exists()
-        self.stored.append(stage)
-        self._evict()
-        return True
+
+        done = self._write(stage, key, write)
+        if done:
+            self.stored.append(stage)
+        return done is not False
 
     def load_figure(self, key: str | None) -> bytes | None:
         """The PNG stored under `key` (`jitterlab.report.figures.figure_key`), or None (absent,
         or an entry that does not match its key or its checksum: removed)."""
-        if key is None:
-            return None
-        d = self._entry("figure", key)
-        try:
+
+        def read(d):
             meta = json.loads((d / "entry.json").read_text())
             png = (d / "figure.png").read_bytes()
             if (meta.get("key") != key or meta.get("format") != _FORMAT
                     or meta.get("sha256") != hashlib.sha256(png).hexdigest()):
                 raise ValueError("entry does not match its key")
-        except FileNotFoundError:
-            return None
-        except Exception:  # a damaged or foreign entry is a miss, and is removed
-            shutil.rmtree(d, ignore_errors=True)
-            return None
-        try:
-            os.utime(d)
-        except OSError:
-            pass
-        self.figure_hits += 1
+            return png
+
+        png = self._read("figure", key, read)
+        if png is not None:
+            self.figure_hits += 1
         return png
 
     def store_figure(self, key: str | None, png: bytes) -> bool:
         """Store a rendered figure under `key`; False if nothing could be written."""
-        if key is None:
-            return False
-        final = self._entry("figure", key)
-        if final.exists():
-            return True
-        try:
-            self.root.mkdir(parents=True, exist_ok=True)
-            tmp = Path(tempfile.mkdtemp(prefix=".figure-", dir=self.root))
-        except OSError:
-            return False
-        try:
+
+        def write(tmp):
             (tmp / "figure.png").write_bytes(png)
             (tmp / "entry.json").write_text(json.dumps({"format": _FORMAT, "key": key,
                                                         "sha256": hashlib.sha256(png).hexdigest()}))
-            os.replace(tmp, final)
-        except OSError:
-            shutil.rmtree(tmp, ignore_errors=True)
-            return final.exists()
-        self.figures_stored += 1
-        self._evict()
-        return True
+
+        done = self._write("figure", key, write)
+        if done:
+            self.figures_stored += 1
+        return done is not False
 
     def _evict(self) -> None:
         entries = []
