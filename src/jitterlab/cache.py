@@ -185,7 +185,11 @@ def _stage_key(name, scenario, keys, present=None) -> str | None:
         tables = {t: _canonical(getattr(scenario, t, None)) for t in STAGE_INPUTS.get(name, ())}
     except Uncacheable:
         return None
-    doc = {"code": _code_digest(), "stage": name, "inputs": tables, "upstream": ups}
+    return _digest({"code": _code_digest(), "stage": name, "inputs": tables, "upstream": ups})
+
+
+def _digest(doc) -> str:
+    """SHA-256 of a JSON-able key document (sorted keys, no spaces)."""
     return hashlib.sha256(json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
 
@@ -197,7 +201,7 @@ def content_key(kind: str, content) -> str | None:
         doc = {"code": _code_digest(), "kind": kind, "content": _canonical(content)}
     except Uncacheable:
         return None
-    return hashlib.sha256(json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+    return _digest(doc)
 
 
 # --- the stored formats -----------------------------------------------------------------------

@@ -96,7 +96,7 @@ def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int
     obs = list(obsset.observations)
     extras: dict = {"scenario": sc.name, "scenario_source": sc.source}
     start = None
-    if obsset.telemetry is not None or (obsset.phase_levels is not None and "file" in obsset.phase_levels):
+    if obsset.telemetry is not None or obsset.phase_levels is not None:
         # the scenario at the parameters' start values (both kinds of record are read against it)
         start = load_scenario(ref, overrides=overrides_for(sc, [p.key for p in params], [p.start for p in params]))
     if obsset.telemetry is not None:
@@ -111,7 +111,7 @@ def run_calibration(scenario, observe, fit=None, *, client=None, mcmc_steps: int
         if matching["drift_ratio"] is not None:
             extras["loop_drift_ratio"] = matching["drift_ratio"]
     record = None
-    if obsset.phase_levels is not None and "file" in obsset.phase_levels:
+    if obsset.phase_levels is not None:  # (a validated table always names its record)
         lv_obs, record, info = levels_from_telemetry(obsset.phase_levels, start)
         have = {o.key for o in obs}
         obs += [o for o in lv_obs if o.key not in have]   # an explicit [[observation]] takes precedence

@@ -711,7 +711,7 @@ def load_observations(source, what: str = "--observe") -> ObservationSet:
         from jitterlab.calibration.phases import validate_table
 
         levels = validate_table(data["phase_levels"], base, f"{where}: [phase_levels]")
-    if not obs and tel is None and (levels is None or "file" not in levels):
+    if not obs and tel is None and levels is None:
         raise InputError(f"{where}: no [[observation]] entries, no [telemetry] file and no [phase_levels] file: "
                          "nothing to fit to")
     return ObservationSet(observations=tuple(obs), telemetry=tel, axes=axes, source=str(source), loop=loop,
