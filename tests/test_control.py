@@ -208,6 +208,23 @@ def test_fast_loop_response_equals_state_space_loop(ref_dplant):
         np.testing.assert_allclose(fast[:, i], ref, rtol=1e-8)  # two independent evaluations, rounding only
 
 
+def test_disturbance_responses_equal_the_state_space_closed_loop(ref_dplant):
+    """load -> LOS and torque -> LOS of `loop_response` (modal form, one product over all
+    frequencies) against python-control's evaluation of the plant and controller state spaces,
+    closed by hand: y = P_τ τ + P_d d, τ = K y, so θ = [(I − P_τ K)⁻¹ P]_θ. Rounding only."""
+    k = design_controllers(_cfg({"p3": PHASE3}), ref_dplant.plant.inertia)["p3"]
+    f = np.array([0.01, 0.1, 0.11, 0.3, 0.66, 3.0, 15.0])
+    r = loop_response(ref_dplant, k, f)
+    nl = ref_dplant.plant.phi_loads.shape[0]
+    assert nl > 0 and r.load_to_los.shape == (f.size, 3, nl)
+    for i, z in enumerate(np.exp(2j * np.pi * f * DT)):
+        P = np.asarray(ref_dplant.sys(z))[:6]          # [θ; ω] from [τ; loads]
+        K = np.asarray(k.sys(z))                       # τ from [θ; ω]
+        T = np.linalg.solve(np.eye(6) - P[:, :3] @ K, P)[:3]
+        np.testing.assert_allclose(r.torque_to_los[i], T[:, :3], rtol=1e-8, atol=1e-10 * np.abs(T[:, :3]).max())
+        np.testing.assert_allclose(r.load_to_los[i], T[:, 3:], rtol=1e-8, atol=1e-10 * np.abs(T[:, 3:]).max())
+
+
 def test_margins_agree_with_python_control(ref_dplant):
     k = design_controllers(_cfg({"baseline": {}}), ref_dplant.plant.inertia)["baseline"]
     L = loop_transfer(ref_dplant, k, "V2")

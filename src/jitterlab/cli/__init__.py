@@ -25,6 +25,7 @@ import typer
 
 from jitterlab._version import __version__
 from jitterlab.errors import ConvergenceError, InputError
+from jitterlab.memory import small_pages
 
 __all__ = ["app", "main", "build_app", "Terminated", "usage_error_line", "limited_threads", "THREAD_VARIABLES"]
 
@@ -243,7 +244,7 @@ def main(argv: list[str] | None = None) -> int:
     cmd = _command()
     try:
         args = _hoist_verbosity(list(argv if argv is not None else sys.argv[1:]))
-        with _signals_raise(), limited_threads():
+        with _signals_raise(), limited_threads(), small_pages():
             rc = cmd.main(args=args, prog_name="jitterlab", standalone_mode=False)
     except _NO_ARGS as exc:  # bare `jitterlab`
         click.echo(exc.ctx.get_help() if exc.ctx else str(exc))

@@ -276,13 +276,16 @@ def loop_response(dplant: DiscretePlant, controller: DiscreteController, f_hz,
     f_hz = np.asarray(f_hz, dtype=float)
     R, gq, gv, Pth, kth, kom, Lfull = _open_loop(dplant, controller, f_hz)
     F = dplant.plant.phi_loads if disturbances else np.zeros((0, R.shape[1]))
-    Qth = (R[None, :, :] * gq[:, None, :]) @ F.T
-    Qom = (R[None, :, :] * gv[:, None, :]) @ F.T
     loop = _loop_at_a_time(Lfull)
     Sfull = np.linalg.inv(np.eye(3) + Lfull)
     torque_to_los = Pth @ Sfull
-    Mw = kth @ Qth + kom @ Qom
-    load_to_los = Pth @ (Sfull @ Mw) + Qth
+    # load -> LOS = Qθ + Pθ S (kθ Qθ + kω Qω) with Qθ = R diag(gq) Fᵀ, Qω = R diag(gv) Fᵀ, i.e.
+    # [(I + Pθ S kθ) R diag(gq) + Pθ S kω R diag(gv)] Fᵀ: the per-frequency 3×n factor first,
+    # then one matrix product over all frequencies with Fᵀ (n × loads)
+    nf, n = gq.shape
+    T = torque_to_los
+    W = ((np.eye(3) + T @ kth) @ R) * gq[:, None, :] + (T @ kom @ R) * gv[:, None, :]
+    load_to_los = (W.reshape(nf * 3, n) @ F.T.astype(complex)).reshape(nf, 3, F.shape[0])
     return LoopResponse(f_hz=f_hz, loop=loop, sensitivity=1.0 / (1.0 + loop),
                         torque_to_los=torque_to_los, load_to_los=load_to_los)
 

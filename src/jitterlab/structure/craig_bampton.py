@@ -295,14 +295,9 @@ _MEMORY_STATE = {"depth": 0}  # nested or concurrent uses: the outermost sets an
 
 def _set_block_memory():
     """Apply `_block_memory`'s settings; return the function that restores them."""
-    try:
-        from numpy._core.multiarray import _set_madvise_hugepage
-    except ImportError:  # numpy < 2
-        try:
-            from numpy.core.multiarray import _set_madvise_hugepage
-        except ImportError:
-            _set_madvise_hugepage = None
-    huge = _set_madvise_hugepage(False) if _set_madvise_hugepage is not None else None
+    from jitterlab.memory import numpy_huge_pages
+
+    huge = numpy_huge_pages(False)
     try:
         libc = ctypes.CDLL(None)
         mallopt, malloc_trim = libc.mallopt, libc.malloc_trim
@@ -320,7 +315,7 @@ def _set_block_memory():
             mallopt(m_mmap_threshold, 32 << 20)
             mallopt(m_trim_threshold, 64 << 20)
         if huge is not None:
-            _set_madvise_hugepage(huge)
+            numpy_huge_pages(huge)
 
     return restore
 

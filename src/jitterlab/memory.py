@@ -1,0 +1,69 @@
+"""Memory settings of jitterlab's own processes (the CLI, its Dask workers, a big reduction).
+
+numpy asks the kernel for transparent huge pages (``madvise(MADV_HUGEPAGE)``) on every array
+above 4 MiB. Where the kernel's ``transparent_hugepage/defrag`` is ``madvise`` (a common
+default, and that of the 2-core virtual machines this project is measured on), the first touch
+of each 2 MiB page of such an array may compact memory synchronously. The chain allocates many
+large, short-lived arrays (frequency responses of 7 000 points × 3 axes × 120 load DOFs,
+orbit histories, Krylov bases), and measured on those machines:
+
+- ``jitterlab run hst-1990`` spent 10.1 s of system time with numpy's default and 1.8–2.8 s
+  without huge pages, 40–42 s against 33–35 s of wall time (benchmarks/RESULTS.md);
+- the control stage's analysis of four controllers took 4.1–4.5 s in a fresh process against
+  1.0 s (the same arrays in 4 KiB pages; the same 1.0 s once the process's memory is warm);
+- writing the 800 MB Krylov basis of a 2·10⁵-DOF Craig–Bampton reduction took 1.2–6.6 s
+  against 0.8–1.0 s.
+
+No result depends on the page size. The CLI therefore runs with numpy's huge-page requests
+off (`small_pages`), and so do the Dask workers it starts (they inherit the environment
+variable ``NUMPY_MADVISE_HUGEPAGE=0``, which numpy reads at import). A user who sets
+``NUMPY_MADVISE_HUGEPAGE`` keeps their choice. The library itself changes nothing on import.
+
+Offers
+------
+numpy_huge_pages(enabled)   set numpy's huge-page requests for this process; the previous setting
+small_pages()               context: this process and the processes it starts without them
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+
+__all__ = ["numpy_huge_pages", "small_pages", "HUGEPAGE_VARIABLE"]
+
+#: numpy's own switch, read when numpy is imported (0: no huge-page requests).
+HUGEPAGE_VARIABLE = "NUMPY_MADVISE_HUGEPAGE"
+
+
+def numpy_huge_pages(enabled: bool) -> bool | None:
+    """Turn numpy's huge-page requests for new arrays on or off in this process.
+
+    Returns the previous setting, or None where this numpy has no such switch (then nothing
+    changes).
+    """
+    try:
+        from numpy._core.multiarray import _set_madvise_hugepage
+    except ImportError:  # numpy < 2
+        try:
+            from numpy.core.multiarray import _set_madvise_hugepage
+        except ImportError:
+            return None
+    return bool(_set_madvise_hugepage(bool(enabled)))
+
+
+@contextlib.contextmanager
+def small_pages():
+    """Run the enclosed code (and the processes it starts) without numpy's huge-page requests,
+    unless the user set ``NUMPY_MADVISE_HUGEPAGE``; both settings are restored on exit."""
+    if os.environ.get(HUGEPAGE_VARIABLE) is not None:
+        yield
+        return
+    os.environ[HUGEPAGE_VARIABLE] = "0"
+    previous = numpy_huge_pages(False)
+    try:
+        yield
+    finally:
+        os.environ.pop(HUGEPAGE_VARIABLE, None)
+        if previous is not None:
+            numpy_huge_pages(previous)
