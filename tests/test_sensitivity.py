@@ -160,3 +160,22 @@ def test_doc_sobol_table_is_the_generated_one():
     start, end = "<!-- sobol-convergence:start -->", "<!-- sobol-convergence:end -->"
     block = doc[doc.index(start) + len(start):doc.index(end)]
     assert block.strip() == convergence_markdown(conv).strip()
+
+
+def test_an_integer_key_is_sampled_and_given_to_the_chain_rounded_down(tmp_path):
+    """The sensor-noise seed as a factor (the chaotic slip sequences' realisation): sampled in
+    [lower, upper), the chain gets ⌊value⌋, an integer; a fit refuses such a key."""
+    from jitterlab.calibration.spec import load_parameters, overrides_for, parse_scenario_key
+    from jitterlab.config import load_scenario
+
+    p = tmp_path / "p.toml"
+    p.write_text(PARAMS + '[[parameter]]\nkey = "control.sensors.seed"\nbounds = [0, 1000]\n')
+    study = make_study("hst-1990", p, ["orbit.eclipse_s"], samples=8, seed=1)
+    seeds = sample_matrix(study)[:, 3]
+    assert np.all((seeds >= 0) & (seeds < 1000)) and np.unique(np.floor(seeds)).size > 8
+    sc = load_scenario("hst-1990")
+    over = overrides_for(sc, [parse_scenario_key("control.sensors.seed")], [seeds[0]])
+    assert over == {"control.sensors.seed": int(np.floor(seeds[0]))}
+    assert load_scenario("hst-1990", overrides=over).control.sensors.seed == int(np.floor(seeds[0]))
+    with pytest.raises(InputError, match="control.sensors.seed.*integer.*cannot vary"):
+        load_parameters({"parameter": [{"key": "control.sensors.seed", "bounds": [0, 1000]}]}, sc)

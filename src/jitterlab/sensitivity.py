@@ -172,7 +172,7 @@ def make_study(scenario: str, params_file, metrics: Sequence[str], method: str =
         parse_summary_path(k, "--metric")
     ref = scenario_ref(scenario)
     sc = load_scenario(ref)
-    params = load_parameters(params_file, sc, what="--params", require_start_inside=False)
+    params = load_parameters(params_file, sc, what="--params", require_start_inside=False, integers=True)
     study = SensitivityStudy(name=name or f"{sc.name}-{method}", scenario=ref, keys=tuple(p.name for p in params),
                              bounds=tuple((p.lower, p.upper) for p in params), units=tuple(p.unit for p in params),
                              metrics=tuple(metrics), method=method, samples=samples, seed=int(seed))

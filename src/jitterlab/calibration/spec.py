@@ -242,15 +242,26 @@ def overrides_for(scenario, keys: Sequence[ScenarioKey], values: Sequence[float]
     out: dict[str, Any] = {}
     for k, v in zip(keys, values):
         if k.index is None:
-            out[k.path] = float(v)
+            v = _as_field(_walk(scenario, k.path), v)
+            out[k.path] = v
             for a in k.also:
-                out[a] = float(v)
+                out[a] = v
             continue
         if k.path not in out:
             base = _walk(scenario, k.path)
-            out[k.path] = [float(x) for x in base]
-        out[k.path][k.index] = float(v)
+            out[k.path] = [x if _is_integer(x) else float(x) for x in base]
+        out[k.path][k.index] = _as_field(out[k.path][k.index], v)
     return out
+
+
+def _is_integer(x) -> bool:
+    return isinstance(x, (int, np.integer)) and not isinstance(x, bool)
+
+
+def _as_field(current, v):
+    """`v` as the scenario field whose value is `current` takes it: an integer field (a seed)
+    gets ⌊v⌋, every other field the float."""
+    return int(math.floor(v)) if _is_integer(current) else float(v)
 
 
 def _walk(scenario, path: str):
@@ -318,8 +329,13 @@ class Parameter:
 _PARAM_KEYS = {"key", "tied", "bounds", "start", "prior", "label"}
 
 
-def load_parameters(source, scenario, what: str = "--fit", require_start_inside: bool = True) -> list[Parameter]:
+def load_parameters(source, scenario, what: str = "--fit", require_start_inside: bool = True,
+                    integers: bool = False) -> list[Parameter]:
     """Read and validate a ``[[parameter]]`` file (path or parsed mapping) against `scenario`.
+
+    An integer field (e.g. ``control.sensors.seed``) is accepted only with `integers` (a
+    sensitivity study, which samples it uniformly in [lower, upper) and gives the chain ⌊value⌋);
+    a fit cannot vary it.
 
     Raises
     ------
@@ -372,6 +388,10 @@ def load_parameters(source, scenario, what: str = "--fit", require_start_inside:
             raise InputError(f"{w}: given twice")
         seen.add(key.text)
         nominal, unit = scenario_value(scenario, key, w)
+        if _is_integer(_walk(scenario, key.path) if key.index is None else _walk(scenario, key.path)[key.index]) \
+                and not integers:
+            raise InputError(f"{w} is an integer field (such as a seed), which a least-squares fit cannot vary; "
+                             "a sensitivity study can (the chain gets the sampled value rounded down)")
         b = e.get("bounds")
         if not isinstance(b, list) or len(b) != 2:
             raise InputError(f"{w}: bounds: expected [lower, upper], got {b!r}")
