@@ -171,3 +171,23 @@ def test_netcdf_with_cf_time(tmp_path):
     ds.to_netcdf(p)
     tel = read_telemetry(p)
     assert tel.t[-1] == pytest.approx(24.5) and tel.epoch.startswith("2026-01-01T00:00:00")
+
+
+def test_a_csv_record_larger_than_memory_is_refused_before_it_is_parsed(tmp_path, monkeypatch, capsys):
+    """The in-memory bound of a CSV record is checked on its size and line count before pandas
+    parses a field (the parser is not called); a file within the bound reads as before."""
+    import jitterlab.telemetry.readers as rd
+    from jitterlab.cli import main
+
+    p = tmp_path / "big.csv"
+    p.write_text("# a comment line\nt,v1,v2,v3\n" + "".join(f"{0.1 * i},0,0,0\n" for i in range(40)))
+    monkeypatch.setattr(rd, "MAX_IN_MEMORY_VALUES", 100)   # 40 lines x 4 fields = 160 > 100; 1.3 kB > 200 B
+    parsed = []
+    monkeypatch.setattr(rd.pd, "read_csv", lambda *a, **k: parsed.append(1))
+    rc = main(["analyze", str(p), "--json"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "holds up to 160 values" in err and "--stream" in err and "Traceback" not in err
+    assert not parsed
+    monkeypatch.undo()
+    monkeypatch.setattr(rd, "MAX_IN_MEMORY_VALUES", 160)   # 160 <= 160: read
+    assert rd.read_frame(p).shape == (40, 4)

@@ -240,7 +240,25 @@ def _read_csv_numbers(path: Path) -> pd.DataFrame | None:
     return df
 
 
+def _check_csv_size(path: Path) -> None:
+    """Bound a CSV file's values before pandas reads it: every value takes at least one character
+    and one separator, so a file of at most 2 `MAX_IN_MEMORY_VALUES` bytes passes unread; a larger
+    one is counted (its lines times the header's fields, comment lines included: an upper bound)
+    in one pass over the bytes, without parsing."""
+    if path.stat().st_size <= 2 * MAX_IN_MEMORY_VALUES:
+        return
+    with open(path, "rb") as f:
+        header = f.readline()
+        while header.lstrip().startswith(b"#"):
+            header = f.readline()
+        lines = 0
+        while chunk := f.read(1 << 24):
+            lines += chunk.count(b"\n")
+    _check_size(path, lines * (header.count(b",") + 1), "the CSV file", "holds up to")
+
+
 def _read_csv(path: Path) -> pd.DataFrame:
+    _check_csv_size(path)
     df = _read_csv_numbers(path)
     if df is not None:
         return df
@@ -259,13 +277,13 @@ def _read_csv(path: Path) -> pd.DataFrame:
 
 #: Most values (rows x columns) a telemetry file may hold to be read into memory: 2**28 float64
 #: values are 2 GiB. Larger Parquet/CSV files go through ``analyze --stream``; the bound is checked
-#: on the declared sizes, before anything is read.
+#: before anything is parsed (on the declared sizes; a large CSV file's lines are counted).
 MAX_IN_MEMORY_VALUES = 1 << 28
 
 
-def _check_size(path: Path, n_values: int, what: str) -> None:
+def _check_size(path: Path, n_values: int, what: str, verb: str = "declares") -> None:
     if n_values > MAX_IN_MEMORY_VALUES:
-        raise InputError(f"{path}: {what} declares {n_values:,} values, more than the {MAX_IN_MEMORY_VALUES:,} "
+        raise InputError(f"{path}: {what} {verb} {n_values:,} values, more than the {MAX_IN_MEMORY_VALUES:,} "
                          "that are read into memory; use analyze --stream on a CSV/Parquet file")
 
 
