@@ -179,3 +179,41 @@ def test_an_integer_key_is_sampled_and_given_to_the_chain_rounded_down(tmp_path)
     assert load_scenario("hst-1990", overrides=over).control.sensors.seed == int(np.floor(seeds[0]))
     with pytest.raises(InputError, match="control.sensors.seed.*integer.*cannot vary"):
         load_parameters({"parameter": [{"key": "control.sensors.seed", "bounds": [0, 1000]}]}, sc)
+
+
+def _rough(x1, x2, seed):
+    """A deterministic but chaotic term (uniform on [-0.5, 0.5)): any change of an input, the
+    seed included, draws an unrelated value, like a chaotic slip sequence."""
+    v = np.sin(12.9898 * x1 + 78.233 * x2 + 0.0137 * np.floor(seed)) * 43758.5453
+    return v - np.floor(v) - 0.5
+
+
+def test_a_noise_factor_sets_the_floor_under_every_total_index():
+    """f = 2 x1 + 2 h(x1, x2, seed) with h chaotic, uniform on [-0.5, 0.5): Var = 4/3 + 1/3.
+    Changing x1, x2 or the seed redraws h, so ST(x2) = ST(seed) = (1/3)/(5/3) = 0.2, ST(x1) = 1,
+    S1(x2) = S1(seed) = 0, S1(x1) = 0.8. x1 stands above the noise's ST, x2 (which f does not
+    depend on otherwise) does not."""
+    from jitterlab.sensitivity import convergence, convergence_markdown
+
+    study = SensitivityStudy(name="rough", scenario="none", keys=("x1", "x2", "seed"),
+                             bounds=((-1.0, 1.0), (-1.0, 1.0), (0.0, 1e6)), units=("1",) * 3,
+                             metrics=("orbit.y",), samples=2048, seed=5)
+    x = sample_matrix(study)
+    y = 2 * x[:, 0] + 2 * _rough(x[:, 0], x[:, 1], x[:, 2])
+    recs = [{"case_id": i, "metric.0": float(v), "error": ""} for i, v in enumerate(y)]
+    conv = convergence(study, recs, noise_keys=["seed"])
+    m = conv["metrics"]["orbit.y"]
+    rows = {r["key"]: r for r in m["rows"]}
+    # N = 2048: bootstrap half-widths ~0.01-0.03; 0.05 absolute is that sampling error
+    assert rows["x1"]["ST"] == pytest.approx(1.0, abs=0.05) and rows["x1"]["S1"] == pytest.approx(0.8, abs=0.05)
+    for k in ("x2", "seed"):
+        assert rows[k]["ST"] == pytest.approx(0.2, abs=0.05) and abs(rows[k]["S1"]) < 0.05
+    assert rows["x1"]["above_noise"] is True and rows["x2"]["above_noise"] is False
+    assert rows["seed"]["above_noise"] is None and m["noise_ST"] == rows["seed"]["ST"]
+    text = convergence_markdown(conv)
+    assert "above the noise's ST" in text and "| `seed` |" in text and "(the noise) |" in text
+    plain = convergence(study, recs)
+    assert all(r["above_noise"] is None for r in plain["metrics"]["orbit.y"]["rows"])
+    assert "above the noise" not in convergence_markdown(plain)
+    with pytest.raises(InputError, match="noise key 'nope'"):
+        convergence(study, recs, noise_keys=["nope"])

@@ -438,7 +438,8 @@ def nested_study(study: SensitivityStudy, samples: int) -> SensitivityStudy:
     return sub
 
 
-def convergence(study: SensitivityStudy, records: Sequence[Mapping], samples: int | None = None) -> dict:
+def convergence(study: SensitivityStudy, records: Sequence[Mapping], samples: int | None = None,
+                noise_keys: Sequence[str] = ()) -> dict:
     """Sobol' indices at N/2 and N from the stored cases, and the convergence criterion.
 
     Parameters
@@ -448,13 +449,26 @@ def convergence(study: SensitivityStudy, records: Sequence[Mapping], samples: in
         Stored cases (`run_study`); the first N (D + 2) must be complete.
     samples : int, optional
         N (default: the study's); N/2 is the nested half.
+    noise_keys : sequence of str, optional
+        Parameters that are not estimates but the realisation of a noise (a seed). Where a
+        metric is chaotic in the inputs (slip sequences), changing any input also draws a new
+        realisation, so the noise factor's ST is a floor under every other ST. A row is
+        ``above_noise`` when the lower end of its 95 % interval of ST lies above the upper end of
+        the noise factor's (the largest of them); None for the noise factors themselves, and
+        for every row without `noise_keys`.
 
     Returns
     -------
     dict
-        ``{"criterion", "samples": [N/2, N], "n_cases": [...], "metrics": {path: {"rows": [{key,
-        ST, ST_conf, S1, S1_conf, ST_half, ST_conf_half}], "converged": bool, "why": [..]}}}``.
+        ``{"criterion", "samples": [N/2, N], "n_cases": [...], "noise_keys": [...], "metrics":
+        {path: {"rows": [{key, ST, ST_conf, S1, S1_conf, ST_half, ST_conf_half, above_noise}],
+        "converged": bool, "why": [..], "noise_ST": float or None}}}``.
     """
+    noise_keys = list(noise_keys)
+    unknown = [k for k in noise_keys if k not in study.keys]
+    if unknown:
+        raise InputError(f"noise key {unknown[0]!r} is not a parameter of the study; parameters: "
+                         f"{', '.join(study.keys)}")
     n = int(samples or study.samples)
     full = study if n == study.samples else nested_study(study, n)
     half = nested_study(full, n // 2)
@@ -464,7 +478,8 @@ def convergence(study: SensitivityStudy, records: Sequence[Mapping], samples: in
         recs = [by_id[i] for i in range(st.n_cases) if i in by_id]
         res[st.samples] = analyse(st, recs)
     out = {"criterion": CONVERGENCE_CRITERION, "samples": [half.samples, full.samples],
-           "n_cases": [half.n_cases, full.n_cases], "parameters": res[full.samples]["parameters"], "metrics": {}}
+           "n_cases": [half.n_cases, full.n_cases], "parameters": res[full.samples]["parameters"],
+           "noise_keys": noise_keys, "metrics": {}}
     for metric in study.metrics:
         big = {r["key"]: r for r in res[full.samples]["metrics"][metric]["ranking"]}
         small = {r["key"]: r for r in res[half.samples]["metrics"][metric]["ranking"]}
@@ -479,7 +494,17 @@ def convergence(study: SensitivityStudy, records: Sequence[Mapping], samples: in
             if not abs(b["ST"] - h["ST"]) <= h["ST_conf"]:
                 why.append(f"{key}: ST moved {h['ST']:.3f} -> {b['ST']:.3f}, more than the N/2 half-width "
                            f"{h['ST_conf']:.3f}")
-        out["metrics"][metric] = {"rows": rows, "converged": not why, "why": why,
+        noise_st = None
+        if noise_keys:
+            top = max((big[k] for k in noise_keys), key=lambda r: r["ST"] + r["ST_conf"])
+            noise_st = top["ST"]
+            for r in rows:
+                r["above_noise"] = (None if r["key"] in noise_keys
+                                    else bool(r["ST"] - r["ST_conf"] > top["ST"] + top["ST_conf"]))
+        else:
+            for r in rows:
+                r["above_noise"] = None
+        out["metrics"][metric] = {"rows": rows, "converged": not why, "why": why, "noise_ST": noise_st,
                                   "mean": res[full.samples]["metrics"][metric]["mean"],
                                   "variance": res[full.samples]["metrics"][metric]["variance"]}
     return out
@@ -490,16 +515,22 @@ def convergence_markdown(conv: Mapping) -> str:
     at N, ST ± half-width at N/2, ranked by ST at N, and the verdict."""
     n_half, n_full = conv["samples"]
     c_half, c_full = conv["n_cases"]
+    noise = list(conv.get("noise_keys") or [])
     lines = []
     for metric, m in conv["metrics"].items():
         lines.append(f"`{metric}` (mean {m['mean']:.4g}, variance {m['variance']:.3g}):")
         lines.append("")
-        lines.append(f"| rank | estimate | ST (N = {n_full}, {c_full} cases) | S1 (N = {n_full}) | "
-                     f"ST (N = {n_half}, {c_half} cases) |")
-        lines.append("|---|---|---|---|---|")
+        head = (f"| rank | estimate | ST (N = {n_full}, {c_full} cases) | S1 (N = {n_full}) | "
+                f"ST (N = {n_half}, {c_half} cases) |")
+        lines.append(head + (" above the noise's ST |" if noise else ""))
+        lines.append("|---|---|---|---|---|" + ("---|" if noise else ""))
         for i, r in enumerate(m["rows"], 1):
-            lines.append(f"| {i} | `{r['key']}` | {r['ST']:.3f} ± {r['ST_conf']:.3f} | {r['S1']:.3f} ± "
-                         f"{r['S1_conf']:.3f} | {r['ST_half']:.3f} ± {r['ST_conf_half']:.3f} |")
+            row = (f"| {i} | `{r['key']}` | {r['ST']:.3f} ± {r['ST_conf']:.3f} | {r['S1']:.3f} ± "
+                   f"{r['S1_conf']:.3f} | {r['ST_half']:.3f} ± {r['ST_conf_half']:.3f} |")
+            if noise:
+                a = r.get("above_noise")
+                row += " (the noise) |" if r["key"] in noise else (" yes |" if a else " no |")
+            lines.append(row)
         lines.append("")
         if m["converged"]:
             lines.append(f"Converged by the criterion ({conv['criterion']}).")
