@@ -388,8 +388,8 @@ def load_parameters(source, scenario, what: str = "--fit", require_start_inside:
             raise InputError(f"{w}: given twice")
         seen.add(key.text)
         nominal, unit = scenario_value(scenario, key, w)
-        if _is_integer(_walk(scenario, key.path) if key.index is None else _walk(scenario, key.path)[key.index]) \
-                and not integers:
+        current = _walk(scenario, key.path)
+        if _is_integer(current if key.index is None else current[key.index]) and not integers:
             raise InputError(f"{w} is an integer field (such as a seed), which a least-squares fit cannot vary; "
                              "a sensitivity study can (the chain gets the sampled value rounded down)")
         b = e.get("bounds")

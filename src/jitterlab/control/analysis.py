@@ -283,9 +283,12 @@ def loop_response(dplant: DiscretePlant, controller: DiscreteController, f_hz,
     # [(I + Pθ S kθ) R diag(gq) + Pθ S kω R diag(gv)] Fᵀ: the per-frequency 3×n factor first,
     # then one matrix product over all frequencies with Fᵀ (n × loads)
     nf, n = gq.shape
-    T = torque_to_los
-    W = ((np.eye(3) + T @ kth) @ R) * gq[:, None, :] + (T @ kom @ R) * gv[:, None, :]
-    load_to_los = (W.reshape(nf * 3, n) @ F.T.astype(complex)).reshape(nf, 3, F.shape[0])
+    if F.shape[0]:
+        T = torque_to_los
+        W = ((np.eye(3) + T @ kth) @ R) * gq[:, None, :] + (T @ kom @ R) * gv[:, None, :]
+        load_to_los = (W.reshape(nf * 3, n) @ F.T.astype(complex)).reshape(nf, 3, F.shape[0])
+    else:
+        load_to_los = np.zeros((nf, 3, 0), dtype=complex)
     return LoopResponse(f_hz=f_hz, loop=loop, sensitivity=1.0 / (1.0 + loop),
                         torque_to_los=torque_to_los, load_to_los=load_to_los)
 
