@@ -217,3 +217,26 @@ def test_a_noise_factor_sets_the_floor_under_every_total_index():
     assert "above the noise" not in convergence_markdown(plain)
     with pytest.raises(InputError, match="noise key 'nope'"):
         convergence(study, recs, noise_keys=["nope"])
+
+
+def test_a_resumed_sobol_study_of_twice_the_samples_extends_the_store(tmp_path, client):
+    """N = 8 resumed on the store of N = 4 runs only the 4 (D + 2) new cases, keeps the stored
+    ones untouched, and gives the indices of an N = 8 study run from scratch; a store of another
+    study is still refused."""
+    p = tmp_path / "p.toml"
+    p.write_text(PARAMS)
+    metrics = ["orbit.eclipse_s", "orbit.period_s"]
+    small = make_study("hst-1990", p, metrics, samples=4, seed=2)
+    store = tmp_path / "store"
+    run_study(small, store, client=client, batch=8)
+    kept = {f.name: f.read_bytes() for f in store.glob("case-*.parquet")}
+    big = make_study("hst-1990", p, metrics, samples=8, seed=2)
+    done = []
+    recs = run_study(big, store, client=client, resume=True, on_case=done.append, batch=8)
+    assert len(done) == big.n_cases - small.n_cases and len(recs) == big.n_cases
+    assert all((store / n).read_bytes() == b for n, b in kept.items())
+    fresh = run_study(big, tmp_path / "fresh", client=client, batch=8)
+    assert analyse(big, recs) == analyse(big, fresh)
+    other = make_study("hst-1990", p, metrics, samples=16, seed=3)
+    with pytest.raises(InputError, match="different sweep"):
+        run_study(other, store, client=client, resume=True)

@@ -243,10 +243,33 @@ def run_study(study: SensitivityStudy, store, *, scheduler: str | None = None, w
     from jitterlab.sweep import read_store, run_sweep
 
     run_cases(study, [0])  # fail fast: a metric the chain does not report
+    if resume:
+        _extend_store(study, Path(store))
     run_sweep(study, store, scheduler=scheduler, workers=workers, resume=resume, on_case=on_case, batch=batch,
               client=client, task=run_cases)
     df = read_store(store)
     return df.to_dict("records")
+
+
+def _extend_store(study: SensitivityStudy, store: Path) -> None:
+    """Let a resumed Sobol' study of N base samples take over a store of the same study at fewer
+    (a power of two below N): its cases are the first of N's (`nested_study` checks the rows), so
+    only the new ones run. Anything else is left to the store's own check."""
+    from jitterlab.io import write_json
+    from jitterlab.sweep import _STORE_META
+
+    meta_path = store / _STORE_META
+    if study.method != "sobol" or not meta_path.is_file():
+        return
+    try:
+        old = SensitivityStudy.from_dict(json.loads(meta_path.read_text(encoding="utf-8"))["spec"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return
+    if old.samples >= study.samples or dataclasses.replace(old, samples=study.samples) != study:
+        return
+    nested_study(study, old.samples)
+    write_json(meta_path, {"name": study.name, "fingerprint": study.fingerprint(), "n_cases": study.n_cases,
+                           "spec": study.to_dict()})
 
 
 def analyse(study: SensitivityStudy, records: Sequence[Mapping] | None = None, y: np.ndarray | None = None) -> dict:
