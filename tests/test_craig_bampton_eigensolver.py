@@ -168,11 +168,7 @@ def test_m_orthonormalize_drops_spanned_columns_and_keeps_the_decomposition():
 
 
 def test_block_memory_settings_are_restored():
-    try:
-        from numpy._core.multiarray import _set_madvise_hugepage
-    except ImportError:  # numpy < 2
-        from numpy.core.multiarray import _set_madvise_hugepage
-
+    from jitterlab.memory import numpy_huge_pages as _set_madvise_hugepage
     from jitterlab.structure.craig_bampton import _block_memory
 
     before = _set_madvise_hugepage(True)

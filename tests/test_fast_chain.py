@@ -4,7 +4,6 @@ CLI's BLAS/OpenMP thread limit, and the on-disk stage cache."""
 from __future__ import annotations
 
 import json
-
 import os
 import subprocess
 import sys
@@ -280,9 +279,6 @@ def test_a_run_read_from_the_cache_equals_the_computed_run(tmp_path):
 def test_a_run_from_the_cache_imports_no_stage_machinery(tmp_path):
     """Every stage read from the cache: the chain never imports the stage modules' machinery
     (python-control, numba), and the summary is the computed run's."""
-    import subprocess
-    import sys
-
     code = ("import json, sys; from jitterlab.chain import run_chain; from jitterlab.config import load_scenario; "
             "from jitterlab.cache import StageCache; c = StageCache(sys.argv[1]); "
             "r = run_chain(load_scenario('smallsat-550'), cache=c); "

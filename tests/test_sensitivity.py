@@ -162,6 +162,32 @@ def test_doc_sobol_table_is_the_generated_one():
     assert block.strip() == convergence_markdown(conv).strip()
 
 
+def test_the_docs_reading_of_the_sobol_study_holds_for_its_numbers():
+    """What docs/calibration.md says of the hst-1990 study (\"How to read the tables\") is what
+    docs/sobol-hst-1990.json holds; a regenerated study that reads otherwise fails here."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    conv = json.loads((root / "docs" / "sobol-hst-1990.json").read_text())
+    bw, seed = "control.controllers.baseline.bandwidth_hz", "control.sensors.seed"
+    static, kinetic, damping = (f"spacecraft.appendages.+V2.{k}" for k in
+                                ("drum.static_torque", "drum.kinetic_torque", "damping_ratio"))
+    assert conv["samples"] == [32, 64] and conv["noise_keys"] == [seed]
+    rows = {m: {r["key"]: r for r in conv["metrics"][m]["rows"]} for m in conv["metrics"]}
+    worst, frac = rows["pointing.worst_window_rms_arcsec"], rows["pointing.fraction_within_requirement"]
+    above = {m: {k for k, r in rs.items() if r["above_noise"]} for m, rs in
+             (("worst", worst), ("frac", frac))}
+    assert above == {"worst": {bw}, "frac": {bw, static}}
+    for rs in (worst, frac):
+        assert rs[bw]["S1"] - rs[bw]["S1_conf"] > 0                  # clearly positive
+        assert all(rs[k]["S1"] < rs[k]["S1_conf"] for k in (kinetic, damping))   # not clearly positive
+    assert worst[seed]["ST"] > frac[seed]["ST"]                      # the chaotic share
+    assert not any(m["converged"] for m in conv["metrics"].values())
+    failing = {w.split(":")[0] for w in conv["metrics"]["pointing.worst_window_rms_arcsec"]["why"]}
+    assert failing == {bw, kinetic}                                   # "the worst window's two remaining rows"
+    assert sum(r["ST"] for r in worst.values()) > 1 and sum(r["ST"] for r in frac.values()) > 1
+
+
 def test_an_integer_key_is_sampled_and_given_to_the_chain_rounded_down(tmp_path):
     """The sensor-noise seed as a factor (the chaotic slip sequences' realisation): sampled in
     [lower, upper), the chain gets ⌊value⌋, an integer; a fit refuses such a key."""

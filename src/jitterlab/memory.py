@@ -5,14 +5,10 @@ above 4 MiB. Where the kernel's ``transparent_hugepage/defrag`` is ``madvise`` (
 default, and that of the 2-core virtual machines this project is measured on), the first touch
 of each 2 MiB page of such an array may compact memory synchronously. The chain allocates many
 large, short-lived arrays (frequency responses of 7 000 points × 3 axes × 120 load DOFs,
-orbit histories, Krylov bases), and measured on those machines:
-
-- ``jitterlab run hst-1990`` spent 10.1 s of system time with numpy's default and 1.8–2.8 s
-  without huge pages, 40–42 s against 33–35 s of wall time (benchmarks/RESULTS.md);
-- the control stage's analysis of four controllers took 4.1–4.5 s in a fresh process against
-  1.0 s (the same arrays in 4 KiB pages; the same 1.0 s once the process's memory is warm);
-- writing the 800 MB Krylov basis of a 2·10⁵-DOF Craig–Bampton reduction took 1.2–6.6 s
-  against 0.8–1.0 s.
+orbit histories, Krylov bases). On those machines this cost seconds of system time in every
+``jitterlab run`` and made the control stage's analysis of four controllers about four times
+slower in a fresh process than once its memory was warm (benchmarks/RESULTS.md, "speed, fifth
+pass"; the Craig–Bampton reduction of a 2·10⁵-DOF wing, "third pass").
 
 No result depends on the page size. The CLI therefore runs with numpy's huge-page requests
 off (`small_pages`), and so do the Dask workers it starts (they inherit the environment

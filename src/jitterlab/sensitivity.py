@@ -255,8 +255,7 @@ def _extend_store(study: SensitivityStudy, store: Path) -> None:
     """Let a resumed Sobol' study of N base samples take over a store of the same study at fewer
     (a power of two below N): its cases are the first of N's (`nested_study` checks the rows), so
     only the new ones run. Anything else is left to the store's own check."""
-    from jitterlab.io import write_json
-    from jitterlab.sweep import _STORE_META
+    from jitterlab.sweep import _STORE_META, write_store_meta
 
     meta_path = store / _STORE_META
     if study.method != "sobol" or not meta_path.is_file():
@@ -267,9 +266,12 @@ def _extend_store(study: SensitivityStudy, store: Path) -> None:
         return
     if old.samples >= study.samples or dataclasses.replace(old, samples=study.samples) != study:
         return
-    nested_study(study, old.samples)
-    write_json(meta_path, {"name": study.name, "fingerprint": study.fingerprint(), "n_cases": study.n_cases,
-                           "spec": study.to_dict()})
+    try:
+        nested_study(study, old.samples)
+    except InputError:
+        raise InputError(f"--resume: {store} holds this study at N = {old.samples}, whose sample is not the head "
+                         f"of the sample at N = {study.samples}; use another --out") from None
+    write_store_meta(store, study)
 
 
 def analyse(study: SensitivityStudy, records: Sequence[Mapping] | None = None, y: np.ndarray | None = None) -> dict:

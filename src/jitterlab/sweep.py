@@ -563,8 +563,6 @@ def _case_path(store: Path, case_id: int) -> Path:
 
 def _open_store(store: Path, spec: SweepSpec, resume: bool) -> set[int]:
     """Prepare `store`; return the case ids already stored (only when resuming)."""
-    from jitterlab.io import write_json
-
     from jitterlab.io import remove_stale
 
     meta_path = store / _STORE_META
@@ -587,9 +585,16 @@ def _open_store(store: Path, spec: SweepSpec, resume: bool) -> set[int]:
         return done
     if store.is_dir() and any(store.glob("case-*.parquet")):
         raise InputError(f"--out: {store} holds case files but no {_STORE_META}; choose another --out")
-    write_json(meta_path, {"name": spec.name, "fingerprint": spec.fingerprint(), "n_cases": spec.n_cases,
-                           "spec": spec.to_dict()})
+    write_store_meta(store, spec)
     return set()
+
+
+def write_store_meta(store: Path, spec) -> None:
+    """Write the store's ``sweep.json``: the spec and the fingerprint that a resume must match."""
+    from jitterlab.io import write_json
+
+    write_json(Path(store) / _STORE_META, {"name": spec.name, "fingerprint": spec.fingerprint(),
+                                           "n_cases": spec.n_cases, "spec": spec.to_dict()})
 
 
 def _store_record(store: Path, rec: Mapping) -> None:

@@ -271,10 +271,9 @@ def _block_memory():
       where its own dynamic rule ends in a process that frees large arrays: 65 536 maps, mmap
       threshold 32 MiB (the rule's ceiling), trim threshold twice that (setting either fixes
       them; the rule would not adjust them any more). Not glibc: nothing changes.
-    - numpy asks for transparent huge pages on every array above 4 MiB; with the kernel's
-      ``defrag = madvise`` setting each first touch of a 2 MiB page may compact memory
-      synchronously, and writing the 800 MB Krylov basis took 1.2–6.6 s that way against
-      0.8–1.0 s in 4 KiB pages. Inside the context numpy does not ask.
+    - numpy's transparent huge-page requests (`jitterlab.memory`, which the CLI turns off for the
+      whole command) are off inside the context for a library caller too: writing the 800 MB
+      Krylov basis took 1.2–6.6 s with them against 0.8–1.0 s in 4 KiB pages.
     """
     with _MEMORY_LOCK:
         _MEMORY_STATE["depth"] += 1
@@ -508,10 +507,15 @@ def _block_lanczos(Mii, solve, k, block, tol, max_dim, seed):
         start, m = m, m + r
 
 
-def _lowest_modes(Kii, Mii, lu, k, eigensolver):
+def _sparse_eigensolver(n: int, eigensolver: str) -> str:
+    """The sparse eigensolver `craig_bampton` uses for `n` interior DOFs: ``"auto"`` resolved."""
     if eigensolver == "auto":
-        eigensolver = "block" if Kii.shape[0] >= BLOCK_LANCZOS_ABOVE else "arpack"
-    if eigensolver == "block":
+        return "block" if n >= BLOCK_LANCZOS_ABOVE else "arpack"
+    return eigensolver
+
+
+def _lowest_modes(Kii, Mii, lu, k, eigensolver):
+    if _sparse_eigensolver(Kii.shape[0], eigensolver) == "block":
         try:
             solve = _BlockLUSolve(lu, Kii.shape[0])
         except ValueError:
@@ -602,8 +606,7 @@ def craig_bampton(K, M, boundary, n_modes: int, *, check: bool = True,
     Kbb = Kc[b][:, b].toarray()
     Mbb = Mc[b][:, b].toarray()
     # the large, short-lived arrays of a big model's reduction: see `_block_memory`
-    sparse_block = 0 < n_modes < ni - 1 and ni > _DENSE_LIMIT and (
-        eigensolver == "block" or (eigensolver == "auto" and ni >= BLOCK_LANCZOS_ABOVE))
+    sparse_block = 0 < n_modes < ni - 1 and ni > _DENSE_LIMIT and _sparse_eigensolver(ni, eigensolver) == "block"
     with _block_memory() if sparse_block else contextlib.nullcontext():
         lu = _factor(Kii)
         psi = -lu.solve(np.asarray(Kib.toarray()))

@@ -247,13 +247,16 @@ def _check_csv_size(path: Path) -> None:
     in one pass over the bytes, without parsing."""
     if path.stat().st_size <= 2 * MAX_IN_MEMORY_VALUES:
         return
-    with open(path, "rb") as f:
-        header = f.readline()
-        while header.lstrip().startswith(b"#"):
+    try:
+        with open(path, "rb") as f:
             header = f.readline()
-        lines = 0
-        while chunk := f.read(1 << 24):
-            lines += chunk.count(b"\n")
+            while header.lstrip().startswith(b"#"):
+                header = f.readline()
+            lines = 0
+            while chunk := f.read(1 << 24):
+                lines += chunk.count(b"\n")
+    except OSError as exc:
+        raise InputError(f"{path}: cannot be read ({_short(exc)})") from None
     _check_size(path, lines * (header.count(b",") + 1), "the CSV file", "holds up to")
 
 
