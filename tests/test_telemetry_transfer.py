@@ -171,3 +171,25 @@ def test_jacobian_equals_the_column_by_column_assembly_to_the_bit():
         modes = [(np.exp(p[1 + 3 * k]), np.exp(p[2 + 3 * k]), p[3 + 3 * k]) for k in range(n_modes)]
         _, dens = _model_terms(w, 1j * w, w ** 2, np.exp(p[0]), modes)
         assert np.array_equal(frf_jacobian(p, w, weight, _terms=(np.exp(-1j * w * p[-1]), dens)), ref)
+
+
+def test_the_fit_of_a_response_that_is_no_plant_keeps_its_parameters_physical():
+    """Under pure feedback H1 estimates the controller's inverse, not a rigid body plus modes.
+    Fitted to such a response (a PID with a roll-off, inverted, with 40 % scatter), the
+    unbounded least squares walked to ζ = 706 and to a mode above the band; the bounded fit
+    keeps every mode inside the fitted band and underdamped, and the delay causal and within
+    one period at the band's top."""
+    from jitterlab.telemetry.transfer import FrequencyResponse
+
+    f = np.linspace(0.005, 5.0, 2000)
+    s = 2j * np.pi * f
+    rng = np.random.default_rng(1)
+    k = (3e3 + 8e2 / s + 2e3 * s) / (1 + s / (2 * np.pi * 2.0))
+    h = -1 / k * np.exp(0.4 * rng.standard_normal(f.size) + 0.4j * rng.standard_normal(f.size))
+    fit = fit_modal_frf(FrequencyResponse(f, h, h, np.full(f.size, 0.9), 14))
+    lo, hi = fit.band_hz
+    assert len(fit.modes) == 8
+    for m in fit.modes:
+        assert lo <= m["frequency_hz"] <= hi
+        assert 0 < m["damping_ratio"] < 1
+    assert 0 <= fit.delay_s <= 1 / hi

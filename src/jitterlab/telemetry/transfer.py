@@ -184,6 +184,25 @@ def frf_jacobian(p, w, weight, _terms=None) -> np.ndarray:
     return out
 
 
+def _admissible(n_params: int, f_lo_hz: float, f_hi_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the fit's parameters (log(1/J), (log f_k, log ζ_k, r_k) per mode, τ).
+
+    - f_k inside the fitted band: the data outside it say nothing about a mode there (without
+      the bound a flight record's fit under feedback walked modes to 23 and 56 Hz of a 10 Hz
+      record);
+    - ζ_k < 1: a resonance, not an overdamped pair of real poles;
+    - 0 ≤ τ ≤ 1/f_hi: a hold and a computation delay are causal, and beyond one period at the
+      band's top the delay's phase there wraps (the fit cannot tell τ from τ − 1/f_hi there).
+    1/J and the residues are free.
+    """
+    lb = np.full(n_params, -np.inf)
+    ub = np.full(n_params, np.inf)
+    lb[1:-1:3], ub[1:-1:3] = np.log(f_lo_hz), np.log(f_hi_hz)
+    ub[2:-1:3] = np.log(1.0 - 1e-9)
+    lb[-1], ub[-1] = 0.0, 1.0 / f_hi_hz
+    return lb, ub
+
+
 @dataclasses.dataclass(frozen=True)
 class ModalFit:
     """Modal fit of a frequency response.
@@ -218,7 +237,8 @@ def fit_modal_frf(fr: FrequencyResponse, n_modes: int | None = None, fmin_hz: fl
 
     Initial modes: the `n_modes` (default: at most `max_modes`) most prominent peaks of |H1·jω|
     (the rigid-body 1/ω trend removed); initial damping from the half-power width (≥ one bin).
-    The least-squares fit uses the model's analytic Jacobian; ``jacobian="2-point"`` takes
+    The parameters are bounded to physical values (`_admissible`: each mode inside the fitted
+    band and underdamped, the delay causal). The least-squares fit uses the model's analytic Jacobian; ``jacobian="2-point"`` takes
     scipy's finite differences instead (slower by about the number of parameters; kept to check
     the analytic one). At most `max_nfev` evaluations; ``ModalFit.converged`` says whether the
     fit met scipy's tolerances within them.
@@ -298,11 +318,13 @@ def fit_modal_frf(fr: FrequencyResponse, n_modes: int | None = None, fmin_hz: fl
 
     if jacobian not in ("analytic", "2-point"):
         raise InputError(f"jacobian: expected 'analytic' or '2-point', got {jacobian!r}")
+    lb, ub = _admissible(p0.size, ff[0], ff[-1])
+    p0 = np.clip(p0, lb, ub)
     xs = np.ones_like(p0)
     xs[3:-1:3] = np.maximum(np.abs(p0[3:-1:3]), 1e-30)
     xs[-1] = max(p0[-1], 1e-6)
     sol = optimize.least_squares(resid, p0, jac=jac if jacobian == "analytic" else "2-point", x_scale=xs,
-                                 method="trf", max_nfev=int(max_nfev))
+                                 method="trf", max_nfev=int(max_nfev), bounds=(lb, ub))
     invj, modes = unpack(sol.x)
     # parameter covariance from the Jacobian (residual variance scaled)
     jac = sol.jac
