@@ -61,7 +61,8 @@ def client():
     the same code runs with process workers in `jitterlab sensitivity`)."""
     from distributed import Client
 
-    with Client(processes=False, n_workers=2, threads_per_worker=1, dashboard_address=None) as c:
+    with Client(processes=False, n_workers=2, threads_per_worker=1, dashboard_address=None,
+                scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"}) as c:
         yield c
 
 
@@ -243,6 +244,47 @@ def test_a_noise_factor_sets_the_floor_under_every_total_index():
     assert "above the noise" not in convergence_markdown(plain)
     with pytest.raises(InputError, match="noise key 'nope'"):
         convergence(study, recs, noise_keys=["nope"])
+
+
+def test_a_noise_factor_sets_the_floor_under_every_morris_mu_star():
+    """The same f = 2 x1 + 2 h(x1, x2, seed) screened by Morris. A grid step is 2/3 of a
+    factor's range and an elementary effect is Δf / (2/3): a step of x1 gives 4 from 2 x1 (the
+    deterministic part alone: μ* = 4 exactly, 0 for x2 and the seed), and a step of any factor
+    redraws h, 3 (h' − h), whose mean absolute value is 1 for independent uniforms. So μ*(x2)
+    ≈ μ*(seed) ≈ 1, and x1 (μ* ≈ 4) stands above the seed's μ* while x2 does not."""
+    from jitterlab.sensitivity import screening, screening_markdown
+
+    study = SensitivityStudy(name="rough", scenario="none", keys=("x1", "x2", "seed"),
+                             bounds=((-1.0, 1.0), (-1.0, 1.0), (0.0, 1e6)), units=("1",) * 3,
+                             metrics=("orbit.y",), method="morris", samples=500, seed=5)
+    x = sample_matrix(study)
+
+    def records(y):
+        return [{"case_id": i, "metric.0": float(v), "error": ""} for i, v in enumerate(y)]
+
+    exact = {r["key"]: r["mu_star"] for r in screening(study, records(2 * x[:, 0]))["metrics"]["orbit.y"]["ranking"]}
+    assert exact["x1"] == pytest.approx(4.0, rel=1e-12) and exact["x2"] == exact["seed"] == 0.0
+    res = screening(study, records(2 * x[:, 0] + 2 * _rough(x[:, 0], x[:, 1], x[:, 2])), noise_keys=["seed"])
+    m = res["metrics"]["orbit.y"]
+    rows = {r["key"]: r for r in m["ranking"]}
+    # On a 4-level grid a factor's steps join only 2 pairs of levels, so the 500 effects of one
+    # factor redraw h over 32 distinct pairs of the other factors' levels: the standard error of
+    # a noise μ* is 0.71/√32 = 0.125, 3 of them. x1's μ* carries that redraw's bias too.
+    for k in ("x2", "seed"):
+        assert rows[k]["mu_star"] == pytest.approx(1.0, abs=0.375)
+    assert rows["x1"]["mu_star"] == pytest.approx(4.0, abs=0.75)
+    assert rows["x1"]["above_noise"] is True and rows["x2"]["above_noise"] is False
+    assert rows["seed"]["above_noise"] is None and m["noise_mu_star"] == rows["seed"]["mu_star"]
+    text = screening_markdown(res)
+    assert "above the noise's μ*" in text and "| `seed` |" in text and "(the noise) |" in text
+    recs = records(2 * x[:, 0] + 2 * _rough(x[:, 0], x[:, 1], x[:, 2]))
+    plain = screening(study, recs)
+    assert all(r["above_noise"] is None for r in plain["metrics"]["orbit.y"]["ranking"])
+    assert "above the noise" not in screening_markdown(plain)
+    with pytest.raises(InputError, match="noise key 'nope'"):
+        screening(study, recs, noise_keys=["nope"])
+    with pytest.raises(InputError, match="Morris"):
+        screening(dataclasses.replace(study, method="sobol", samples=8), recs)
 
 
 def test_a_resumed_sobol_study_of_twice_the_samples_extends_the_store(tmp_path, client):

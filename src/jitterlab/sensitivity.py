@@ -36,6 +36,8 @@ nested_study        the Sobol' study of N' < N base samples whose cases are the 
 convergence         indices at N/2 and N from one store, and the convergence criterion
 convergence_markdown    its tables (the generated block of docs/calibration.md)
 CONVERGENCE_CRITERION   the criterion, in words
+screening           a Morris study's μ* per metric, against a noise factor's
+screening_markdown  its tables (the generated block of docs/calibration.md)
 
 Convergence of a Sobol' study
 -----------------------------
@@ -71,7 +73,7 @@ from jitterlab.errors import ConvergenceError, InputError
 __all__ = ["SensitivityStudy", "make_study", "sample_matrix", "run_cases", "run_study", "analyse",
            "tornado_figure", "summary_html", "write_outputs", "ishigami", "ishigami_indices", "ISHIGAMI_INDICES", "METHODS", "MAX_CASES",
            "nested_study", "convergence", "CONVERGENCE_CRITERION", "MAX_HALF_WIDTH",
-           "convergence_markdown"]
+           "convergence_markdown", "screening", "screening_markdown"]
 
 METHODS = ("sobol", "morris")
 #: Bound on the number of cases of one study, checked before any work.
@@ -463,6 +465,16 @@ def nested_study(study: SensitivityStudy, samples: int) -> SensitivityStudy:
     return sub
 
 
+def _noise_keys(study: SensitivityStudy, noise_keys: Sequence[str]) -> list[str]:
+    """`noise_keys` as a list, each a parameter of `study` (else InputError naming it)."""
+    noise_keys = list(noise_keys)
+    unknown = [k for k in noise_keys if k not in study.keys]
+    if unknown:
+        raise InputError(f"noise key {unknown[0]!r} is not a parameter of the study; parameters: "
+                         f"{', '.join(study.keys)}")
+    return noise_keys
+
+
 def convergence(study: SensitivityStudy, records: Sequence[Mapping], samples: int | None = None,
                 noise_keys: Sequence[str] = ()) -> dict:
     """Sobol' indices at N/2 and N from the stored cases, and the convergence criterion.
@@ -489,11 +501,7 @@ def convergence(study: SensitivityStudy, records: Sequence[Mapping], samples: in
         {path: {"rows": [{key, ST, ST_conf, S1, S1_conf, ST_half, ST_conf_half, above_noise}],
         "converged": bool, "why": [..], "noise_ST": float or None}}}``.
     """
-    noise_keys = list(noise_keys)
-    unknown = [k for k in noise_keys if k not in study.keys]
-    if unknown:
-        raise InputError(f"noise key {unknown[0]!r} is not a parameter of the study; parameters: "
-                         f"{', '.join(study.keys)}")
+    noise_keys = _noise_keys(study, noise_keys)
     n = int(samples or study.samples)
     full = study if n == study.samples else nested_study(study, n)
     half = nested_study(full, n // 2)
@@ -561,5 +569,61 @@ def convergence_markdown(conv: Mapping) -> str:
             lines.append(f"Converged by the criterion ({conv['criterion']}).")
         else:
             lines.append(f"Not converged by the criterion ({conv['criterion']}): " + "; ".join(m["why"]) + ".")
+        lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def screening(study: SensitivityStudy, records: Sequence[Mapping], noise_keys: Sequence[str] = ()) -> dict:
+    """A Morris study's ranked μ* per metric (`analyse`), each row marked against a noise factor.
+
+    Changing a factor by one step of the grid gives one elementary effect. Where the metric is
+    chaotic in its inputs (slip sequences), a step of any factor also draws a new realisation,
+    so a noise factor's μ* (a seed's: its steps change nothing but the realisation) is the part
+    of every factor's μ* that is scatter. A row is ``above_noise`` when the lower end of its
+    95 % interval of μ* lies above the upper end of the noise factor's (the largest of them);
+    None for the noise factors themselves, and for every row without `noise_keys`.
+
+    Returns
+    -------
+    dict
+        `analyse`'s result with ``noise_keys``, each ranking row's ``above_noise`` and each
+        metric's ``noise_mu_star`` (None without `noise_keys`).
+
+    Raises
+    ------
+    InputError
+        Not a Morris study, an unknown noise key, or the cases `analyse` refuses.
+    """
+    if study.method != "morris":
+        raise InputError(f"screening: expected a Morris study, got {study.method!r}")
+    noise_keys = _noise_keys(study, noise_keys)
+    out = analyse(study, records)
+    out["noise_keys"] = noise_keys
+    for m in out["metrics"].values():
+        rows = {r["key"]: r for r in m["ranking"]}
+        top = max((rows[k] for k in noise_keys), key=lambda r: r["mu_star"] + r["mu_star_conf"]) if noise_keys else None
+        m["noise_mu_star"] = top["mu_star"] if top else None
+        for r in m["ranking"]:
+            r["above_noise"] = (None if top is None or r["key"] in noise_keys
+                                else bool(r["mu_star"] - r["mu_star_conf"] > top["mu_star"] + top["mu_star_conf"]))
+    return out
+
+
+def screening_markdown(result: Mapping) -> str:
+    """Markdown tables of a `screening` result: per metric, μ* ± its 95 % half-width, σ and μ,
+    ranked by μ*, and whether each row stands above the noise factor's μ*."""
+    noise = list(result.get("noise_keys") or [])
+    lines = []
+    for metric, m in result["metrics"].items():
+        lines.append(f"`{metric}` (mean over the {result['n_cases']} cases {m['mean']:.4g}):")
+        lines.append("")
+        lines.append("| rank | estimate | μ* | ± (95 %) | σ | μ |" + (" above the noise's μ* |" if noise else ""))
+        lines.append("|---|---|---|---|---|---|" + ("---|" if noise else ""))
+        for i, r in enumerate(m["ranking"], 1):
+            row = (f"| {i} | `{r['key']}` | {r['mu_star']:.3g} | {r['mu_star_conf']:.2g} | {r['sigma']:.3g} | "
+                   f"{r['mu']:.3g} |")
+            if noise:
+                row += " (the noise) |" if r["key"] in noise else (" yes |" if r["above_noise"] else " no |")
+            lines.append(row)
         lines.append("")
     return "\n".join(lines).rstrip() + "\n"
