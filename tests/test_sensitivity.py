@@ -168,24 +168,33 @@ def test_the_docs_reading_of_the_sobol_study_holds_for_its_numbers():
     docs/sobol-hst-1990.json holds; a regenerated study that reads otherwise fails here."""
     from pathlib import Path
 
+    from jitterlab.sensitivity import MAX_HALF_WIDTH
+
     root = Path(__file__).resolve().parents[1]
     conv = json.loads((root / "docs" / "sobol-hst-1990.json").read_text())
     bw, seed = "control.controllers.baseline.bandwidth_hz", "control.sensors.seed"
     static, kinetic, damping = (f"spacecraft.appendages.+V2.{k}" for k in
                                 ("drum.static_torque", "drum.kinetic_torque", "damping_ratio"))
-    assert conv["samples"] == [32, 64] and conv["noise_keys"] == [seed]
+    assert conv["samples"] == [64, 128] and conv["noise_keys"] == [seed]
+    assert all(m["converged"] for m in conv["metrics"].values())            # "converged ... at N = 128"
     rows = {m: {r["key"]: r for r in conv["metrics"][m]["rows"]} for m in conv["metrics"]}
     worst, frac = rows["pointing.worst_window_rms_arcsec"], rows["pointing.fraction_within_requirement"]
+    # "at N = 64 it was not": the rows whose N/2 half-width fails the criterion's width test
+    wide = {m: {k for k, r in rs.items() if not (r["ST_conf_half"] < MAX_HALF_WIDTH
+                                                 or r["ST_conf_half"] < r["ST_half"] / 3)}
+            for m, rs in (("worst", worst), ("frac", frac))}
+    assert wide == {"worst": {bw, kinetic}, "frac": {bw, static, kinetic}}
+    shrink = [r["ST_conf"] / r["ST_conf_half"] for rs in (worst, frac) for r in rs.values()]
+    assert (round(min(shrink), 2), round(max(shrink), 2)) == (0.49, 0.86)  # "between 0.49 and 0.86"
     above = {m: {k for k, r in rs.items() if r["above_noise"]} for m, rs in
              (("worst", worst), ("frac", frac))}
-    assert above == {"worst": {bw}, "frac": {bw, static}}
+    assert above == {"worst": {bw}, "frac": {bw, static, kinetic}}
     for rs in (worst, frac):
         assert rs[bw]["S1"] - rs[bw]["S1_conf"] > 0                  # clearly positive
-        assert all(rs[k]["S1"] < rs[k]["S1_conf"] for k in (kinetic, damping))   # not clearly positive
+        assert rs[damping]["S1"] < rs[damping]["S1_conf"]             # not clearly positive
+    assert frac[static]["S1"] - frac[static]["S1_conf"] > 0          # the static torque's S1, clearly positive
+    assert all(worst[k]["S1"] < worst[k]["S1_conf"] for k in (static, kinetic))
     assert worst[seed]["ST"] > frac[seed]["ST"]                      # the chaotic share
-    assert not any(m["converged"] for m in conv["metrics"].values())
-    failing = {w.split(":")[0] for w in conv["metrics"]["pointing.worst_window_rms_arcsec"]["why"]}
-    assert failing == {bw, kinetic}                                   # "the worst window's two remaining rows"
     assert sum(r["ST"] for r in worst.values()) > 1 and sum(r["ST"] for r in frac.values()) > 1
 
 
