@@ -198,6 +198,36 @@ def test_the_docs_reading_of_the_sobol_study_holds_for_its_numbers():
     assert sum(r["ST"] for r in worst.values()) > 1 and sum(r["ST"] for r in frac.values()) > 1
 
 
+def test_doc_morris_table_is_the_generated_one_and_its_reading_holds():
+    """The Morris tables in docs/calibration.md are generated from docs/morris-hst-1990.json
+    (examples/sensitivity/morris_screening.py), and what the docs say of them holds for its
+    numbers."""
+    from pathlib import Path
+
+    from jitterlab.sensitivity import screening_markdown
+
+    root = Path(__file__).resolve().parents[1]
+    res = json.loads((root / "docs" / "morris-hst-1990.json").read_text())
+    doc = (root / "docs" / "calibration.md").read_text()
+    start, end = "<!-- morris-screening:start -->", "<!-- morris-screening:end -->"
+    assert doc[doc.index(start) + len(start):doc.index(end)].strip() == screening_markdown(res).strip()
+    bw, seed = "control.controllers.baseline.bandwidth_hz", "control.sensors.seed"
+    assert res["method"] == "morris" and res["samples"] == 8 and res["n_cases"] == 80
+    assert res["noise_keys"] == [seed] and len(res["parameters"]) == 9
+    rows = {m: {r["key"]: r for r in v["ranking"]} for m, v in res["metrics"].items()}
+    worst, frac = rows["pointing.worst_window_rms_arcsec"], rows["pointing.fraction_within_requirement"]
+    for rs in (worst, frac):
+        assert {k for k, r in rs.items() if r["above_noise"]} == {bw}          # "only the bandwidth"
+        for k in ("compensator.static_force", "compensator.kinetic_force"):  # "not inert, not told from the chaos"
+            r = rs[f"spacecraft.appendages.+V2.{k}"]
+            assert r["mu_star"] > 0 and r["above_noise"] is False
+    order = [r["key"] for r in res["metrics"]["pointing.worst_window_rms_arcsec"]["ranking"]]
+    drums = [order.index(f"spacecraft.appendages.+V2.drum.{k}") for k in ("static_torque", "kinetic_torque")]
+    assert order.index("spacecraft.surfaces.hst_bistem.absorptance") < min(drums)
+    assert order.index("spacecraft.appendages.+V2.compensator.static_force") < min(drums)
+    assert min(drums) > order.index(seed)                                     # "fall below the seed"
+
+
 def test_an_integer_key_is_sampled_and_given_to_the_chain_rounded_down(tmp_path):
     """The sensor-noise seed as a factor (the chaotic slip sequences' realisation): sampled in
     [lower, upper), the chain gets ⌊value⌋, an integer; a fit refuses such a key."""
