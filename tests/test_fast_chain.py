@@ -201,6 +201,13 @@ def test_stage_results_read_back_exactly(tmp_path):
         np.testing.assert_array_equal(getattr(back.model, name), getattr(model, name))
     assert back.model.labels == model.labels and back.model.load_dofs == model.load_dofs
     assert cache.load("structure", "another key") is None
+    alone = cache.load("structure", "k1", summary_only=True)      # the summary alone, the same
+    assert alone.dataset is None and alone.model is None and alone.key == "k1"
+    assert alone.summary.keys() == s.keys() and np.isnan(alone.summary["d"])
+    assert {k: v for k, v in alone.summary.items() if k not in ("d", "k")} == \
+        {k: v for k, v in s.items() if k not in ("d", "k")}
+    assert type(alone.summary["e"]) is np.float64 and isinstance(alone.summary["i"], types.MappingProxyType)
+    np.testing.assert_array_equal(alone.summary["k"], summary["k"])
 
 
 def test_unstorable_results_are_not_stored_and_damaged_entries_are_misses(tmp_path):
@@ -314,6 +321,28 @@ def test_stage_commands_read_what_the_chain_stored(command, scenario, stage, tmp
     assert outs[0][0] == outs[1][0] == outs[2][0]
     entries = {p.name.split("-")[0] for p in (tmp_path / "c").iterdir()}
     assert stage in entries and entries <= {"thermal", "loads"}
+
+
+@pytest.mark.slow
+def test_a_stage_command_from_the_cache_loads_no_stage_machinery(tmp_path):
+    """Once the chain stored its stages, `thermal`, `loads` and `control` (its analysis) answer
+    from the cache without importing the stages' machinery (xarray, python-control, numba,
+    scipy.signal, matplotlib), with the document computed before."""
+    code = ("import contextlib, io, json, sys; from jitterlab.cli import main; out = io.StringIO()\n"
+            "with contextlib.redirect_stdout(out): rc = main([sys.argv[1], 'smallsat-550', '--json'])\n"
+            "print(json.dumps([rc, json.loads(out.getvalue()), sorted(m for m in ('xarray', 'control', 'numba', "
+            "'scipy.signal', 'matplotlib') if m in sys.modules)]))")
+    env = {**os.environ, "JITTERLAB_CACHE_DIR": str(tmp_path / "c")}
+
+    def command(name):
+        done = subprocess.run([sys.executable, "-c", code, name], capture_output=True, text=True, check=True, env=env)
+        return json.loads(done.stdout.strip().splitlines()[-1])
+
+    computed = {name: command(name) for name in ("thermal", "loads", "control")}
+    assert subprocess.run([sys.executable, "-m", "jitterlab", "-q", "run", "smallsat-550", "--out",
+                           str(tmp_path / "r")], env=env, capture_output=True).returncode == 0
+    for name, (rc, doc, _) in computed.items():
+        assert command(name) == [rc, doc, []]
 
 
 def test_control_answers_from_the_stage_run_stored(tmp_path, monkeypatch, capsys):

@@ -164,7 +164,7 @@ def stage_keys(scenario, present=None) -> dict[str, str | None]:
     present : collection of str, optional
         The upstream stages that ran (default: all); an absent one is part of the key.
     """
-    from jitterlab.chain import STAGES
+    from jitterlab.constants import STAGES
 
     keys: dict[str, str | None] = {}
     for name in STAGES:
@@ -413,8 +413,12 @@ class StageCache:
         self._evict()
         return True
 
-    def load(self, stage: str, key: str | None) -> CachedStage | None:
-        """The stored result of `stage` under `key`, or None (absent, unreadable or not matching)."""
+    def load(self, stage: str, key: str | None, summary_only: bool = False) -> CachedStage | None:
+        """The stored result of `stage` under `key`, or None (absent, unreadable or not matching).
+
+        With `summary_only` the result has its summary alone (no dataset, no model): only the
+        arrays the summary holds are read, and xarray is not imported.
+        """
         if stage not in CACHED_STAGES:
             return None
 
@@ -423,6 +427,8 @@ class StageCache:
             if meta.get("key") != key or meta.get("stage") != stage or meta.get("format") != _FORMAT:
                 raise ValueError("entry does not match its key")
             with np.load(d / "arrays.npz", allow_pickle=False) as z:
+                if summary_only:  # the archive's members are read as the summary names them
+                    return CachedStage(summary=_decode(meta["result"]["summary"], z), key=key)
                 arrays = {k: z[k] for k in z.files}
             return _decode_result(meta["result"], arrays, key)
 

@@ -37,7 +37,6 @@ def register(app: typer.Typer) -> None:
         The document comes from the stage cache when `run` stored the control stage of the same
         inputs (its analysis part; with --simulate, the whole stage)."""
         from jitterlab.config import load_scenario
-        from jitterlab.control.stage import control_summary
         from jitterlab.io import atomic_path, write_json
 
         sc = load_scenario(scenario, parse_set(set_) or None)
@@ -52,6 +51,8 @@ def register(app: typer.Typer) -> None:
         elif stored is not None:
             result, summary = None, stored
         else:
+            from jitterlab.control.stage import control_summary  # python-control: only to compute
+
             result = control_summary(sc)
             summary = result.summary
         if out is not None:
@@ -78,7 +79,7 @@ def _stored_analysis(sc) -> dict | None:
     from jitterlab.cache import StageCache, stage_keys
 
     cache = StageCache()
-    hit = cache.load("control", stage_keys(sc)["control"])
+    hit = cache.load("control", stage_keys(sc)["control"], summary_only=True)
     if hit is None:
         return None
     log.info(f"control: the analysis from the stage cache ({cache.root})")

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import NO_CACHE_HELP, OUT_HELP, emit_json, parse_set, print_table, progress, stage_through_cache
+from jitterlab.cli._common import (NO_CACHE_HELP, OUT_HELP, emit_json, parse_set, print_table, progress,
+                                   stage_summary_through_cache)
 from jitterlab.errors import InputError
 
 
@@ -30,7 +31,6 @@ def register(app: typer.Typer) -> None:
         Without --out the result comes from the stage cache when `run` (or an earlier call) stored
         one for the same inputs."""
         from jitterlab.config import load_scenario
-        from jitterlab.loads import run_stage
 
         overrides = {}
         if friction_model is not None:
@@ -42,8 +42,13 @@ def register(app: typer.Typer) -> None:
         sc = load_scenario(scenario, {**parse_set(set_), **overrides} or None)
         sc.require("loads")
         with progress("loads: thermoelastic loads, stick-slip over an orbit, transition response", total=None):
-            res = run_stage(sc, {}) if out is not None else stage_through_cache(sc, "loads", no_cache)
-        summary = {"scenario": sc.name, **res.summary}
+            if out is None:
+                res, summary = None, {"scenario": sc.name, **stage_summary_through_cache(sc, "loads", no_cache)}
+            else:
+                from jitterlab.loads import run_stage
+
+                res = run_stage(sc, {})
+                summary = {"scenario": sc.name, **res.summary}
         if out is not None:
             _write(out, res, summary)
         if json_out:

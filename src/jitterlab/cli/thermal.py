@@ -6,7 +6,8 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import NO_CACHE_HELP, OUT_HELP, emit_json, parse_set, print_table, progress, stage_through_cache
+from jitterlab.cli._common import (NO_CACHE_HELP, OUT_HELP, emit_json, parse_set, print_table, progress,
+                                   stage_summary_through_cache)
 from jitterlab.errors import InputError
 
 
@@ -27,7 +28,6 @@ def register(app: typer.Typer) -> None:
         Without --out the result comes from the stage cache when `run` (or an earlier call) stored
         one for the same inputs."""
         from jitterlab.config import load_scenario
-        from jitterlab.thermal import run_stage
 
         overrides = {}
         if nodes is not None:
@@ -38,9 +38,15 @@ def register(app: typer.Typer) -> None:
             raise InputError(f"--out: {out} exists and is not a directory")
         sc = load_scenario(scenario, {**parse_set(set_), **overrides} or None)
         with progress("thermal: boom cross-section over an orbit", total=None):
-            res = run_stage(sc, {}) if out is not None else stage_through_cache(sc, "thermal", no_cache)
-            unshielded = None
-            if out is not None and res.config is not None and res.config.shield.enabled:
+            res = unshielded = None
+            if out is None:
+                summary = stage_summary_through_cache(sc, "thermal", no_cache)
+            else:
+                from jitterlab.thermal import run_stage
+
+                res = run_stage(sc, {})
+                summary = dict(res.summary)
+            if res is not None and res.config is not None and res.config.shield.enabled:
                 import dataclasses
 
                 from jitterlab.orbit import scenario_orbit_geometry
@@ -48,7 +54,6 @@ def register(app: typer.Typer) -> None:
 
                 bare = dataclasses.replace(res.config, shield=dataclasses.replace(res.config.shield, enabled=False))
                 unshielded = simulate_config(bare, scenario_orbit_geometry(sc))
-        summary = dict(res.summary)
         summary["scenario"] = sc.name
         if unshielded is not None:
             u = unshielded.summary["max_gradient_K"]
