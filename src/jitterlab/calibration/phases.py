@@ -291,9 +291,9 @@ class RecordSpec:
 
 
 def _gyro_noise_rate(scenario, dt_s: float) -> float:
-    sens = getattr(getattr(scenario, "control", None), "sensors", None)
-    arw = float(getattr(sens, "gyro_arw", 0.0) or 0.0)
-    return arw / math.sqrt(dt_s)
+    from jitterlab.control.sensors import rate_noise_std, scenario_gyro_arw
+
+    return rate_noise_std(scenario_gyro_arw(scenario), dt_s)
 
 
 def _transition_s(scenario, table) -> float:

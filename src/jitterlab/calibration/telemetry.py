@@ -53,6 +53,7 @@ from pathlib import Path
 import numpy as np
 
 from jitterlab.calibration.spec import LOOPS, Observation, parse_summary_path
+from jitterlab.control.sensors import rate_noise_std, scenario_gyro_arw
 from jitterlab.errors import InputError
 
 __all__ = ["STRUCTURE_PARAMETERS", "pulse_test_record", "observations_from_telemetry", "PULSE_TORQUE_N_M",
@@ -120,8 +121,7 @@ def pulse_test_record(scenario, *, axes: Sequence[str] = _AXES, decay_s: float =
         raise InputError(f"loop: expected 'open' or 'closed', got {loop!r}")
     model = coupled_modal_model(scenario)
     if gyro_arw is None:
-        sens = getattr(getattr(scenario, "control", None), "sensors", None)
-        gyro_arw = float(getattr(sens, "gyro_arw", 1.7e-9))
+        gyro_arw = scenario_gyro_arw(scenario)
     dt = 1.0 / rate_hz
     n_each = int(round((decay_s + PULSE_S) / dt))
     if loop == "closed":
@@ -147,7 +147,7 @@ def pulse_test_record(scenario, *, axes: Sequence[str] = _AXES, decay_s: float =
                 qd = g * (_step_rate(tau, f[j], zeta[j]) - _step_rate(tau - PULSE_S, f[j], zeta[j]))
             rates[:, m] += rot[:, j:j + 1] * qd[None, :]
     rng = np.random.default_rng(seed)
-    rates += gyro_arw * np.sqrt(rate_hz) * rng.standard_normal(rates.shape)
+    rates += rate_noise_std(gyro_arw, dt) * rng.standard_normal(rates.shape)
     return {"t": t, "v1": rates[0], "v2": rates[1], "v3": rates[2],
             "torque_v1": torque[0], "torque_v2": torque[1], "torque_v3": torque[2]}
 
@@ -170,7 +170,7 @@ def _closed_loop_pulse_record(scenario, model, axes, n_each, dt, rate_hz, gyro_a
     ds = simulate_closed_loop(dplant, cl.controller, tc, torque_disturbance=dtau)
     rates = np.vstack([np.asarray(ds[f"rate_{a}"].values, float)[::r] for a in _AXES])
     rng = np.random.default_rng(seed)
-    rates = rates + gyro_arw * np.sqrt(rate_hz) * rng.standard_normal(rates.shape)
+    rates = rates + rate_noise_std(gyro_arw, dt) * rng.standard_normal(rates.shape)
     out = {"t": tc[::r], "v1": rates[0], "v2": rates[1], "v3": rates[2]}
     out.update({f"torque_v{b + 1}": dtau[::r, b].copy() for b in range(3)})
     return out

@@ -12,6 +12,8 @@ Offers
 quantize        round to a step (mid-tread), identity for step 0
 saturate        clip to ±limit
 sensor_noise    white attitude / rate noise histories from a `SensorConfig`
+rate_noise_std  σ_ω = N/√T, the white rate noise per sample of an angle random walk
+scenario_gyro_arw   a scenario's gyro angle random walk (SensorConfig's default without one)
 gyro_rates      project body rates on gyro input axes
 
 References
@@ -26,7 +28,26 @@ import numpy as np
 
 from jitterlab.control.config import SensorConfig
 
-__all__ = ["quantize", "saturate", "sensor_noise", "gyro_rates"]
+__all__ = ["quantize", "saturate", "sensor_noise", "gyro_rates", "rate_noise_std", "scenario_gyro_arw"]
+
+
+def rate_noise_std(gyro_arw: float, dt: float) -> float:
+    """White rate noise per sample σ_ω = N/√T [rad/s] of an angle random walk N [rad/√s] sampled
+    every T = `dt` [s] (IEEE Std 952-1997).
+
+    Examples
+    --------
+    >>> round(rate_noise_std(1e-6, 0.01), 12)
+    1e-05
+    """
+    return float(gyro_arw / np.sqrt(dt))
+
+
+def scenario_gyro_arw(scenario) -> float:
+    """The gyro angle random walk [rad/√s] of `scenario` (``control.sensors.gyro_arw``), or
+    `SensorConfig`'s default where the scenario has no control table."""
+    sensors = getattr(getattr(scenario, "control", None), "sensors", None)
+    return float(sensors.gyro_arw if sensors is not None else SensorConfig().gyro_arw)
 
 
 def quantize(x, step: float):
@@ -89,7 +110,7 @@ def sensor_noise(sensors: SensorConfig, n: int, dt: float, seed: int | None = No
     rng = np.random.default_rng(sensors.seed if seed is None else seed)
     m = max(int(n), int(n_draw or 0))
     n_theta = rng.standard_normal((m, 3))[:n] * sensors.fgs_noise
-    n_omega = rng.standard_normal((m, 3))[:n] * (sensors.gyro_arw / np.sqrt(dt))
+    n_omega = rng.standard_normal((m, 3))[:n] * rate_noise_std(sensors.gyro_arw, dt)
     return n_theta, n_omega
 
 
