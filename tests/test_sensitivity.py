@@ -189,6 +189,12 @@ def test_the_docs_reading_of_the_sobol_study_holds_for_its_numbers():
     above = {m: {k for k, r in rs.items() if r["above_noise"]} for m, rs in
              (("worst", worst), ("frac", frac))}
     assert above == {"worst": {bw}, "frac": {bw, static, kinetic}}
+
+    def overlaps_the_seed(rs, k):
+        return (rs[k]["ST"] - rs[k]["ST_conf"] <= rs[seed]["ST"] + rs[seed]["ST_conf"]
+                and rs[k]["ST"] + rs[k]["ST_conf"] >= rs[seed]["ST"] - rs[seed]["ST_conf"])
+    # "the arrays' damping ... for either metric, nor ... the drums' friction for the worst window"
+    assert all(overlaps_the_seed(worst, k) for k in (damping, static, kinetic)) and overlaps_the_seed(frac, damping)
     for rs in (worst, frac):
         assert rs[bw]["S1"] - rs[bw]["S1_conf"] > 0                  # clearly positive
         assert rs[damping]["S1"] < rs[damping]["S1_conf"]             # not clearly positive
@@ -218,6 +224,10 @@ def test_doc_morris_table_is_the_generated_one_and_its_reading_holds():
     worst, frac = rows["pointing.worst_window_rms_arcsec"], rows["pointing.fraction_within_requirement"]
     for rs in (worst, frac):
         assert {k for k, r in rs.items() if r["above_noise"]} == {bw}          # "only the bandwidth"
+        lo, hi = rs[seed]["mu_star"] - rs[seed]["mu_star_conf"], rs[seed]["mu_star"] + rs[seed]["mu_star_conf"]
+        for k, r in rs.items():                                  # "every other row's interval overlaps the seed's"
+            if k not in (bw, seed):
+                assert r["mu_star"] - r["mu_star_conf"] <= hi and r["mu_star"] + r["mu_star_conf"] >= lo
         for k in ("compensator.static_force", "compensator.kinetic_force"):  # "not inert, not told from the chaos"
             r = rs[f"spacecraft.appendages.+V2.{k}"]
             assert r["mu_star"] > 0 and r["above_noise"] is False
