@@ -153,13 +153,13 @@ def test_doc_sobol_table_is_the_generated_one():
     docs/sobol-hst-1990.json (examples/sensitivity/sobol_convergence.py)."""
     from pathlib import Path
 
+    from jitterlab.io import marked_block
     from jitterlab.sensitivity import convergence_markdown
 
     root = Path(__file__).resolve().parents[1]
     conv = json.loads((root / "docs" / "sobol-hst-1990.json").read_text())
     doc = (root / "docs" / "calibration.md").read_text()
-    start, end = "<!-- sobol-convergence:start -->", "<!-- sobol-convergence:end -->"
-    block = doc[doc.index(start) + len(start):doc.index(end)]
+    block = marked_block(doc, "<!-- sobol-convergence:start -->", "<!-- sobol-convergence:end -->")
     assert block.strip() == convergence_markdown(conv).strip()
 
 
@@ -210,13 +210,14 @@ def test_doc_morris_table_is_the_generated_one_and_its_reading_holds():
     numbers."""
     from pathlib import Path
 
+    from jitterlab.io import marked_block
     from jitterlab.sensitivity import screening_markdown
 
     root = Path(__file__).resolve().parents[1]
     res = json.loads((root / "docs" / "morris-hst-1990.json").read_text())
     doc = (root / "docs" / "calibration.md").read_text()
-    start, end = "<!-- morris-screening:start -->", "<!-- morris-screening:end -->"
-    assert doc[doc.index(start) + len(start):doc.index(end)].strip() == screening_markdown(res).strip()
+    block = marked_block(doc, "<!-- morris-screening:start -->", "<!-- morris-screening:end -->")
+    assert block.strip() == screening_markdown(res).strip()
     bw, seed = "control.controllers.baseline.bandwidth_hz", "control.sensors.seed"
     assert res["method"] == "morris" and res["samples"] == 8 and res["n_cases"] == 80
     assert res["noise_keys"] == [seed] and len(res["parameters"]) == 9
@@ -236,6 +237,23 @@ def test_doc_morris_table_is_the_generated_one_and_its_reading_holds():
     assert order.index("spacecraft.surfaces.hst_bistem.absorptance") < min(drums)
     assert order.index("spacecraft.appendages.+V2.compensator.static_force") < min(drums)
     assert min(drums) > order.index(seed)                                     # "fall below the seed"
+
+
+def test_the_study_a_store_holds_is_read_back_and_a_foreign_store_refused(tmp_path):
+    """`stored_study` returns the study a store was written for; a folder without ``sweep.json``,
+    or a plain sweep's store, is refused with one line naming the file."""
+    from jitterlab.sensitivity import stored_study
+    from jitterlab.sweep import write_store_meta
+
+    study = _ishigami_study("morris", samples=4)
+    (tmp_path / "s").mkdir()
+    write_store_meta(tmp_path / "s", study)
+    assert stored_study(tmp_path / "s") == study
+    with pytest.raises(InputError, match="sweep.json: not the store of a sensitivity study"):
+        stored_study(tmp_path)
+    (tmp_path / "sweep.json").write_text(json.dumps({"spec": {"kind": "sweep", "name": "x"}}))
+    with pytest.raises(InputError, match="not a sensitivity study"):
+        stored_study(tmp_path)
 
 
 def test_an_integer_key_is_sampled_and_given_to_the_chain_rounded_down(tmp_path):
@@ -321,7 +339,7 @@ def test_a_noise_factor_sets_the_floor_under_every_morris_mu_star():
     # a noise μ* is 0.71/√32 = 0.125, 3 of them. x1's μ* carries that redraw's bias too.
     for k in ("x2", "seed"):
         assert rows[k]["mu_star"] == pytest.approx(1.0, abs=0.375)
-    assert rows["x1"]["mu_star"] == pytest.approx(4.0, abs=0.75)
+    assert rows["x1"]["mu_star"] == pytest.approx(4.0, abs=0.65)   # 3 (h' − h): 1.22/√32, 3 of them
     assert rows["x1"]["above_noise"] is True and rows["x2"]["above_noise"] is False
     assert rows["seed"]["above_noise"] is None and m["noise_mu_star"] == rows["seed"]["mu_star"]
     text = screening_markdown(res)

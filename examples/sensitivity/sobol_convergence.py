@@ -15,9 +15,9 @@ tables say which estimates stand above its total index, and the figure shades it
 
 from __future__ import annotations
 
-import argparse
-import json
 from pathlib import Path
+
+from _study_docs import parser, publish
 
 START, END = "<!-- sobol-convergence:start -->", "<!-- sobol-convergence:end -->"
 
@@ -52,38 +52,18 @@ def figure(conv, path: Path) -> None:
 
 
 def main(argv=None) -> int:
-    from jitterlab.sensitivity import SensitivityStudy, convergence, convergence_markdown
+    from jitterlab.sensitivity import convergence, convergence_markdown, stored_study
     from jitterlab.sweep import read_store
 
-    ap = argparse.ArgumentParser()
-    ap.add_argument("store", type=Path)
+    ap = parser(__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=None)
-    ap.add_argument("--json", type=Path, default=None)
     ap.add_argument("--figure", type=Path, default=None)
-    ap.add_argument("--doc", type=Path, default=None)
-    ap.add_argument("--wall-s", type=float, default=None)
-    ap.add_argument("--note", default="")
-    ap.add_argument("--noise-key", action="append", default=[])
     a = ap.parse_args(argv)
-    meta = json.loads((a.store / "sweep.json").read_text())
-    study = SensitivityStudy.from_dict(meta["spec"])
-    recs = read_store(a.store).to_dict("records")
-    conv = convergence(study, recs, a.samples, noise_keys=a.noise_key)
-    conv["study"] = study.to_dict()
-    if a.wall_s is not None:
-        conv["wall_s"] = a.wall_s
-    if a.note:
-        conv["note"] = a.note
-    text = convergence_markdown(conv)
-    print(text)
-    if a.json:
-        a.json.write_text(json.dumps(conv, indent=1) + "\n", encoding="utf-8")
+    study = stored_study(a.store)
+    conv = convergence(study, read_store(a.store).to_dict("records"), a.samples, noise_keys=a.noise_key)
+    publish(conv, study, convergence_markdown(conv), a, START, END)
     if a.figure:
         figure(conv, a.figure)
-    if a.doc:
-        doc = a.doc.read_text(encoding="utf-8")
-        i, j = doc.index(START) + len(START), doc.index(END)
-        a.doc.write_text(doc[:i] + "\n" + text + doc[j:], encoding="utf-8")
     return 0
 
 

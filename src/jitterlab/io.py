@@ -14,6 +14,8 @@ remove_stale(folder)  remove the temporaries (``.NAME.partial-PID-*``, ``.NAME.t
                       ``.NAME.old-PID-*``) that a killed process left in `folder`
 write_json(path, obj) atomic JSON write (numpy scalars/arrays converted)
 to_jsonable(obj)      numpy/NaN-safe conversion for ``json.dumps`` (NaN/inf -> None)
+marked_block(text, start, end)   the text between two marker lines (a document's generated part)
+replace_marked_block(path, start, end, body)   replace it in a file, atomically
 OUTPUT_NAMES          the entries a jitterlab command writes into an output directory
 
 Interrupted writes
@@ -41,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["atomic_path", "staged_directory", "check_output_dir", "remove_stale", "write_json", "to_jsonable",
-           "literal_text", "OUTPUT_NAMES"]
+           "literal_text", "marked_block", "replace_marked_block", "OUTPUT_NAMES"]
 
 #: Entries a jitterlab command writes into an output directory (`staged_directory` replaces a
 #: directory holding nothing else; anything else in it is the user's and is never deleted).
@@ -322,6 +324,29 @@ def write_json(path, obj) -> None:
     """Write `obj` as indented JSON to `path` atomically."""
     with atomic_path(path) as tmp:
         tmp.write_text(json.dumps(to_jsonable(obj), indent=2) + "\n", encoding="utf-8")
+
+
+def marked_block(text: str, start: str, end: str) -> str:
+    """The part of `text` between the markers `start` and `end` (ValueError if either is absent).
+
+    Examples
+    --------
+    >>> marked_block("a <!-- s --> body <!-- e --> b", "<!-- s -->", "<!-- e -->")
+    ' body '
+    """
+    i = text.index(start) + len(start)
+    return text[i:text.index(end, i)]
+
+
+def replace_marked_block(path, start: str, end: str, body: str) -> None:
+    """Replace the part of the file `path` between the markers `start` and `end` by a newline and
+    `body`, atomically (the markers and the rest of the file stay as they are)."""
+    path = Path(path)
+    text = path.read_text(encoding="utf-8")
+    i = text.index(start) + len(start)
+    j = text.index(end, i)
+    with atomic_path(path) as tmp:
+        tmp.write_text(text[:i] + "\n" + body + text[j:], encoding="utf-8")
 
 
 def literal_text(fig):

@@ -37,6 +37,7 @@ convergence         indices at N/2 and N from one store, and the convergence cri
 convergence_markdown    its tables (the generated block of docs/calibration.md)
 CONVERGENCE_CRITERION   the criterion, in words
 screening           a Morris study's μ* per metric, against a noise factor's
+stored_study        the study whose cases a store holds
 screening_markdown  its tables (the generated block of docs/calibration.md)
 
 Convergence of a Sobol' study
@@ -73,7 +74,7 @@ from jitterlab.errors import ConvergenceError, InputError
 __all__ = ["SensitivityStudy", "make_study", "sample_matrix", "run_cases", "run_study", "analyse",
            "tornado_figure", "summary_html", "write_outputs", "ishigami", "ishigami_indices", "ISHIGAMI_INDICES", "METHODS", "MAX_CASES",
            "nested_study", "convergence", "CONVERGENCE_CRITERION", "MAX_HALF_WIDTH",
-           "convergence_markdown", "screening", "screening_markdown"]
+           "convergence_markdown", "screening", "screening_markdown", "stored_study"]
 
 METHODS = ("sobol", "morris")
 #: Bound on the number of cases of one study, checked before any work.
@@ -259,12 +260,11 @@ def _extend_store(study: SensitivityStudy, store: Path) -> None:
     only the new ones run. Anything else is left to the store's own check."""
     from jitterlab.sweep import _STORE_META, write_store_meta
 
-    meta_path = store / _STORE_META
-    if study.method != "sobol" or not meta_path.is_file():
+    if study.method != "sobol" or not (store / _STORE_META).is_file():
         return
     try:
-        old = SensitivityStudy.from_dict(json.loads(meta_path.read_text(encoding="utf-8"))["spec"])
-    except (OSError, ValueError, KeyError, TypeError):
+        old = stored_study(store)
+    except InputError:
         return
     if old.samples >= study.samples or dataclasses.replace(old, samples=study.samples) != study:
         return
@@ -475,6 +475,38 @@ def _noise_keys(study: SensitivityStudy, noise_keys: Sequence[str]) -> list[str]
     return noise_keys
 
 
+def _mark_above_noise(rows: Sequence[dict], noise_keys: Sequence[str], index: str) -> float | None:
+    """Set each row's ``above_noise``: the lower end of its 95 % interval of `index` (``index``
+    ± ``index_conf``) above the upper end of the noise rows' (the highest of them); None for the
+    noise rows and for every row without `noise_keys`. Returns the noise row's `index`, or None."""
+    noise = [r for r in rows if r["key"] in noise_keys]
+    top = max(noise, key=lambda r: r[index] + r[f"{index}_conf"]) if noise else None
+    for r in rows:
+        r["above_noise"] = (None if top is None or r["key"] in noise_keys
+                            else bool(r[index] - r[f"{index}_conf"] > top[index] + top[f"{index}_conf"]))
+    return top[index] if top else None
+
+
+def stored_study(store) -> SensitivityStudy:
+    """The sensitivity study whose cases `store` holds (its ``sweep.json``).
+
+    Raises
+    ------
+    InputError
+        No readable ``sweep.json``, or one that is not a sensitivity study's.
+    """
+    from jitterlab.sweep import _STORE_META
+
+    path = Path(store) / _STORE_META
+    try:
+        spec = json.loads(path.read_text(encoding="utf-8"))["spec"]
+        if spec.get("kind") != "sensitivity":
+            raise ValueError("not a sensitivity study")
+        return SensitivityStudy.from_dict(spec)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise InputError(f"{path}: not the store of a sensitivity study ({exc})") from None
+
+
 def convergence(study: SensitivityStudy, records: Sequence[Mapping], samples: int | None = None,
                 noise_keys: Sequence[str] = ()) -> dict:
     """Sobol' indices at N/2 and N from the stored cases, and the convergence criterion.
@@ -527,16 +559,7 @@ def convergence(study: SensitivityStudy, records: Sequence[Mapping], samples: in
             if not abs(b["ST"] - h["ST"]) <= h["ST_conf"]:
                 why.append(f"{key}: ST moved {h['ST']:.3f} -> {b['ST']:.3f}, more than the N/2 half-width "
                            f"{h['ST_conf']:.3f}")
-        noise_st = None
-        if noise_keys:
-            top = max((big[k] for k in noise_keys), key=lambda r: r["ST"] + r["ST_conf"])
-            noise_st = top["ST"]
-            for r in rows:
-                r["above_noise"] = (None if r["key"] in noise_keys
-                                    else bool(r["ST"] - r["ST_conf"] > top["ST"] + top["ST_conf"]))
-        else:
-            for r in rows:
-                r["above_noise"] = None
+        noise_st = _mark_above_noise(rows, noise_keys, "ST")
         out["metrics"][metric] = {"rows": rows, "converged": not why, "why": why, "noise_ST": noise_st,
                                   "mean": res[full.samples]["metrics"][metric]["mean"],
                                   "variance": res[full.samples]["metrics"][metric]["variance"]}
@@ -600,12 +623,7 @@ def screening(study: SensitivityStudy, records: Sequence[Mapping], noise_keys: S
     out = analyse(study, records)
     out["noise_keys"] = noise_keys
     for m in out["metrics"].values():
-        rows = {r["key"]: r for r in m["ranking"]}
-        top = max((rows[k] for k in noise_keys), key=lambda r: r["mu_star"] + r["mu_star_conf"]) if noise_keys else None
-        m["noise_mu_star"] = top["mu_star"] if top else None
-        for r in m["ranking"]:
-            r["above_noise"] = (None if top is None or r["key"] in noise_keys
-                                else bool(r["mu_star"] - r["mu_star_conf"] > top["mu_star"] + top["mu_star_conf"]))
+        m["noise_mu_star"] = _mark_above_noise(m["ranking"], noise_keys, "mu_star")
     return out
 
 

@@ -25,7 +25,8 @@ output_dir(path)               check an ``--out DIR`` (InputError if it names a 
 print_table(title, rows)       key/value table for human output (stdout)
 log                            the ``jitterlab`` logger
 stage_through_cache(sc, stage) a stage's result as ``run`` computes it, through the stage cache
-stage_summary_through_cache(sc, stage)   its summary alone (a hit reads nothing else)
+stored_summary(sc, stage)      a stage's summary from the stage cache alone, or None
+stage_summary_through_cache(sc, stage)   that, else the stage's summary computed
 NO_CACHE_HELP                  the one help text of a stage command's ``--no-cache``
 """
 
@@ -46,7 +47,7 @@ from jitterlab.io import to_jsonable
 
 __all__ = ["emit_json", "stderr_console", "progress", "print_table", "configure_logging", "Steps", "OUT_HELP",
            "output_dir", "log", "parse_set", "NO_CACHE_HELP", "stage_through_cache",
-           "stage_summary_through_cache"]
+           "stage_summary_through_cache", "stored_summary"]
 
 
 NO_CACHE_HELP = ("Compute the stage: neither read nor write the stage cache ($JITTERLAB_CACHE_DIR, else the "
@@ -73,19 +74,25 @@ def stage_through_cache(sc, stage: str, no_cache: bool = False):
     return res
 
 
-def stage_summary_through_cache(sc, stage: str, no_cache: bool = False) -> dict:
-    """The summary of `stage` for scenario `sc`: from the stage cache when an entry of the same
-    inputs is there (its summary alone: the stage's modules, its dataset and xarray are not
-    loaded), else `stage_through_cache`'s."""
-    if not no_cache:
-        from jitterlab.cache import StageCache, stage_keys
+def stored_summary(sc, stage: str, what: str | None = None) -> dict | None:
+    """The summary of `stage` for scenario `sc` that the stage cache holds for the same inputs
+    (read alone: the stage's modules, its dataset and xarray are not loaded), or None. A hit is
+    logged as "`stage`: [`what`] from the stage cache"."""
+    from jitterlab.cache import StageCache, stage_keys
 
-        cache = StageCache()
-        hit = cache.load(stage, stage_keys(sc)[stage], summary_only=True)
-        if hit is not None:
-            log.info(f"{stage}: from the stage cache ({cache.root})")
-            return dict(hit.summary)
-    return dict(stage_through_cache(sc, stage, no_cache).summary)
+    cache = StageCache()
+    hit = cache.load(stage, stage_keys(sc)[stage], summary_only=True)
+    if hit is None:
+        return None
+    log.info(f"{stage}: {what + ' ' if what else ''}from the stage cache ({cache.root})")
+    return dict(hit.summary)
+
+
+def stage_summary_through_cache(sc, stage: str, no_cache: bool = False) -> dict:
+    """The summary of `stage` for scenario `sc`: `stored_summary` when the cache holds it, else
+    `stage_through_cache`'s."""
+    hit = None if no_cache else stored_summary(sc, stage)
+    return hit if hit is not None else dict(stage_through_cache(sc, stage, no_cache).summary)
 
 
 def parse_set(items) -> dict:

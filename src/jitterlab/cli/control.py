@@ -13,8 +13,8 @@ from pathlib import Path
 
 import typer
 
-from jitterlab.cli._common import (NO_CACHE_HELP, OUT_HELP, emit_json, log, parse_set, print_table, stage_through_cache,
-                                   stderr_console)
+from jitterlab.cli._common import (NO_CACHE_HELP, OUT_HELP, emit_json, parse_set, print_table, stage_through_cache,
+                                   stderr_console, stored_summary)
 from jitterlab.errors import InputError
 
 
@@ -76,11 +76,5 @@ def register(app: typer.Typer) -> None:
 def _stored_analysis(sc) -> dict | None:
     """The analysis part of a control stage `run` stored for the same inputs (the stage's summary
     without its ``simulation``: the analysis is computed first, the same way), or None."""
-    from jitterlab.cache import StageCache, stage_keys
-
-    cache = StageCache()
-    hit = cache.load("control", stage_keys(sc)["control"], summary_only=True)
-    if hit is None:
-        return None
-    log.info(f"control: the analysis from the stage cache ({cache.root})")
-    return {k: v for k, v in hit.summary.items() if k != "simulation"}
+    hit = stored_summary(sc, "control", "the analysis")
+    return None if hit is None else {k: v for k, v in hit.items() if k != "simulation"}
