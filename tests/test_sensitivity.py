@@ -256,6 +256,21 @@ def test_the_study_a_store_holds_is_read_back_and_a_foreign_store_refused(tmp_pa
         stored_study(tmp_path)
 
 
+def test_the_sobol_parameter_file_keeps_the_screening_files_bounds():
+    """examples/sensitivity-hst-1990-sobol.toml says its bounds are those of
+    examples/sensitivity-hst-1990.toml: each of its parameters (key, ties, bounds) is the
+    screening file's."""
+    import tomllib
+    from pathlib import Path
+
+    ex = Path(__file__).resolve().parents[1] / "examples"
+    table = lambda name: {p["key"]: p for p in tomllib.loads((ex / name).read_text())["parameter"]}  # noqa: E731
+    screening, sobol = table("sensitivity-hst-1990.toml"), table("sensitivity-hst-1990-sobol.toml")
+    assert len(sobol) == 5 and set(sobol) <= set(screening)
+    for key, p in sobol.items():
+        assert p == screening[key], key
+
+
 def test_an_integer_key_is_sampled_and_given_to_the_chain_rounded_down(tmp_path):
     """The sensor-noise seed as a factor (the chaotic slip sequences' realisation): sampled in
     [lower, upper), the chain gets ⌊value⌋, an integer; a fit refuses such a key."""
