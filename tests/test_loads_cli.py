@@ -85,3 +85,18 @@ def test_loads_scenario_without_loads_table(tmp_path, capsys):
     rc = main(["loads", str(p), "--json"])
     cap = capsys.readouterr()
     assert rc == 2 and "[loads]" in cap.err and cap.out == ""
+
+
+def test_loads_without_the_orbit_simulation(tmp_path, capsys):
+    # [loads] simulate_orbit = false: the transition responses without the mechanisms' orbit; the
+    # slips are "not simulated" (not 0), and the orbit's figures are not drawn
+    out = tmp_path / "o"
+    rc = main(["loads", _toml(tmp_path), "--set", "loads.simulate_orbit=false", "--out", str(out)])
+    cap = capsys.readouterr()
+    assert rc == 0, cap.err
+    assert "not simulated" in cap.out
+    doc = json.loads((out / "summary.json").read_text())
+    assert doc["slip_events"] is None and doc["transition"]["beat_period_s"] > 0
+    figs = sorted(p.name for p in (out / "figures").iterdir())
+    assert "fig22_transition_rates.png" in figs
+    assert "fig12_orbit_rates.png" not in figs and "slips_orbit.png" not in figs

@@ -61,10 +61,39 @@ def _declared(check_id):
 
 
 def test_the_v1_check_runs_in_this_geometry():
-    # the scenario's check evaluates the loads stage with the overrides of this module's fixture
+    # the scenario's check evaluates the loads stage in this module's geometry, without the orbit
+    # simulation (the next test: its value is the same)
     run = _declared("open_loop_v1_ratio").runs[0]
-    assert run.overrides() == {"attitude.sun_angle_from_v1": "0 deg", "loads.warmup_orbits": 0}
+    assert run.overrides() == {"attitude.sun_angle_from_v1": "0 deg", "loads.simulate_orbit": False}
     assert run.until == "loads" and not run.scenario
+
+
+def test_the_transition_responses_do_not_use_the_orbit_simulation(paper):
+    # the check's run skips the mechanisms' orbit: the transition responses (and with them the
+    # check's value), the quasi-static tip deflection and the mode split are those of the run with
+    # the orbit, to the bit; the orbit's own results are absent, not zero
+    sc, full = paper
+    run = _declared("open_loop_v1_ratio").runs[0]
+    cheap = run_stage(load_scenario("hst-1990", overrides=run.overrides()), {})
+    same = ("transition", "transition_thermal", "max_tip_deflection_m", "equivalent_tip_force_N",
+            "transition_gradient_K", "mode_split", "sun_entry_s")
+    assert {k: cheap.summary[k] for k in same} == {k: full.summary[k] for k in same}
+    assert _v1_ratio(cheap) == _v1_ratio(full)
+    for k in ("slip_events", "slip_events_by_mechanism", "slips", "orbit_response", "dissipated_J"):
+        assert full.summary[k] is not None and cheap.summary[k] is None
+    assert any("simulate_orbit = false" in n for n in cheap.summary["notes"])
+    ds, dsf = cheap.dataset, full.dataset
+    assert "orbit_rate" in dsf and "mechanism_x" in dsf
+    assert "orbit_rate" not in ds and "mechanism_x" not in ds and "mechanism" not in ds.coords
+    np.testing.assert_array_equal(ds["time"].values, dsf["time"].values)  # the orbit's sampling
+    np.testing.assert_array_equal(ds["tip_deflection"].values, dsf["tip_deflection"].values)
+    np.testing.assert_array_equal(ds["transition_rate"].values, dsf["transition_rate"].values)
+    # the orbit loads are the booms' thermal end moments alone: every column a moment at a boom
+    # end, equal to the full run's (the mechanisms load other DOFs), which has the mechanisms' too
+    names = [str(n) for n in ds["load_dof"].values]
+    assert names and all(":rot_V" in n and ("-tip" in n or "-root" in n) for n in names)
+    np.testing.assert_array_equal(ds["force"].values, dsf["force"].sel(load_dof=names).values)
+    assert set(names) < set(str(n) for n in dsf["load_dof"].values)
 
 
 def test_v1_at_least_a_decade_below_v2_and_v3_for_tip_forces_along_v1(paper):

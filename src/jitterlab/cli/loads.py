@@ -59,7 +59,7 @@ def register(app: typer.Typer) -> None:
         fd = tr.get("dominant_frequency_hz") or {}
         rows = [
             ("max thermal tip deflection", f"{summary['max_tip_deflection_m']:.4f} m"),
-            ("slip events per orbit", f"{summary['slip_events']}"),
+            ("slip events per orbit", "not simulated" if summary["slip_events"] is None else f"{summary['slip_events']}"),
             ("equivalent tip force (seams away)", f"{summary['equivalent_tip_force_N']:.3f} N"),
         ]
         for ax in ("V1", "V2", "V3"):

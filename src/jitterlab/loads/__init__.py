@@ -33,6 +33,8 @@ Dataset (``LoadsResult.dataset``)
   moments of ``force`` (consistent element loads via `element_thermal_loads`; section axes s
   toward the Sun = the array normal, p = s × the wing's length axis).
 - ``mechanism_x`` (mechanism, time): drum angle [rad] / slider position [m].
+  Absent, as ``orbit_rate`` is, with ``[loads] simulate_orbit = false`` (``force`` then holds
+  the thermal end moments alone).
 - ``transition_rate`` (transition_time, axis) [rad/s]: c.g. rates after sun entry for the
   quarter-sine tip forces; ``transition_thermal_rate`` for the physics-derived ones.
 - ``orbit_rate`` (time, axis) [rad/s]: open-loop c.g. rates of the coupled mechanisms +
@@ -72,6 +74,7 @@ class LoadsResult(StageResult):
     dataset : xarray.Dataset
         See the module docstring.
     mechanisms : MechanismsResult
+        With ``[loads] simulate_orbit = false``: the thermal loads alone (`thermal_orbit`).
     thermal : BoomThermal
     transition, transition_thermal, orbit_response : TransitionResult or None
         None when no structural model is available.
@@ -242,7 +245,8 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         ``transition`` (quarter-sine tip forces, DESIGN keys); ``transition_thermal`` (the
         physics-derived loads); ``orbit_response`` (all orbit loads); ``mode_split`` (1/Δf of
         the two modes dominating V2); ``thermal_source``; ``friction_model``;
-        ``dissipated_J``; ``boom_bending_stiffness_N_m2`` (per wing, the EI its thermal loads use:
+        ``dissipated_J`` (the slip keys, ``orbit_response`` and ``dissipated_J`` are None with
+        ``[loads] simulate_orbit = false``); ``boom_bending_stiffness_N_m2`` (per wing, the EI its thermal loads use:
         the FE beam's, out-of-plane and in-plane); ``notes``.
 
     Examples
@@ -265,7 +269,7 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
     )
 
     from jitterlab.loads.transition import merge_columns
-    from jitterlab.loads.mechanisms import boom_case, concat_boom_thermal, section_EI, simulate_mechanisms
+    from jitterlab.loads.mechanisms import boom_case, concat_boom_thermal, section_EI, simulate_mechanisms, thermal_orbit
 
     upstream = upstream or {}
     st = scenario.require("loads")
@@ -273,11 +277,15 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
     model = (coupled_model(scenario, upstream)
              if upstream.get("structure") is not None or scenario.structure is not None else None)
     # the mechanisms and the structure in one integration (jitterlab.loads.coupled)
-    mech = simulate_mechanisms(geom, thermals, cfgs, model)
+    orbit = st.simulate_orbit
+    mech = simulate_mechanisms(geom, thermals, cfgs, model) if orbit else thermal_orbit(geom, thermals, cfgs)
     thermal = concat_boom_thermal(thermals.values())
     notes = []
     if thermal.source != "thermal stage":
         notes.append("no thermal stage: boom gradients follow the paper's quarter-sine assumption")
+    if not orbit:
+        notes.append("[loads] simulate_orbit = false: the mechanisms are not simulated (no slips, mechanism "
+                     "histories or orbit response); the orbit loads are the booms' thermal end moments alone")
     by_mech: dict = {}
     for e in mech.slip_events:
         by_mech[e["mechanism"]] = by_mech.get(e["mechanism"], 0) + 1
@@ -312,7 +320,7 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         trt = transition_response(model, t_tr, names_t, F_t)
         # the coupled integration's c.g. rates; over a whole orbit of slips an envelope period
         # means nothing: no beat estimate there
-        orr = _orbit_rate_result(mech.time, mech.orbit_rate, mech.missing_dofs)
+        orr = _orbit_rate_result(mech.time, mech.orbit_rate, mech.missing_dofs) if orbit else None
         if mech.missing_dofs:
             notes.append("the structural model lacks the mechanism load DOFs "
                          f"{', '.join(mech.missing_dofs[:4])}: taken as not moving")
@@ -321,9 +329,9 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
     cfg = next(iter(cfgs.values()))
     summary = {
         "max_tip_deflection_m": mech.max_tip_deflection,
-        "slip_events": len(mech.slip_events),
-        "slip_events_by_mechanism": by_mech,
-        "slips": _events_summary(mech.slip_events),
+        "slip_events": len(mech.slip_events) if orbit else None,
+        "slip_events_by_mechanism": by_mech if orbit else None,
+        "slips": _events_summary(mech.slip_events) if orbit else None,
         "equivalent_tip_force_N": F0,
         "transition_gradient_K": cfg_q.transition_gradient,
         "transition": tr.summary if tr is not None else None,
@@ -333,7 +341,7 @@ def run_stage(scenario, upstream: dict | None = None) -> LoadsResult:
         "sun_entry_s": t_entry,
         "thermal_source": thermal.source,
         "friction_model": cfg.friction_model,
-        "dissipated_J": mech.dissipated,
+        "dissipated_J": mech.dissipated if orbit else None,
         "boom_bending_stiffness_N_m2": {w: [float(x) for x in np.diag(section_EI(c, thermals[w].EI))]
                                         for w, c in cfgs.items()},
         "notes": notes,
@@ -360,18 +368,20 @@ def _dataset(mech: MechanismsResult, thermal: BoomThermal, t_tr, tr, trt, orr, c
                        "to beam elements with jitterlab.loads.thermoelastic.element_thermal_loads",
                        "bending_stiffness_N_m2": float(section_EI(cfg, thermal.EI)[0, 0]),
                        "boom_length_m": cfg.boom_length}),
-        "mechanism_x": (("mechanism", "time"), np.array([mech.mechanism_histories[m]["x"] for m in mnames]),
-                        {"units": "rad (drum) or m (compensator)", "long_name": "drum angle / slider position"}),
-        "mechanism_force": (("mechanism", "time"), np.array([mech.mechanism_histories[m]["force"] for m in mnames]),
-                            {"units": "N*m (drum) or N (compensator)", "long_name": "spring force of the mechanism"}),
     }
+    if mnames:  # none when the orbit was not simulated
+        data["mechanism_x"] = (("mechanism", "time"), np.array([mech.mechanism_histories[m]["x"] for m in mnames]),
+                               {"units": "rad (drum) or m (compensator)", "long_name": "drum angle / slider position"})
+        data["mechanism_force"] = (("mechanism", "time"),
+                                   np.array([mech.mechanism_histories[m]["force"] for m in mnames]),
+                                   {"units": "N*m (drum) or N (compensator)", "long_name": "spring force of the mechanism"})
     coords = {
         "time": ("time", mech.time, {"units": "s", "long_name": "time from orbital noon"}),
         "load_dof": ("load_dof", list(mech.load_dofs)),
         "load_unit": ("load_dof", units),
         "boom": ("boom", list(mech.booms)),
         "section_axis": ("section_axis", ["s", "p"]),
-        "mechanism": ("mechanism", mnames),
+        **({"mechanism": ("mechanism", mnames)} if mnames else {}),
         "axis": ("axis", ["V1", "V2", "V3"]),
     }
     if tr is not None:
@@ -380,6 +390,7 @@ def _dataset(mech: MechanismsResult, thermal: BoomThermal, t_tr, tr, trt, orr, c
                                    {"units": "rad/s", "long_name": "c.g. rates, quarter-sine tip forces"})
         data["transition_thermal_rate"] = (("transition_time", "axis"), trt.rate,
                                            {"units": "rad/s", "long_name": "c.g. rates, physics-derived boom end moments"})
+    if orr is not None:
         data["orbit_rate"] = (("time", "axis"), orr.rate,
                               {"units": "rad/s", "long_name": "open-loop c.g. rates under the orbit loads"})
     return xr.Dataset(data, coords=coords, attrs={"thermal_source": thermal.source})

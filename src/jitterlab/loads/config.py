@@ -88,6 +88,10 @@ class LoadsSettings:
     friction_step: float = param(2e-3, unit="s", gt=0.0, le=0.05, doc="integration step of the stick-slip simulation")
     output_step: float = param(0.1, unit="s", gt=0.0, le=10.0, doc="sampling of the orbit force/torque histories")
     warmup_orbits: int = param(1, ge=0, le=5, doc="orbits simulated before the reported one (periodic state)")
+    simulate_orbit: bool = param(True, doc="simulate the mechanisms with the structure over the orbit; false: no "
+                                 "stick-slip (no slips, mechanism histories or orbit response), the orbit loads "
+                                 "are the booms' thermal end moments alone, and the transition responses are "
+                                 "the same (they do not use the orbit simulation)")
 
     def __post_init__(self):
         _check_steps(self)

@@ -71,6 +71,7 @@ def write_figures(result, directory) -> list[Path]:
         literal_text(fig).savefig(p, dpi=110)
         plt.close(fig)
         out.append(p)
+    if "orbit_rate" in ds:  # the orbit was simulated
         fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
         to = ds["time"].values
         for i, axn in enumerate(("V1", "V2", "V3")):
@@ -85,6 +86,8 @@ def write_figures(result, directory) -> list[Path]:
         literal_text(fig).savefig(p, dpi=110)
         plt.close(fig)
         out.append(p)
+    if "mechanism_x" not in ds:
+        return out
     fig, ax = plt.subplots(figsize=(9, 4))
     to = ds["time"].values
     for m in ds["mechanism"].values:

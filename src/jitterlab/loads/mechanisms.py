@@ -40,6 +40,8 @@ coupled_pre_roll            the coupled pre-roll before a reported span (five de
 prepare_coupled             the coupled system warmed up to a given time (for a closed loop)
 MechanismsResult            slip events, histories, loads and c.g. rates of all mechanisms over one orbit
 simulate_mechanisms         the orbit simulation for every wing, coupled with a ModalModel (or rigid)
+orbit_output_grid           the orbit histories' sampling (output_step in whole friction steps)
+thermal_orbit               the orbit's thermal loads alone, no mechanisms (``simulate_orbit = false``)
 """
 
 from __future__ import annotations
@@ -69,6 +71,8 @@ __all__ = [
     "lumped_temperature",
     "MechanismsResult",
     "simulate_mechanisms",
+    "orbit_output_grid",
+    "thermal_orbit",
     "wing_frame",
     "blanket_direction",
     "section_EI",
@@ -732,6 +736,28 @@ def prepare_coupled(geom, thermals, cfgs, model=None, t_start: float = 0.0):
     return a, s, lay, t_c, (td, drives)
 
 
+def orbit_output_grid(cfg, period: float) -> tuple[int, np.ndarray]:
+    """(n_sub, t_out): the orbit histories' sampling, ``output_step`` rounded to a whole number
+    n_sub of ``friction_step`` (each sample the mean over its n_sub steps), over one orbit of
+    `period` from orbital noon."""
+    n_sub = max(1, int(round(cfg.output_step / cfg.friction_step)))
+    step_out = n_sub * cfg.friction_step
+    return n_sub, np.arange(int(math.ceil(period / step_out - 1e-9))) * step_out
+
+
+def thermal_orbit(geom, thermals, cfgs) -> MechanismsResult:
+    """The orbit without the mechanisms (``[loads] simulate_orbit = false``): the booms' thermal
+    end moments and tip deflections on the grid of `simulate_mechanisms`, no stick-slip (no
+    slips, mechanism histories or orbit response)."""
+    cfg0 = next(iter(cfgs.values()))
+    _, t_out = orbit_output_grid(cfg0, geom.period)
+    names, loads, defl = thermal_loads(thermals, cfgs, t_out)
+    allb = tuple(b for w in cfgs for b in thermals[w].booms)
+    return MechanismsResult(time=t_out, load_dofs=names, loads=loads, slip_events=[], mechanism_histories={},
+                            tip_deflection=defl, booms=allb, dissipated={},
+                            thermal_source=next(iter(thermals.values())).source)
+
+
 def simulate_mechanisms(geom, thermals, cfgs, model=None) -> MechanismsResult:
     """Simulate the drums and spreader bars of every wing over one orbit (after warm-up), coupled
     with the flexible structure (`jitterlab.loads.coupled`).
@@ -762,10 +788,8 @@ def simulate_mechanisms(geom, thermals, cfgs, model=None) -> MechanismsResult:
     P = geom.period
     cfg0 = next(iter(cfgs.values()))
     dt = cfg0.friction_step
-    n_sub = max(1, int(round(cfg0.output_step / dt)))
-    step_out = n_sub * dt
-    n_bins = int(math.ceil(P / step_out - 1e-9))
-    t_out = np.arange(n_bins) * step_out
+    n_sub, t_out = orbit_output_grid(cfg0, P)
+    n_bins = t_out.size
     a, s, lay, t_c, (td, drives) = prepare_coupled(geom, thermals, cfgs, model, t_start=-(n_sub // 2) * dt)
     nm = len(lay.mechanisms)
     cg = np.ascontiguousarray(np.asarray(model.phi_cg, dtype=float)[3:6]) if model is not None else np.zeros((3, 0))
