@@ -55,3 +55,48 @@ def test_simulate_telemetry_flies_only_the_record_and_gives_the_whole_orbits_sam
     assert len(b) == 1201 and len(a) > 10 * len(b)
     # (the short record sees only daylight: its sun column reads back as integers)
     pd.testing.assert_frame_equal(a.iloc[: len(b)].reset_index(drop=True), b.astype(float), check_exact=True)
+
+
+def test_the_loop_flying_the_mechanisms_does_not_wait_for_the_loads_stage():
+    # `jitterlab run` gives the chain the loads stage as a Future still being computed: a loop
+    # that flies the mechanisms reads only the loads stage's grid (`mechanism_grid`, from its
+    # settings), so the control stage runs without reading the loads result, and its result is
+    # the sequential chain's to the bit. The orbit simulation is skipped to keep the loads stage
+    # cheap (the loop does not use it).
+    import concurrent.futures
+
+    from jitterlab.chain import RUNNERS
+    from jitterlab.control.stage import mechanism_grid
+
+    sc = load_scenario("hst-1990", {"control.simulation_duration": 60.0, "loads.simulate_orbit": False})
+    seq = run_chain(sc, until="control")
+    assert np.array_equal(mechanism_grid(sc, seq.orbit), seq.loads.dataset["time"].values)
+    pre = run_chain(sc, until="structure", runners={n: r for n, r in RUNNERS.items() if n != "loads"})
+    assert pre.loads is None and "loads" in pre.missing
+
+    now = {"stage": None}
+    reads = []
+
+    class Pending(concurrent.futures.Future):
+        def result(self, timeout=None):
+            reads.append(now["stage"])
+            return super().result(timeout)
+
+    loads = Pending()
+    loads.set_result(seq.loads)
+    keep = {n: getattr(pre, n) for n in ("orbit", "thermal", "structure")}
+    control = RUNNERS["control"]
+
+    def watched(scenario, upstream):
+        now["stage"] = "control running"
+        out = control(scenario, upstream)
+        now["stage"] = "control done"
+        return out
+
+    beside = run_chain(sc, until="control", reuse={**keep, "loads": loads}, runners={**RUNNERS, "control": watched})
+    assert reads and set(reads) == {"control done"}  # read only as the chain returns its result
+    assert beside.loads is seq.loads
+    a, b = seq.control.dataset, beside.control.dataset
+    for v in VARS:
+        assert np.array_equal(a[v].values, b[v].values), v
+    assert beside.control.summary == seq.control.summary

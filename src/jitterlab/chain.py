@@ -26,6 +26,7 @@ attitude_bands  third-octave band rms of the closed-loop attitude (summary key)
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import functools
 import importlib
@@ -330,6 +331,28 @@ class ChainResult:
         return merged
 
 
+class _Upstream(dict):
+    """The upstream results a stage runner receives. One still being computed beside the run (a
+    `concurrent.futures.Future` given in `run_chain`'s ``reuse``) is waited for when the runner
+    reads it, so a stage that does not read it runs at once."""
+
+    def __getitem__(self, name):
+        value = super().__getitem__(name)
+        if isinstance(value, concurrent.futures.Future):
+            value = value.result()
+            super().__setitem__(name, value)
+        return value
+
+    def get(self, name, default=None):
+        return self[name] if name in self else default
+
+    def values(self):
+        return [self[name] for name in self]
+
+    def items(self):
+        return [(name, self[name]) for name in self]
+
+
 def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None, *,
               until: str | None = None, runners: dict | None = None,
               reuse: dict | None = None, cache=None) -> ChainResult:
@@ -346,7 +369,10 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
         Stage -> runner (default `RUNNERS`); lets a caller substitute a stage.
     reuse : dict, optional
         Stage -> an already computed result to take as is instead of running the stage (see
-        `rerun`); the caller vouches that it belongs to this scenario.
+        `rerun`); the caller vouches that it belongs to this scenario. A
+        `concurrent.futures.Future` of one is waited for only when a later stage reads it (and
+        before returning): e.g. the control stage flying the mechanisms itself runs beside the
+        loads stage.
     cache : jitterlab.cache.StageCache, optional
         Read each stage's result from this on-disk cache when it holds one for the stage's key
         (the content of the scenario tables it reads and of its upstream stages' keys), and
@@ -408,9 +434,10 @@ def run_chain(scenario: Scenario, on_stage: Callable[[str], None] | None = None,
                     continue
             if on_stage is not None:
                 on_stage(name)
-            results[name] = runner(scenario, dict(results))
+            results[name] = runner(scenario, _Upstream(results))
             if cache is not None:
                 cache.store(name, key, results[name])
+    results = dict(_Upstream(results).items())
     return ChainResult(scenario=scenario, missing=tuple(why), why_missing=types.MappingProxyType(why), **results)
 
 

@@ -52,6 +52,26 @@ def side_threads(n_side: int) -> int:
     return 0 if n_cpu < 2 or n_side < 1 else min(n_cpu, n_side + 1)
 
 
+def _loads_beside(sc) -> bool:
+    """Whether the loads stage can run beside the controllers' runs: their loop flies the
+    mechanisms itself (`jitterlab.control.stage.mechanism_grid`: it reads only the loads stage's
+    grid) and the stage will run (its tables and its upstream orbit are there)."""
+    from jitterlab.chain import _NEEDS_TABLES, RUNNERS, LazyStage, StageUnavailable
+    from jitterlab.control.config import flies_mechanisms
+
+    runner = RUNNERS.get("loads")
+    if runner is None or "orbit" not in RUNNERS:
+        return False
+    if isinstance(runner, LazyStage):
+        try:
+            runner.resolve()
+        except StageUnavailable:
+            return False
+    if any(getattr(sc, t, None) is None for t in (*_NEEDS_TABLES.get("loads", ()), "loads", "orbit")):
+        return False
+    return sc.control.simulate and flies_mechanisms(sc)
+
+
 def _chain_with_side_runs(sc, steps, others, cache, executor):
     """The main run, the other controllers' runs and the scenario's check runs, the side runs on
     `executor` as soon as what they reuse exists.
@@ -59,7 +79,7 @@ def _chain_with_side_runs(sc, steps, others, cache, executor):
     Returns (the main run, controller name -> Future of its run, the checks' runner).
     """
     from jitterlab.cache import stage_keys
-    from jitterlab.chain import STAGES, rerun, run_chain, with_overrides
+    from jitterlab.chain import RUNNERS, STAGES, run_chain, with_overrides
     from jitterlab.checks import chain_runner
 
     on_stage = lambda name: steps.start(f"stage: {name}")  # noqa: E731
@@ -74,15 +94,24 @@ def _chain_with_side_runs(sc, steps, others, cache, executor):
     for rc in checks:
         if (rc.until and rc.until in before_control) or stage_keys(runner.scenario_of(rc))["loads"] != main_loads:
             runner.prefetch(rc)
-    pre = run_chain(sc, on_stage=on_stage, until=STAGES[STAGES.index("control") - 1], cache=cache)
+    if _loads_beside(sc):
+        # the loop flies the mechanisms itself and reads only the loads stage's grid: the loads
+        # stage runs on a side thread beside the controllers' runs, which wait for it at their end
+        pre = run_chain(sc, on_stage=on_stage, until="structure", cache=cache,
+                        runners={n: r for n, r in RUNNERS.items() if n != "loads"})
+        ready = {n: getattr(pre, n) for n in before_control if getattr(pre, n) is not None}
+        keep = {**ready, "loads": executor.submit(lambda: run_chain(sc, on_stage, until="loads", reuse=ready,
+                                                                     cache=cache).loads)}
+    else:
+        pre = run_chain(sc, on_stage=on_stage, until=STAGES[STAGES.index("control") - 1], cache=cache)
+        keep = {n: getattr(pre, n) for n in before_control if getattr(pre, n) is not None}
     runner.add_known(pre)
-    keep = {n: getattr(pre, n) for n in before_control if getattr(pre, n) is not None}
     main = executor.submit(run_chain, sc, on_stage, reuse=keep, cache=cache)
     runner.add_known((sc, main))
 
     def compare(name):
         steps.start(f"controller {name} on the same loads")
-        return rerun(pre, {"control.active": name}, cache=cache)
+        return run_chain(with_overrides(sc, {"control.active": name}), reuse=keep, cache=cache)
 
     futures = {}
     if others and sc.control is not None:

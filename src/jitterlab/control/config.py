@@ -21,6 +21,7 @@ hst_wheel_axes        spin axes of the HST-style skewed four-wheel pyramid (EST)
 ReferencePlantConfig  rigid telescope + a few flexible modes, used only when the structure stage
                       is not available (``ReferenceModeConfig`` per mode)
 GyroConfig            one gyro input axis
+flies_mechanisms      whether a scenario's closed loop flies the array mechanisms itself
 
 Examples
 --------
@@ -54,6 +55,7 @@ __all__ = [
     "TransferFunctionConfig",
     "WheelConfig",
     "hst_wheel_axes",
+    "flies_mechanisms",
     "MAX_WHEELS",
     "AXES",
 ]
@@ -425,3 +427,16 @@ class ControlConfig:
             if f >= nyq:
                 raise InputError(f"disturbance_frequencies_hz: expected below the Nyquist frequency "
                                  f"{nyq:g} Hz, got {f:g} Hz")
+
+
+def flies_mechanisms(scenario) -> bool:
+    """Whether the control stage's loop flies the array mechanisms itself
+    (`jitterlab.control.mechanism_loop`): ``[control] mechanisms_in_loop`` and a spacecraft with
+    BI-STEM wings and a ``[loads]`` table (whose structure model is then the plant)."""
+    cfg = getattr(scenario, "control", None)
+    sc = getattr(scenario, "spacecraft", None)
+    if cfg is None or not cfg.mechanisms_in_loop or sc is None or getattr(scenario, "loads", None) is None:
+        return False
+    from jitterlab.spacecraft import wings
+
+    return bool(wings(sc))

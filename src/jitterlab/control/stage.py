@@ -30,6 +30,7 @@ ControlResult   frozen result: ``summary`` (the ``jitterlab control --json`` doc
                 ``dataset``, plant, controllers, analyses
 run_stage       the chain entry point
 simulation_inputs   the closed loop's time grid and loads from the upstream stages
+mechanism_grid      the loads stage's orbit grid from its settings (a loop flying the mechanisms)
 control_summary analysis only (no simulation), for the CLI
 """
 
@@ -45,7 +46,7 @@ import xarray as xr
 
 from jitterlab.constants import ARCSEC
 from jitterlab.control.analysis import analyze_controller
-from jitterlab.control.config import AXES, ControlConfig
+from jitterlab.control.config import AXES, ControlConfig, flies_mechanisms
 from jitterlab.control.controllers import design_controllers
 from jitterlab.control.plant import build_plant, discretize_plant, reference_modal_model
 from jitterlab.control.simulate import detect_limit_cycle, simulate_closed_loop
@@ -53,7 +54,8 @@ from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 from jitterlab.modal import ModalModel
 
-__all__ = ["ControlResult", "run_stage", "control_summary", "modal_model_for", "simulation_inputs", "control_loop", "noise_steps"]
+__all__ = ["ControlResult", "run_stage", "control_summary", "modal_model_for", "simulation_inputs", "control_loop", "noise_steps",
+           "mechanism_grid"]
 
 
 @dataclasses.dataclass(frozen=True, repr=False)
@@ -267,11 +269,14 @@ def _phases(t, orbit_stage, transition):
     return lab.astype(str)
 
 
-def simulation_inputs(cfg: ControlConfig, dt: float, plant, upstream: dict, interpolate: bool = True):
+def simulation_inputs(cfg: ControlConfig, dt: float, plant, upstream: dict, interpolate: bool = True,
+                      grid=None):
     """The closed-loop simulation's time grid and loads from the upstream stages.
 
     With `interpolate` false the loads are not put on the grid (``loads`` is None): a loop that
-    flies the mechanisms itself needs only the grid.
+    flies the mechanisms itself needs only the grid. `grid` (the loads stage's time grid,
+    `mechanism_grid`): the loads stage's result is not read (``hist`` holds that grid and no
+    load), and the loop's span is the one the loads stage's history would give.
 
     Returns
     -------
@@ -285,7 +290,11 @@ def simulation_inputs(cfg: ControlConfig, dt: float, plant, upstream: dict, inte
     unmatched : list of str
         Load DOFs of the loads stage the plant does not know.
     """
-    hist = _loads_history(upstream.get("loads"), plant)
+    if grid is None:
+        hist = _loads_history(upstream.get("loads"), plant)
+    else:
+        grid = np.asarray(grid, dtype=float)
+        hist = (grid, np.zeros((grid.size, 0)), [])
     orbit = upstream.get("orbit")
     t0 = float(hist[0][0]) if hist is not None else 0.0
     whole = _whole_span(hist, orbit)
@@ -300,6 +309,20 @@ def simulation_inputs(cfg: ControlConfig, dt: float, plant, upstream: dict, inte
         loads = np.column_stack([np.interp(t, th, F[:, j], left=0.0, right=F[-1, j])
                                  for j in range(F.shape[1])]) if F.shape[1] else None
     return t, loads, hist, unmatched
+
+
+def mechanism_grid(scenario, orbit=None) -> np.ndarray:
+    """[s] The loads stage's orbit grid from its settings (`jitterlab.loads.mechanisms.orbit_output_grid`
+    of ``[loads]`` and the orbit period), the loads stage not run: the grid of its histories, to
+    the bit. A loop that flies the mechanisms itself reads nothing else of the loads stage."""
+    from jitterlab.loads.config import loads_problem
+    from jitterlab.loads.mechanisms import orbit_output_grid
+    from jitterlab.orbit import scenario_orbit_geometry
+    from jitterlab.spacecraft import wings
+
+    geom = getattr(orbit, "geometry", None) or scenario_orbit_geometry(scenario)
+    cfg = loads_problem(scenario, next(iter(wings(scenario.require("spacecraft")))))
+    return orbit_output_grid(cfg, geom.period)[1]
 
 
 def noise_steps(dt: float, hist, orbit, n: int) -> int:
@@ -319,15 +342,6 @@ def _whole_span(hist, orbit) -> float | None:
     if getattr(orbit, "geometry", None) is not None:
         return float(orbit.geometry.period)
     return None
-
-
-def _has_mechanisms(scenario) -> bool:
-    sc = getattr(scenario, "spacecraft", None)
-    if sc is None or getattr(scenario, "loads", None) is None:
-        return False
-    from jitterlab.spacecraft import wings
-
-    return bool(wings(sc))
 
 
 def _fly_mechanisms(scenario, model, plant, k, t, upstream, cfg: ControlConfig, n_noise: int | None = None):
@@ -378,8 +392,10 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
     plant, dplant, ctrls, analyses, summary, ds = _analyse(cfg, model, source, _base_dir(scenario))
     if cfg.simulate:
         k = ctrls[cfg.active]
-        fly = cfg.mechanisms_in_loop and source == "structure" and _has_mechanisms(scenario)
-        t, loads, hist, unmatched = simulation_inputs(cfg, k.dt, plant, upstream, interpolate=not fly)
+        fly = source == "structure" and flies_mechanisms(scenario)
+        # a loop that flies the mechanisms needs the loads stage's grid alone (the stage can run beside it)
+        grid = mechanism_grid(scenario, upstream.get("orbit")) if fly else None
+        t, loads, hist, unmatched = simulation_inputs(cfg, k.dt, plant, upstream, interpolate=not fly, grid=grid)
         orbit = upstream.get("orbit")
         n = t.size
         n_noise = noise_steps(k.dt, hist, orbit, n)
