@@ -165,7 +165,9 @@ def test_diagnose_run_blames_the_arrays_for_terminator_modes(hst):
     rate = {a: np.gradient(att[a] * ARCSEC, t) for a in att}
     ds = xr.Dataset({f"rate_{a}": ("time", rate[a]) for a in att} | {f"torque_{a}": ("time", -50 * rate[a]) for a in att},
                     coords={"time": t})
-    d = chain.diagnose_run(dataclasses.replace(res, control=_R({}, ds)))
+    run = dataclasses.replace(res, control=_R({}, ds))
+    d = chain.diagnose_run(run)
+    assert chain.diagnose_run(run, telemetry=chain.run_telemetry(run)) == d  # the record simulated once
     assert d.ranking[0].source == "solar_arrays" and d.ranking[0].verdict == "consistent"
     # The dominant lines of the simulated telemetry are the injected ones, within a Welch bin.
     assert d.dominant_frequencies_hz["V3"] == pytest.approx(0.6, abs=0.01)
@@ -222,7 +224,10 @@ def test_analyze_run_recovers_the_model_modes(hst):
         model: ModalModel
         dataset: None = None
 
-    out = chain.analyze_run(dataclasses.replace(res, control=_R({}, ds), structure=_S({}, model)))
+    run = dataclasses.replace(res, control=_R({}, ds), structure=_S({}, model))
+    out = chain.analyze_run(run)
+    # the record simulated once (as `jitterlab run` shares it with the diagnosis) gives the same
+    assert chain.analyze_run(run, telemetry=chain.run_telemetry(run)) == out
     found = sorted(round(m["nearest_model_hz"], 3) for m in out["modes"])
     assert {0.1, 0.12, 0.6} <= set(found)
     assert out["max_relative_error"] < 0.01

@@ -16,6 +16,7 @@ ChainResult     one documented field per stage
 run_chain       run every available stage for a scenario (optionally up to a given stage)
 rerun           the same run with overrides, recomputing only the later stages
 available_runners   stage -> runner, discovered now (``jitterlab.<stage>.run_stage``)
+run_telemetry   the run's own simulated telemetry (what the two below read)
 diagnose_run    diagnosis of the run's own simulated telemetry (simulate -> diagnose)
 analyze_run     forensics of that telemetry and the structure modes it recovers
 body_rates      the run's body-rate history (closed loop, else open loop)
@@ -42,7 +43,7 @@ from jitterlab.config import Scenario
 from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 
-__all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "LazyStage", "StageUnavailable", "diagnose_run", "analyze_run", "rerun", "with_overrides",
+__all__ = ["STAGES", "REQUIRES", "RUNNERS", "ChainResult", "run_chain", "OrbitStage", "available_runners", "LazyStage", "StageUnavailable", "diagnose_run", "analyze_run", "run_telemetry", "rerun", "with_overrides",
            "body_rates", "dominant_frequencies", "transition_peaks", "jitter_profile", "attitude_bands",
 ]
 
@@ -611,12 +612,24 @@ def dominant_frequencies(result: ChainResult, f_min_hz: float = 0.02) -> dict | 
     return out
 
 
-def analyze_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0):
+def run_telemetry(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0):
+    """The run's own simulated telemetry (`jitterlab.simulate.telemetry_from_chain`, noise
+    included) that `diagnose_run` and `analyze_run` read: a pandas DataFrame, or None without a
+    closed loop."""
+    if getattr(result, "control", None) is None:
+        return None
+    from jitterlab.simulate import telemetry_from_chain
+
+    return telemetry_from_chain(result, rate_hz=rate_hz, seed=seed)[0]
+
+
+def analyze_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, telemetry=None):
     """Telemetry forensics on the run's own simulated gyro telemetry, and which of the
     structure's modes it recovered.
 
     Sequencing only: `jitterlab.simulate.telemetry_from_chain` -> `jitterlab.telemetry`
-    validation and `analyze` (modal identification included).
+    validation and `analyze` (modal identification included). `telemetry`: that record already
+    simulated (`run_telemetry` of the same rate and seed), not simulated again.
 
     Returns
     -------
@@ -633,9 +646,7 @@ def analyze_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0):
         from jitterlab.telemetry.readers import validate_frame
     except ImportError:
         return None
-    from jitterlab.simulate import telemetry_from_chain
-
-    frame, _ = telemetry_from_chain(result, rate_hz=rate_hz, seed=seed)
+    frame = run_telemetry(result, rate_hz=rate_hz, seed=seed) if telemetry is None else telemetry
     # Modes only: without the torque columns `analyze` skips its torque-to-rate transfer fit,
     # which costs most of its time and says nothing about the structure's modes.
     frame = frame.drop(columns=[c for c in frame.columns if c.startswith("torque_")])
@@ -663,14 +674,16 @@ def analyze_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0):
             "warnings": list(an.summary.get("warnings", []))}
 
 
-def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, catalog: str | None = None):
+def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, catalog: str | None = None,
+                 telemetry=None):
     """Diagnose a run's own simulated gyro telemetry, as a user would its flight telemetry.
 
     Sequencing only: `jitterlab.simulate.telemetry_from_chain` (noise included) ->
     `jitterlab.diagnose` evidence -> verdicts against `catalog`: a built-in name or TOML path,
     or ``"auto"`` (the scenario's own appendages and modes,
     `jitterlab.diagnose.catalog.catalog_from_scenario`); default: the scenario's
-    ``[diagnosis] catalog``, else ``"auto"``.
+    ``[diagnosis] catalog``, else ``"auto"``. `telemetry`: that record already simulated
+    (`run_telemetry` of the same rate and seed).
 
     Returns
     -------
@@ -681,11 +694,9 @@ def diagnose_run(result: ChainResult, *, rate_hz: float = 10.0, seed: int = 0, c
         from jitterlab.diagnose import diagnose, evidence_from_series, load_catalog, series_from_arrays
     except ImportError:
         return None
-    from jitterlab.simulate import telemetry_from_chain
-
     if getattr(result, "control", None) is None:
         return None
-    frame, _ = telemetry_from_chain(result, rate_hz=rate_hz, seed=seed)
+    frame = run_telemetry(result, rate_hz=rate_hz, seed=seed) if telemetry is None else telemetry
     rates = frame[["v1", "v2", "v3"]].to_numpy().T
     torque = frame[["torque_v1", "torque_v2", "torque_v3"]].to_numpy().T if "torque_v1" in frame else None
     sun = frame["sun"].to_numpy() if "sun" in frame else None

@@ -289,7 +289,7 @@ def register(app: typer.Typer) -> None:
 
         The same scenario and --seed give a byte-identical summary.json.
         """
-        from jitterlab.chain import STAGES, analyze_run, diagnose_run, run_chain
+        from jitterlab.chain import STAGES, analyze_run, diagnose_run, run_chain, run_telemetry
         from jitterlab.config import load_scenario
 
         from jitterlab.cli._common import parse_set
@@ -340,11 +340,12 @@ def register(app: typer.Typer) -> None:
             diag = None
             if not no_report:
                 steps.start("diagnosing the simulated telemetry")
-                diag = diagnose_run(result, seed=used_seed, catalog=catalog)
+                tel = run_telemetry(result, seed=used_seed)  # one record for both
+                diag = diagnose_run(result, seed=used_seed, catalog=catalog, telemetry=tel)
                 if diag is not None:
                     extra["diagnosis"] = _diagnosis_summary(diag)
                 steps.start("analysing the simulated telemetry")
-                ident = analyze_run(result, seed=used_seed)
+                ident = analyze_run(result, seed=used_seed, telemetry=tel)
                 if ident is not None:
                     extra["telemetry_analysis"] = ident
             figures = None
