@@ -367,3 +367,23 @@ def test_the_margins_one_frequency_loop_gain_equals_the_full_loop_response_exact
             one = loop_response(ref_dplant, k, np.atleast_1d(x), disturbances=False).loop
             assert np.array_equal(_loop_gain(ref_dplant, k, np.atleast_1d(x)), one)
         assert np.all(np.isfinite(ref)) and np.ptp(np.abs(ref)) > 1.0  # a real loop gain, not zeros
+
+
+def test_the_summary_alone_is_the_full_analysis_summary():
+    # `jitterlab control --json` computes the summary alone: no dataset and no load-to-LOS
+    # responses (which no summary key reads), the same document to the bit; a full request after
+    # it in the same process is not served the summary-only memo
+    from jitterlab.config import load_scenario
+    from jitterlab.control import control_summary
+    from jitterlab.control.stage import _LAST_ANALYSIS
+
+    sc = load_scenario("smallsat-550")
+    _LAST_ANALYSIS.clear()
+    alone = control_summary(sc, dataset=False)
+    assert alone.dataset is None
+    assert all(a.response.load_to_los.shape[2] == 0 for a in alone.analyses.values())
+    full = control_summary(sc)
+    assert full.dataset is not None and "load_to_los" in full.dataset
+    assert all(a.response.load_to_los.shape[2] > 0 for a in full.analyses.values())
+    assert alone.summary == full.summary
+    assert control_summary(sc, dataset=False).dataset is None  # the full memo serves the summary alone

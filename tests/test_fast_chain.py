@@ -339,6 +339,8 @@ def test_a_stage_command_from_the_cache_loads_no_stage_machinery(tmp_path):
         return json.loads(done.stdout.strip().splitlines()[-1])
 
     computed = {name: command(name) for name in ("thermal", "loads", "control")}
+    # the analysis computed (no --out) needs python-control, not xarray nor the compiled loop
+    assert not {"xarray", "numba"} & set(computed["control"][2])
     assert subprocess.run([sys.executable, "-m", "jitterlab", "-q", "run", "smallsat-550", "--out",
                            str(tmp_path / "r")], env=env, capture_output=True).returncode == 0
     for name, (rc, doc, _) in computed.items():

@@ -53,7 +53,7 @@ def register(app: typer.Typer) -> None:
         else:
             from jitterlab.control.stage import control_summary  # python-control: only to compute
 
-            result = control_summary(sc)
+            result = control_summary(sc, dataset=out is not None)  # the dataset only for --out
             summary = result.summary
         if out is not None:
             out.mkdir(parents=True, exist_ok=True)

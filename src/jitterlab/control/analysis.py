@@ -442,8 +442,11 @@ class ControllerAnalysis:
 
 
 def analyze_controller(dplant: DiscretePlant, controller: DiscreteController, cfg: ControlConfig,
-                       f_hz=None) -> ControllerAnalysis:
+                       f_hz=None, disturbances: bool = True) -> ControllerAnalysis:
     """Stability, loop-at-a-time margins and sensitivities of one controller.
+
+    ``disturbances=False`` skips the load-to-LOS responses (``response.load_to_los`` empty),
+    which nothing of the summary reads.
 
     Works for any `DiscreteController` (designed PID, the user's `lti_controller`, per axis or
     MIMO): the responses come from the controller's state-space matrices. A margin is ``inf``
@@ -465,7 +468,7 @@ def analyze_controller(dplant: DiscretePlant, controller: DiscreteController, cf
     if f_hz is None:
         f_hz = analysis_grid_hz(cfg.f_min_hz, 0.999 * nyq, cfg.n_frequencies, extra_hz=fd,
                                 modes_hz=dplant.plant.omega / (2 * np.pi), zetas=dplant.plant.zeta)
-    resp = loop_response(dplant, controller, f_hz)
+    resp = loop_response(dplant, controller, f_hz, disturbances=disturbances)
     bad = ~np.all(np.isfinite(resp.loop), axis=1)
     if np.any(bad):
         raise InputError(f"controller {controller.name!r}: the loop gain is not finite at "

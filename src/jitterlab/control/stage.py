@@ -42,14 +42,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import xarray as xr
 
 from jitterlab.constants import ARCSEC
 from jitterlab.control.analysis import analyze_controller
 from jitterlab.control.config import AXES, ControlConfig, flies_mechanisms
 from jitterlab.control.controllers import design_controllers
 from jitterlab.control.plant import build_plant, discretize_plant, reference_modal_model
-from jitterlab.control.simulate import detect_limit_cycle, simulate_closed_loop
 from jitterlab.display import StageResult
 from jitterlab.errors import InputError
 from jitterlab.modal import ModalModel
@@ -135,21 +133,24 @@ def _analysis_key(cfg: ControlConfig) -> ControlConfig:
     return dataclasses.replace(cfg, active=next(iter(cfg.controllers)))
 
 
-def _analyse(cfg: ControlConfig, model: ModalModel, source: str, base_dir=None):
-    """Plant, controllers, their analyses, the summary and the response dataset (memoised once)."""
+def _analyse(cfg: ControlConfig, model: ModalModel, source: str, base_dir=None, dataset: bool = True):
+    """Plant, controllers, their analyses, the summary and the response dataset (memoised once).
+
+    ``dataset=False``: the summary alone (the dataset is None, the analyses without their
+    load-to-LOS responses); the same summary, to the bit."""
     key = _analysis_key(cfg)
     if _LAST_ANALYSIS:
         m0, k0, s0, out = _LAST_ANALYSIS[0]
         try:
-            same = m0 is model and s0 == (source, base_dir) and k0 == key
+            same = m0 is model and s0 == (source, base_dir) and k0 == key and (out[5] is not None or not dataset)
         except (ValueError, TypeError):  # a field that does not compare as one bool
             same = False
         if same:
             plant, dplant, ctrls, analyses, summary, ds = out
             summary = copy.deepcopy(summary)
             summary["active"] = cfg.active
-            return plant, dplant, ctrls, analyses, summary, ds.copy()
-    out = _analyse_uncached(cfg, model, source, base_dir)
+            return plant, dplant, ctrls, analyses, summary, (ds.copy() if dataset else None)
+    out = _analyse_uncached(cfg, model, source, base_dir, dataset)
     _LAST_ANALYSIS[:] = [(model, key, (source, base_dir), (*out[:4], copy.deepcopy(out[4]), out[5]))]
     return out
 
@@ -165,9 +166,9 @@ def control_loop(cfg: ControlConfig, model: ModalModel, base_dir=None):
     return cfg, plant, dplant, ctrls
 
 
-def _analyse_uncached(cfg: ControlConfig, model: ModalModel, source: str, base_dir=None):
+def _analyse_uncached(cfg: ControlConfig, model: ModalModel, source: str, base_dir=None, dataset: bool = True):
     cfg, plant, dplant, ctrls = control_loop(cfg, model, base_dir)
-    analyses = {name: analyze_controller(dplant, k, cfg) for name, k in ctrls.items()}
+    analyses = {name: analyze_controller(dplant, k, cfg, disturbances=dataset) for name, k in ctrls.items()}
     summary = {
         "plant_source": source,
         "n_modes": plant.n_modes,
@@ -180,6 +181,10 @@ def _analyse_uncached(cfg: ControlConfig, model: ModalModel, source: str, base_d
                          "phase_margin_deg": cfg.requirement_phase_margin_deg},
         "controllers": {name: a.summary for name, a in analyses.items()},
     }
+    if not dataset:
+        return plant, dplant, ctrls, analyses, summary, None
+    import xarray as xr  # (the summary alone needs neither xarray nor the compiled loop)
+
     names = list(analyses)
     f = analyses[names[0]].response.f_hz
     ds = xr.Dataset(
@@ -209,11 +214,14 @@ def _analyse_uncached(cfg: ControlConfig, model: ModalModel, source: str, base_d
     return plant, dplant, ctrls, analyses, summary, ds
 
 
-def control_summary(scenario, upstream: dict | None = None) -> ControlResult:
-    """Analysis only (plant, controllers, margins, sensitivities): the ``jitterlab control`` document."""
+def control_summary(scenario, upstream: dict | None = None, dataset: bool = True) -> ControlResult:
+    """Analysis only (plant, controllers, margins, sensitivities): the ``jitterlab control`` document.
+
+    ``dataset=False``: the summary alone (``dataset`` None; the load-to-LOS responses, which the
+    summary does not read, not computed)."""
     cfg: ControlConfig = scenario.require("control")
     model, source = modal_model_for(scenario, upstream or {})
-    plant, _, ctrls, analyses, summary, ds = _analyse(cfg, model, source, _base_dir(scenario))
+    plant, _, ctrls, analyses, summary, ds = _analyse(cfg, model, source, _base_dir(scenario), dataset)
     return ControlResult(summary=summary, dataset=ds, plant=plant, controllers=ctrls, analyses=analyses)
 
 
@@ -221,6 +229,7 @@ def _loads_history(loads_stage, plant):
     """(t, F (N, k), unmatched names) from the loads stage, or None when it has no force history."""
     if loads_stage is None:
         return None
+    import xarray as xr
     da = getattr(loads_stage, "forces", None)
     ds = getattr(loads_stage, "dataset", None)
     if not isinstance(da, xr.DataArray) and isinstance(ds, xr.Dataset):
@@ -387,6 +396,8 @@ def _anti_windup(k) -> str:
 
 def run_stage(scenario, upstream: dict) -> ControlResult:
     """Chain stage: analyse every controller and simulate the active one (see module docstring)."""
+    from jitterlab.control.simulate import detect_limit_cycle, simulate_closed_loop
+
     cfg: ControlConfig = scenario.require("control")
     model, source = modal_model_for(scenario, upstream)
     plant, dplant, ctrls, analyses, summary, ds = _analyse(cfg, model, source, _base_dir(scenario))
@@ -443,5 +454,7 @@ def run_stage(scenario, upstream: dict) -> ControlResult:
                 a: {"detected": lc.detected, "amplitude_arcsec": lc.amplitude / ARCSEC,
                     "period_s": lc.period_s, "growth_ratio": lc.growth_ratio} for a, lc in lcs.items()},
         }
+        import xarray as xr
+
         ds = xr.merge([ds, sim], combine_attrs="drop_conflicts")
     return ControlResult(summary=summary, dataset=ds, plant=plant, controllers=ctrls, analyses=analyses)
