@@ -269,3 +269,39 @@ def test_run_with_side_threads_equals_the_run_in_turn(tmp_path, capsys, monkeypa
     assert figs == sorted(p.name for p in (b / "figures").iterdir()) and "jitter.png" in figs
     for name in figs:
         assert (a / "figures" / name).read_bytes() == (b / "figures" / name).read_bytes(), name
+
+
+def test_a_failing_loads_stage_beside_the_flights_stops_the_run_at_once(tmp_path, capsys, monkeypatch):
+    # hst-1990 flies the mechanisms in its loop, so `run` starts the controllers' runs beside the
+    # loads stage; the loads stage's bad input is reported (one line, exit 2, nothing written)
+    # while the flights are still under way, not when they end (here they would never end)
+    import threading
+
+    release = threading.Event()
+    stages = dict(chain.RUNNERS)
+    orbit = stages["orbit"]
+
+    def loads(scenario, upstream):
+        raise InputError("[loads] a stand-in failure of the loads stage")
+
+    def control(scenario, upstream):
+        release.wait(60.0)
+        raise InputError("released")
+
+    def structure(scenario, upstream):
+        import types
+
+        return types.SimpleNamespace(summary={}, dataset=None)
+
+    monkeypatch.setattr(chain, "RUNNERS", {"orbit": orbit, "loads": loads, "structure": structure,
+                                           "control": control})
+    out = tmp_path / "out"
+    try:
+        rc = main(["run", "hst-1990", "--out", str(out), "--no-cache"])
+        cap = capsys.readouterr()
+    finally:
+        release.set()
+    assert rc == 2
+    # the loads stage's error, not the one of the flights released afterwards
+    assert cap.err.strip().splitlines()[-1].endswith("[loads] a stand-in failure of the loads stage")
+    assert "Traceback" not in cap.err and not out.exists()

@@ -67,7 +67,7 @@ def _loads_beside(sc) -> bool:
             runner.resolve()
         except StageUnavailable:
             return False
-    if any(getattr(sc, t, None) is None for t in (*_NEEDS_TABLES.get("loads", ()), "loads", "orbit")):
+    if any(getattr(sc, t, None) is None for t in (*_NEEDS_TABLES["loads"], *_NEEDS_TABLES["orbit"])):
         return False
     return sc.control.simulate and flies_mechanisms(sc)
 
@@ -120,6 +120,13 @@ def _chain_with_side_runs(sc, steps, others, cache, executor):
             runner.add_known((with_overrides(sc, {"control.active": name}), futures[name]))
     for rc in checks:
         runner.prefetch(rc)
+    import concurrent.futures
+
+    # a loads stage that fails (its input) stops the run at once, not when the main run ends
+    concurrent.futures.wait([f for f in (main, keep.get("loads")) if isinstance(f, concurrent.futures.Future)],
+                            return_when=concurrent.futures.FIRST_EXCEPTION)
+    if isinstance(keep.get("loads"), concurrent.futures.Future) and keep["loads"].done():
+        keep["loads"].result()
     return main.result(), futures, runner
 
 
