@@ -182,13 +182,15 @@ def test_dask_jacobian_matches_serial():
 
     from distributed import Client
 
+    from jitterlab.sweep import SCHEDULER_KWARGS
+
     sc = load_scenario("hst-1990")
     params = load_parameters(ORBIT_PARAMS, sc)
     model = ChainModel("hst-1990", tuple(p.name for p in params), OBS_KEYS)
     assert pickle.loads(pickle.dumps(model)) == model
     serial = calibrate(params, _truth_obs(), model)
     with Client(processes=False, n_workers=2, threads_per_worker=1, dashboard_address=None,
-                scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"}) as client:
+                scheduler_kwargs=dict(SCHEDULER_KWARGS)) as client:
         par = calibrate(params, _truth_obs(), model, client=client)
     np.testing.assert_allclose(par.estimate, serial.estimate, rtol=1e-12)
     assert par.n_evaluations == serial.n_evaluations

@@ -61,8 +61,10 @@ def client():
     the same code runs with process workers in `jitterlab sensitivity`)."""
     from distributed import Client
 
+    from jitterlab.sweep import SCHEDULER_KWARGS
+
     with Client(processes=False, n_workers=2, threads_per_worker=1, dashboard_address=None,
-                scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"}) as c:
+                scheduler_kwargs=dict(SCHEDULER_KWARGS)) as c:
         yield c
 
 

@@ -326,6 +326,11 @@ def write_json(path, obj) -> None:
         tmp.write_text(json.dumps(to_jsonable(obj), indent=2) + "\n", encoding="utf-8")
 
 
+def _marked_span(text: str, start: str, end: str) -> tuple[int, int]:
+    i = text.index(start) + len(start)
+    return i, text.index(end, i)
+
+
 def marked_block(text: str, start: str, end: str) -> str:
     """The part of `text` between the markers `start` and `end` (ValueError if either is absent).
 
@@ -334,8 +339,8 @@ def marked_block(text: str, start: str, end: str) -> str:
     >>> marked_block("a <!-- s --> body <!-- e --> b", "<!-- s -->", "<!-- e -->")
     ' body '
     """
-    i = text.index(start) + len(start)
-    return text[i:text.index(end, i)]
+    i, j = _marked_span(text, start, end)
+    return text[i:j]
 
 
 def replace_marked_block(path, start: str, end: str, body: str) -> None:
@@ -343,8 +348,7 @@ def replace_marked_block(path, start: str, end: str, body: str) -> None:
     `body`, atomically (the markers and the rest of the file stay as they are)."""
     path = Path(path)
     text = path.read_text(encoding="utf-8")
-    i = text.index(start) + len(start)
-    j = text.index(end, i)
+    i, j = _marked_span(text, start, end)
     with atomic_path(path) as tmp:
         tmp.write_text(text[:i] + "\n" + body + text[j:], encoding="utf-8")
 

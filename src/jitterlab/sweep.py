@@ -755,6 +755,11 @@ class SweepReport:
                 "n_run": self.n_run, "n_errors": self.n_errors, "scheduler": self.scheduler}
 
 
+#: Scheduler options of the local Dask clusters (these and the tests'): no dashboard, and its
+#: HTTP server on a free loopback port, not 8787, which another cluster on the machine may hold.
+SCHEDULER_KWARGS = {"dashboard": False, "dashboard_address": "127.0.0.1:0"}
+
+
 def local_cluster(workers: int, *, worker_profile: bool = False):
     """The LocalCluster of `run_sweep`: `workers` single-threaded worker processes on the
     loopback interface, no dashboard, and (unless `worker_profile`) without Dask's statistical
@@ -766,9 +771,7 @@ def local_cluster(workers: int, *, worker_profile: bool = False):
 
     with dask.config.set({"distributed.worker.profile.enabled": bool(worker_profile)}):
         return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                            dashboard_address=None,
-                            # no dashboard, and its HTTP server on a free port, not 8787
-                            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
+                            dashboard_address=None, scheduler_kwargs=dict(SCHEDULER_KWARGS))
 
 
 def run_sweep(spec: SweepSpec, store: str | Path, *, scheduler: str | None = None, workers: int = 2,

@@ -189,7 +189,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
     if scheduler is None and not workers:
         yield None
         return
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler is not None:
         if "://" not in scheduler:
@@ -205,9 +205,9 @@ def dask_client(workers: int | None = None, scheduler: str | None = None):
         return
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
         raise InputError(f"--workers: expected an integer 1..256, got {workers!r}")
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None,
-                           scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"})
+    from jitterlab.sweep import local_cluster
+
+    cluster = local_cluster(workers, worker_profile=True)  # the sweeps' cluster (Dask's profiler kept)
     client = Client(cluster)
     try:
         yield client

@@ -114,7 +114,9 @@ def checks_markdown(summaries) -> str:
 
 def parse_checks_markdown(text: str) -> dict:
     """``{(scenario, check): (value text, verdict)}`` from a generated table inside `text`."""
-    body = text.split(CHECKS_BEGIN, 1)[1].split(CHECKS_END, 1)[0]
+    from jitterlab.io import marked_block
+
+    body = marked_block(text, CHECKS_BEGIN, CHECKS_END)
     out = {}
     for line in body.strip().splitlines()[2:]:
         cells = [c.strip() for c in line.strip().strip("|").split(" | ")]
@@ -124,15 +126,12 @@ def parse_checks_markdown(text: str) -> dict:
 
 def update_checks_docs(paths, summaries) -> None:
     """Replace the generated checks table in each of `paths` (between `CHECKS_BEGIN` and
-    `CHECKS_END`) by the table of `summaries`."""
-    table = checks_markdown(summaries)
+    `CHECKS_END`) by the table of `summaries`, each file atomically."""
+    from jitterlab.io import replace_marked_block
+
+    rows = checks_markdown(summaries).splitlines()[1:-1]  # the table between its two marker lines
     for p in paths:
-        with open(p, encoding="utf-8") as fh:
-            text = fh.read()
-        head, rest = text.split(CHECKS_BEGIN, 1)
-        tail = rest.split(CHECKS_END, 1)[1]
-        with open(p, "w", encoding="utf-8") as fh:
-            fh.write(head + table + tail)
+        replace_marked_block(p, CHECKS_BEGIN, CHECKS_END, "\n".join(rows) + "\n")
 
 
 def main(argv=None) -> int:

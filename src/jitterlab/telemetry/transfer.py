@@ -238,9 +238,9 @@ def fit_modal_frf(fr: FrequencyResponse, n_modes: int | None = None, fmin_hz: fl
     Initial modes: the `n_modes` (default: at most `max_modes`) most prominent peaks of |H1·jω|
     (the rigid-body 1/ω trend removed); initial damping from the half-power width (≥ one bin).
     The parameters are bounded to physical values (`_admissible`: each mode inside the fitted
-    band and underdamped, the delay causal). The least-squares fit uses the model's analytic Jacobian; ``jacobian="2-point"`` takes
-    scipy's finite differences instead (slower by about the number of parameters; kept to check
-    the analytic one). At most `max_nfev` evaluations; ``ModalFit.converged`` says whether the
+    band and underdamped, the delay causal). The least-squares fit uses the model's analytic
+    Jacobian; ``jacobian="2-point"`` takes scipy's finite differences instead (slower by about
+    the number of parameters; kept to check the analytic one). At most `max_nfev` evaluations; ``ModalFit.converged`` says whether the
     fit met scipy's tolerances within them.
 
     Examples
